@@ -1,0 +1,80 @@
+"""The result of one run: named time series sampled at the control rate, and the
+engine's exact cumulative volumes (for flow-balance checks)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..circuit import layout as L
+from ..io import atomic_path
+
+COLUMNS = L.RESULT_COLUMNS + L.EXTRA_COLUMNS
+
+
+@dataclass(frozen=True)
+class Result:
+    """Time series of one run (SI; the two angle columns in degrees, SPEC Conventions).
+
+    ``result["motor_speed_rad_s"]`` gives a column; ``result.t`` the sample times [s];
+    ``result.volumes`` the integrated flows [m^3] over the run (pump, motor, bypass, leak,
+    relief, cavitation), integrated with the same RK4 weights as the states.
+    """
+
+    scenario: Any
+    data: np.ndarray
+    volumes: dict[str, float]
+    initial: Any = None
+    final_state: Any = None
+    substeps: int = 10
+    circuit: Any = field(default=None, repr=False)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.data[:, COLUMNS.index(name)]
+        except ValueError:
+            raise KeyError(f"no column {name!r}; columns: {', '.join(COLUMNS)}") from None
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.data[:, 0]
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return COLUMNS
+
+    def table(self, extra: bool = False) -> dict[str, np.ndarray]:
+        cols = COLUMNS if extra else L.RESULT_COLUMNS
+        return {c: self[c] for c in cols}
+
+    def write_csv(self, path: str | Path, extra: bool = False) -> Path:
+        """CSV with the SPEC column names (atomic write)."""
+        cols = COLUMNS if extra else L.RESULT_COLUMNS
+        idx = [COLUMNS.index(c) for c in cols]
+        with atomic_path(path) as tmp:
+            np.savetxt(tmp, self.data[:, idx], delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
+        return Path(path)
+
+    def write_parquet(self, path: str | Path, extra: bool = False) -> Path:
+        """Parquet with the SPEC column names and the scenario as metadata (atomic write)."""
+        import json
+
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        tab = pa.table(self.table(extra))
+        meta = {"scenario": self.scenario.name, "params": self.scenario.params.name,
+                "volumes_m3": json.dumps(self.volumes)}
+        tab = tab.replace_schema_metadata({**(tab.schema.metadata or {}), **{k: str(v) for k, v in meta.items()}})
+        with atomic_path(path) as tmp:
+            pq.write_table(tab, tmp)
+        return Path(path)
+
+    def plot(self, path: str | Path | None = None, *, others: "list[tuple[str, Result]] | None" = None, title: str | None = None):
+        """Speed, swashplate angle, pressure and bypass flow against time (like Figure 5.2)."""
+        from ..report.figures import plot_run
+
+        return plot_run([(self.scenario.name, self)] if others is None else others, path, title=title)

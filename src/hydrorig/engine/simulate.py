@@ -1,0 +1,116 @@
+"""One keyword-only entry point to run a scenario: :func:`simulate` -> :class:`Result`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..circuit import layout as L
+from ..circuit.build import Circuit, build_circuit, stiff_time_constant
+from ..circuit.steady_state import (SteadyState, steady_state_fixed_angle, steady_state_full,
+                                    steady_state_pump, node_pressure)
+from ..control import layout as C
+from ..params import ParameterSet
+from ..scenarios import Scenario, load_scenario
+from .core import CMD_ANGLE, CMD_FIXED, CMD_NEEDLE, CMD_SPEED, CMD_VALVE_FLOW, run_loop
+from .result import Result
+
+
+class SimulationError(RuntimeError):
+    """The run left the physical domain (non-finite state or pressure beyond limits)."""
+
+    def __init__(self, t: float, state: Mapping[str, float], scenario: str):
+        self.t, self.state = t, dict(state)
+        s = ", ".join(f"{k}={v:.6g}" for k, v in self.state.items())
+        super().__init__(f"scenario {scenario!r}: simulation stopped at t = {t:.4f} s: non-finite or unphysical state ({s})")
+
+
+_CMD = {"speed": CMD_SPEED, "angle": CMD_ANGLE, "fixed-angle": CMD_FIXED}
+
+
+def _cmd_kind(sc: Scenario) -> int:
+    if sc.circuit == "full":
+        return _CMD[sc.command_kind]
+    return {"pump-relief": CMD_ANGLE, "valve-bench": CMD_VALVE_FLOW, "motor-needle": CMD_NEEDLE}[sc.circuit]
+
+
+def initial_state(c: Circuit, sc: Scenario) -> SteadyState:
+    """The steady state at the first command value (the rig ran settled before each test)."""
+    r0 = sc.command_values[0]
+    if sc.circuit == "full":
+        if sc.command_kind == "speed":
+            return steady_state_full(c, r0)
+        return steady_state_fixed_angle(c, r0)
+    if sc.circuit == "pump-relief":
+        return steady_state_pump(c, r0)
+    if sc.circuit == "valve-bench":
+        th = c.p[L.P_THMAX]
+        return SteadyState(th, node_pressure(c, c.p[L.P_KQP] * math.tan(th)), 0.0, 0.0, 0.0)
+    return SteadyState(0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def substeps_for(c: Circuit, sc: Scenario, substeps: int | None = None) -> int:
+    """Plant steps per control period: the scenario's, raised where the plant is stiffer."""
+    n = substeps or sc.substeps
+    dt_c = 1.0 / sc.control_rate
+    tau = stiff_time_constant(c)
+    # classical RK4 is stable for dt < 2.78 tau on a real pole; keep dt <= tau for accuracy
+    return max(n, int(math.ceil(dt_c / tau)))
+
+
+def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,
+             overrides: Mapping[str, Any] | None = None, substeps: int | None = None,
+             initial: SteadyState | None = None) -> Result:
+    """Run one scenario with the compiled engine.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        A loaded scenario, a shipped name (``"standard-step"``) or a TOML path.
+    params : ParameterSet or str, optional
+        Replaces the scenario's parameter set.
+    overrides : mapping, optional
+        Dotted-key overrides, units allowed: ``{"load.backpressure": "6.9 MPa"}``.
+    substeps : int, optional
+        Plant steps per control period (default: the scenario's, raised for stiffness).
+    initial : SteadyState, optional
+        Initial condition (default: the steady state at the first command).
+    """
+    if isinstance(scenario, str):
+        sc = load_scenario(scenario, overrides, params=params)
+    else:
+        sc = scenario
+        if params is not None:
+            from ..params import load as load_params
+
+            sc = sc.with_(params=load_params(params) if isinstance(params, str) else params)
+        if overrides:
+            sc = sc.set(overrides) if params is None else sc.set(overrides).with_(params=sc.params)
+    c = build_circuit(sc.params, sc)
+    kind = _cmd_kind(sc)
+    if kind == CMD_FIXED:
+        c.p[L.P_SWFIXED] = 1.0
+    ss = initial or initial_state(c, sc)
+    if kind == CMD_SPEED:
+        c.cp_sw[C.SW_PNOM] = steady_state_full(c, sc.command_values[-1]).pressure
+    y0 = ss.state()
+    n_sub = substeps_for(c, sc, substeps)
+    dt_c = 1.0 / sc.control_rate
+    n = int(round(sc.duration * sc.control_rate))
+    rec = np.zeros((n + 1, L.N_COL))
+    vol = np.zeros(L.N_VOL)
+    err = np.zeros(L.N_STATE + 1)
+    cs_sw = np.zeros(C.N_CS)
+    cs_sw[C.S_I] = ss.u_dc
+    cs_by = np.zeros(C.N_CS)
+    status = run_loop(c.p, c.te_grid, c.cp_sw, c.cp_by, y0, cs_sw, cs_by, kind,
+                      np.asarray(sc.command_times, float), np.asarray(sc.command_values, float),
+                      sc.interpolation == "linear", dt_c, n, n_sub, sc.delay_samples, ss.u_dc, rec, vol, err)
+    if status != 0:
+        state = dict(zip(L.STATE_NAMES, err[1:]))
+        raise SimulationError(err[0] * dt_c, state, sc.name)
+    return Result(scenario=sc, data=rec, volumes=dict(zip(("pump", "motor", "bypass", "leak", "relief", "cavitation"), vol)),
+                  initial=ss, final_state=None, substeps=n_sub, circuit=c)

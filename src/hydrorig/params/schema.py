@@ -1,0 +1,138 @@
+"""The parameter-set schema: every key, its SI unit, its allowed range, its meaning.
+
+One dotted key per value (``pump.speed``, ``hydraulic_motor.static_friction``),
+the same syntax used by ``--set``, calibration and sweeps (SPEC, Conventions).
+Symbols follow the thesis's nomenclature (Appendices B-D).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: SI unit, bounds and meaning.
+
+    ``lo``/``hi`` are inclusive bounds unless ``lo_open`` (strictly greater).
+    ``choices`` marks a text-valued key.  ``require_unit`` rejects bare numbers
+    (controller gains, SPEC Conventions).  ``edge_unit`` is the unit shown to
+    users (tables, ``params show``).
+    """
+
+    key: str
+    unit: str
+    symbol: str
+    meaning: str
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    choices: tuple[str, ...] = ()
+    require_unit: bool = False
+    edge_unit: str = ""
+
+    @property
+    def display_unit(self) -> str:
+        return self.edge_unit or self.unit
+
+    def allowed(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        lo = "(" if self.lo_open else "["
+        return f"a finite value in {lo}{self.lo:g}, {self.hi:g}] {self.unit}"
+
+
+POS = dict(lo=0.0, lo_open=True)
+NONNEG = dict(lo=0.0)
+
+_SPECS: list[Spec] = [
+    # --- prime mover and pump flow (Appendix B.2.3, C)
+    Spec("pump.speed", "rad/s", "omega_p", "prime mover (pump shaft) speed", **POS),
+    Spec("pump.n_pistons", "", "N", "number of pistons", lo=1, hi=99),
+    Spec("pump.piston_area", "m^2", "A_p", "piston area", **POS, edge_unit="mm^2"),
+    Spec("pump.pitch_radius", "m", "R_p", "piston pitch radius", **POS, edge_unit="mm"),
+    Spec("pump.leakage", "m^3/(s*Pa)", "C_tp", "total pump leakage coefficient (B.15)", **NONNEG),
+    Spec("pump.volume", "m^3", "V_p", "pump high-pressure chamber volume", **POS, edge_unit="cm^3"),
+    # --- swashplate yoke (B.7-B.11, Table B.1)
+    Spec("swashplate.inertia", "kg*m^2", "J_p", "average swashplate yoke inertia", **POS),
+    Spec("swashplate.viscous", "N*m*s/rad", "B_p", "swashplate viscous damping", **NONNEG),
+    Spec("swashplate.coulomb", "N*m", "T_fc", "swashplate Coulomb friction torque", **NONNEG),
+    Spec("swashplate.s1", "N*m", "S_1", "rotation torque constant (B.11)"),
+    Spec("swashplate.s2", "N*m/rad", "S_2", "rotation torque constant (B.11)"),
+    Spec("swashplate.kp1", "N*m/Pa", "K_p1", "pressure torque constant (B.10)"),
+    Spec("swashplate.kp2", "N*m/(Pa*rad)", "K_p2", "pressure torque constant (B.10)"),
+    Spec("swashplate.pressure_torque_scale", "", "-", "multiplier on the pressure torque T_p (1 = Table B.1)", lo=0.0, hi=2.0),
+    Spec("swashplate.min_angle", "rad", "theta_min", "hard stop, minimum angle", lo=math.radians(-1), hi=math.radians(5), edge_unit="deg"),
+    Spec("swashplate.max_angle", "rad", "theta_max", "hard stop, maximum angle", lo=math.radians(5), hi=math.radians(25), edge_unit="deg"),
+    # --- DC motor (B.1-B.3, Appendix C)
+    Spec("dc_motor.resistance", "ohm", "R", "terminal resistance", **POS),
+    Spec("dc_motor.inductance", "H", "L", "terminal inductance", **POS),
+    Spec("dc_motor.torque_constant", "N*m/A", "K_t", "torque sensitivity", **POS),
+    Spec("dc_motor.back_emf", "V*s/rad", "K_b", "back-EMF constant", **POS),
+    Spec("dc_motor.inertia", "kg*m^2", "J_d", "rotor inertia (on the swashplate shaft)", **POS),
+    Spec("dc_motor.viscous", "N*m*s/rad", "B_d", "rotor viscous damping", **NONNEG),
+    # --- amplifier (Section 3.1.3, Table 3.2, Eq 3.1)
+    Spec("amplifier.mode", "", "-", "amplifier control mode", choices=("current", "voltage")),
+    Spec("amplifier.gain", "A/V", "K_amp", "current-mode transconductance (not published; calibrated)", **POS),
+    Spec("amplifier.voltage_gain", "V/V", "K_v", "voltage-mode gain", **POS),
+    Spec("amplifier.current_limit", "A", "I_max", "amplifier peak current", **POS),
+    Spec("amplifier.voltage_limit", "V", "V_max", "amplifier supply (bus) voltage", **POS),
+    Spec("amplifier.voltage_limited", "", "-", "limit the current slew by the supply voltage and back EMF", choices=("yes", "no")),
+    Spec("amplifier.te_model", "", "T_e(P)", "electrical time constant model", choices=("table", "eq3.1")),
+    Spec("amplifier.te_scale", "", "-", "multiplier on T_e(P) (1 = Table 3.2)", **POS, hi=10.0),
+    # --- fluid and node (D.8, D.9)
+    Spec("fluid.bulk_modulus", "Pa", "beta_e", "effective bulk modulus", **POS, edge_unit="GPa"),
+    # --- hydraulic motor and load (D.4-D.7, Figure D.3)
+    Spec("hydraulic_motor.displacement", "m^3/rad", "D_m", "volumetric displacement", **POS),
+    Spec("hydraulic_motor.inertia", "kg*m^2", "J_m", "inertia of motor and load", **POS),
+    Spec("hydraulic_motor.leakage", "m^3/(s*Pa)", "C_m", "total motor leakage coefficient (D.6)", **NONNEG),
+    Spec("hydraulic_motor.viscous", "N*m*s/rad", "B_m", "motor viscous damping", **NONNEG),
+    Spec("hydraulic_motor.coulomb", "N*m", "T_fm", "motor Coulomb friction", **NONNEG),
+    Spec("hydraulic_motor.static_friction", "N*m", "T_sm", "motor static (break-away) friction", **NONNEG),
+    Spec("hydraulic_motor.volume", "m^3", "V_m", "volume of motor and pipe", **POS, edge_unit="cm^3"),
+    Spec("hydraulic_motor.flywheel_inertia", "kg*m^2", "J_f", "flywheel inertia (Section 5.3; not published)", **POS),
+    # --- relief valves (Section 5.2, D.3)
+    Spec("relief.rv1_setting", "Pa", "-", "RV1 safety relief cracking pressure", **POS, edge_unit="MPa"),
+    Spec("relief.override", "", "-", "pressure override at rated flow, fraction of the setting", lo=0.0, hi=0.5),
+    Spec("relief.rated_flow", "m^3/s", "-", "flow at which the override is quoted", **POS, edge_unit="l/min"),
+    Spec("relief.open_drop", "Pa", "-", "pressure drop of a fully open relief valve at rated flow", **POS, edge_unit="MPa"),
+    # --- bypass servo valve (D.1-D.3, Section 4.2)
+    Spec("servo_valve.amp_gain", "A/V", "K_a", "servo amplifier gain (coil current per volt)", **POS, edge_unit="mA/V"),
+    Spec("servo_valve.flow_gain", "m^3/(s*A)", "K_q", "linear flow gain at the rated drop", **POS),
+    Spec("servo_valve.damping", "", "xi", "fundamental damping ratio", **POS),
+    Spec("servo_valve.natural_freq", "rad/s", "omega_n", "hydro-mechanical natural frequency", **POS),
+    Spec("servo_valve.rated_current", "A", "i_r", "rated coil current (spool travel limit)", **POS, edge_unit="mA"),
+    Spec("servo_valve.rated_drop", "Pa", "dP_r", "pressure drop at which K_q is rated", **POS, edge_unit="MPa"),
+    Spec("servo_valve.pilot_min_pressure", "Pa", "-", "supply below which the flapper pilot cannot move the spool", **NONNEG, edge_unit="MPa"),
+    Spec("servo_valve.pilot_full_pressure", "Pa", "-", "supply above which the pilot has full speed", **POS, edge_unit="MPa"),
+    Spec("servo_valve.laminar_drop", "Pa", "-", "drop below which orifice flow turns laminar (regularises sqrt)", **POS, edge_unit="MPa"),
+    # --- swashplate controller (Eqs 2.6, 3.2-3.4); gains act on degrees, give volts
+    Spec("swash_controller.kind", "", "-", "swashplate angle controller", choices=("scheduled", "pid")),
+    Spec("swash_controller.kp_a", "V/rad", "a", "Eq 3.2 Kp = a exp(b P)", require_unit=True, edge_unit="V/deg"),
+    Spec("swash_controller.kp_b", "1/Pa", "b", "Eq 3.2 exponent", require_unit=True, edge_unit="1/MPa"),
+    Spec("swash_controller.ki_a", "V/(rad*s)", "a", "Eq 3.3 Ki = a exp(b P)", require_unit=True, edge_unit="V/(deg*s)"),
+    Spec("swash_controller.ki_b", "1/Pa", "b", "Eq 3.3 exponent", require_unit=True, edge_unit="1/MPa"),
+    Spec("swash_controller.kd_c2", "V*s/(rad*Pa^2)", "c2", "Eq 3.4 Kd = c2 P^2 + c1 P + c0", require_unit=True, edge_unit="V*s/(deg*MPa^2)"),
+    Spec("swash_controller.kd_c1", "V*s/(rad*Pa)", "c1", "Eq 3.4", require_unit=True, edge_unit="V*s/(deg*MPa)"),
+    Spec("swash_controller.kd_c0", "V*s/rad", "c0", "Eq 3.4", require_unit=True, edge_unit="V*s/deg"),
+    Spec("swash_controller.kp", "V/rad", "K_p", "fixed-gain PID proportional gain", require_unit=True, edge_unit="V/deg"),
+    Spec("swash_controller.ki", "V/(rad*s)", "K_i", "fixed-gain PID integral gain", require_unit=True, edge_unit="V/(deg*s)"),
+    Spec("swash_controller.kd", "V*s/rad", "K_d", "fixed-gain PID derivative gain", require_unit=True, edge_unit="V*s/deg"),
+    Spec("swash_controller.derivative_filter", "s", "T_f", "derivative low-pass time constant", **NONNEG, edge_unit="ms"),
+    Spec("swash_controller.output_limit", "V", "-", "DAQ output limit", **POS),
+    Spec("swash_controller.feedforward_pressure", "", "-", "pressure used in the D.10 speed-to-angle feedforward", choices=("measured", "nominal")),
+    # --- bypass controller (Table 4.1 corrected, Figure 4.9)
+    Spec("bypass_controller.kind", "", "-", "bypass valve controller", choices=("resettable-pid", "resettable-pi", "pid", "pi", "p")),
+    Spec("bypass_controller.kp", "V/(rad/s)", "K_p", "proportional gain on speed overshoot", require_unit=True),
+    Spec("bypass_controller.ki", "V/rad", "K_i", "integral gain", require_unit=True, edge_unit="V/(rad/s)/s"),
+    Spec("bypass_controller.kd", "V*s^2/rad", "K_d", "derivative gain", require_unit=True, edge_unit="V/(rad/s^2)"),
+    Spec("bypass_controller.derivative_filter", "s", "T_f", "derivative low-pass time constant", **NONNEG, edge_unit="ms"),
+    Spec("bypass_controller.output_limit", "V", "-", "DAQ output limit", **POS),
+]
+
+SPECS: dict[str, Spec] = {s.key: s for s in _SPECS}
+
+
+def spec(key: str) -> Spec:
+    return SPECS[key]

@@ -1,0 +1,26 @@
+"""The thesis's tables shipped as CSV data (Tables 3.1, 3.2, 3.3, 4.1; errata noted in the files)."""
+
+from __future__ import annotations
+
+import csv
+from importlib import resources
+
+import numpy as np
+
+_FILES = {"3.1": "table_3_1.csv", "3.2": "table_3_2.csv", "3.3": "table_3_3.csv", "4.1": "table_4_1.csv"}
+
+
+def thesis_table(number: str) -> dict[str, np.ndarray | list[str]]:
+    """Columns of thesis Table ``number`` ("3.1", "3.2", "3.3" or "4.1"); numeric columns as arrays."""
+    if number not in _FILES:
+        raise KeyError(f"no shipped table {number!r}; shipped: {', '.join(_FILES)}")
+    text = (resources.files("hydrorig.params") / "data" / _FILES[number]).read_text()
+    rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
+    out: dict[str, np.ndarray | list[str]] = {}
+    for col in rows[0]:
+        vals = [r[col] for r in rows]
+        try:
+            out[col] = np.array([float(v) if v != "" else np.nan for v in vals])
+        except ValueError:
+            out[col] = vals
+    return out

@@ -1,0 +1,60 @@
+"""Figures drawn like the thesis's: time histories of a run (Figure 5.2 layout)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..io import atomic_path
+from ..units import LPM, MPA
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 1.1,
+                         "savefig.dpi": 150, "figure.dpi": 100})
+    return plt
+
+
+def plot_run(runs: Sequence[tuple[str, object]], path: str | Path | None = None, *, title: str | None = None):
+    """Four stacked panels: motor speed (with command), swashplate angle, pump pressure, bypass flow.
+
+    ``runs`` is a list of (label, Result).  Written atomically as PNG when ``path`` is given.
+    """
+    plt = _mpl()
+    fig, ax = plt.subplots(4, 1, figsize=(6.5, 7.5), sharex=True)
+    styles = ["-", "--", "-.", ":"]
+    for n, (label, r) in enumerate(runs):
+        ls = styles[n % len(styles)]
+        t = r.t
+        ax[0].plot(t, r["motor_speed_rad_s"], ls, label=label)
+        ax[1].plot(t, r["swash_deg"], ls, label=label)
+        ax[2].plot(t, r["pump_pressure_Pa"] / MPA, ls, label=label)
+        ax[3].plot(t, r["bypass_flow_m3_s"] / LPM, ls, label=label)
+    r0 = runs[0][1]
+    cmd = r0["speed_cmd_rad_s"]
+    if np.isfinite(cmd).any():
+        ax[0].plot(r0.t, cmd, "k:", lw=0.8, label="command")
+    thc = r0["swash_cmd_deg"]
+    if np.isfinite(thc).any():
+        ax[1].plot(r0.t, thc, "k:", lw=0.8, label="command")
+    ax[0].set_ylabel("motor speed (rad/s)")
+    ax[1].set_ylabel("swashplate (deg)")
+    ax[2].set_ylabel("pump pressure (MPa)")
+    ax[3].set_ylabel("bypass flow (l/min)")
+    ax[3].set_xlabel("time (s)")
+    ax[0].legend(loc="lower right", fontsize=8)
+    sc = r0.scenario
+    fig.suptitle(title or f"{sc.name} ({sc.params.name})", fontsize=10)
+    fig.tight_layout()
+    if path is not None:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png")
+        plt.close(fig)
+    return fig
