@@ -1,0 +1,1 @@
+"""The ``hydrorig`` command line (typer), one module per command group."""

@@ -1,0 +1,46 @@
+"""Shared CLI helpers: --set parsing, error reporting, progress bars."""
+
+from __future__ import annotations
+
+import sys
+from contextlib import contextmanager
+from typing import Iterator
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+console = Console(stderr=False)
+err_console = Console(stderr=True)
+
+
+def parse_sets(items: list[str] | None) -> dict[str, str]:
+    """``["load.backpressure=6.9 MPa", ...]`` -> dict; values stay strings (units allowed)."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise typer.BadParameter(f"--set {item!r}: expected KEY=VALUE, e.g. load.backpressure=\"6.9 MPa\"")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip().strip('"').strip("'")
+    return out
+
+
+@contextmanager
+def user_errors() -> Iterator[None]:
+    """Turn hydrorig's input errors into one clear line and exit code 2."""
+    from ..engine import SimulationError
+    from ..params import ParameterError
+
+    try:
+        yield
+    except ParameterError as exc:
+        err_console.print(f"[bold red]error:[/] {exc}")
+        raise typer.Exit(2)
+    except SimulationError as exc:
+        err_console.print(f"[bold red]simulation error:[/] {exc}")
+        raise typer.Exit(3)
+
+
+def progress() -> Progress:
+    return Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                    TimeElapsedColumn(), TimeRemainingColumn(), console=err_console, transient=not sys.stderr.isatty())

@@ -1,0 +1,39 @@
+"""Entry point of the ``hydrorig`` command."""
+
+from __future__ import annotations
+
+import typer
+
+from . import params as params_cli
+from .simulate import simulate_cmd
+from .standard import standard_cmd
+
+app = typer.Typer(help="hydrorig: a virtual test rig for the thesis's pump-controlled hydraulic drive.",
+                  no_args_is_help=True, add_completion=False)
+app.command("simulate")(simulate_cmd)
+app.command("standard-test")(standard_cmd)
+app.add_typer(params_cli.app, name="params")
+
+
+@app.command("scenarios")
+def scenarios_cmd() -> None:
+    """List the shipped scenarios."""
+    from ..scenarios import load_scenario, shipped_scenarios
+    from .common import console
+
+    for name in shipped_scenarios():
+        console.print(f"[bold]{name}[/]: {load_scenario(name).description}")
+
+
+@app.command("citations")
+def citations_cmd() -> None:
+    """The sources hydrorig implements."""
+    from ..citations import CITATIONS
+    from .common import console
+
+    for c in CITATIONS:
+        console.print(f"- {c}")
+
+
+if __name__ == "__main__":
+    app()
