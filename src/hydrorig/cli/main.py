@@ -5,14 +5,18 @@ from __future__ import annotations
 import typer
 
 from . import params as params_cli
+from . import tune as tune_cli
 from .simulate import simulate_cmd
 from .standard import standard_cmd
+from .sweep import sweep_cmd
 
 app = typer.Typer(help="hydrorig: a virtual test rig for the thesis's pump-controlled hydraulic drive.",
                   no_args_is_help=True, add_completion=False)
 app.command("simulate")(simulate_cmd)
 app.command("standard-test")(standard_cmd)
 app.add_typer(params_cli.app, name="params")
+app.command("sweep")(sweep_cmd)
+app.add_typer(tune_cli.app, name="tune")
 
 
 @app.command("scenarios")

@@ -22,11 +22,14 @@ from .result import Result
 class SimulationError(RuntimeError):
     """The run left the physical domain (non-finite state or pressure beyond limits)."""
 
-    def __init__(self, t: float, state: Mapping[str, float], scenario: str):
+    def __init__(self, t: float, state: Mapping[str, float], scenario: str,
+                 reason: str = "non-finite or unphysical state"):
         self.t, self.state = t, dict(state)
         s = ", ".join(f"{k}={v:.6g}" for k, v in self.state.items())
-        super().__init__(f"scenario {scenario!r}: simulation stopped at t = {t:.4f} s: non-finite or unphysical state ({s})")
+        super().__init__(f"scenario {scenario!r}: simulation stopped at t = {t:.4f} s: {reason} ({s})")
 
+
+MAX_SUBSTEPS = 20000  # per control period (a 4 s run would take seconds beyond this)
 
 _CMD = {"speed": CMD_SPEED, "angle": CMD_ANGLE, "fixed-angle": CMD_FIXED}
 
@@ -58,7 +61,12 @@ def substeps_for(c: Circuit, sc: Scenario, substeps: int | None = None) -> int:
     dt_c = 1.0 / sc.control_rate
     tau = stiff_time_constant(c)
     # classical RK4 is stable for dt < 2.78 tau on a real pole; keep dt <= tau for accuracy
-    return max(n, int(math.ceil(dt_c / tau)))
+    need = int(math.ceil(dt_c / tau))
+    if need > MAX_SUBSTEPS:
+        raise SimulationError(0.0, {"shortest_time_constant_s": tau, "substeps_needed": float(need)}, sc.name,
+                              reason="the plant is too stiff for the fixed-step engine (check fluid.bulk_modulus, "
+                                     "volumes, relief.override and solver.friction_smoothing)")
+    return max(n, need)
 
 
 def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,

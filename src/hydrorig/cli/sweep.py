@@ -1,0 +1,74 @@
+"""``hydrorig sweep``: run a sweep file on local cores or a Dask cluster, resumable."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from .common import console, err_console, user_errors
+
+
+def sweep_cmd(
+    spec: Optional[str] = typer.Argument(None, help="sweep TOML file or a shipped sweep (see --list)"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result folder; rerun into it to resume"),
+    workers: Optional[int] = typer.Option(None, "--workers", "-w", help="local worker processes (default: all cores; 0: this process)"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786"),
+    params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the sweep's)"),
+    batch: Optional[int] = typer.Option(None, "--batch", help="runs per task (default: automatic)"),
+    retry_failed: bool = typer.Option(False, "--retry-failed", help="redo runs recorded as failed"),
+    keep_series: Optional[bool] = typer.Option(None, "--keep-series/--no-keep-series", help="keep each run's time series in OUT/series/"),
+    dry_run: bool = typer.Option(False, "--dry-run", help="validate the file and list the runs, run nothing"),
+    list_: bool = typer.Option(False, "--list", help="list the shipped sweep files"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
+) -> None:
+    """Run the sweep SPEC into OUT: one row per run in OUT/results.parquet (inputs, metrics,
+    status, error). Finished runs are kept as they finish (OUT/runs/); rerunning the same
+    command after an interruption skips them."""
+    from ..sweep import execute_sweep, load_sweep, shipped_sweeps
+
+    if list_:
+        for name in shipped_sweeps():
+            with user_errors():
+                sp = load_sweep(name)
+            console.print(f"[bold]{name}[/] ({sp.n_runs} runs): {sp.description}")
+        return
+    if spec is None:
+        raise typer.BadParameter("give a sweep file (or --list)", param_hint="SPEC")
+    if params is not None and Path(params).exists():
+        params = str(Path(params).resolve())
+    with user_errors():
+        sp = load_sweep(spec, params=params)
+    if dry_run:
+        runs = sp.runs()
+        console.print(f"sweep [bold]{sp.name}[/]: {len(runs)} runs of scenario {sp.base.name!r} "
+                      f"(parameter set {sp.base.params.name!r}); metrics: {', '.join(m.name for m in sp.metrics)}")
+        for r in runs[:10]:
+            console.print(f"  {r.index:5d} {r.run_id}  " + ", ".join(f"{k} = {v}" for k, v in r.written.items()))
+        if len(runs) > 10:
+            console.print(f"  ... and {len(runs) - 10} more")
+        return
+    if out is None:
+        raise typer.BadParameter("give the result folder", param_hint="--out")
+    try:
+        with user_errors():
+            res = execute_sweep(sp, out, workers, scheduler, batch=batch, retry_failed=retry_failed,
+                                keep_series=keep_series, progress=not quiet)
+    except KeyboardInterrupt:
+        err_console.print(f"[yellow]interrupted[/]: finished runs are saved in {out / 'runs'}; "
+                          "rerun the same command to resume")
+        raise typer.Exit(130)
+    s = res.stats
+    console.print(f"sweep [bold]{s.name}[/]: {s.total} runs: {s.new} run now, {s.reused} already done; "
+                  f"{s.ok} ok, [red]{s.failed} failed[/]")
+    if s.new:
+        console.print(f"  {s.wall_s:.1f} s wall ({s.startup_s:.1f} s starting {s.workers} {s.backend} "
+                      f"worker{'s' if s.workers != 1 else ''}, then {s.throughput:.1f} runs/s; "
+                      f"{s.batches} batches of up to {s.batch_size})"
+                      + (f"; {s.worker_restarts} worker restarts" if s.worker_restarts else ""))
+    for e in s.errors[:5]:
+        console.print(f"  [red]failed[/] {e}")
+    if len(s.errors) > 5:
+        console.print(f"  ... {s.failed - 5} more failed runs: see the error column")
+    console.print(f"results: {Path(out) / 'results.parquet'}")

@@ -1,0 +1,30 @@
+"""Parameter sweeps: grids and random / Latin-hypercube samples over any scenario or
+parameter-set key, run on local worker processes or a Dask cluster, streamed to a resumable
+Parquet store.
+
+>>> from hydrorig.sweep import run_sweep
+>>> tab = run_sweep("constant-load-campaign", "out/c5")        # doctest: +SKIP
+>>> tab.to_pandas().groupby("bypass.enabled")["percent_overshoot"].mean()   # doctest: +SKIP
+
+The sweep file format is described in :mod:`hydrorig.sweep.spec`, the metric recipes in
+:mod:`hydrorig.sweep.metrics`, the folder layout in :mod:`hydrorig.sweep.store`.
+"""
+
+from .errors import SweepError
+from .executors import DaskCluster, InProcess, LocalPool, default_workers
+from .metrics import RECIPES, MetricSpec
+from .runner import SweepOutcome, SweepStats, auto_batch, evaluate, execute_sweep, run_sweep
+from .spec import Run, SweepSpec, load_sweep, run_id, shipped_path, shipped_sweeps
+
+__all__ = ["SweepError", "SweepSpec", "Run", "load_sweep", "run_sweep", "execute_sweep", "evaluate",
+           "SweepOutcome", "SweepStats", "LocalPool", "DaskCluster", "InProcess", "default_workers",
+           "RECIPES", "MetricSpec", "shipped_sweeps", "shipped_path", "run_id", "auto_batch", "read_results"]
+
+
+def read_results(out_dir):
+    """The consolidated table of a sweep folder (``OUT/results.parquet``) as a pyarrow Table."""
+    from pathlib import Path
+
+    import pyarrow.parquet as pq
+
+    return pq.read_table(Path(out_dir) / "results.parquet")

@@ -1,0 +1,318 @@
+"""Run a sweep: skip what is finished, batch the rest, execute, stream to disk, consolidate."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import pyarrow as pa
+
+from ..scenarios import Scenario, load_scenario
+from . import keys as K
+from .errors import SweepError
+from .executors import DaskCluster, InProcess, LocalPool, default_workers
+from .metrics import parse_metric
+from .spec import Run, RunContext, SweepSpec, load_sweep
+from .store import Store, outcome_dict, table
+from .worker import BatchResult, Task
+
+# seconds of one simulated second at 1 kHz control and 10 substeps, after warm-up (engine + metrics)
+_RUN_COST_PER_SIM_S = 1.6e-3
+_TARGET_TASK_S = 0.25
+
+
+@dataclass
+class SweepStats:
+    """Counts and timings of one session of a sweep (also written to OUT/summary.json)."""
+
+    name: str = ""
+    total: int = 0
+    reused: int = 0
+    new: int = 0
+    ok: int = 0
+    failed: int = 0
+    failed_new: int = 0
+    batches: int = 0
+    batch_size: int = 0
+    workers: int = 0
+    backend: str = ""
+    wall_s: float = 0.0
+    run_s: float = 0.0               # summed per-run time in the workers (engine + metrics)
+    startup_s: float = 0.0          # starting and warming the workers
+    compute_s: float = 0.0          # from workers ready to the last result
+    worker_restarts: int = 0
+    out_dir: str = ""
+    errors: list = field(default_factory=list)
+
+    @property
+    def rate(self) -> float:
+        """New runs per second of wall time in this session (worker start-up included)."""
+        return self.new / self.wall_s if self.wall_s > 0 else math.nan
+
+    @property
+    def throughput(self) -> float:
+        """New runs per second once the workers are warm (results written to disk included)."""
+        return self.new / self.compute_s if self.compute_s > 0 else math.nan
+
+
+@dataclass
+class SweepOutcome:
+    table: pa.Table
+    stats: SweepStats
+
+
+def auto_batch(spec_or_duration: SweepSpec | float, n_todo: int, n_workers: int) -> int:
+    """Runs per task: enough to amortise the per-task overhead (~0.25 s of work a task), small
+    enough that every worker gets several tasks (load balance, frequent saves)."""
+    if isinstance(spec_or_duration, SweepSpec):
+        b = spec_or_duration.base
+        n_ref = len({m.reference for m in spec_or_duration.metrics if m.reference})
+        sim_s = b.duration * b.control_rate / 1000.0 * max(b.substeps, 10) / 10.0 * (1 + n_ref)
+    else:
+        sim_s = float(spec_or_duration)
+    est = max(1e-4, sim_s * _RUN_COST_PER_SIM_S)
+    cap = max(1, int(_TARGET_TASK_S / est))
+    per = max(1, math.ceil(n_todo / (max(1, n_workers) * 4)))
+    return max(1, min(cap, per, 256))
+
+
+class _Bar:
+    """A rich progress bar on stderr: done, failed, rate, elapsed, ETA."""
+
+    def __init__(self, name: str, total: int, done: int, failed: int):
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                                   TimeRemainingColumn)
+
+        self.p = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                          TextColumn("[red]{task.fields[failed]} failed"), TextColumn("{task.fields[rate]}"),
+                          TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                          console=Console(stderr=True), transient=not sys.stderr.isatty())
+        self.t0 = time.perf_counter()
+        self.p.start()
+        self.task = self.p.add_task(name, total=total, completed=done, failed=failed, rate="")
+
+    def update(self, new_done: int, failed: int, advance: int) -> None:
+        dt = time.perf_counter() - self.t0
+        rate = f"{new_done / dt:.1f} runs/s" if dt > 0 else ""
+        self.p.update(self.task, advance=advance, failed=failed, rate=rate)
+
+    def close(self) -> None:
+        self.p.stop()
+
+
+def _executor(workers: int | None, scheduler: Any, pool: Any, n_tasks: int):
+    if pool is not None:
+        return pool, False, type(pool).__name__
+    if scheduler is not None:
+        return DaskCluster(scheduler), True, "dask"
+    if workers == 0:
+        return InProcess(), True, "in-process"
+    n = min(int(workers or default_workers()), max(1, n_tasks))
+    return LocalPool(n), True, "local"
+
+
+def _n_workers(workers: int | None, scheduler: Any, pool: Any) -> int:
+    if pool is not None:
+        return pool.n_workers
+    if scheduler is not None:
+        if hasattr(scheduler, "nthreads"):
+            return max(1, sum(scheduler.nthreads().values()))
+        return 4
+    return 1 if workers == 0 else int(workers or default_workers())
+
+
+def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
+                  workers: int | None = None, scheduler: Any = None, *, pool: Any = None,
+                  batch: int | None = None, retry_failed: bool = False, keep_series: bool | None = None,
+                  progress: bool | Callable[[int, int, int], None] = False,
+                  _hooks: Mapping[str, Any] | None = None) -> SweepOutcome:
+    """Like :func:`run_sweep`, returning the table and the session's :class:`SweepStats`."""
+    t_start = time.perf_counter()
+    spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
+    if keep_series is not None and keep_series != spec.keep_series:
+        from dataclasses import replace
+
+        spec = replace(spec, keep_series=bool(keep_series))
+    if workers is not None and (isinstance(workers, bool) or int(workers) < 0):
+        raise SweepError(spec.source, "--workers", f"invalid worker count {workers!r}", "0 (this process) or more")
+    runs = spec.runs()
+    by_id = {r.run_id: r for r in runs}
+    if len(by_id) != len(runs):
+        raise SweepError(spec.source, "axes", "two runs have the same inputs", "distinct runs")
+    stats = SweepStats(name=spec.name, total=len(runs), out_dir=str(out_dir))
+    names = [m.name for m in spec.metrics]
+    with Store(out_dir) as store:
+        if spec.text is not None:
+            store.write_text("sweep.toml", spec.text)
+        prev, problems = store.finished(names)
+        done = {rid: o for rid, o in prev.items() if rid in by_id and (o["status"] == "ok" or not retry_failed)}
+        if spec.keep_series:
+            done = {rid: o for rid, o in done.items() if o["status"] != "ok" or (store.series_dir / f"{rid}.parquet").exists()}
+        stats.reused = len(done)
+        todo = [r for r in runs if r.run_id not in done]
+        n_w = _n_workers(workers, scheduler, pool)
+        bsize = batch or spec.batch or auto_batch(spec, len(todo), n_w)
+        ctx = spec.context(_hooks)
+        tasks = [Task(i, ctx, [(r.index, r.run_id, dict(r.overrides)) for r in todo[j:j + bsize]])
+                 for i, j in enumerate(range(0, len(todo), bsize))]
+        stats.batches, stats.batch_size = len(tasks), bsize
+        failed0 = sum(1 for o in done.values() if o["status"] != "ok")
+        counters = {"new": 0, "failed": failed0, "failed_new": 0}
+        bar = None
+        if progress is True:
+            bar = _Bar(spec.name, len(runs), len(done), failed0)
+        cb = progress if callable(progress) else None
+
+        def on_result(res: BatchResult) -> None:
+            outs = {}
+            part_runs = []
+            for o in res.outcomes:
+                if o.series is not None:
+                    run = by_id[o.run_id]
+                    store.write_series(o.run_id, spec.series_columns, o.series,
+                                       {"run_id": o.run_id, "run_index": run.index, "sweep": spec.name,
+                                        "inputs": json.dumps(run.written)})
+                outs[o.run_id] = outcome_dict(o)
+                part_runs.append(by_id[o.run_id])
+                stats.run_s += o.wall_s
+            store.write_part(spec, part_runs, outs)
+            done.update(outs)
+            nf = sum(1 for o in res.outcomes if o.status != "ok")
+            counters["new"] += len(res.outcomes)
+            counters["failed"] += nf
+            counters["failed_new"] += nf
+            if bar is not None:
+                bar.update(counters["new"], counters["failed"], len(res.outcomes))
+            if cb is not None:
+                cb(len(done), counters["failed"], len(runs))
+
+        try:
+            if tasks:
+                ex, own, backend = _executor(workers, scheduler, pool, len(tasks))
+                stats.backend, stats.workers = backend, ex.n_workers
+                t_w = time.perf_counter()
+                if own:
+                    with ex:
+                        if isinstance(ex, LocalPool):
+                            ex.wait_ready()
+                        stats.startup_s = time.perf_counter() - t_w
+                        ex.run(tasks, on_result, spec.max_attempts)
+                        stats.worker_restarts = getattr(ex, "restarts", 0)
+                else:
+                    r0 = getattr(ex, "restarts", 0)
+                    ex.run(tasks, on_result, spec.max_attempts)
+                    stats.worker_restarts = getattr(ex, "restarts", 0) - r0
+                stats.compute_s = time.perf_counter() - t_w - stats.startup_s
+        finally:
+            if bar is not None:
+                bar.close()
+        stats.new = counters["new"]
+        stats.failed_new = counters["failed_new"]
+        tab = table(spec, runs, done)
+        store.write_results(tab)
+        stats.ok = sum(1 for o in done.values() if o["status"] == "ok")
+        stats.failed = len(runs) - stats.ok
+        stats.errors = [f"run {by_id[rid].index} ({rid}): {o['error']}" for rid, o in
+                        sorted(done.items(), key=lambda kv: by_id[kv[0]].index) if o["status"] != "ok"][:20]
+        stats.errors += [f"unreadable part file skipped: {p}" for p in problems]
+        stats.wall_s = time.perf_counter() - t_start
+        store.write_text("summary.json", json.dumps(asdict(stats), indent=2) + "\n")
+    return SweepOutcome(tab, stats)
+
+
+def run_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
+              workers: int | None = None, scheduler: Any = None, *, pool: Any = None, batch: int | None = None,
+              retry_failed: bool = False, keep_series: bool | None = None,
+              progress: bool | Callable[[int, int, int], None] = False) -> pa.Table:
+    """Run a sweep into ``out_dir`` and return its table (one row per run, sorted by run index).
+
+    Parameters
+    ----------
+    spec_or_path : SweepSpec, str, Path or dict
+        A loaded sweep, a sweep TOML file, a shipped sweep name (``"constant-load-campaign"``),
+        or the TOML content as a dict.
+    out_dir : path
+        The result folder. Rerunning into the same folder skips the finished runs (resume).
+    workers : int, optional
+        Local worker processes (default: all cores); 0 runs everything in this process.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address (``"tcp://host:port"``) or client: run on that cluster.
+    pool : LocalPool, optional
+        A started pool to reuse (its workers stay warm across sweeps).
+    batch : int, optional
+        Runs per task (default: automatic, about 0.25 s of work per task).
+    retry_failed : bool
+        Redo runs recorded as failed in ``out_dir`` (default: keep them).
+    keep_series : bool, optional
+        Keep each run's time series in ``out_dir/series/<run_id>.parquet`` (default: the file's).
+    progress : bool or callable
+        True: a progress bar on stderr; a callable gets ``(done, failed, total)`` after each batch.
+
+    Returns
+    -------
+    pyarrow.Table
+        Also written to ``out_dir/results.parquet``.
+    """
+    return execute_sweep(spec_or_path, out_dir, workers, scheduler, pool=pool, batch=batch,
+                         retry_failed=retry_failed, keep_series=keep_series, progress=progress).table
+
+
+# ---------------------------------------------------------------------------- in memory
+def evaluate(scenario: Scenario | str | Path, overrides: Sequence[Mapping[str, Any]],
+             metrics: Mapping[str, Any] | Iterable[str], *, params: Any = None, workers: int | None = 0,
+             scheduler: Any = None, pool: Any = None, batch: int | None = None) -> list[dict[str, Any]]:
+    """Run many variants of one scenario and return their metrics, in order (no files).
+
+    For tools that need many evaluations (calibration, tuning). Each element of
+    ``overrides`` is a dict of dotted keys (units allowed); ``metrics`` as in a sweep file's
+    ``[metrics]`` (a dict of name -> recipe or table, or a list of recipe names). Returns one
+    dict per variant: ``status``, ``error``, ``warning`` and the metrics. ``workers=0``
+    (default) runs in this process; pass a :class:`LocalPool` or ``scheduler`` for parallel runs.
+    """
+    where = "evaluate()"
+    base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, params=params)
+    if params is not None and isinstance(scenario, Scenario):
+        from ..params import load as load_params
+
+        base = base.with_(params=load_params(params) if isinstance(params, (str, Path)) else params)
+    m_raw = {m: m for m in metrics} if not isinstance(metrics, Mapping) else metrics
+
+    def ref_parser(label: str, raw: Any):
+        items = []
+        for k, v in dict(raw).items():
+            info = K.key_info(where, k, base, f"{label}.{k}")
+            items.append((k, K.for_worker(info, K.convert(where, f"{label}.{k}", info, v))))
+        return tuple(sorted(items)), tuple(sorted((k, K.written(v)) for k, v in dict(raw).items()))
+
+    specs = tuple(parse_metric(where, n, v, ref_parser) for n, v in m_raw.items())
+    dummy = SweepSpec(name="evaluate", source=where, base=base, metrics=specs)
+    ctx = RunContext(dummy.fingerprint, dict(base.raw), base.params, specs)
+    runs = []
+    for i, ov in enumerate(overrides):
+        conv = {}
+        for k, v in ov.items():
+            info = K.key_info(where, k, base, f"overrides[{i}].{k}")
+            conv[k] = K.for_worker(info, K.convert(where, f"overrides[{i}].{k}", info, v))
+        runs.append((i, f"eval-{i}", conv))
+    n_w = _n_workers(workers, scheduler, pool)
+    bsize = batch or auto_batch(base.duration, len(runs), n_w)
+    tasks = [Task(i, ctx, runs[j:j + bsize]) for i, j in enumerate(range(0, len(runs), bsize))]
+    results: dict[int, dict[str, Any]] = {}
+
+    def on_result(res: BatchResult) -> None:
+        for o in res.outcomes:
+            results[o.index] = {"status": o.status, "error": o.error, "warning": o.warning, **o.metrics}
+
+    ex, own, _ = _executor(workers, scheduler, pool, len(tasks))
+    if own:
+        with ex:
+            ex.run(tasks, on_result)
+    else:
+        ex.run(tasks, on_result)
+    return [results[i] for i in range(len(runs))]
