@@ -43,8 +43,12 @@ def swash_torque(p: np.ndarray, th: float, wp: float, cur: float, pr: float) -> 
 
 @jit_inline
 def rhs(p: np.ndarray, th: float, wp: float, cur: float, pr: float, wm: float, qv: float, qvd: float,
-        u_dc: float, u_v: float, u_s: float, inv_te: float, sw_mode: float, m_mode: float):
+        u_dc: float, u_v: float, u_s: float, inv_te: float, sw_mode: float, m_mode: float,
+        q_mult: float = 1.0, t_rip: float = 0.0):
     """State derivatives and node flows at a state.
+
+    ``q_mult`` multiplies the pump flow and ``t_rip`` [N m] adds to the motor torque: the
+    ripple sources (components/ripple.py), held over one plant step by the engine.
 
     Returns (dth, dwp, dcur, dpr, dwm, dqv, dqvd, q_source, q_motor, q_bypass, q_leak, q_relief):
     rates in SI per second and flows in m^3/s.  Scalars in and out: the hot path
@@ -77,9 +81,10 @@ def rhs(p: np.ndarray, th: float, wp: float, cur: float, pr: float, wm: float, q
         q_src = min(u_s * p[L.P_CNMAX] * servo_valve.sqrt_drop(max(p[L.P_PSUP] - pc, 0.0), p[L.P_PLAM]),
                     p[L.P_QSRCMAX])
     elif p[L.P_HASFLOWSRC] != 0.0:
-        q_src = u_s
+        # prescribed pump flow (Section 4.3.2): u_s of motor flow plus the leakage at P
+        q_src = (u_s + (p[L.P_CTP] + p[L.P_CM]) * pc) * q_mult
     else:
-        q_src = pump.ideal_flow(th, p[L.P_KQP])                               # Eq B.13
+        q_src = pump.ideal_flow(th, p[L.P_KQP]) * q_mult                      # Eq B.13
     q_leak = pump.leakage(pc, p[L.P_CTP])                                     # Eq B.15
     # --- hydraulic motor (Eqs D.6, D.7)
     q_m = 0.0
@@ -87,7 +92,7 @@ def rhs(p: np.ndarray, th: float, wp: float, cur: float, pr: float, wm: float, q
     if p[L.P_HASMOTOR] != 0.0:
         q_leak += hydraulic_motor.leakage(pc, p[L.P_CM])
         q_m = hydraulic_motor.displacement_flow(wm, p[L.P_DM])
-        t_m = hydraulic_motor.torque_without_friction(pc, motor_outlet_pressure(p, wm), wm, p[L.P_DM], p[L.P_BM])
+        t_m = hydraulic_motor.torque_without_friction(pc, motor_outlet_pressure(p, wm), wm, p[L.P_DM], p[L.P_BM]) + t_rip
         if exact:
             if m_mode != 0.0:
                 dwm = (t_m - m_mode * p[L.P_TFM]) * p[L.P_INVJM]

@@ -25,13 +25,13 @@ import numpy as np
 
 from ..circuit import layout as L
 from ..circuit.plant import inverse_time_constant, rhs, swash_torque
-from ..components import servo_valve
+from ..components import ripple, servo_valve
 from ..components._jit import jit, jit_inline
 from ..control import layout as C
 from ..control.dispatch import bypass_step, swash_step
 from ..control.feedforward import angle_for_speed_c
 
-CMD_SPEED, CMD_ANGLE, CMD_FIXED, CMD_VALVE_FLOW, CMD_NEEDLE = 0, 1, 2, 3, 4
+CMD_SPEED, CMD_ANGLE, CMD_FIXED, CMD_VALVE_FLOW, CMD_NEEDLE, CMD_SOURCE = 0, 1, 2, 3, 4, 5
 P_LIMIT = 60e6  # Pa: above this the run is stopped as unphysical (RV1 is set at 20.7 MPa)
 
 
@@ -76,7 +76,8 @@ def _motor_mode(p: np.ndarray, wm: float, pr: float) -> float:
 def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.ndarray,
              y0: np.ndarray, cs_sw: np.ndarray, cs_by: np.ndarray, cmd_kind: int, ref_t: np.ndarray,
              ref_v: np.ndarray, ref_linear: bool, dt_c: float, n_samples: int, n_sub: int, delay: int,
-             u0_dc: float, rec: np.ndarray, vol: np.ndarray, err: np.ndarray) -> int:
+             u0_dc: float, rip: np.ndarray, meas_noise: np.ndarray, cmdx: np.ndarray,
+             rec: np.ndarray, vol: np.ndarray, err: np.ndarray) -> int:
     """Run n_samples control periods; fill rec (n_samples+1, N_COL) and vol (N_VOL).
 
     Returns 0, or -1 after a non-finite or unphysical state (err = [sample, state...]).
@@ -104,6 +105,13 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
     u_dc = u0_dc
     u_v = 0.0
     u_s = 0.0
+    # ripple phasors (components/ripple.py)
+    r_on = rip[L.R_ON] != 0.0
+    p1c, p1s, p9c, p9s = rip[L.R_P1C], rip[L.R_P1S], rip[L.R_P9C], rip[L.R_P9S]
+    zc, zs = 1.0, 0.0
+    q_mult = 1.0
+    t_rip = 0.0
+    two_pi = 2.0 * math.pi
     for k in range(n_samples + 1):
         t = k * dt_c
         # ---- command profile
@@ -112,8 +120,14 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
         r = ref_v[j]
         if ref_linear and j + 1 < n_ref and t >= ref_t[0]:
             r = ref_v[j] + (t - ref_t[j]) / (ref_t[j + 1] - ref_t[j]) * (ref_v[j + 1] - ref_v[j])
+        if cmdx[L.K_SINEAMP] != 0.0 and t >= cmdx[L.K_SINET0]:
+            r += cmdx[L.K_SINEAMP] * math.sin(two_pi * cmdx[L.K_SINEFREQ] * (t - cmdx[L.K_SINET0]))
         # ---- sensors (ideal, sampled at t_k)
         p_m = max(pr, 0.0)
+        w_meas = wm
+        if r_on:
+            w_meas += (rip[L.R_COMM] * wm * math.cos(rip[L.R_NBARS] * thm + rip[L.R_PHCOMM]) + meas_noise[k])
+            zc, zs = math.cos(thm), math.sin(thm)
         qv_m = servo_valve.bypass_flow(qv, p_m, p[L.P_INVSQRTPR], p[L.P_PLAM]) if p[L.P_HASVALVE] != 0.0 else 0.0
         # ---- controllers
         w_cmd = math.nan
@@ -129,11 +143,14 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
             q_cmd = r
         elif cmd_kind == CMD_NEEDLE:
             u_s = r
+        elif cmd_kind == CMD_SOURCE:
+            u_s = dm * r                      # pump flow of r rad/s of motor speed (+ leakage, in the plant)
+            w_cmd = cmdx[L.K_BYSET]
         if cmd_kind == CMD_SPEED or cmd_kind == CMD_ANGLE:
             u_new = swash_step(cp_sw, cs_sw, th_cmd, th, p_m, dt_c)
         else:
             u_new = 0.0
-        v_new = bypass_step(cp_by, cs_by, w_cmd, wm, q_cmd, qv_m, dt_c)
+        v_new = bypass_step(cp_by, cs_by, w_cmd, w_meas, q_cmd, qv_m, dt_c)
         if delay > 0:
             for d in range(delay):
                 buf_dc[d] = buf_dc[d + 1]
@@ -147,7 +164,7 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
             u_v = v_new
         # ---- record the sample
         ite = inverse_time_constant(te_grid, p_m)
-        f = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, 1.0, 1.0)
+        f = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, 1.0, 1.0, q_mult, t_rip)
         rec[k, L.C_T] = t
         rec[k, L.C_TH] = th * (180.0 / math.pi)
         rec[k, L.C_THCMD] = th_cmd * (180.0 / math.pi)
@@ -167,6 +184,7 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
         rec[k, L.C_WP] = wp
         rec[k, L.C_THM] = thm
         rec[k, L.C_IBY] = cs_by[C.S_I]
+        rec[k, L.C_WMEAS] = w_meas
         if k == n_samples:
             break
         cav_period = 0.0
@@ -181,13 +199,26 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
             else:
                 ms = 1.0
                 mm = 1.0
-            a = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, ms, mm)
+            if r_on:
+                pc_ = max(pr, 0.0)
+                q_mult = (1.0 + ripple.amplitude(rip[L.R_A1_0], rip[L.R_A1_1], pc_) * p1c
+                          + ripple.amplitude(rip[L.R_A9_0], rip[L.R_A9_1], pc_) * p9c)
+                z2c, z2s = zc * zc - zs * zs, 2.0 * zc * zs
+                z4c, z4s = z2c * z2c - z2s * z2s, 2.0 * z2c * z2s
+                t_rip = pc_ * dm * (ripple.amplitude(rip[L.R_M1_0], rip[L.R_M1_1], pc_) * (zc * rip[L.R_PHM1C] - zs * rip[L.R_PHM1S])
+                                    + ripple.amplitude(rip[L.R_M2_0], rip[L.R_M2_1], pc_) * (z2c * rip[L.R_PHM2C] - z2s * rip[L.R_PHM2S])
+                                    + ripple.amplitude(rip[L.R_M4_0], rip[L.R_M4_1], pc_) * (z4c * rip[L.R_PHM4C] - z4s * rip[L.R_PHM4S]))
+                p1c, p1s = ripple.rotate(p1c, p1s, rip[L.R_ROT1C], rip[L.R_ROT1S])
+                p9c, p9s = ripple.rotate(p9c, p9s, rip[L.R_ROT9C], rip[L.R_ROT9S])
+                cr, sr = ripple.small_rotation(wm * dt)
+                zc, zs = ripple.rotate(zc, zs, cr, sr)
+            a = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
             b = rhs(p, th + h2 * a[0], wp + h2 * a[1], cur + h2 * a[2], pr + h2 * a[3], wm + h2 * a[4],
-                    qv + h2 * a[5], qvd + h2 * a[6], u_dc, u_v, u_s, ite, ms, mm)
+                    qv + h2 * a[5], qvd + h2 * a[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
             c = rhs(p, th + h2 * b[0], wp + h2 * b[1], cur + h2 * b[2], pr + h2 * b[3], wm + h2 * b[4],
-                    qv + h2 * b[5], qvd + h2 * b[6], u_dc, u_v, u_s, ite, ms, mm)
+                    qv + h2 * b[5], qvd + h2 * b[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
             d = rhs(p, th + dt * c[0], wp + dt * c[1], cur + dt * c[2], pr + dt * c[3], wm + dt * c[4],
-                    qv + dt * c[5], qvd + dt * c[6], u_dc, u_v, u_s, ite, ms, mm)
+                    qv + dt * c[5], qvd + dt * c[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
             th += h6 * (a[0] + 2.0 * (b[0] + c[0]) + d[0])
             wp += h6 * (a[1] + 2.0 * (b[1] + c[1]) + d[1])
             cur += h6 * (a[2] + 2.0 * (b[2] + c[2]) + d[2])

@@ -15,7 +15,8 @@ from ..circuit.steady_state import (SteadyState, steady_state_fixed_angle, stead
 from ..control import layout as C
 from ..params import ParameterSet
 from ..scenarios import Scenario, load_scenario
-from .core import CMD_ANGLE, CMD_FIXED, CMD_NEEDLE, CMD_SPEED, CMD_VALVE_FLOW, run_loop
+from ..components import ripple as ripple_model
+from .core import CMD_ANGLE, CMD_FIXED, CMD_NEEDLE, CMD_SOURCE, CMD_SPEED, CMD_VALVE_FLOW, run_loop
 from .result import Result
 
 
@@ -31,7 +32,7 @@ class SimulationError(RuntimeError):
 
 MAX_SUBSTEPS = 20000  # per control period (a 4 s run would take seconds beyond this)
 
-_CMD = {"speed": CMD_SPEED, "angle": CMD_ANGLE, "fixed-angle": CMD_FIXED}
+_CMD = {"speed": CMD_SPEED, "angle": CMD_ANGLE, "fixed-angle": CMD_FIXED, "source-speed": CMD_SOURCE}
 
 
 def _cmd_kind(sc: Scenario) -> int:
@@ -44,7 +45,7 @@ def initial_state(c: Circuit, sc: Scenario) -> SteadyState:
     """The steady state at the first command value (the rig ran settled before each test)."""
     r0 = sc.command_values[0]
     if sc.circuit == "full":
-        if sc.command_kind == "speed":
+        if sc.command_kind in ("speed", "source-speed"):
             return steady_state_full(c, r0)
         return steady_state_fixed_angle(c, r0)
     if sc.circuit == "pump-relief":
@@ -67,6 +68,32 @@ def substeps_for(c: Circuit, sc: Scenario, substeps: int | None = None) -> int:
                               reason="the plant is too stiff for the fixed-step engine (check fluid.bulk_modulus, "
                                      "volumes, relief.override and solver.friction_smoothing)")
     return max(n, need)
+
+
+def ripple_arrays(sc: Scenario, n: int, dt_c: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ripple amplitudes, seeded phases and per-step rotations, and the seeded spurt noise."""
+    g = sc.params.get
+    rip = np.zeros(L.N_RIP)
+    noise = np.zeros(n)
+    if not sc.ripple:
+        return rip, noise
+    rng = np.random.default_rng(sc.seed)
+    rip[L.R_ON] = 1.0
+    for key, i0 in (("pump_shaft", L.R_A1_0), ("piston", L.R_A9_0), ("motor_shaft", L.R_M1_0),
+                    ("motor_2nd", L.R_M2_0), ("motor_4th", L.R_M4_0)):
+        rip[i0], rip[i0 + 1] = g(f"ripple.{key}"), g(f"ripple.{key}_per_10MPa")
+    rip[L.R_COMM], rip[L.R_NBARS] = g("ripple.commutator"), g("ripple.commutator_bars")
+    ph = rng.uniform(0.0, 2.0 * math.pi, 6)
+    wp = g("pump.speed")
+    rip[L.R_P1C], rip[L.R_P1S] = math.cos(ph[0]), math.sin(ph[0])
+    rip[L.R_P9C], rip[L.R_P9S] = math.cos(ph[1]), math.sin(ph[1])
+    rip[L.R_ROT1C], rip[L.R_ROT1S] = math.cos(wp * dt), math.sin(wp * dt)
+    rip[L.R_ROT9C], rip[L.R_ROT9S] = math.cos(9 * wp * dt), math.sin(9 * wp * dt)
+    for (ic, is_), phi in zip(((L.R_PHM1C, L.R_PHM1S), (L.R_PHM2C, L.R_PHM2S), (L.R_PHM4C, L.R_PHM4S)), ph[2:5]):
+        rip[ic], rip[is_] = math.cos(phi), math.sin(phi)
+    rip[L.R_PHCOMM] = ph[5]
+    noise = ripple_model.spurts(n, dt_c, g("ripple.spurt_rate"), g("ripple.spurt_size"), rng)
+    return rip, noise
 
 
 def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,
@@ -101,6 +128,9 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     kind = _cmd_kind(sc)
     if kind == CMD_FIXED:
         c.p[L.P_SWFIXED] = 1.0
+    if kind == CMD_SOURCE:
+        c.p[L.P_SWFIXED] = 1.0
+        c.p[L.P_HASFLOWSRC] = 1.0
     ss = initial or initial_state(c, sc)
     if kind == CMD_SPEED:
         c.cp_sw[C.SW_PNOM] = steady_state_full(c, sc.command_values[-1]).pressure
@@ -114,9 +144,14 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     cs_sw = np.zeros(C.N_CS)
     cs_sw[C.S_I] = ss.u_dc
     cs_by = np.zeros(C.N_CS)
+    rip, noise = ripple_arrays(sc, n + 1, dt_c, dt_c / n_sub)
+    cmdx = np.zeros(L.N_CMDX)
+    cmdx[L.K_SINEAMP], cmdx[L.K_SINEFREQ], cmdx[L.K_SINET0] = sc.sine
+    cmdx[L.K_BYSET] = sc.bypass_setpoint
     status = run_loop(c.p, c.te_grid, c.cp_sw, c.cp_by, y0, cs_sw, cs_by, kind,
                       np.asarray(sc.command_times, float), np.asarray(sc.command_values, float),
-                      sc.interpolation == "linear", dt_c, n, n_sub, sc.delay_samples, ss.u_dc, rec, vol, err)
+                      sc.interpolation == "linear", dt_c, n, n_sub, sc.delay_samples, ss.u_dc,
+                      rip, noise, cmdx, rec, vol, err)
     if status != 0:
         state = dict(zip(L.STATE_NAMES, err[1:]))
         raise SimulationError(err[0] * dt_c, state, sc.name)

@@ -52,7 +52,12 @@ _KEYS: dict[str, tuple[str, Any, float, float]] = {
     "command.times": ("list", "s", 0.0, 600.0),
     "command.values": ("list", None, -math.inf, math.inf),
     "command.interpolation": ("choice", ("step", "linear"), 0, 0),
-    "command.kind": ("choice", ("default", "speed", "angle", "fixed-angle"), 0, 0),
+    "command.kind": ("choice", ("default", "speed", "angle", "fixed-angle", "source-speed"), 0, 0),
+    "command.sine_amplitude": ("num", None, -math.inf, math.inf),
+    "command.sine_frequency": ("num", "Hz", 0.0, 500.0),
+    "command.sine_start": ("num", "s", 0.0, 600.0),
+    "bypass.setpoint": ("num", "rad/s", 0.0, 1000.0),
+    "ripple.enabled": ("bool", None, 0, 0),
     "bypass.enabled": ("bool", None, 0, 0),
     "bypass.controller": ("choice", BYPASS_KINDS, 0, 0),
     "bench.relief_setting": ("num", "Pa", 0.0, 20.7e6),
@@ -69,7 +74,9 @@ _KEYS: dict[str, tuple[str, Any, float, float]] = {
 _DEFAULTS: dict[str, Any] = {
     "scenario.description": "", "scenario.params": "thesis", "scenario.circuit": "full",
     "scenario.duration": 4.0, "scenario.seed": 0, "load.backpressure": 0.0, "load.flywheel": False,
-    "command.interpolation": "step", "command.kind": "default", "bypass.enabled": False, "bypass.controller": "default",
+    "command.interpolation": "step", "command.kind": "default", "command.sine_amplitude": 0.0,
+    "command.sine_frequency": 0.0, "command.sine_start": 0.0, "bypass.setpoint": 100.0, "ripple.enabled": False,
+    "bypass.enabled": False, "bypass.controller": "default",
     "bench.relief_setting": 0.0, "bench.supply_pressure": 13.8e6,
     "bench.flow_kp": 0.0, "bench.flow_ki": 0.0, "bench.flow_kd": 0.0,
     "solver.control_rate": 1000.0, "solver.substeps": 10, "solver.delay_samples": 0,
@@ -93,6 +100,9 @@ class Scenario:
     command_values: tuple[float, ...]
     interpolation: str = "step"
     command_kind: str = "speed"
+    sine: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    bypass_setpoint: float = 100.0
+    ripple: bool = False
     backpressure: float = 0.0
     flywheel: bool = False
     bypass: bool = False
@@ -122,13 +132,19 @@ class Scenario:
 
     def command_at(self, t: float) -> float:
         """The command value at time t (step or linear interpolation)."""
+        import math
+
         import numpy as np
 
         ts, vs = self.command_times, self.command_values
         if self.interpolation == "linear":
-            return float(np.interp(t, ts, vs))
-        k = max(i for i, t0 in enumerate(ts) if t0 <= t) if t >= ts[0] else 0
-        return vs[k]
+            r = float(np.interp(t, ts, vs))
+        else:
+            r = vs[max(i for i, t0 in enumerate(ts) if t0 <= t) if t >= ts[0] else 0]
+        a, f, t0 = self.sine
+        if a != 0.0 and t >= t0:
+            r += a * math.sin(2 * math.pi * f * (t - t0))
+        return r
 
 
 def shipped_scenarios() -> list[str]:
@@ -180,6 +196,8 @@ def _conv(where: str, key: str, raw: Any, circuit: str) -> Any:
                 raise _err(where, key, f"value {item!r} is out of range or not finite", f"finite values in [{lo:g}, {hi:g}] {u}")
             out.append(v)
         return tuple(out)
+    if unit is None:
+        unit = COMMAND_UNIT[circuit] or "dimensionless"
     try:
         v = to_si(raw, unit)
     except UnitError as exc:
@@ -246,6 +264,8 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
         name=v["scenario.name"], params=pset, circuit=circuit, duration=v["scenario.duration"],
         command_times=ts, command_values=vs, interpolation=v["command.interpolation"],
         command_kind=("speed" if circuit == "full" else "source") if kind == "default" else kind,
+        sine=(v["command.sine_amplitude"], v["command.sine_frequency"], v["command.sine_start"]),
+        bypass_setpoint=v["bypass.setpoint"], ripple=v["ripple.enabled"],
         backpressure=v["load.backpressure"], flywheel=v["load.flywheel"], bypass=v["bypass.enabled"],
         bypass_controller=v["bypass.controller"], relief_setting=v["bench.relief_setting"],
         supply_pressure=v["bench.supply_pressure"],
