@@ -122,6 +122,8 @@ def find_peaks_psd(f, P, n: int = 6, min_prominence_db: float = 3.0, is_db: bool
         raise ValueError("P must be finite and, unless is_db, non-negative")
     if f.size > 3 and np.allclose(P[1:], P[:0:-1], rtol=1e-9, atol=0):
         f, P, pdb = f[: f.size // 2 + 1], P[: f.size // 2 + 1], pdb[: f.size // 2 + 1]
+    if not np.isfinite(pdb).any():          # an all-zero PSD (a perfectly settled signal): no peaks
+        return np.array([]), np.array([])
     pdb = np.where(np.isneginf(pdb), np.min(pdb[np.isfinite(pdb)]) - 100.0, pdb)
     idx, props = signal.find_peaks(pdb, prominence=min_prominence_db)
     keep = f[idx] > 0

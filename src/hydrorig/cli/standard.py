@@ -42,8 +42,10 @@ def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa"
                 w = r["motor_speed_rad_s"]
                 m = step_metrics(r.t, w, t0, final_window=(t0 + 1.0, sc.duration), initial=w0)
                 lc = has_limit_cycle(r.t, w, t0 + 1.0, sc.duration)
+                peak = float(w[r.t >= t0].max())
                 rows.append({"params": name, "bypass": by, "rise_time_ms": m.rise_time * 1e3,
                              "percent_overshoot": m.percent_overshoot, "steady_speed_rad_s": m.final,
+                             "peak_rad_s": peak, "overshoot_vs_command_pct": 100 * (peak - w1) / (w1 - w0),
                              "limit_cycle": bool(lc.flag), "limit_cycle_Hz": lc.frequency if lc.flag else float("nan"),
                              "error": ""})
                 runs.append((f"{name}, {label}", r))
@@ -51,7 +53,8 @@ def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa"
             if runs:
                 plot_run(runs, out / f"standard-step_{name}.png",
                          title=f"Standard test (Section 5.1.3): 40 -> 100 rad/s at 2 s, {backpressure} ({name})")
-    cols = ["params", "bypass", "rise_time_ms", "percent_overshoot", "steady_speed_rad_s", "limit_cycle", "limit_cycle_Hz", "error"]
+    cols = ["params", "bypass", "rise_time_ms", "percent_overshoot", "steady_speed_rad_s", "peak_rad_s",
+            "overshoot_vs_command_pct", "limit_cycle", "limit_cycle_Hz", "error"]
     with atomic_path(out / "standard-test-metrics.csv") as tmp:
         with open(tmp, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=cols)
@@ -72,13 +75,16 @@ def standard_cmd(
     with user_errors():
         rows = run_standard_test(out, params or shipped_sets(), backpressure)
     t = Table(title=f"standard test at {backpressure} (metrics of the motor speed; thesis Section 2.5 definitions)")
-    for c in ("params", "bypass", "rise time (ms)", "overshoot (%)", "steady (rad/s)", "limit cycle"):
+    for c in ("params", "bypass", "rise time (ms)", "overshoot (%)", "steady (rad/s)", "peak (rad/s)", "limit cycle"):
         t.add_column(c)
     for r in rows:
         if r.get("error"):
-            t.add_row(r["params"], str(r["bypass"]), "-", "-", "-", r["error"][:60])
+            t.add_row(r["params"], str(r["bypass"]), "-", "-", "-", "-", r["error"][:60])
             continue
         t.add_row(r["params"], "yes" if r["bypass"] else "no", f"{r['rise_time_ms']:.1f}", f"{r['percent_overshoot']:.1f}",
-                  f"{r['steady_speed_rad_s']:.2f}", f"yes, {r['limit_cycle_Hz']:.1f} Hz" if r["limit_cycle"] else "no")
+                  f"{r['steady_speed_rad_s']:.2f}", f"{r['peak_rad_s']:.1f}",
+                  f"yes, {r['limit_cycle_Hz']:.1f} Hz" if r["limit_cycle"] else "no")
+    console.print("overshoot and steady value follow Section 2.5 (relative to the mean after 1 s); "
+                  "with a limit cycle they describe the cycle, not a settled response")
     console.print(t)
     console.print(f"wrote data, plots and standard-test-metrics.csv to {out}")

@@ -317,8 +317,6 @@ def te_cmd(
     out: Path = typer.Option(Path("out/tune/te.csv"), "--out", "-o"),
 ) -> None:
     """Identify T_e(P) from critical gains (Section 3.1.3), fit Eq 3.1, compare with Table 3.2."""
-    import numpy as np
-
     from ..params import thesis_table
     from ..tuning import calibrate_amplifier_gain, eq31_vs_table_3_2, eval_eq31, fit_eq31, identify_te
     from ..tuning.reference import table_3_2_at
@@ -332,7 +330,7 @@ def te_cmd(
         else:
             P, K, F = _read_critical_csv(data)
         if calibrate:
-            g = calibrate_amplifier_gain(pset, K[0], P[0] * 1e6)
+            g = calibrate_amplifier_gain(pset, K[0], P[0] * 1e6, sampled=sampled)
             console.print(f"amplifier.gain recalibrated on ({P[0]:g} MPa, {K[0]:g} V/deg): "
                           f"{pset['amplifier.gain']:.4g} -> {g:.4g} A/V")
             pset = pset.derive({"amplifier.gain": g})
@@ -380,7 +378,6 @@ def te_cmd(
             "te_eq31_refit_s", "sens_gain", "sens_freq", "kcr_model_at_te_both", "freq_model_at_te_both", "method"]
     _write_csv(out, cols, rows)
     console.print(f"wrote {out}")
-    _ = np
 
 
 def _read_critical_csv(path: Path) -> tuple[list[float], list[float], list[float]]:
@@ -430,6 +427,8 @@ def bypass_cmd(
     except UnitError as exc:
         raise typer.BadParameter(str(exc)) from None
     methods = ["linearize", "simulate"] if method == "both" else [method]
+    labels = {"linearize": "linearize (pump held)", "continuous": "continuous (pump held)",
+              "simulate": "simulate (flow source)"}
     rows, drows = [], []
     with user_errors():
         pset = _pset(params, set_)
@@ -452,10 +451,10 @@ def bypass_cmd(
     for c in ("method", "Kcr (V/(rad/s))", "thesis", "diff", "Pcr (s)", "thesis", "diff", "f (Hz)"):
         t.add_column(c, justify="right")
     for m, cg in zip(methods, cgs):
-        rows.append({"pressure_MPa": bp / 1e6, "method": m, "kcr": cg.kcr, "freq_Hz": cg.freq_hz,
+        rows.append({"pressure_MPa": bp / 1e6, "method": labels.get(m, m), "kcr": cg.kcr, "freq_Hz": cg.freq_hz,
                      "kcr_thesis": TABLE_4_1_KCR, "freq_Hz_thesis": 1.0 / TABLE_4_1_PCR, "kcr_unit": "V/(rad/s)",
                      "node_pressure_MPa": cg.info.get("node_pressure_Pa", math.nan) / 1e6, "runs": cg.info.get("runs", "")})
-        t.add_row(m, _f(cg.kcr, ".4g"), "0.021", _pct(cg.kcr, TABLE_4_1_KCR), _f(cg.pcr, ".4g"), "0.035",
+        t.add_row(labels.get(m, m), _f(cg.kcr, ".4g"), "0.021", _pct(cg.kcr, TABLE_4_1_KCR), _f(cg.pcr, ".4g"), "0.035",
                   _pct(cg.pcr, TABLE_4_1_PCR), _f(cg.freq_hz, ".3g"))
     console.print(t)
     t2 = Table(title="Bypass designs (Table 4.1 rules): model beside the thesis (corrected)")
@@ -470,11 +469,60 @@ def bypass_cmd(
             drows.append({"pressure_MPa": bp / 1e6, "kp": d.kp, "ki": d.ki, "kd": d.kd, "controller": d.kind.upper(),
                           "source": m, "kcr": d.kcr, "pcr_s": d.pcr, "kp_thesis": th.kp, "ki_thesis": th.ki,
                           "kd_thesis": th.kd, "gain_units": BYPASS_UNITS})
-            t2.add_row(m, d.kind.upper(), _f(d.kp, ".3g"), _f(th.kp, ".3g"), _f(d.ki, ".3g"), _f(th.ki, ".3g"),
-                       _f(d.kd, ".3g"), _f(th.kd, ".3g"))
+            has_i, has_d = d.kind != "p", d.kind == "pid"
+            t2.add_row(labels.get(m, m), d.kind.upper(), _f(d.kp, ".3g"), _f(th.kp, ".3g"),
+                       _f(d.ki, ".3g") if has_i else "-", _f(th.ki, ".3g") if has_i else "-",
+                       _f(d.kd, ".3g") if has_d else "-", _f(th.kd, ".3g") if has_d else "-")
     console.print(t2)
     console.print("Hand a design to the bypass controller with e.g. --set bypass_controller.kp=\"<Kp> V/(rad/s)\" "
                   "--set bypass_controller.ki=\"<Ki> V/rad\" --set bypass_controller.kd=\"<Kd> V*s^2/rad\"")
     _write_csv(out, CRITICAL_COLUMNS, rows)
     _write_csv(designs_out, DESIGN_COLUMNS, drows)
     console.print(f"wrote {out} and {designs_out}")
+
+
+# --------------------------------------------------------------------------- inertial
+@app.command("inertial")
+def inertial_cmd(
+    pressures: str = typer.Option("0,3.45,6.9", "--pressures", help="backpressures, MPa (Section 5.3: 0, 3.45, 6.9)"),
+    params: str = typer.Option("thesis", "--params"),
+    set_: Optional[list[str]] = typer.Option(None, "--set"),
+    out: Path = typer.Option(Path("out/tune/inertial.csv"), "--out", "-o", help="designs and checks CSV"),
+) -> None:
+    """Inertial-load redesign (Section 5.3): limit-cycle modes with the flywheel, ZN on each mode,
+    each design checked on the Chapter 5 step (thesis: 30 Hz design failed, 11 Hz worked)."""
+    from ..tuning.inertial import redesign
+
+    ps = _pressures(pressures)
+    results = []
+    with user_errors():
+        pset = _pset(params, set_)
+        with progress() as bar:
+            task = bar.add_task("inertial redesign", total=len(ps))
+            for p in ps:
+                results.append(redesign(pset, p * 1e6))
+                bar.advance(task)
+    t = Table(title=f"Inertial load (flywheel {pset['hydraulic_motor.flywheel_inertia']:.4g} kg m^2), step 40 -> 100 "
+                    f"rad/s ({pset.name}); thesis: modes 30 Hz (swashplate) and 11 Hz (motor), the 11 Hz design works")
+    for c in ("P (MPa)", "probe Kcr (V/deg)", "speed peaks (Hz)", "swash peaks (Hz)", "controller", "Kp", "Ki", "Kd",
+              "limit cycle", "amplitude (rad/s)", "f (Hz)"):
+        t.add_column(c, justify="right")
+    rows = []
+    for p, (probe, checks) in zip(ps, results):
+        sp = ", ".join(f"{f:.1f}" for f in probe.speed_peaks_hz[:3]) or "-"
+        sw = ", ".join(f"{f:.1f}" for f in probe.swash_peaks_hz[:3]) or "-"
+        note = " (cycles at every gain)" if probe.cycles_at_every_gain else ""
+        for c in checks:
+            d = c.design
+            rows.append({"pressure_MPa": p, "kp": d.kp if d else math.nan, "ki": d.ki if d else math.nan,
+                         "kd": d.kd if d else math.nan, "controller": c.label, "probe_kcr": probe.kcr,
+                         "limit_cycle": c.limit_cycle, "amplitude_rad_s": c.amplitude, "freq_Hz": c.frequency,
+                         "mean_speed_rad_s": c.mean_speed, "speed_peaks_Hz": sp, "swash_peaks_Hz": sw,
+                         "cycles_at_every_gain": probe.cycles_at_every_gain})
+            t.add_row(_f(p, ".4g"), _f(probe.kcr, ".3g") + note, sp, sw, c.label, _f(d.kp if d else math.nan, ".3g"),
+                      _f(d.ki if d else math.nan, ".3g"), _f(d.kd if d else math.nan, ".3g"),
+                      "yes" if c.limit_cycle else "no", _f(c.amplitude, ".3g"), _f(c.frequency, ".3g"))
+    console.print(t)
+    _write_csv(out, ["pressure_MPa", "kp", "ki", "kd", "controller", "probe_kcr", "limit_cycle", "amplitude_rad_s",
+                     "freq_Hz", "mean_speed_rad_s", "speed_peaks_Hz", "swash_peaks_Hz", "cycles_at_every_gain"], rows)
+    console.print(f"wrote {out}")

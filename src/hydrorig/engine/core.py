@@ -139,6 +139,9 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
             th_cmd = angle_for_speed_c(w_cmd, p_ff, kq, ct, dm, th_lo, th_hi)       # Eq D.10
         elif cmd_kind == CMD_ANGLE:
             th_cmd = r
+            w_cmd = cmdx[L.K_BYSET]
+        elif cmd_kind == CMD_FIXED:
+            w_cmd = cmdx[L.K_BYSET]           # the bypass's set-point while the plate is held
         elif cmd_kind == CMD_VALVE_FLOW:
             q_cmd = r
         elif cmd_kind == CMD_NEEDLE:

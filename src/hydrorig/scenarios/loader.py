@@ -248,8 +248,6 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
                 raise _err(where, "scenario.params", f"{exc.source}: {exc.problem}", exc.allowed) from None
             raise
     pset = base_params.derive(param_over, where=where, source=f"scenario {where}") if param_over else base_params
-    if kind in ("angle", "fixed-angle") and v["bypass.enabled"]:
-        raise _err(where, "bypass.enabled", "the bypass needs a speed command", "false with command.kind = " + repr(kind))
     if unit_key == "pump-relief":
         lo, hi = pset["swashplate.min_angle"], pset["swashplate.max_angle"]
         for x in vs:

@@ -15,13 +15,16 @@ opening (the valve's pressure-flow slope damps the node), so it is reported with
 
 Two ways, as for the pump:
 - :func:`bypass_critical_gain_linear`: the Jacobian of the compiled plant, 1 kHz ZOH;
-- :func:`bypass_critical_gain_simulated`: the engine with the swashplate held at full stroke
-  and a plain P bypass controller.  The scenario loader cannot express this test (a fixed
-  angle rejects the bypass: "the bypass needs a speed command"), so the run is assembled from
-  the engine's compiled loop (``engine.core.run_loop``) with a speed command for the valve and
-  the yoke held (``P_SWFIXED``).  The engine feature that would make this a plain scenario: a
-  ``command.kind = "fixed-angle"`` that also takes a bypass speed set-point (e.g.
-  ``bypass.setpoint = "100 rad/s"``) instead of rejecting ``bypass.enabled``.
+- :func:`bypass_critical_gain_simulated`: the engine with a plain P bypass controller.  The
+  scenario loader cannot hold the pump at full stroke with the bypass on (``command.kind =
+  "fixed-angle"`` rejects ``bypass.enabled``: "the bypass needs a speed command", and the
+  engine gives the bypass no set-point in that mode), so the simulation uses the engine's
+  prescribed-flow source (``command.kind = "source-speed"``, ``bypass.setpoint``) at the held
+  pump's flow; that differs from the held pump only by the pump's leakage slope (C_t dP), and
+  it is compared with the linearisation of the same configuration (``source=True``).  The
+  engine feature that would run the literal test: ``fixed-angle`` accepting
+  ``bypass.enabled`` with ``bypass.setpoint`` (core: w_cmd = the set-point for CMD_FIXED as for
+  CMD_SOURCE; loader: drop the rejection for fixed-angle).
 """
 
 from __future__ import annotations
@@ -31,7 +34,6 @@ import math
 import numpy as np
 
 from ..params import ParameterSet
-from ..units import MPA
 from .linear import CriticalGain, bypass_operating_point, critical_gain_linear, linearize_bypass
 from .oscillation import Oscillation, classify_oscillation
 from .zn import TABLE_4_1_KCR, TABLE_4_1_PCR, Design, zn_all
@@ -41,12 +43,14 @@ __all__ = ["bypass_critical_gain_linear", "bypass_critical_gain_simulated", "run
 
 
 def bypass_critical_gain_linear(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
-                                angle: float | None = None, sampled: bool = True) -> CriticalGain:
-    """Linearised K_cr [V/(rad/s)] and frequency of the bypass loop (Section 4.3.1)."""
-    pl = linearize_bypass(pset, backpressure, speed, angle=angle)
+                                angle: float | None = None, sampled: bool = True,
+                                source: bool = False) -> CriticalGain:
+    """Linearised K_cr [V/(rad/s)] and frequency of the bypass loop (Section 4.3.1); with
+    ``source=True`` of the flow-source configuration the simulation runs."""
+    pl = linearize_bypass(pset, backpressure, speed, angle=angle, source=source)
     cg = critical_gain_linear(pl, sampled=sampled)
     cg.info.update({"speed_rad_s": speed, "valve_cmd_V": float(pl.op.u[1]),
-                    "bypass_flow_m3_s": _valve_flow(pl.op), "angle_rad": float(pl.op.x[0])})
+                    "bypass_flow_m3_s": _valve_flow(pl.op), "angle_rad": float(pl.op.x[0]), "source": source})
     return cg
 
 
@@ -60,51 +64,58 @@ def _valve_flow(op) -> float:
 
 def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed: float = 100.0, *,
                  angle: float | None = None, duration: float = 2.0, kick: float = 2.0, t_kick: float = 0.05):
-    """One engine run of the bypass P loop around its operating point (see module docstring).
+    """One engine run of the bypass P loop around its operating point (see module docstring):
+    ``command.kind = "source-speed"`` at the held pump's flow, a plain P bypass controller
+    with ``bypass.setpoint = speed - u0/kp`` (so that the P controller's steady output is the
+    valve command u0 the operating point needs), started in that steady state, the source
+    stepped up by ``kick`` rad/s of motor flow at ``t_kick``.  Returns (t, motor speed [rad/s],
+    valve command [V]); the speed is all nan if the run failed."""
+    from dataclasses import dataclass as _dc
 
-    The speed command is set so that the P controller's steady output is the valve command the
-    operating point needs (omega_cmd = speed - u0/kp), then stepped down by ``kick`` [rad/s] at
-    ``t_kick``.  Returns (t, motor speed [rad/s], valve command [V]).
-    """
     from ..circuit import layout as L
-    from ..circuit.build import build_circuit
-    from ..control import layout as C
-    from ..engine.core import CMD_SPEED, run_loop
-    from ..engine.simulate import substeps_for
-    from .linear import full_scenario
+    from ..circuit.steady_state import SteadyState
+    from ..engine import SimulationError, simulate
+    from ..scenarios import make_scenario
 
-    op = bypass_operating_point(pset, backpressure, speed, angle=angle)
+    op = bypass_operating_point(pset, backpressure, speed, angle=angle, source=True)
     u0 = float(op.u[1])
-    w_cmd = speed - u0 / kp
-    sc = full_scenario(pset, backpressure, max(w_cmd, 0.0), bypass=True, duration=duration,
-                       times=(0.0, t_kick), values=(max(w_cmd, 0.0), max(w_cmd - kick, 0.0)),
-                       extra={"bypass.controller": "p", "bypass_controller.kp": f"{kp:.12g} V/(rad/s)"})
-    c = build_circuit(sc.params, sc)
-    c.p[L.P_SWFIXED] = 1.0
-    y0 = np.zeros(L.N_STATE)
-    y0[L.TH], y0[L.PR], y0[L.WM], y0[L.QV] = op.x[0], op.x[3], op.x[4], op.x[5]
-    n_sub = substeps_for(c, sc)
-    dt_c = 1.0 / sc.control_rate
-    n = int(round(sc.duration * sc.control_rate))
-    rec = np.zeros((n + 1, L.N_COL))
-    vol = np.zeros(L.N_VOL)
-    err = np.zeros(L.N_STATE + 1)
-    cs_sw = np.zeros(C.N_CS)
-    cs_by = np.zeros(C.N_CS)
-    status = run_loop(c.p, c.te_grid, c.cp_sw, c.cp_by, y0, cs_sw, cs_by, CMD_SPEED,
-                      np.asarray(sc.command_times, float), np.asarray(sc.command_values, float), False,
-                      dt_c, n, n_sub, sc.delay_samples, 0.0, rec, vol, err)
-    if status != 0:
-        return rec[:, L.C_T], np.full(n + 1, np.nan), rec[:, L.C_UV]
-    return rec[:, L.C_T], rec[:, L.C_WM], rec[:, L.C_UV]
+    setpoint = speed - u0 / kp
+    if setpoint < 0:
+        raise ValueError(f"gain {kp:g} V/(rad/s) too small to hold the valve open at {speed:g} rad/s with P control")
+    dm = op.circuit.p[L.P_DM]
+    r0 = float(op.u[2]) / dm
+    sc = make_scenario(params=pset, **{
+        "scenario.name": "tune-bypass", "scenario.circuit": "full", "command.kind": "source-speed",
+        "load.backpressure": float(backpressure), "bypass.enabled": True, "bypass.controller": "p",
+        "bypass_controller.kp": f"{kp:.12g} V/(rad/s)", "bypass.setpoint": float(setpoint),
+        "scenario.duration": float(duration), "command.times": [0.0, float(t_kick)],
+        "command.values": [r0, r0 + kick]})
+
+    @_dc(frozen=True)
+    class _Start(SteadyState):
+        spool: float = 0.0
+
+        def state(self):
+            y = super().state()
+            y[L.QV] = self.spool
+            return y
+
+    start = _Start(float(op.x[0]), float(op.x[3]), float(op.x[4]), 0.0, 0.0, float(op.x[5]))
+    try:
+        r = simulate(sc, initial=start)
+    except SimulationError:
+        t = np.arange(int(round(duration * 1000)) + 1) * 1e-3
+        return t, np.full(t.size, np.nan), np.full(t.size, np.nan)
+    return r.t, r["motor_speed_rad_s"], r["valve_cmd"]
 
 
 def bypass_critical_gain_simulated(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
                                    angle: float | None = None, rtol: float = 0.01, duration: float = 2.0,
                                    settle: float = 0.3, floor: float = 1e-3) -> CriticalGain:
     """K_cr of the bypass loop by simulation and bisection (sustained or growing oscillation
-    of the motor speed after a 2 rad/s command step); bracket from the linearised value."""
-    guess = bypass_critical_gain_linear(pset, backpressure, speed, angle=angle).kcr
+    of the motor speed after a 2 rad/s flow step), in the engine's flow-source configuration;
+    bracket from the linearised value of the same configuration."""
+    guess = bypass_critical_gain_linear(pset, backpressure, speed, angle=angle, source=True).kcr
     cache: dict[float, Oscillation] = {}
     w0 = 0.05 + settle
 
@@ -131,7 +142,7 @@ def bypass_critical_gain_simulated(pset: ParameterSet, backpressure: float = 4e6
     o = test(hi)
     return CriticalGain(float(backpressure), "simulate", 0.5 * (lo + hi), o.frequency, "V/(rad/s)",
                         {"runs": len(cache), "lo": lo, "hi": hi, "osc_hi": o, "osc_lo": test(lo),
-                         "speed_rad_s": speed})
+                         "speed_rad_s": speed, "linear_same_configuration": guess})
 
 
 def bypass_designs(cg: CriticalGain) -> list[Design]:

@@ -47,7 +47,7 @@ __all__ = [
     "OperatingPoint", "LinearPlant", "CriticalGain", "pump_scenario", "full_scenario",
     "pump_operating_point", "full_operating_point", "bypass_operating_point", "linearize",
     "linearize_pump", "linearize_bypass", "linearize_full_swash", "critical_gain_discrete",
-    "critical_gain_linear", "critical_gain_continuous", "pump_critical_gain", "calibrate_amplifier_gain", "DEFAULT_ANGLE", "PLANT_STATES",
+    "critical_gain_linear", "critical_gain_continuous", "stable_range_discrete", "pump_critical_gain", "calibrate_amplifier_gain", "DEFAULT_ANGLE", "PLANT_STATES",
 ]
 
 #: rhs state order (the motor angle, which no derivative depends on, is left out)
@@ -167,11 +167,14 @@ def full_operating_point(pset: ParameterSet, backpressure: float, speed: float =
 
 
 def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
-                           angle: float | None = None, flywheel: bool = False) -> OperatingPoint:
+                           angle: float | None = None, flywheel: bool = False, source: bool = False) -> OperatingPoint:
     """Section 4.3.1: the full circuit, pump held at full stroke (``angle``, default the
     maximum stop), RV2 at ``backpressure``, the bypass valve open just enough that the motor
-    runs at ``speed`` [rad/s].  Raises ValueError when the pump cannot deliver that speed or
-    the valve cannot pass the excess within its rated current."""
+    runs at ``speed`` [rad/s].  ``source=True``: the engine's prescribed-flow source
+    (``command.kind = "source-speed"``) delivering the same flow at that point instead of the
+    held pump (the two differ only by the pump's leakage slope C_t dP).  Raises ValueError
+    when the pump cannot deliver that speed or the valve cannot pass the excess within its
+    rated current."""
     sc = full_scenario(pset, backpressure, speed, flywheel=flywheel, bypass=True)
     c = build_circuit(sc.params, sc)
     p = c.p
@@ -179,8 +182,9 @@ def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed:
     th = p[L.P_THMAX] if angle is None else float(angle)
     ss = steady_state_full(c, speed)                    # P and the motor at that speed
     pr = ss.pressure
+    ct = p[L.P_CTP] + p[L.P_CM]
     q_pump = p[L.P_KQP] * math.tan(th)
-    q_v = q_pump - p[L.P_DM] * speed - (p[L.P_CTP] + p[L.P_CM]) * pr
+    q_v = q_pump - p[L.P_DM] * speed - ct * pr
     free = steady_state_fixed_angle(c, th)
     if q_v <= 0.0:
         raise ValueError(f"at {math.degrees(th):.3g} deg the pump gives only {free.omega:.4g} rad/s at "
@@ -191,25 +195,31 @@ def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed:
         raise ValueError(f"the valve would need {ic * 1e3:.3g} mA (> rated {p[L.P_IRATED] * 1e3:.3g} mA)")
     x = np.zeros(len(PLANT_STATES))
     x[0], x[3], x[4], x[5] = th, pr, speed, spool
-    u = np.array([0.0, ic / p[L.P_KA], 0.0])
-    return OperatingPoint(c, x, u, _te_at(c, pr, None), f"bypass {backpressure / MPA:g} MPa, {speed:g} rad/s",
-                          float(backpressure))
+    u_s = 0.0
+    if source:
+        p[L.P_HASFLOWSRC] = 1.0
+        u_s = q_pump - ct * pr                          # motor-flow part of the source (it adds C_t P itself)
+    u = np.array([0.0, ic / p[L.P_KA], u_s])
+    return OperatingPoint(c, x, u, _te_at(c, pr, None), f"bypass {backpressure / MPA:g} MPa, {speed:g} rad/s"
+                          + (" (flow source)" if source else ""), float(backpressure))
 
 
 def expm(M: np.ndarray) -> np.ndarray:
-    """Matrix exponential by scaling and squaring with an 18-term Taylor series (small dense
-    matrices; scipy.linalg.expm costs ~5 ms per call here, this ~50 us, agreeing to ~1e-14)."""
+    """Matrix exponential of a small dense matrix: diagonal balancing (the plant's SI states
+    span 1e-4 to 1e7), then scaling and squaring with an 18-term Taylor series.  Agrees with a
+    50-digit reference to ~1e-15 elementwise on the plants here, where scipy.linalg.expm loses
+    up to 1e-2 on the smallest entries of the badly scaled bypass plant (and costs ~5 ms)."""
     M = np.asarray(M, float)
     if M.size == 0:
         return np.eye(0)
-    Bal, T = matrix_balance(M, permute=False)     # diagonal similarity: the plant's SI states span 1e-4..1e7
+    bal, T = matrix_balance(M, permute=False)
     t = np.diag(T)
-    return _expm_taylor(Bal) * (t[:, None] / t[None, :])
+    return _expm_taylor(bal) * (t[:, None] / t[None, :])
 
 
 def _expm_taylor(M: np.ndarray) -> np.ndarray:
-    nrm = float(np.max(np.sum(np.abs(M), axis=1))) if M.size else 0.0
-    s = max(0, int(math.ceil(math.log2(nrm / 0.25))) if nrm > 0.25 else 0)
+    nrm = float(np.max(np.sum(np.abs(M), axis=1)))
+    s = int(math.ceil(math.log2(nrm / 0.25))) if nrm > 0.25 else 0
     X = M / 2.0 ** s
     E = np.eye(M.shape[0])
     term = np.eye(M.shape[0])
@@ -366,10 +376,6 @@ def linearize(op: OperatingPoint, input: str, output: str | np.ndarray, *, dt: f
                        tuple(PLANT_STATES[i] for i in keep), input, out_name, dt, delay, sign, op, gain_unit)
 
 
-def _scenario_timing(pset: ParameterSet) -> tuple[float, int]:
-    return 1e-3, 0
-
-
 def linearize_pump(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, *, te: float | None = None,
                    dt: float = 1e-3, delay: int = 0) -> LinearPlant:
     """Swashplate loop of the Chapter 3 test rig (pump against its relief valve at ``pressure``):
@@ -390,10 +396,11 @@ def linearize_full_swash(pset: ParameterSet, backpressure: float, speed: float =
 
 def linearize_bypass(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
                      angle: float | None = None, flywheel: bool = False, dt: float = 1e-3,
-                     delay: int = 0) -> LinearPlant:
+                     delay: int = 0, source: bool = False) -> LinearPlant:
     """Bypass loop of Section 4.3.1: valve command [V] to motor speed [rad/s], pump at full
-    stroke; the controller acts on omega - omega_cmd (sign -1)."""
-    op = bypass_operating_point(pset, backpressure, speed, angle=angle, flywheel=flywheel)
+    stroke (or the engine's flow source, ``source=True``); the controller acts on
+    omega - omega_cmd (sign -1)."""
+    op = bypass_operating_point(pset, backpressure, speed, angle=angle, flywheel=flywheel, source=source)
     return linearize(op, "valve_cmd_V", "motor_speed_rad_s", dt=dt, delay=delay, sign=-1.0,
                      gain_unit="V/(rad/s)")
 
@@ -443,14 +450,20 @@ def _rho(Ad, Bd, Cd, Dd, k, sign) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(_closed_loop(Ad, Bd, Cd, Dd, k, sign)))))
 
 
-def critical_gain_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale: float | None = None,
-                           rtol: float = 1e-10) -> tuple[float, float]:
-    """(K_cr, f_cr [Hz]) of the sampled loop x+ = Ad x + Bd u, u = -sign K y: the smallest
-    K > 0 at which the spectral radius of the closed loop reaches 1 (an open loop with poles on
-    the unit circle, e.g. an integrator, is accepted when small gains stabilise it).  (nan, nan) if the loop
-    is stable for every gain tried (up to 1e5 x the inverse DC gain; the scan from 1e-3 x
-    steps by a factor 1.5, so an unstable window narrower than that could be missed); raises ValueError when
-    the open loop is already unstable (no critical gain in the Ziegler-Nichols sense)."""
+def stable_range_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale: float | None = None,
+                          rtol: float = 1e-10) -> tuple[float, float, float]:
+    """(K_min, K_cr, f_cr [Hz]) of the sampled loop x+ = Ad x + Bd u, u = -sign K y: the first
+    range of gains K > 0 in which every closed-loop eigenvalue lies inside the unit circle, and
+    the frequency at which the loop leaves it at K_cr.
+
+    K_min is 0 for an asymptotically stable open loop (and for poles on the unit circle that a
+    small gain stabilises, e.g. an integrator); it is > 0 when the open loop is unstable but a
+    P gain stabilises it (the full circuit: the pressure torque K_p1 P closes a positive loop,
+    SPEC).  Gains are scanned from 1e-3 to 1e5 x the inverse DC gain in steps of a factor 1.5
+    (a stable window narrower than that could be missed), then refined by Brent's method.
+    K_cr = nan when the loop is still stable at the end of the scan; ValueError when no gain
+    in the scan stabilises it.
+    """
     Ad, Bd, Cd, Dd = (np.atleast_2d(np.asarray(a, float)) for a in (Ad, Bd, Cd, Dd))
     n = Ad.shape[0]
     if k_scale is None:
@@ -461,26 +474,46 @@ def critical_gain_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale
         if not (math.isfinite(g0) and g0 > 0):     # an integrating plant: scale by the gain at Nyquist
             g0 = abs(float((Cd @ np.linalg.solve(-np.eye(n) - Ad, Bd) + Dd)[0, 0])) or 1.0
         k_scale = 1.0 / g0
-    r0 = _rho(Ad, Bd, Cd, Dd, 0.0, sign)
-    if r0 >= 1.0 - 1e-12 and _rho(Ad, Bd, Cd, Dd, 1e-6 * k_scale, sign) >= 1.0 - 1e-12:
-        # poles on the unit circle (an integrator) are allowed if a small gain stabilises them
-        raise ValueError(f"the open loop is not asymptotically stable (spectral radius {r0:.6f}) and a small "
-                         "gain does not stabilise it: no critical gain")
-    # coarse geometric scan for the first unstable gain (factor 1.5), then Brent's method
+
+    def rho(k):
+        return _rho(Ad, Bd, Cd, Dd, k, sign)
+
     ks = k_scale * 1.5 ** np.arange(-18, 30)
-    lo = 0.0 if r0 < 1.0 - 1e-12 else 1e-6 * k_scale
+    r0 = rho(0.0)
+    if r0 <= 1.0 + 1e-12 and rho(ks[0] * 1e-3) < 1.0:
+        kmin, start = 0.0, 0
+    else:
+        i = next((j for j, k in enumerate(ks) if rho(k) < 1.0), None)
+        if i is None:
+            raise ValueError(f"the open loop is unstable (spectral radius {r0:.6f}) and no P gain in "
+                             f"[{ks[0]:.3g}, {ks[-1]:.3g}] stabilises it: no critical gain")
+        prev = ks[i - 1] if i > 0 else 0.0
+        kmin = brentq(lambda k: rho(k) - 1.0, prev, ks[i], rtol=rtol, xtol=1e-300) if prev > 0 else 0.0
+        start = i
+    lo = ks[start] if kmin > 0 else 0.0
     hi = math.nan
-    for k in ks[ks > lo]:
-        if _rho(Ad, Bd, Cd, Dd, k, sign) >= 1.0:
+    for k in ks[start:]:
+        if k <= lo:
+            continue
+        if rho(k) >= 1.0:
             hi = k
             break
         lo = k
     if not math.isfinite(hi):
-        return math.nan, math.nan
-    kcr = brentq(lambda k: _rho(Ad, Bd, Cd, Dd, k, sign) - 1.0, lo, hi, rtol=rtol, xtol=1e-300)
+        return float(kmin), math.nan, math.nan
+    kcr = brentq(lambda k: rho(k) - 1.0, lo, hi, rtol=rtol, xtol=1e-300)
     ev = np.linalg.eigvals(_closed_loop(Ad, Bd, Cd, Dd, kcr, sign))
     z = ev[np.argmax(np.abs(ev))]
-    return float(kcr), float(abs(np.angle(z)) / (2 * np.pi * dt))
+    return float(kmin), float(kcr), float(abs(np.angle(z)) / (2 * np.pi * dt))
+
+
+def critical_gain_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale: float | None = None,
+                           rtol: float = 1e-10) -> tuple[float, float]:
+    """(K_cr, f_cr [Hz]) of the sampled loop x+ = Ad x + Bd u, u = -sign K y: the gain at which
+    the first stable range of :func:`stable_range_discrete` ends (the smallest K at which a
+    closed-loop eigenvalue reaches the unit circle, for a stable open loop)."""
+    _, kcr, f = stable_range_discrete(Ad, Bd, Cd, Dd, dt, sign, k_scale, rtol)
+    return kcr, f
 
 
 def critical_gain_continuous(A, B, C, D, sign: float = 1.0) -> tuple[float, float]:
@@ -512,14 +545,15 @@ def critical_gain_continuous(A, B, C, D, sign: float = 1.0) -> tuple[float, floa
 def critical_gain_linear(plant: LinearPlant, *, sampled: bool = True, pressure: float | None = None) -> CriticalGain:
     """Critical gain of ``plant``'s P loop: sampled (ZOH at plant.dt, the engine's timing) or
     continuous.  Returns a :class:`CriticalGain` (method "linearize" or "continuous")."""
+    kmin = 0.0
     if sampled:
-        kcr, f = critical_gain_discrete(*plant.discrete(), plant.dt, plant.sign)
+        kmin, kcr, f = stable_range_discrete(*plant.discrete(), plant.dt, plant.sign)
     else:
         kcr, f = critical_gain_continuous(plant.A, plant.B, plant.C, plant.D, plant.sign)
     p = pressure if pressure is not None else (plant.op.setting if plant.op is not None else math.nan)
     info = {"te_s": plant.op.te if plant.op is not None else math.nan,
             "node_pressure_Pa": plant.op.pressure if plant.op is not None else math.nan,
-            "dt_s": plant.dt, "delay": plant.delay}
+            "dt_s": plant.dt, "delay": plant.delay, "kmin": kmin}
     return CriticalGain(float(p), "linearize" if sampled else "continuous", kcr, f, plant.gain_unit, info)
 
 
@@ -532,18 +566,21 @@ def pump_critical_gain(pset: ParameterSet, pressure: float, angle: float = DEFAU
 
 # --------------------------------------------------------------------------- amplifier gain
 def calibrate_amplifier_gain(pset: ParameterSet, kcr_target: float = 0.14, pressure: float = 0.0,
-                             angle: float = DEFAULT_ANGLE) -> float:
-    """The current-mode amplifier gain [A/V] at which the linearised 1 kHz P loop at
-    ``pressure`` [Pa] has ``Kcr = kcr_target`` [V/deg] (Table 3.1 at 0 MPa: 0.14; SPEC
-    Conventions).  Kcr scales exactly as 1/K_amp (K_amp u is the loop's only use of u), so
-    one evaluation suffices; the result is checked by a second."""
+                             angle: float = DEFAULT_ANGLE, *, sampled: bool = True) -> float:
+    """The current-mode amplifier gain [A/V] at which the linearised P loop at ``pressure``
+    [Pa] has ``Kcr = kcr_target`` [V/deg] (Table 3.1 at 0 MPa: 0.14; SPEC Conventions: the
+    1 kHz loop, ``sampled=True``; ``sampled=False`` calibrates the continuous loop instead).
+    K_cr scales exactly as 1/K_amp (K_amp u is the loop's only use of u), so one evaluation
+    suffices; the result is checked by a second."""
     if pset["amplifier.mode"] != "current":
         raise ValueError("calibrate_amplifier_gain applies to amplifier.mode = current")
+
+    def kcr(ps):
+        return pump_critical_gain(ps, pressure, angle, sampled=sampled).kcr_deg
+
     k0 = pset["amplifier.gain"]
-    kcr0 = pump_critical_gain(pset, pressure, angle).kcr_deg
-    gain = k0 * kcr0 / kcr_target
-    check = pump_critical_gain(pset.derive({"amplifier.gain": gain}), pressure, angle).kcr_deg
-    if abs(check / kcr_target - 1.0) > 1e-6:  # pragma: no cover - the scaling is exact in current mode
-        gain = brentq(lambda g: pump_critical_gain(pset.derive({"amplifier.gain": g}), pressure, angle).kcr_deg
-                      - kcr_target, 0.1 * gain, 10 * gain, rtol=1e-10)
+    gain = k0 * kcr(pset) / kcr_target
+    if abs(kcr(pset.derive({"amplifier.gain": gain})) / kcr_target - 1.0) > 1e-6:  # pragma: no cover
+        gain = brentq(lambda g: kcr(pset.derive({"amplifier.gain": g})) - kcr_target, 0.1 * gain, 10 * gain,
+                      rtol=1e-10)
     return float(gain)

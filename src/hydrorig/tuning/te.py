@@ -23,7 +23,6 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from ..params import ParameterSet
-from ..units import DEG, MPA
 from .linear import DEFAULT_ANGLE, LinearPlant, critical_gain_linear, linearize_pump
 
 __all__ = ["TeEstimate", "plant_with_te", "kcr_of_te", "identify_te", "identify_te_table",

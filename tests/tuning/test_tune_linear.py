@@ -8,7 +8,7 @@ import pytest
 
 from hydrorig.tuning import (LinearPlant, calibrate_amplifier_gain, critical_gain_discrete, critical_gain_linear,
                              linearize_pump, pump_critical_gain, pump_operating_point)
-from hydrorig.tuning.linear import expm, jacobian
+from hydrorig.tuning.linear import expm, jacobian, stable_range_discrete
 
 DT = 1e-3
 
@@ -43,9 +43,19 @@ def test_integrator_with_zoh_by_hand():
     assert f == pytest.approx(500.0)
 
 
-def test_unstable_open_loop_is_refused():
-    with pytest.raises(ValueError):
-        critical_gain_discrete([[1.01]], [[DT]], [[1.0]], [[0.0]], DT)
+def test_unstable_open_loop_stabilised_by_a_gain():
+    # x+ = 1.01 x + T u: pole 1.01 - K T is inside the unit circle for 0.01/T < K < 2.01/T
+    kmin, kcr, f = stable_range_discrete([[1.01]], [[DT]], [[1.0]], [[0.0]], DT)
+    assert kmin == pytest.approx(0.01 / DT, rel=1e-8)
+    assert kcr == pytest.approx(2.01 / DT, rel=1e-8)
+    assert f == pytest.approx(500.0)
+
+
+def test_no_stabilising_gain_is_refused():
+    # an unstable mode the input cannot reach
+    A = [[1.01, 0.0], [0.0, 0.5]]
+    with pytest.raises(ValueError, match="no P gain"):
+        critical_gain_discrete(A, [[0.0], [DT]], [[0.0, 1.0]], [[0.0]], DT)
 
 
 def test_expm_matches_series_definition():
@@ -104,6 +114,7 @@ def test_delay_lowers_kcr(pset):
     assert b.kcr < a.kcr and b.freq_hz < a.freq_hz
 
 
+@pytest.mark.filterwarnings("ignore::UserWarning")
 def test_python_control_export_agrees(pset):
     control = pytest.importorskip("control")
     pl = linearize_pump(pset, 6.9e6)
