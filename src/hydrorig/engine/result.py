@@ -28,7 +28,6 @@ class Result:
     data: np.ndarray
     volumes: dict[str, float]
     initial: Any = None
-    final_state: Any = None
     substeps: int = 10
     circuit: Any = field(default=None, repr=False)
 

@@ -123,7 +123,7 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
 
             sc = sc.with_(params=load_params(params) if isinstance(params, str) else params)
         if overrides:
-            sc = sc.set(overrides) if params is None else sc.set(overrides).with_(params=sc.params)
+            sc = sc.set(overrides)
     c = build_circuit(sc.params, sc)
     kind = _cmd_kind(sc)
     if kind == CMD_FIXED:
@@ -156,4 +156,4 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
         state = dict(zip(L.STATE_NAMES, err[1:]))
         raise SimulationError(err[0] * dt_c, state, sc.name)
     return Result(scenario=sc, data=rec, volumes=dict(zip(("pump", "motor", "bypass", "leak", "relief", "cavitation"), vol)),
-                  initial=ss, final_state=None, substeps=n_sub, circuit=c)
+                  initial=ss, substeps=n_sub, circuit=c)

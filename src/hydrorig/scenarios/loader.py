@@ -128,7 +128,10 @@ class Scenario:
         """A copy with dotted-key overrides, units allowed (``{"load.backpressure": "6.9 MPa"}``)."""
         raw = dict(self.raw)
         raw.update(overrides)
-        return _build(raw, "--set", base_params=None)
+        # keep this scenario's parameter set (re-applying its own overrides is idempotent)
+        # unless the overrides name another set
+        base = None if "scenario.params" in overrides else self.params
+        return _build(raw, f"{self.origin or self.name} (with overrides)", base_params=base)
 
     def command_at(self, t: float) -> float:
         """The command value at time t (step or linear interpolation)."""
