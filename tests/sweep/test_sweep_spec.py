@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
@@ -151,3 +150,14 @@ def test_lhs_is_seeded_and_stratified():
     assert load_sweep(d).runs()[0].run_id != r1[0].run_id
     d["sweep"]["sampling"] = "random"
     assert len(load_sweep(d).runs()) == 40
+
+
+def test_params_replaces_the_sets_of_the_file(tmp_path):
+    p = tmp_path / "stiff.toml"
+    p.write_text('[meta]\nname = "stiff"\nbase = "thesis"\n[fluid]\nbulk_modulus = "1.8 GPa"\n')
+    sp = load_sweep("bypass-gain-grid", params=str(p))
+    assert sp.base.params.name == "stiff" and sp.base.params["fluid.bulk_modulus"] == 1.8e9
+    assert not {r.run_id for r in sp.runs()} & {r.run_id for r in load_sweep("bypass-gain-grid").runs()}
+    with pytest.raises(SweepError) as ei:
+        load_sweep("bypass-gain-grid", params=str(tmp_path / "nope.toml"))
+    assert ei.value.key == "sweep.params"

@@ -8,6 +8,7 @@ from typing import Iterator
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 console = Console(stderr=False)
@@ -34,10 +35,10 @@ def user_errors() -> Iterator[None]:
     try:
         yield
     except ParameterError as exc:
-        err_console.print(f"[bold red]error:[/] {exc}")
+        err_console.print(f"[bold red]error:[/] {escape(str(exc))}")
         raise typer.Exit(2)
     except SimulationError as exc:
-        err_console.print(f"[bold red]simulation error:[/] {exc}")
+        err_console.print(f"[bold red]simulation error:[/] {escape(str(exc))}")
         raise typer.Exit(3)
 
 

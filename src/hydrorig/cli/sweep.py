@@ -2,12 +2,31 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Optional
+from typing import Iterator, Optional
 
 import typer
 
-from .common import console, err_console, user_errors
+from .common import console, err_console
+
+
+@contextmanager
+def user_errors() -> Iterator[None]:
+    """One red line and exit status 2 for a bad sweep (file, key, what is allowed).
+
+    Like :func:`hydrorig.cli.common.user_errors`, with the message escaped: sweep messages
+    name TOML tables such as ``[base]``, which rich would otherwise take for markup.
+    """
+    from rich.markup import escape
+
+    from ..params import ParameterError
+
+    try:
+        yield
+    except ParameterError as exc:
+        err_console.print(f"[bold red]error:[/] {escape(str(exc))}")
+        raise typer.Exit(2)
 
 
 def sweep_cmd(
@@ -67,8 +86,10 @@ def sweep_cmd(
                       f"worker{'s' if s.workers != 1 else ''}, then {s.throughput:.1f} runs/s; "
                       f"{s.batches} batches of up to {s.batch_size})"
                       + (f"; {s.worker_restarts} worker restarts" if s.worker_restarts else ""))
+    from rich.markup import escape
+
     for e in s.errors[:5]:
-        console.print(f"  [red]failed[/] {e}")
+        console.print(f"  [red]failed[/] {escape(e)}")
     if len(s.errors) > 5:
         console.print(f"  ... {s.failed - 5} more failed runs: see the error column")
     console.print(f"results: {Path(out) / 'results.parquet'}")

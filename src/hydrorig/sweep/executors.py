@@ -280,6 +280,7 @@ class DaskCluster:
         else:
             self.client = scheduler
         self.n_workers = max(1, sum(self.client.nthreads().values()))
+        self.restarts = 0
 
     def __enter__(self):
         return self
@@ -298,23 +299,24 @@ class DaskCluster:
             from distributed.scheduler import KilledWorker
         pending = deque(tasks)
         next_id = [max((t.task_id for t in tasks), default=0) + 1_000_000]
-        futs = {}
+        futs: dict = {}                                  # future -> task
         ac = as_completed()
         while pending or futs:
             while pending:
                 t = pending.popleft()
                 f = self.client.submit(_dask_task, t, pure=False, retries=0)
-                futs[f.key] = t
+                futs[f] = t
                 ac.add(f)
             fut = next(ac)
-            task = futs.pop(fut.key)
+            task = futs.pop(fut)
             try:
                 res = fut.result()
             except KilledWorker:
+                self.restarts += 1
                 _retry(task, pending, on_result, max_attempts, next_id)
                 continue
             except Exception as exc:  # noqa: BLE001 - lost scheduler etc.: stop, the sweep can be resumed
-                self.client.cancel([f for f in ac.futures] if hasattr(ac, "futures") else [])
+                self.client.cancel(list(futs))
                 raise SweepError("dask", "-", f"the cluster failed: {type(exc).__name__}: {exc}",
                                  "rerun the same command to resume") from exc
             on_result(res)

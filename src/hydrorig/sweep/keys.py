@@ -95,10 +95,7 @@ def _num(where: str, label: str, info: KeyInfo, raw: Any, unit: str | None = Non
     if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
         raise SweepError(where, label, f"expected a number or a quantity, got {raw!r}", info.allowed())
     try:
-        if isinstance(raw, str):
-            v = to_si(raw, u or "dimensionless", require_unit=info.require_unit)
-        else:
-            v = to_si(raw, u or "dimensionless", require_unit=info.require_unit)
+        v = to_si(raw, u or "dimensionless", require_unit=info.require_unit)
     except UnitError as exc:
         raise SweepError(where, label, f"value {raw!r}: {exc}", info.allowed()) from None
     if not math.isfinite(v):

@@ -17,7 +17,7 @@ from . import keys as K
 from .errors import SweepError
 from .executors import DaskCluster, InProcess, LocalPool, default_workers
 from .metrics import parse_metric
-from .spec import Run, RunContext, SweepSpec, load_sweep
+from .spec import RunContext, SweepSpec, load_sweep
 from .store import Store, outcome_dict, table
 from .worker import BatchResult, Task
 
@@ -94,8 +94,14 @@ class _Bar:
                           TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
                           console=Console(stderr=True), transient=not sys.stderr.isatty())
         self.t0 = time.perf_counter()
+        self.name = name
         self.p.start()
-        self.task = self.p.add_task(name, total=total, completed=done, failed=failed, rate="")
+        self.task = self.p.add_task(name, total=total, completed=done, failed=failed, rate="starting")
+
+    def ready(self) -> None:
+        """Workers are up: the rate counts from now."""
+        self.t0 = time.perf_counter()
+        self.p.update(self.task, rate="")
 
     def update(self, new_done: int, failed: int, advance: int) -> None:
         dt = time.perf_counter() - self.t0
@@ -202,9 +208,13 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
                         if isinstance(ex, LocalPool):
                             ex.wait_ready()
                         stats.startup_s = time.perf_counter() - t_w
+                        if bar is not None:
+                            bar.ready()
                         ex.run(tasks, on_result, spec.max_attempts)
                         stats.worker_restarts = getattr(ex, "restarts", 0)
                 else:
+                    if bar is not None:
+                        bar.ready()
                     r0 = getattr(ex, "restarts", 0)
                     ex.run(tasks, on_result, spec.max_attempts)
                     stats.worker_restarts = getattr(ex, "restarts", 0) - r0
