@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import typer
 
+from . import experiment as experiment_cli
 from . import params as params_cli
 from . import tune as tune_cli
+from .reproduce import reproduce_cmd
 from .simulate import simulate_cmd
 from .standard import standard_cmd
 from .sweep import sweep_cmd
@@ -17,6 +19,8 @@ app.command("standard-test")(standard_cmd)
 app.add_typer(params_cli.app, name="params")
 app.command("sweep")(sweep_cmd)
 app.add_typer(tune_cli.app, name="tune")
+app.add_typer(experiment_cli.app, name="experiment")
+app.command("reproduce")(reproduce_cmd)
 
 
 @app.command("scenarios")

@@ -1,0 +1,77 @@
+"""``hydrorig experiment``: the thesis's test procedures, one by name."""
+
+from __future__ import annotations
+
+from pathlib import Path
+import typer
+from rich.table import Table
+
+from .common import console, progress, user_errors
+
+app = typer.Typer(help="The thesis's test campaign, one experiment at a time (Chapters 3-5).", no_args_is_help=True)
+
+
+@app.command("list")
+def list_cmd() -> None:
+    """List the shipped experiments (name, thesis reference, title)."""
+    from ..experiments import load_experiment, shipped_experiments
+
+    t = Table(title="experiments (hydrorig experiment run NAME --out DIR)")
+    t.add_column("name", no_wrap=True)
+    t.add_column("thesis")
+    t.add_column("title")
+    with user_errors():
+        for n in shipped_experiments():
+            e = load_experiment(n)
+            t.add_row(n, e.thesis, e.title)
+    console.print(t)
+
+
+def _summary(o) -> Table:
+    t = Table(title=f"{o.name} ({o.params}): {o.runs} runs in {o.elapsed_s:.2f} s")
+    t.add_column("quantity")
+    t.add_column("unit")
+    t.add_column("values over the operating points")
+    for name, s in o.series.items():
+        if s.y.size == 0 or name.endswith(":limit_cycle") and not s.y.any():
+            continue
+        vals = ", ".join("-" if v != v else f"{v:.4g}" + ("*" if lc else "") for v, lc in zip(s.y, s.lc))
+        t.add_row(name, s.unit, vals)
+    for k, v in o.scalars.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            t.add_row(k, "", f"{v:.5g}")
+    return t
+
+
+def run_cmd(
+    name: str = typer.Argument(..., help="shipped experiment (see `hydrorig experiment list`) or an experiment TOML file"),
+    params: str = typer.Option("thesis", "--params", help="parameter set name or TOML file"),
+    out: Path = typer.Option(Path("out/experiments"), "--out", "-o", help="output folder (a subfolder NAME is created)"),
+    quick: bool = typer.Option(False, "--quick", help="the file's shortened [quick] version"),
+    data: str = typer.Option("parquet", "--data", help="time series of every run: parquet, csv or none"),
+    figures: bool = typer.Option(True, help="write the PNG figures"),
+) -> None:
+    """Run one experiment: metrics.csv, thesis-style figures and every run's time series in OUT/NAME."""
+    from ..experiments import load_experiment, plan_steps, run_experiment
+    from ..params import load as load_params
+
+    if data not in ("parquet", "csv", "none"):
+        raise typer.BadParameter(f"--data {data!r}: allowed parquet, csv, none")
+    with user_errors():
+        exp = load_experiment(name)
+        pset = load_params(params)
+        dest = out / exp.name
+        with progress() as bar:
+            task = bar.add_task(f"{exp.name} ({pset.name})", total=plan_steps(exp, quick))
+            o = run_experiment(exp, pset, dest, quick=quick, data=data, figures=figures,
+                               advance=lambda n: bar.advance(task, n))
+    console.print(_summary(o))
+    for n in o.notes:
+        console.print(f"[dim]- {n}[/]")
+    if o.failed_runs:
+        console.print(f"[yellow]{o.failed_runs} run(s) left the physical domain; first: {o.errors[0][:200]}[/]")
+    console.print(f"wrote {dest / 'metrics.csv'}, {len(o.figures)} figure(s)" +
+                  (f", {len(o.data_files)} time series" if o.data_files else "") + "  (* = limit cycle)")
+
+
+app.command("run")(run_cmd)

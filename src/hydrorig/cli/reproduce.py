@@ -1,0 +1,47 @@
+"""``hydrorig reproduce``: the whole campaign for every parameter set and the report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.table import Table
+
+from .common import console, progress, user_errors
+
+
+def reproduce_cmd(
+    out: Path = typer.Option(Path("out/report"), "--out", "-o", help="output folder (report.html, claims.csv, data)"),
+    params: Optional[list[str]] = typer.Option(None, "--params", help="parameter set(s) (repeat the option; default: all shipped)"),
+    experiment: Optional[list[str]] = typer.Option(None, "--experiment", help="only these experiments (repeatable; default: all)"),
+    quick: bool = typer.Option(False, "--quick", help="shortened experiments (a smoke test, not a reproduction)"),
+    data: str = typer.Option("parquet", "--data", help="time series of every run: parquet, csv or none"),
+    jobs: int = typer.Option(0, "--jobs", "-j", min=0, help="worker processes running experiments in parallel (0: one per core)"),
+) -> None:
+    """Run every experiment for every parameter set; write report.html (self-contained) and claims.csv."""
+    from ..params import shipped_sets
+    from ..report.reproduce import reproduce
+
+    if data not in ("parquet", "csv", "none"):
+        raise typer.BadParameter(f"--data {data!r}: allowed parquet, csv, none")
+    sets = params or shipped_sets()
+    if jobs == 0:
+        import os
+
+        jobs = os.cpu_count() or 1
+    with user_errors():
+        with progress() as bar:
+            task = bar.add_task("reproduce", total=1)
+            res = reproduce(out, sets, experiments=experiment or None, quick=quick, data=data, jobs=jobs,
+                            on_start=lambda n: bar.update(task, total=n),
+                            advance=lambda n: bar.advance(task, n),
+                            describe=lambda d: bar.update(task, description=d))
+    t = Table(title=f"claims judged (rule: see report.html); {res.wall_s:.1f} s")
+    for c in ("parameter set", "yes", "partly", "no", "experiments failed"):
+        t.add_column(c)
+    for s in res.sets:
+        c = res.counts(s)
+        t.add_row(s, str(c["yes"]), str(c["partly"]), str(c["no"]), ", ".join(res.failures.get(s, {})) or "none")
+    console.print(t)
+    console.print(f"wrote {res.report} and {res.claims_csv}")

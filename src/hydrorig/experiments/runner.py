@@ -1,0 +1,53 @@
+"""Run an experiment for a parameter set: the procedure's runs, metrics, data, figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from .context import Context, Outcome
+from .spec import Experiment, load_experiment
+
+__all__ = ["run_experiment", "plan_steps"]
+
+DATA_FORMATS = ("parquet", "csv", "none")
+
+
+def _resolve(exp: Experiment | str | Path, quick: bool) -> Experiment:
+    e = exp if isinstance(exp, Experiment) else load_experiment(exp)
+    return e.shortened() if quick and not e.quick else e
+
+
+def plan_steps(exp: Experiment | str | Path, quick: bool = False) -> int:
+    """Progress steps the experiment will report (runs, roughly)."""
+    from .procedures import PROCEDURES
+
+    e = _resolve(exp, quick)
+    return max(1, int(PROCEDURES[e.procedure].plan(e)))
+
+
+def run_experiment(exp: Experiment | str | Path, params="thesis", out: str | Path | None = None, *,
+                   quick: bool = False, data: str = "parquet", figures: bool = True,
+                   advance: Callable[[int], None] | None = None) -> Outcome:
+    """Run ``exp`` (a loaded experiment, a shipped name or a TOML path) on ``params`` (a set name,
+    a TOML path or a :class:`~hydrorig.ParameterSet`).
+
+    With ``out``, writes ``metrics.csv``, the figures (PNG) and, unless ``data="none"``, every
+    run's time series under ``out/data/`` (Parquet or CSV).  ``quick`` runs the file's
+    ``[quick]`` version (fewer operating points and repeats).  ``advance(n)`` is called as the
+    runs progress (for a progress bar; :func:`plan_steps` gives the total).
+    """
+    from ..params import ParameterSet
+    from ..params import load as load_params
+    from .procedures import PROCEDURES
+
+    if data not in DATA_FORMATS:
+        raise ValueError(f"data={data!r}; allowed: {', '.join(DATA_FORMATS)}")
+    e = _resolve(exp, quick)
+    pset = params if isinstance(params, ParameterSet) else load_params(params)
+    out_p = Path(out) if out is not None else None
+    if out_p is not None:
+        out_p.mkdir(parents=True, exist_ok=True)
+    ctx = Context(e, pset, out_p, data=data, figures=figures, advance=advance)
+    PROCEDURES[e.procedure].run(ctx)
+    return ctx.finish()

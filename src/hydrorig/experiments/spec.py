@@ -1,0 +1,426 @@
+"""Experiment files: the thesis's test procedures as TOML data, validated on load.
+
+An experiment file reads like the lab sheet of one test of the thesis::
+
+    [experiment]                     # what it is and where the thesis describes it
+    name = "pump-step"
+    title = "Pump dynamic response"
+    thesis = "Section 3.3.3, Figures 3.7-3.9"
+    chapter = "3"
+    procedure = "step-response"      # which runner procedure executes it
+    description = "..."              # the thesis's procedure, in words
+
+    [rig]                            # every run starts from these scenario keys
+    scenario.circuit = "pump-relief" # (the syntax of a scenario file: hydrorig scenarios)
+    command.times = ["0 s", "0.5 s"]
+    command.values = ["2 deg", "14 deg"]
+
+    [operating_points]               # the test is repeated at each value of one key
+    key = "bench.relief_setting"
+    values = ["0 MPa", "1.725 MPa"]
+    unit = "MPa"                     # unit the report shows them in
+
+    [repeats]                        # repeated tests, each with its own seed
+    count = 3
+    seeds = [1, 2, 3]
+
+    [variants.bypass]                # optional: named configurations run at every point
+    bypass.enabled = true
+
+    [measure]                        # procedure-specific sections (see docs/experiments.md)
+    ...
+
+    [quick]                          # a shortened version (tests, --quick)
+    values = ["0 MPa", "13.8 MPa"]
+    repeats = 1
+
+Every key is checked when the file is loaded: an unknown or missing key, a wrong unit or
+a value out of range raises :class:`ExperimentError` naming the file, the key and what is
+allowed, before anything runs or is written.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..params import ParameterError
+from ..params import SPECS as PARAM_SPECS
+from ..units import UnitError, to_si
+
+__all__ = ["ExperimentError", "Field", "Experiment", "COMMON_FIELDS", "load_experiment",
+           "shipped_experiments", "experiment_path"]
+
+CHAPTERS = ("B", "3", "4", "5")
+
+
+class ExperimentError(ParameterError):
+    """An experiment file that cannot be used: (file, key, problem, allowed)."""
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key of an experiment file.
+
+    kind: ``text``, ``texts`` (list of text), ``int``, ``ints``, ``float``, ``bool``,
+    ``choice``, ``quantity`` (a number with a unit, converted to SI ``unit``),
+    ``quantities`` (a list of them), ``window`` (two times ``[t0, t1]``, t0 < t1).
+    A bare number is taken as SI unless ``require_unit``.
+    """
+
+    kind: str
+    unit: str = ""
+    required: bool = False
+    default: Any = None
+    choices: tuple = ()
+    lo: float = -math.inf
+    hi: float = math.inf
+    require_unit: bool = False
+    doc: str = ""
+
+    def allowed(self) -> str:
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind in ("quantity", "quantities", "window"):
+            u = self.unit or "a plain number"
+            rng = f" in [{self.lo:g}, {self.hi:g}] {self.unit}" if (math.isfinite(self.lo) or math.isfinite(self.hi)) else ""
+            return f"{'a list of ' if self.kind != 'quantity' else ''}quantities convertible to {u}{rng}"
+        if self.kind in ("int", "ints", "float"):
+            return f"{'a list of ' if self.kind == 'ints' else ''}{'integers' if 'int' in self.kind else 'numbers'} in [{self.lo:g}, {self.hi:g}]"
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "texts":
+            return "a list of text"
+        return "text"
+
+
+#: Keys every experiment file may have (procedure modules add their own).
+COMMON_FIELDS: dict[str, Field] = {
+    "experiment.name": Field("text", required=True, doc="the name `hydrorig experiment run NAME` uses"),
+    "experiment.title": Field("text", required=True),
+    "experiment.thesis": Field("text", required=True, doc="thesis sections, tables and figures"),
+    "experiment.chapter": Field("choice", required=True, choices=CHAPTERS, doc="report section"),
+    "experiment.procedure": Field("choice", required=True, choices=(), doc="runner procedure"),
+    "experiment.description": Field("text", default=""),
+    "experiment.figures": Field("texts", default=()),
+    "operating_points.key": Field("text"),
+    "operating_points.values": Field("texts"),
+    "operating_points.unit": Field("text", default=""),
+    "repeats.count": Field("int", default=1, lo=1, hi=100),
+    "repeats.seeds": Field("ints", lo=0, hi=2**31),
+    "quick.values": Field("texts"),
+    "quick.repeats": Field("int", lo=1, hi=100),
+}
+
+
+def _convert(where: str, key: str, f: Field, raw: Any) -> Any:
+    def bad(problem: str) -> ExperimentError:
+        return ExperimentError(where, key, problem, f.allowed())
+
+    if f.kind == "text":
+        if not isinstance(raw, str):
+            raise bad(f"expected text, got {raw!r}")
+        return raw
+    if f.kind == "texts":
+        if isinstance(raw, str):
+            raw = [raw]
+        if not isinstance(raw, list) or not all(isinstance(x, (str, int, float)) and not isinstance(x, bool) for x in raw):
+            raise bad(f"expected a list, got {raw!r}")
+        return tuple(x if isinstance(x, str) else repr(x) for x in raw)
+    if f.kind == "choice":
+        if raw not in f.choices:
+            raise bad(f"value {raw!r} is not a valid choice")
+        return raw
+    if f.kind == "bool":
+        if not isinstance(raw, bool):
+            raise bad(f"expected true or false, got {raw!r}")
+        return raw
+    if f.kind in ("int", "ints"):
+        items = raw if f.kind == "ints" else [raw]
+        if not isinstance(items, list):
+            raise bad(f"expected a list of integers, got {raw!r}")
+        out = []
+        for x in items:
+            if isinstance(x, bool) or not isinstance(x, int):
+                raise bad(f"expected a whole number, got {x!r}")
+            if x < f.lo or x > f.hi:
+                raise bad(f"value {x} is out of range")
+            out.append(int(x))
+        return tuple(out) if f.kind == "ints" else out[0]
+    if f.kind == "float":
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
+            raise bad(f"expected a finite number, got {raw!r}")
+        if raw < f.lo or raw > f.hi:
+            raise bad(f"value {raw!r} is out of range")
+        return float(raw)
+    if f.kind in ("quantity", "quantities", "window"):
+        items = [raw] if f.kind == "quantity" else raw
+        if not isinstance(items, list) or not items:
+            raise bad(f"expected a non-empty list, got {raw!r}")
+        out = []
+        for x in items:
+            try:
+                v = to_si(x, f.unit or "dimensionless", require_unit=f.require_unit)
+            except UnitError as exc:
+                raise bad(str(exc)) from None
+            if not math.isfinite(v) or v < f.lo or v > f.hi:
+                raise bad(f"value {x!r} is out of range or not finite")
+            out.append(v)
+        if f.kind == "window":
+            if len(out) != 2 or not out[0] < out[1]:
+                raise ExperimentError(where, key, f"expected two times [t0, t1] with t0 < t1, got {raw!r}",
+                                      'e.g. ["2.2 s", "4 s"]')
+            return (out[0], out[1])
+        return out[0] if f.kind == "quantity" else tuple(out)
+    raise AssertionError(f.kind)  # pragma: no cover
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping) and "value" not in v:
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v["value"] if isinstance(v, Mapping) else v
+    return out
+
+
+@lru_cache(maxsize=1)
+def _thesis_set():
+    from ..params import load
+
+    return load("thesis")
+
+
+def _placeholder_command(flat: Mapping[str, Any]) -> dict[str, Any]:
+    extra: dict[str, Any] = {}
+    if "scenario.name" not in flat:
+        extra["scenario.name"] = "experiment-check"
+    if "command.times" not in flat and "command.values" not in flat:
+        extra["command.times"] = [0.0]
+        circ = flat.get("scenario.circuit", "full")
+        kind = flat.get("command.kind", "default")
+        extra["command.values"] = ["2 deg"] if circ == "pump-relief" or kind in ("angle", "fixed-angle") else [0.0]
+    return extra
+
+
+def check_scenario_keys(where: str, section: str, keys: Mapping[str, Any], base: Mapping[str, Any] | None = None):
+    """Build a trial scenario from ``base`` + ``keys``; a bad key is reported as ``section.key``."""
+    from ..scenarios import make_scenario
+
+    flat = dict(base or {})
+    flat.update(keys)
+    flat.update(_placeholder_command(flat))
+    try:
+        return make_scenario(params=_thesis_set(), **flat)
+    except ParameterError as exc:
+        prefix = section if exc.key in keys else "rig"
+        raise ExperimentError(where, f"{prefix}.{exc.key}", exc.problem, exc.allowed) from None
+
+
+def point_unit(key: str) -> str:
+    """The SI unit of an operating-point key (a scenario or parameter key)."""
+    from ..scenarios.loader import _KEYS
+
+    if key in _KEYS:
+        u = _KEYS[key][1]
+        return u if isinstance(u, str) else ""
+    if key in PARAM_SPECS:
+        return PARAM_SPECS[key].unit
+    return ""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A validated experiment file.
+
+    ``values``: every validated key (SI for quantities); ``rig``: the scenario keys every
+    run starts from (raw, units allowed); ``variants``: name -> extra scenario keys;
+    ``points``: operating-point values in SI, ``points_raw`` as written.
+    """
+
+    name: str
+    title: str
+    thesis: str
+    chapter: str
+    procedure: str
+    description: str
+    values: Mapping[str, Any]
+    rig: Mapping[str, Any]
+    variants: Mapping[str, Mapping[str, Any]]
+    points_key: str | None
+    points: tuple[float, ...]
+    points_raw: tuple[str, ...]
+    points_unit: str
+    seeds: tuple[int, ...]
+    origin: str
+    quick: bool = False
+    raw: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        v = self.values.get(key)
+        return default if v is None else v
+
+    def __getitem__(self, key: str) -> Any:
+        return self.values[key]
+
+    @property
+    def repeats(self) -> int:
+        return len(self.seeds)
+
+    @property
+    def figures(self) -> tuple[str, ...]:
+        return tuple(self.values.get("experiment.figures") or ())
+
+    def point_label(self, i: int) -> str:
+        return self.points_raw[i]
+
+    def display_point(self, v: float) -> float:
+        """An operating-point value (SI) in the display unit (``operating_points.unit``)."""
+        if not self.points_unit or not self.points_key:
+            return v
+        from ..units import from_si
+
+        return from_si(v, self.points_unit, point_unit(self.points_key) or "dimensionless")
+
+    def shortened(self) -> "Experiment":
+        """The ``[quick]`` version: fewer operating points and repeats (for tests, ``--quick``)."""
+        vals = self.values.get("quick.values")
+        reps = self.values.get("quick.repeats") or 1
+        pts, raw = self.points, self.points_raw
+        if vals:
+            pts = tuple(_convert(self.origin, "quick.values", Field("quantities", point_unit(self.points_key or "")), list(vals)))
+            raw = tuple(vals)
+        seeds = self.seeds[:reps] if len(self.seeds) >= reps else tuple(range(1, reps + 1))
+        from dataclasses import replace
+
+        return replace(self, points=pts, points_raw=raw, seeds=seeds, quick=True)
+
+
+def _experiments_dir():
+    return resources.files("hydrorig.experiments") / "data"
+
+
+def shipped_experiments() -> list[str]:
+    """Names of the experiment files shipped with hydrorig, in the thesis's order."""
+    names = [p.name[:-5] for p in _experiments_dir().iterdir() if p.name.endswith(".toml")]
+    order = {n: i for i, n in enumerate(THESIS_ORDER)}
+    return sorted(names, key=lambda n: (order.get(n, 99), n))
+
+
+#: the thesis's order of the shipped experiments (report order)
+THESIS_ORDER = ("model-constants", "critical-gain-sweep", "pump-steady-ramp", "pump-step", "servo-valve-step",
+                "bypass-controller-comparison", "proof-of-concept", "constant-load-campaign", "ripple-spectrum",
+                "inertial-load-campaign")
+
+
+def experiment_path(name_or_path: str | Path) -> tuple[Path, str]:
+    text = str(name_or_path)
+    if text in shipped_experiments():
+        return Path(str(_experiments_dir() / f"{text}.toml")), f"{text}.toml"
+    return Path(text), text
+
+
+def load_experiment(name_or_path: str | Path) -> Experiment:
+    """Load and validate a shipped experiment (``"pump-step"``) or an experiment TOML file."""
+    from .procedures import PROCEDURES
+
+    path, label = experiment_path(name_or_path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ExperimentError(label, "-", "file not found",
+                              "a shipped experiment (" + ", ".join(shipped_experiments()) + ") or a TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ExperimentError(label, "-", f"not valid TOML: {exc}") from None
+    if not isinstance(data.get("experiment"), Mapping):
+        raise ExperimentError(label, "experiment", "missing section", "every experiment file starts with [experiment]")
+    rig = _flatten(data.pop("rig", {}) or {})
+    variants_raw = data.pop("variants", {}) or {}
+    if not isinstance(variants_raw, Mapping) or not all(isinstance(v, Mapping) for v in variants_raw.values()):
+        raise ExperimentError(label, "variants", "expected tables [variants.NAME] of scenario keys",
+                              "e.g. [variants.bypass] bypass.enabled = true")
+    variants = {str(k): _flatten(v) for k, v in variants_raw.items()}
+    flat = _flatten(data)
+    proc_name = flat.get("experiment.procedure")
+    fields = dict(COMMON_FIELDS)
+    fields["experiment.procedure"] = Field("choice", required=True, choices=tuple(PROCEDURES))
+    if proc_name in PROCEDURES:
+        fields.update(PROCEDURES[proc_name].fields)
+    values: dict[str, Any] = {}
+    for key, raw in flat.items():
+        f = fields.get(key)
+        if f is None:
+            close = difflib.get_close_matches(key, list(fields), n=3, cutoff=0.6)
+            section = key.split(".")[0]
+            same = sorted(k for k in fields if k.split(".")[0] == section)
+            allowed = ("did you mean " + " or ".join(map(repr, close)) + "?") if close else (
+                ("keys of [" + section + "]: " + ", ".join(same)) if same else
+                "sections: " + ", ".join(sorted({k.split('.')[0] for k in fields} | {"rig", "variants"})))
+            raise ExperimentError(label, key, "unknown key", allowed)
+        values[key] = _convert(label, key, f, raw)
+    for key, f in fields.items():
+        if key not in values:
+            if f.required:
+                raise ExperimentError(label, key, "missing key", f"{f.allowed()} (required)")
+            values[key] = f.default
+    # rig and variants: real scenario keys, checked by building a trial scenario
+    check_scenario_keys(label, "rig", rig)
+    for vname, vkeys in variants.items():
+        check_scenario_keys(label, f"variants.{vname}", vkeys, base=rig)
+    # operating points
+    pkey = values.get("operating_points.key")
+    praw = values.get("operating_points.values")
+    if (pkey is None) != (praw is None):
+        missing = "operating_points.values" if praw is None else "operating_points.key"
+        raise ExperimentError(label, missing, "missing key", "operating_points needs both key and values")
+    points: tuple[float, ...] = ()
+    if pkey is not None:
+        from ..scenarios.loader import _KEYS
+
+        if pkey not in _KEYS and pkey not in PARAM_SPECS:
+            close = difflib.get_close_matches(pkey, list(_KEYS) + list(PARAM_SPECS), n=3, cutoff=0.6)
+            raise ExperimentError(label, "operating_points.key", f"{pkey!r} is not a scenario or parameter key",
+                                  ("did you mean " + " or ".join(map(repr, close)) + "?") if close else "a scenario key, e.g. 'load.backpressure'")
+        f = Field("quantities", point_unit(pkey))
+        points = _convert(label, "operating_points.values", f, list(praw))
+        for raw_v in praw:
+            try:
+                check_scenario_keys(label, "operating_points", {pkey: raw_v}, base=rig)
+            except ExperimentError as exc:
+                if exc.key != f"operating_points.{pkey}":
+                    raise
+                raise ExperimentError(label, "operating_points.values", f"{pkey} = {raw_v!r}: {exc.problem}",
+                                      exc.allowed) from None
+        if values.get("quick.values"):
+            _convert(label, "quick.values", f, list(values["quick.values"]))
+        unit = values.get("operating_points.unit") or ""
+        if unit:
+            try:
+                to_si(f"1 {unit}", point_unit(pkey) or "dimensionless")
+            except UnitError as exc:
+                raise ExperimentError(label, "operating_points.unit", str(exc), f"a unit convertible to {point_unit(pkey)}") from None
+    count = values["repeats.count"]
+    seeds = values.get("repeats.seeds")
+    if seeds is None:
+        seeds = tuple(range(1, count + 1))
+    elif len(seeds) != count:
+        raise ExperimentError(label, "repeats.seeds", f"{len(seeds)} seeds for {count} repeats", "one seed per repeat")
+    proc = PROCEDURES[values["experiment.procedure"]]
+    exp = Experiment(
+        name=values["experiment.name"], title=values["experiment.title"], thesis=values["experiment.thesis"],
+        chapter=values["experiment.chapter"], procedure=values["experiment.procedure"],
+        description=values["experiment.description"] or "", values=values, rig=rig, variants=variants,
+        points_key=pkey, points=tuple(points), points_raw=tuple(praw or ()),
+        points_unit=values.get("operating_points.unit") or "", seeds=tuple(seeds), origin=label, raw=data)
+    if proc.validate is not None:
+        proc.validate(exp)
+    return exp

@@ -1,0 +1,95 @@
+"""``hydrorig reproduce``: claims.csv (98 rows per set, exact columns, a verdict each) and a
+self-contained report.html with every claim and every chapter."""
+
+import base64
+import csv
+import io
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from hydrorig.report.claims import CLAIM_COLUMNS, load_claims
+from hydrorig.report.html import CHAPTERS
+from hydrorig.report.reproduce import reproduce
+
+IDS = [c["claim_id"] for c in load_claims()]
+
+
+@pytest.fixture(scope="module")
+def full(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    return reproduce(out, ["thesis"], data="none")
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        r = csv.DictReader(fh)
+        return r.fieldnames, list(r)
+
+
+def test_claims_csv(full):
+    cols, rows = _rows(full.out / "claims.csv")
+    assert cols == CLAIM_COLUMNS
+    assert len(rows) == 98 and [r["claim_id"] for r in rows] == IDS
+    assert all(r["params"] == "thesis" for r in rows)
+    assert all(r["verdict"] in ("yes", "partly", "no") for r in rows)
+    assert all(r["simulated"] != "" and r["note"] != "" for r in rows)
+    c = full.counts("thesis")
+    assert sum(c.values()) == 98 and c["yes"] > 0 and c["no"] > 0
+
+
+def test_literal_set_verdicts_are_honest(full):
+    rows = {r["claim_id"]: r for r in full.rows}
+    # derived from the parameters alone: must come back
+    for cid in ("B6-num", "B6-wn", "B6-zeta", "C-Dp", "T31-k0", "E32-a", "E32-b"):
+        assert rows[cid]["verdict"] == "yes", rows[cid]
+    # the literal model limit-cycles after the Chapter 5 step: those claims are "no", and say why
+    assert rows["F54-half"]["verdict"] == "no" and "limit-cycle" in rows["F54-half"]["note"]
+
+
+def test_report_is_self_contained_and_complete(full):
+    text = (full.out / "report.html").read_text()
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//|file:)""", text, re.I)
+    assert "<link" not in text.lower() and "@import" not in text
+    imgs = re.findall(r"<img[^>]*src=\"([^\"]+)\"", text)
+    assert len(imgs) >= 25
+    assert all(s.startswith("data:image/png;base64,") for s in imgs)
+    from matplotlib.image import imread
+
+    for s in imgs[:5] + imgs[-3:]:
+        a = imread(io.BytesIO(base64.b64decode(s.split(",", 1)[1])), format="png")
+        assert a.shape[0] > 100 and a.shape[1] > 100
+    for cid in IDS:
+        assert f"id='claim-{cid}'" in text
+    for _, sid, _ in CHAPTERS:
+        assert f"id='{sid}'" in text
+    assert "Verdict rule" in text and "25 %" in text
+
+
+@pytest.mark.skipif(not (shutil.which("chromium") or shutil.which("chromium-browser")), reason="no chromium")
+def test_report_opens_in_headless_chromium(full):
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    p = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000", "--dump-dom",
+                        (full.out / "report.html").as_uri()], capture_output=True, text=True, timeout=120)
+    dom = p.stdout
+    assert 'data-broken-images="0"' in dom
+    n = int(re.search(r'data-images="(\d+)"', dom).group(1))
+    assert n >= 25
+    for _, sid, _ in CHAPTERS:
+        assert f'id="{sid}"' in dom
+
+
+def test_two_sets_give_98_rows_each(tmp_path):
+    variant = tmp_path / "stiff.toml"
+    variant.write_text('[meta]\nname = "stiff"\nbase = "thesis"\ndescription = "test variant"\n'
+                       '[fluid]\nbulk_modulus = { value = "1.6e9 Pa", source = "test" }\n')
+    reproduce(tmp_path / "out", ["thesis", str(variant)], experiments=["model-constants", "pump-step"],
+                    quick=True, data="none")
+    cols, rows = _rows(tmp_path / "out" / "claims.csv")
+    assert cols == CLAIM_COLUMNS and len(rows) == 196
+    for s in ("thesis", "stiff"):
+        assert [r["claim_id"] for r in rows if r["params"] == s] == IDS
+    text = (tmp_path / "out" / "report.html").read_text()
+    assert "Quick run" in text and "stiff" in text
