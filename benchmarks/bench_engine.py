@@ -19,7 +19,8 @@ import hydrorig as hr
 from hydrorig.engine.reference import simulate_reference
 
 
-def _median_time(fn, repeats: int) -> float:
+def median_time(fn, repeats: int) -> float:
+    """Median wall time [s] of ``repeats`` calls of ``fn``."""
     ts = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -54,18 +55,18 @@ def main() -> None:
     a = ap.parse_args()
     sc_def, sc_tanh = standard(True), standard(True, "tanh")
     hr.simulate(sc_def), hr.simulate(sc_tanh)   # warm-up: compile / load the numba cache
-    t_def = _median_time(lambda: hr.simulate(sc_def), a.repeats)
+    t_def = median_time(lambda: hr.simulate(sc_def), a.repeats)
     sc_nob = standard(False)
     sc_rip = sc_def.set({"ripple.enabled": True})
     hr.simulate(sc_rip)
-    t_nob = _median_time(lambda: hr.simulate(sc_nob), a.repeats)
-    t_rip = _median_time(lambda: hr.simulate(sc_rip), a.repeats)
-    t_tanh = _median_time(lambda: hr.simulate(sc_tanh), max(3, a.repeats // 4))
+    t_nob = median_time(lambda: hr.simulate(sc_nob), a.repeats)
+    t_rip = median_time(lambda: hr.simulate(sc_rip), a.repeats)
+    t_tanh = median_time(lambda: hr.simulate(sc_tanh), max(3, a.repeats // 4))
     n_sub_tanh = hr.simulate(sc_tanh).substeps
     d = a.plain_duration
     sc_short = short(d) if d != 4.0 else sc_tanh
-    t_tanh_short = _median_time(lambda: hr.simulate(sc_short), max(3, a.repeats // 4))
-    t_plain_short = _median_time(lambda: scipy_baseline_run(True, d), a.plain_repeats)
+    t_tanh_short = median_time(lambda: hr.simulate(sc_short), max(3, a.repeats // 4))
+    t_plain_short = median_time(lambda: scipy_baseline_run(True, d), a.plain_repeats)
     t_plain = t_plain_short * 4.0 / d
     print("hydrorig engine benchmark: standard test (40 -> 100 rad/s at 2 s, 5.18 MPa, 4 s simulated)")
     print(f"  engine, default model (exact friction, 10 kHz RK4), bypass on : {t_def * 1e3:8.2f} ms  (median of {a.repeats})")

@@ -49,12 +49,10 @@ def throughput_spec(n_runs: int) -> dict:
 
 
 def median_time(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+    """The engine benchmark's median timer (benchmarks/bench_engine.py)."""
+    from bench_engine import median_time as _mt
+
+    return _mt(fn, repeats)
 
 
 def sweep_rate(spec, pool: LocalPool, tmp: Path, tag: str) -> tuple[float, object]:

@@ -50,6 +50,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..params.loader import flatten
+
 from ..params import ParameterError
 from ..params import SPECS as PARAM_SPECS
 from ..units import UnitError, to_si
@@ -182,14 +184,7 @@ def _convert(where: str, key: str, f: Field, raw: Any) -> Any:
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping) and "value" not in v:
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v["value"] if isinstance(v, Mapping) else v
-    return out
+    return flatten(d, prefix, unwrap=True)
 
 
 @lru_cache(maxsize=1)

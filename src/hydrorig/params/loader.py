@@ -40,15 +40,20 @@ def shipped_sets() -> list[str]:
     return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
 
 
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten(d: Mapping[str, Any], prefix: str = "", *, unwrap: bool = False) -> dict[str, Any]:
+    """Nested TOML tables -> dotted keys.  An inline table with a ``value`` is a leaf; with
+    ``unwrap`` the leaf is replaced by its value (dropping its ``source``)."""
     out: dict[str, Any] = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, Mapping) and "value" not in v:
-            out.update(_flatten(v, key + "."))
+            out.update(flatten(v, key + ".", unwrap=unwrap))
         else:
-            out[key] = v
+            out[key] = v["value"] if unwrap and isinstance(v, Mapping) else v
     return out
+
+
+_flatten = flatten
 
 
 def _suggest(key: str) -> str:

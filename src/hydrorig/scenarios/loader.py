@@ -30,7 +30,7 @@ from typing import Any, Mapping
 
 from ..params import ParameterError, ParameterSet, SPECS as PARAM_SPECS
 from ..params import load as load_params
-from ..params.loader import _flatten
+from ..params.loader import flatten
 from ..units import UnitError, to_si
 
 CIRCUITS = ("full", "pump-relief", "valve-bench", "motor-needle")
@@ -297,8 +297,7 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
         raise _err(label, "-", "file not found", "a shipped scenario (" + ", ".join(shipped_scenarios()) + ") or a TOML file") from None
     except tomllib.TOMLDecodeError as exc:
         raise _err(label, "-", f"not valid TOML: {exc}") from None
-    raw = _flatten(data)
-    raw = {k: (v["value"] if isinstance(v, Mapping) and "value" in v else v) for k, v in raw.items()}
+    raw = flatten(data, unwrap=True)
     if overrides:
         raw.update(overrides)
     where = label if not overrides else f"{label} (with --set)"
