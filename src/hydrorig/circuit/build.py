@@ -137,6 +137,10 @@ def build_circuit(pset: ParameterSet, scenario) -> Circuit:
     p[L.P_RV2RES] = 1.0 / p[L.P_RV2K]
     p[L.P_INVSQRTPR] = 1.0 / math.sqrt(p[L.P_PRATED])
     p[L.P_PILOTINV] = 1.0 / (p[L.P_PFULL] - p[L.P_PMIN])
+    # hose wall (plant.rhs): on the lines between pump and motor; the needle-valve test of
+    # Section D.2 used a short pipe instead, so it has none
+    p[L.P_CW] = g("line.wall_compliance") if circuit != "motor-needle" else 0.0
+    p[L.P_INVTAUW] = 1.0 / g("line.wall_lag")
     te_grid = te_curve(pset)
     cp_sw = swash_controller_params(pset)
     if circuit == "valve-bench":
@@ -151,6 +155,9 @@ def stiff_time_constant(c: Circuit) -> float:
     p = c.p
     cap = p[L.P_VOL] / p[L.P_BETA]
     taus = [cap / p[L.P_RV1K]]
+    if p[L.P_CW] > 0.0:
+        # node + wall: the fast eigenvalue is -(1 + C_w beta/V)/tau_w
+        taus.append(1.0 / (p[L.P_INVTAUW] * (1.0 + p[L.P_CW] / cap)))
     if p[L.P_HASTR]:
         taus.append(cap / p[L.P_TRK])
     if p[L.P_HASRV2] and p[L.P_HASMOTOR]:

@@ -3,7 +3,8 @@
 Plain integer constants so numba folds them at compile time.
 """
 
-# --- states
+# --- states (the hose wall's stored volume, circuit/plant.py, is an extra state the engine keeps
+#     internally: it starts in equilibrium with the pressure and is not part of y0)
 TH, WP, CUR, PR, WM, THM, QV, QVD = range(8)
 N_STATE = 8
 STATE_NAMES = ("swash_angle_rad", "swash_speed_rad_s", "dc_current_A", "pump_pressure_Pa",
@@ -25,6 +26,7 @@ HASVALVE KA KQ ZETA WN IRATED PRATED PMIN PFULL PLAM
 HASNEEDLE PSUP CNMAX QSRCMAX HASFLOWSRC
 FRICMODE FRICEPS
 INVJSW INVJM NODEGAIN RV2RES INVSQRTPR PILOTINV
+CW INVTAUW
 """.split()
 for _i, _n in enumerate(_P_NAMES):
     globals()["P_" + _n] = _i

@@ -9,6 +9,17 @@ Discontinuities are handled by the engine, not here: ``sw_mode`` and ``m_mode`` 
 friction modes frozen over one integration step (+1/-1 sliding, 0 stuck or pinned at a stop);
 with FRICMODE = 1 friction is regularised as T tanh(omega/eps) instead (for the adaptive
 reference integrator, STYLE numerics).
+
+Hose wall (``line.wall_compliance`` C_w, ``line.wall_lag`` tau_w; 0 in the literal set): the lines
+between pump and motor are hoses whose wall creeps after the pressure (a standard linear solid,
+the usual model of a viscoelastic hose), so the node stores an extra volume V_w with
+    tau_w dV_w/dt = C_w P - V_w,      (V/beta) dP/dt = Q_net - dV_w/dt      (Eq D.9 + wall).
+Slowly the node is softer (effective bulk modulus V/(V/beta + C_w)), quickly it has the fluid's
+beta, and in between the wall dissipates: the loss tangent of the node's compliance peaks at
+r/(2 sqrt(1 + r)) at omega tau_w = sqrt(1 + r), r = C_w beta/V, which damps the circuit's
+hydraulic mode.  V_w is a state the engine keeps itself (engine/core.py); called without it
+(``vw`` = nan, e.g. by the linearisation and the reference integrator) the wall is taken in
+equilibrium, dV_w/dt = 0 (exact for C_w = 0).
 """
 
 from __future__ import annotations
@@ -44,14 +55,15 @@ def swash_torque(p: np.ndarray, th: float, wp: float, cur: float, pr: float) -> 
 @jit_inline
 def rhs(p: np.ndarray, th: float, wp: float, cur: float, pr: float, wm: float, qv: float, qvd: float,
         u_dc: float, u_v: float, u_s: float, inv_te: float, sw_mode: float, m_mode: float,
-        q_mult: float = 1.0, t_rip: float = 0.0):
+        q_mult: float = 1.0, t_rip: float = 0.0, vw: float = math.nan):
     """State derivatives and node flows at a state.
 
     ``q_mult`` multiplies the pump flow and ``t_rip`` [N m] adds to the motor torque: the
-    ripple sources (components/ripple.py), held over one plant step by the engine.
+    ripple sources (components/ripple.py), held over one plant step by the engine.  ``vw`` [m^3]
+    is the hose wall's stored volume (module docstring; nan: in equilibrium with P).
 
-    Returns (dth, dwp, dcur, dpr, dwm, dqv, dqvd, q_source, q_motor, q_bypass, q_leak, q_relief):
-    rates in SI per second and flows in m^3/s.  Scalars in and out: the hot path
+    Returns (dth, dwp, dcur, dpr, dwm, dqv, dqvd, q_source, q_motor, q_bypass, q_leak, q_relief,
+    dvw): rates in SI per second and flows in m^3/s; dvw [m^3/s] is the wall's volume rate.  Scalars in and out: the hot path
     allocates nothing and passes no arrays but the read-only parameters.
     """
     pc = max(pr, 0.0)
@@ -112,9 +124,13 @@ def rhs(p: np.ndarray, th: float, wp: float, cur: float, pr: float, wm: float, q
     q_r = relief_valve.flow(pc, p[L.P_RV1SET], p[L.P_RV1K])
     if p[L.P_HASTR] != 0.0:
         q_r += relief_valve.flow(pc, p[L.P_TRSET], p[L.P_TRK])
+    # --- hose wall creeping after the pressure (standard linear solid, module docstring)
+    dvw = 0.0
+    if p[L.P_CW] != 0.0 and vw == vw:
+        dvw = (p[L.P_CW] * pc - vw) * p[L.P_INVTAUW]
     # --- pressure node (Eqs B.16, D.6, D.8, D.9)
-    dpr = node.pressure_rate(q_src - q_m - q_v - q_leak - q_r, p[L.P_NODEGAIN])
-    return dth, dwp, dcur, dpr, dwm, dqv, dqvd, q_src, q_m, q_v, q_leak, q_r
+    dpr = node.pressure_rate(q_src - q_m - q_v - q_leak - q_r - dvw, p[L.P_NODEGAIN])
+    return dth, dwp, dcur, dpr, dwm, dqv, dqvd, q_src, q_m, q_v, q_leak, q_r, dvw
 
 
 @jit_inline

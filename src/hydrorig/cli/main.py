@@ -5,6 +5,8 @@ from __future__ import annotations
 import typer
 
 from . import experiment as experiment_cli
+from . import identify as identify_cli
+from .calibrate import calibrate_cmd
 from . import params as params_cli
 from . import tune as tune_cli
 from .reproduce import reproduce_cmd
@@ -19,6 +21,8 @@ app.command("standard-test")(standard_cmd)
 app.add_typer(params_cli.app, name="params")
 app.command("sweep")(sweep_cmd)
 app.add_typer(tune_cli.app, name="tune")
+app.add_typer(identify_cli.app, name="identify")
+app.command("calibrate")(calibrate_cmd)
 app.add_typer(experiment_cli.app, name="experiment")
 app.command("reproduce")(reproduce_cmd)
 

@@ -14,6 +14,9 @@ right-hand side:
   stop removed (inelastic stop); at a stop the plate stays pinned while pushed into it.
 - Cavitation floor: a pressure below zero is set to zero and the missing volume booked as
   cavitation flow (so the flow balance closes exactly).
+The hose wall's stored volume V_w (circuit/plant.py; zero in the literal set) is a ninth state
+kept here, started in equilibrium with the initial pressure (V_w = C_w P_0).  Its volume belongs to
+the node's compression term of the flow balance.
 The whole run is one compiled call (STYLE numerics: no Python per sample).
 """
 
@@ -84,6 +87,8 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
     """
     th, wp, cur, pr = y0[L.TH], y0[L.WP], y0[L.CUR], y0[L.PR]
     wm, thm, qv, qvd = y0[L.WM], y0[L.THM], y0[L.QV], y0[L.QVD]
+    vw = p[L.P_CW] * max(pr, 0.0)    # hose wall volume, in equilibrium at the start
+    has_wall = p[L.P_CW] != 0.0
     dt = dt_c / n_sub
     h2 = 0.5 * dt
     h6 = dt / 6.0
@@ -167,7 +172,7 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
             u_v = v_new
         # ---- record the sample
         ite = inverse_time_constant(te_grid, p_m)
-        f = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, 1.0, 1.0, q_mult, t_rip)
+        f = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, 1.0, 1.0, q_mult, t_rip, vw)
         rec[k, L.C_T] = t
         rec[k, L.C_TH] = th * (180.0 / math.pi)
         rec[k, L.C_THCMD] = th_cmd * (180.0 / math.pi)
@@ -215,13 +220,16 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
                 p9c, p9s = ripple.rotate(p9c, p9s, rip[L.R_ROT9C], rip[L.R_ROT9S])
                 cr, sr = ripple.small_rotation(wm * dt)
                 zc, zs = ripple.rotate(zc, zs, cr, sr)
-            a = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
+            a = rhs(p, th, wp, cur, pr, wm, qv, qvd, u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip, vw)
             b = rhs(p, th + h2 * a[0], wp + h2 * a[1], cur + h2 * a[2], pr + h2 * a[3], wm + h2 * a[4],
-                    qv + h2 * a[5], qvd + h2 * a[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
+                    qv + h2 * a[5], qvd + h2 * a[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip,
+                    vw + h2 * a[12])
             c = rhs(p, th + h2 * b[0], wp + h2 * b[1], cur + h2 * b[2], pr + h2 * b[3], wm + h2 * b[4],
-                    qv + h2 * b[5], qvd + h2 * b[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
+                    qv + h2 * b[5], qvd + h2 * b[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip,
+                    vw + h2 * b[12])
             d = rhs(p, th + dt * c[0], wp + dt * c[1], cur + dt * c[2], pr + dt * c[3], wm + dt * c[4],
-                    qv + dt * c[5], qvd + dt * c[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip)
+                    qv + dt * c[5], qvd + dt * c[6], u_dc, u_v, u_s, ite, ms, mm, q_mult, t_rip,
+                    vw + dt * c[12])
             th += h6 * (a[0] + 2.0 * (b[0] + c[0]) + d[0])
             wp += h6 * (a[1] + 2.0 * (b[1] + c[1]) + d[1])
             cur += h6 * (a[2] + 2.0 * (b[2] + c[2]) + d[2])
@@ -230,6 +238,8 @@ def run_loop(p: np.ndarray, te_grid: np.ndarray, cp_sw: np.ndarray, cp_by: np.nd
             wm += h6 * (a[4] + 2.0 * (b[4] + c[4]) + d[4])
             qv += h6 * (a[5] + 2.0 * (b[5] + c[5]) + d[5])
             qvd += h6 * (a[6] + 2.0 * (b[6] + c[6]) + d[6])
+            if has_wall:
+                vw += h6 * (a[12] + 2.0 * (b[12] + c[12]) + d[12])
             v_pump += h6 * (a[7] + 2.0 * (b[7] + c[7]) + d[7])
             v_motor += h6 * (a[8] + 2.0 * (b[8] + c[8]) + d[8])
             v_by += h6 * (a[9] + 2.0 * (b[9] + c[9]) + d[9])

@@ -83,6 +83,11 @@ _SPECS: list[Spec] = [
     Spec("amplifier.te_scale", "", "-", "multiplier on T_e(P) (1 = Table 3.2)", **POS, hi=10.0),
     # --- fluid and node (D.8, D.9)
     Spec("fluid.bulk_modulus", "Pa", "beta_e", "effective bulk modulus", **POS, edge_unit="GPa"),
+    # --- lines between pump and motor: a viscoelastic hose wall (0 = rigid, as Appendix D lumps the lines)
+    Spec("line.wall_compliance", "m^3/Pa", "C_w", "hose wall compliance dV/dP once the wall has crept (0: rigid lines)",
+         lo=0.0, hi=1e-10, edge_unit="cm^3/MPa"),
+    Spec("line.wall_lag", "s", "tau_w", "time constant of the hose wall creeping after the pressure", lo=1e-4, hi=1.0,
+         edge_unit="ms"),
     # --- hydraulic motor and load (D.4-D.7, Figure D.3)
     Spec("hydraulic_motor.displacement", "m^3/rad", "D_m", "volumetric displacement", **POS),
     Spec("hydraulic_motor.inertia", "kg*m^2", "J_m", "inertia of motor and load", **POS),

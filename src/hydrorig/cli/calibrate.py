@@ -1,0 +1,127 @@
+"""``hydrorig calibrate``: fit bounded uncertain parameters to published claims or measured metrics.
+
+    hydrorig calibrate --targets TARGETS.toml [--free KEY[lo:hi] ...] --out SET.toml
+
+The targets file names the base set, the claims (or measured metrics) to fit, held deviations
+and free parameters with their justification (docs/identify.md); ``--free`` adds or replaces
+free parameters.  Prints the fitted values with their bounds and sensitivities, the misfit and
+the claims agreement before and after (fitted and held-out), and writes the set.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.table import Table
+
+from .common import console, err_console, user_errors
+
+
+def calibrate_cmd(
+    targets: Path = typer.Option(..., "--targets", "-t", help="targets file (TOML, docs/identify.md)"),
+    free: Optional[list[str]] = typer.Option(None, "--free", help="KEY[lo:hi] free parameter, repeatable, e.g. "
+                                             "'fluid.bulk_modulus[0.5 GPa:1.45 GPa]' (log: 'KEY[log:lo:hi]')"),
+    out: Path = typer.Option(..., "--out", "-o", help="write the calibrated set here"),
+    name: str = typer.Option("", help="[meta] name of the set (default: the file's stem)"),
+    workers: int = typer.Option(0, "--workers", "-j", help="worker processes (0: the cores, at most 2)"),
+    maxiter: Optional[int] = typer.Option(None, help="generations of the global stage (default: the targets file's)"),
+    popsize: Optional[int] = typer.Option(None, help="population per free parameter (default: the targets file's)"),
+    seed: Optional[int] = typer.Option(None, help="seed of the global stage"),
+    no_local: bool = typer.Option(False, "--no-local", help="skip the local (least-squares) stage"),
+    start: Optional[str] = typer.Option(None, help="start from this set's values of the free parameters"),
+    report: Optional[Path] = typer.Option(None, "--report", help="also write a JSON summary here"),
+) -> None:
+    """Fit free parameters to targets (global then local stage, parallel evaluations); write the set."""
+    from ..identify.calibrate import calibrate, load_targets, parse_free
+    from ..params import load as load_params
+
+    with user_errors():
+        spec = load_targets(targets)
+        frees = list(spec.free)
+        for f in free or []:
+            fp = parse_free(f)
+            old = next((x for x in frees if x.key == fp.key), None)
+            frees = [x for x in frees if x.key != fp.key] + [fp if not old or fp.why else type(fp)(fp.key, fp.lo, fp.hi, old.why, fp.log)]
+        start_set = load_params(start) if start else None
+        res = _run(spec, frees, workers, maxiter, popsize, seed, not no_local, start_set)
+        stem = name or out.stem
+        header = ""
+        if out.exists():
+            # keep a hand-written comment block at the top of an existing set file
+            lines = []
+            for ln in out.read_text().splitlines():
+                if not ln.startswith("#"):
+                    break
+                if ln.startswith("# calibrated with hydrorig calibrate") or ln.startswith("# misfit") or ln.startswith("# held out"):
+                    continue
+                lines.append(ln)
+            header = "\n".join(lines)
+        from ..io import atomic_write_text
+
+        atomic_write_text(out, res.to_toml(stem, spec.description or f"calibrated by hydrorig calibrate against {targets.name}",
+                                           header))
+        load_params(str(out))   # the written set loads
+    _print(res)
+    console.print(f"wrote {out}")
+    if report is not None:
+        from ..io import atomic_write_text
+
+        atomic_write_text(report, json.dumps(res.summary(), indent=2, default=str))
+        console.print(f"wrote {report}")
+
+
+def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
+    from ..identify.calibrate import calibrate
+    from .common import progress
+
+    with progress() as bar:
+        task = {"id": None}
+
+        def on_stage(name, total):
+            if task["id"] is not None:
+                bar.update(task["id"], completed=bar.tasks[task["id"]].total)
+            task["id"] = bar.add_task(name, total=total)
+
+        def on_eval(n, best):
+            if task["id"] is not None:
+                bar.update(task["id"], advance=n, description=f"{bar.tasks[task['id']].description.split(' [')[0]} [best {best:.4g}]")
+
+        return calibrate(spec, frees, workers=workers or None, maxiter=maxiter, popsize=popsize, seed=seed, local=local,
+                         start=start, progress=on_eval, on_stage=on_stage)
+
+
+def _print(res) -> None:
+    t = Table(title="calibrated parameters")
+    for c in ("key", "base", "fitted", "bound", "d misfit / d range", "moves most"):
+        t.add_column(c)
+    sens = {s.key: s for s in res.sensitivities}
+    p = res.problem
+    for f in p.free:
+        s = sens.get(f.key)
+        t.add_row(f.key, p.base.display(f.key), res.pset.display(f.key), f.bounds_text,
+                  f"{s.dmisfit:+.3g}" if s else "-", ", ".join(k for k, _ in (s.top if s else [])[:3]))
+    console.print(t)
+    b, a, lit = res.before, res.after, res.literal or res.before
+    m = Table(title="misfit and claims agreement ('yes' / judged)")
+    for c in ("", f"{p.spec.base} (literal)", "start", "after"):
+        m.add_column(c)
+    m.add_row("misfit (fitted targets)", f"{lit.misfit:.4g}", f"{b.misfit:.4g}", f"{a.misfit:.4g}")
+    for basis in ("prediction", "derived", None):
+        rows = [e.n_yes(basis) for e in (lit, b, a)]
+        if any(n for _, n in rows):
+            m.add_row(f"fitted claims, {basis or 'all'}", *(f"{y}/{n}" for y, n in rows))
+    if res.holdout_after is not None:
+        hl = res.holdout_literal or res.holdout_before
+        for basis in ("prediction", None):
+            rows = [e.n_yes(basis) for e in (hl, res.holdout_before, res.holdout_after)]
+            if any(n for _, n in rows):
+                m.add_row(f"held-out claims, {basis or 'all'}", *(f"{y}/{n}" for y, n in rows))
+    console.print(m)
+    console.print(f"{res.evaluations} evaluations in {res.seconds:.0f} s; stages: "
+                  + ", ".join(f"{s['stage']} {s['misfit']:.4g}" for s in res.stages))
+    worst = sorted(a.terms, key=lambda x: -x.weight * x.residual ** 2)[:8]
+    if worst:
+        console.print("largest remaining residuals: " + ", ".join(f"{x.name} {x.residual:.2f} ({x.verdict or 'metric'})" for x in worst))

@@ -1,0 +1,88 @@
+"""Shared plumbing of the identification procedures: logs in, virtual-rig runs out (private)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ..io import DataError, DataLog, read_log, write_log_csv
+from ..params import ParameterSet
+from ..params import load as load_params
+
+#: the preliminary controller of Appendix B.3 (Ziegler-Nichols at 0 MPa; Table 3.3 PID 1), with
+#: which the thesis ran the swashplate during the identification tests
+B3_CONTROLLER = {"swash_controller.kind": "pid", "swash_controller.kp": "0.085 V/deg",
+                 "swash_controller.ki": "1.83 V/(deg*s)", "swash_controller.kd": "0.00098 V*s/deg"}
+
+
+def as_pset(params: ParameterSet | str | Path | None, overrides: Mapping | None = None) -> ParameterSet:
+    p = params if isinstance(params, ParameterSet) else load_params(params or "thesis")
+    return p.derive(overrides) if overrides else p
+
+
+def as_logs(data, fields: Mapping[str, str], mapping=None, *, optional: Sequence[str] = (), min_rows: int = 20) -> list[DataLog]:
+    """DataLogs from DataLog objects or file paths (CSV / TDMS, through ``mapping``)."""
+    if isinstance(data, (str, Path, DataLog)):
+        data = [data]
+    logs = []
+    for d in data:
+        if isinstance(d, DataLog):
+            missing = [f for f in fields if f not in d.signals and f not in optional]
+            if missing:
+                raise DataError(d.path, missing[0], "missing", "fields: " + ", ".join(fields))
+            logs.append(d)
+        else:
+            logs.append(read_log(d, fields, mapping, optional=optional, min_rows=min_rows))
+    if not logs:
+        raise DataError("-", "-", "no data files given", "one or more CSV or TDMS files")
+    return logs
+
+
+def make_log(name: str, signals: Mapping[str, np.ndarray], units: Mapping[str, str], out_dir: str | Path | None,
+             comment: str = "") -> DataLog:
+    """A DataLog of a virtual-rig test; written as CSV under ``out_dir`` when given (display units)."""
+    from ..units import from_si
+
+    path = name
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        path = str(out / f"{name}.csv")
+        shown = {k: (from_si(np.asarray(v), units[k], _si(k, units)) if units.get(k) and units[k] != _si(k, units) else v)
+                 for k, v in signals.items()}
+        write_log_csv(path, shown, units, comment)
+    return DataLog(path, {k: np.asarray(v, float) for k, v in signals.items()}, {k: k for k in signals}, tuple(signals))
+
+
+_SI = {"t": "s", "angle": "rad", "pressure": "Pa", "torque": "N*m", "speed": "rad/s", "current": "A", "opening": "",
+       "reference": "", "output": "", "angle_cmd": "rad"}
+
+
+def _si(k: str, units: Mapping[str, str]) -> str:
+    return _SI.get(k, units.get(k, ""))
+
+
+def linear_profile(points: Sequence[tuple[float, float]]) -> tuple[list[float], list[float]]:
+    """(times, values) of a piecewise-linear command through (t, value) points."""
+    return [float(t) for t, _ in points], [float(v) for _, v in points]
+
+
+def moving_average(x: np.ndarray, n: int) -> np.ndarray:
+    n = max(1, int(n))
+    if n == 1 or x.size < n:
+        return x.copy()
+    k = np.ones(n) / n
+    pad = n // 2
+    xp = np.concatenate([np.full(pad, x[0]), x, np.full(n - 1 - pad, x[-1])])
+    return np.convolve(xp, k, mode="valid")
+
+
+def fmt_files(logs: Iterable[DataLog]) -> tuple[str, ...]:
+    return tuple(str(l.path) for l in logs)
+
+
+DEG = math.pi / 180.0
+MPA = 1e6

@@ -1,0 +1,844 @@
+"""Circuit calibration: fit a named, bounded set of uncertain parameters to target results.
+
+The *targets* are published claims (``data/claims.csv``, judged by the reproduction report's
+own rule, :mod:`hydrorig.report.claims`) over the experiments that produce them, and/or
+measured metrics of scenario runs (a rise time, an overshoot, a steady value of a rig log).
+The misfit is a weighted sum of squared normalised residuals, one per target:
+
+- a value claim: r = ln(simulated / published) / ln(1.25), so |r| <= 1 is the report's "yes"
+  (25 %) and |r| <= 1.82 its "partly" (50 %); efficiencies in percentage points: r = (sim - pub)/1 pp;
+- a trend claim: r = (0.7 - s rho) / 0.35 where s rho is the rank correlation in the claimed
+  direction (>= 0.7 is "yes");
+- any claim, as well: at least its verdict's level, 0 for "yes", 1 for "partly", 2 for "no"
+  (ranges, qualitative tests, limit-cycling runs, anything that could not be measured);
+- a metric target: r = (sim - target) / tolerance (tolerance relative or absolute).
+
+r is clipped at 3.  The misfit is the weighted mean of r^2 (``loss = "squared"``), or, for
+claims, of 1 for every claim not judged "yes" plus 0.1 r^2 (``loss = "count"``: the fit then
+counts agreements, as the report does, and the residuals only break ties).  The fit runs a global stage (scipy's differential evolution over the
+bounds, evaluations in parallel worker processes) and a local one (least squares on the
+residual vector, trust region within the bounds), reports the misfit before and after, the
+sensitivity of the misfit and of the residuals to each parameter, and writes a parameter
+set derived from the base with every deviation listed (bound, fitted value, justification).
+
+A *targets file* (TOML)::
+
+    [calibration]
+    base = "thesis"                          # set to start from
+    basis = ["prediction"]                   # claims of this basis (claims.csv column) ...
+    claims = ["*"]                           # ... matching these ids (glob patterns)
+    exclude = ["F512-*"]                     # not fitted (say why in a comment)
+    maxiter = 12                             # global stage (generations)
+    popsize = 4                              # population = popsize x number of free parameters
+
+    [fixed]                                  # deviations held, not fitted (value and justification)
+    "amplifier.voltage_limited" = { value = "yes", why = "..." }
+
+    [free."fluid.bulk_modulus"]              # free parameters (or --free KEY[lo:hi] on the command line)
+    lo = "0.5 GPa"
+    hi = "1.45 GPa"
+    why = "effective bulk modulus with hoses and entrained air"
+
+    [experiments.constant-load-campaign]     # what the fit runs (operating points, methods)
+    points = ["0 MPa", "3.46 MPa", "6.92 MPa", "10.38 MPa"]
+
+    [holdout.experiments.constant-load-campaign]   # the same claims at other points: checked, not fitted
+    points = ["1.73 MPa", "5.19 MPa", "8.65 MPa", "12.11 MPa"]
+
+    [[target]]                               # a measured metric of a scenario run
+    name = "rise at 5.18 MPa"
+    scenario = "standard-step"
+    set = { "load.backpressure" = "5.18 MPa", "bypass.enabled" = false }
+    metric = "rise_time"                     # rise_time | percent_overshoot | final | peak | ...
+    column = "motor_speed_rad_s"
+    value = "34 ms"
+    tolerance = 0.1                          # relative (or "2 ms")
+    weight = 1.0
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import fnmatch
+import math
+import os
+import time
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from ..params import SPECS, ParameterError, ParameterSet
+from ..params import load as load_params
+from ..units import UnitError, from_si, to_si
+
+__all__ = ["FreeParameter", "MetricTarget", "TargetSpec", "Evaluation", "CalibrationResult", "load_targets",
+           "parse_free", "Problem", "calibrate", "CalibrationError", "METRICS"]
+
+R_CLIP = 3.0
+COUNT_LAMBDA = 0.1
+LOSSES = ("squared", "count")
+AMP_SOURCE = ("NOT PUBLISHED. Recalibrated with the other deviations (SPEC Conventions): the linearised 1 kHz P loop "
+              "(ZOH, full pump-relief plant at 0 MPa) has Kcr = 0.14 V/deg (Table 3.1); "
+              "hydrorig.tuning.calibrate_amplifier_gain()")
+VERDICT_LEVEL = {"yes": 0.0, "partly": 1.0, "no": 2.0}
+
+
+class CalibrationError(ParameterError):
+    """A targets file or free-parameter specification that cannot be used."""
+
+
+# ----------------------------------------------------------------------------- free parameters
+@dataclass(frozen=True)
+class FreeParameter:
+    """A parameter the fit may move: key, bounds (SI), log scale, and the physical justification."""
+
+    key: str
+    lo: float
+    hi: float
+    why: str = ""
+    log: bool = False
+
+    def to_unit(self, x: float) -> float:
+        """SI value -> [0, 1] on the fit's scale."""
+        if self.log:
+            return (math.log(x) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))
+        return (x - self.lo) / (self.hi - self.lo)
+
+    def from_unit(self, u: float) -> float:
+        u = min(max(float(u), 0.0), 1.0)
+        if self.log:
+            return math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
+        return self.lo + u * (self.hi - self.lo)
+
+    def shown(self, x: float) -> str:
+        sp = SPECS[self.key]
+        u = sp.display_unit
+        return f"{from_si(x, u, sp.unit):.6g} {u}".strip() if sp.unit else f"{x:.6g}"
+
+    @property
+    def bounds_text(self) -> str:
+        return f"[{self.shown(self.lo)}, {self.shown(self.hi)}]"
+
+
+def _si(where: str, key: str, raw: Any) -> float:
+    sp = SPECS.get(key)
+    if sp is None:
+        import difflib
+
+        close = difflib.get_close_matches(key, SPECS, n=3, cutoff=0.6)
+        raise CalibrationError(where, key, "not a parameter-set key", ("did you mean " + " or ".join(close) + "?") if close
+                               else "a dotted key of hydrorig.params.SPECS, e.g. fluid.bulk_modulus")
+    if sp.choices:
+        raise CalibrationError(where, key, "a text-valued key cannot be fitted", "a numeric key")
+    try:
+        return to_si(raw, sp.unit or "dimensionless") if isinstance(raw, str) else float(raw)
+    except (UnitError, ValueError) as exc:
+        raise CalibrationError(where, key, str(exc), f"a quantity convertible to {sp.unit or 'a plain number'}") from None
+
+
+def parse_free(text: str, where: str = "--free", why: str = "") -> FreeParameter:
+    """``"fluid.bulk_modulus[0.5 GPa:1.45 GPa]"`` (``log:`` prefix inside the brackets for a log scale)."""
+    s = text.strip()
+    if "[" not in s or not s.endswith("]"):
+        raise CalibrationError(where, s, "expected KEY[lo:hi]", 'e.g. fluid.bulk_modulus["0.5 GPa":"1.45 GPa"] or '
+                               "fluid.bulk_modulus[0.5 GPa:1.45 GPa]")
+    key, rng = s[:-1].split("[", 1)
+    key = key.strip()
+    log = False
+    if rng.startswith("log:"):
+        log, rng = True, rng[4:]
+    parts = [p.strip().strip('"').strip("'") for p in rng.split(":")]
+    if len(parts) != 2:
+        raise CalibrationError(where, key, f"bounds {rng!r}: expected lo:hi", "e.g. [0.5 GPa:1.45 GPa]")
+    return _free(where, key, parts[0], parts[1], why, log)
+
+
+def _free(where: str, key: str, lo_raw: Any, hi_raw: Any, why: str, log: bool) -> FreeParameter:
+    lo, hi = _si(where, key, lo_raw), _si(where, key, hi_raw)
+    sp = SPECS[key]
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+        raise CalibrationError(where, key, f"bounds {lo_raw!r}:{hi_raw!r} must satisfy lo < hi", "finite lo < hi")
+    if lo < sp.lo or hi > sp.hi or (sp.lo_open and lo <= sp.lo):
+        raise CalibrationError(where, key, f"bounds {lo_raw!r}:{hi_raw!r} leave the key's allowed range", sp.allowed())
+    if log and lo <= 0:
+        raise CalibrationError(where, key, "a log scale needs lo > 0", "lo > 0")
+    return FreeParameter(key, lo, hi, why, log)
+
+
+# ----------------------------------------------------------------------------- metric targets
+METRICS = ("rise_time", "rise_time_10_90", "percent_overshoot", "overshoot", "undershoot_percent", "settling_time",
+           "final", "peak", "peak_time", "mean", "max", "min", "limit_cycle")
+
+
+@dataclass(frozen=True)
+class MetricTarget:
+    """A measured metric of one scenario run: ``metric`` of ``column`` after the command's step."""
+
+    name: str
+    scenario: str
+    keys: Mapping[str, Any]
+    metric: str
+    column: str
+    value: float
+    tolerance: float
+    relative: bool = True
+    weight: float = 1.0
+    window: tuple[float, float] | None = None
+
+    def residual(self, sim: float) -> float:
+        if sim is None or not math.isfinite(sim):
+            return R_CLIP
+        scale = self.tolerance * (abs(self.value) if self.relative else 1.0)
+        return max(-R_CLIP, min(R_CLIP, (sim - self.value) / scale)) if scale > 0 else 0.0
+
+
+def metric_of(result, target: MetricTarget) -> float:
+    """Evaluate ``target.metric`` on a :class:`~hydrorig.Result` (SI; the step is the command's first change)."""
+    from ..analysis import has_limit_cycle, step_metrics
+
+    sc = result.scenario
+    t = result.t
+    y = result[target.column]
+    ts = [x for x, a, b in zip(sc.command_times[1:], sc.command_values, sc.command_values[1:]) if a != b]
+    t_step = ts[0] if ts else sc.command_times[0]
+    w0, w1 = target.window or (t_step + 0.5 * (t[-1] - t_step), t[-1])
+    if target.metric in ("mean", "max", "min"):
+        m = (t >= w0) & (t < w1 + 1e-9)
+        return float(getattr(np, target.metric)(y[m]))
+    if target.metric == "limit_cycle":
+        return float(bool(has_limit_cycle(t, y, w0, t[-1]).flag))
+    m = step_metrics(t, y, t_step, final_window=(w0, t[-1] + 1e-9))
+    return float(getattr(m, target.metric))
+
+
+@dataclass(frozen=True)
+class Limit:
+    """A constraint on experiment series: every point of ``series`` must stay <= ``max``
+    (e.g. no limit cycle, ``limit_cycle <= 0.5``); each point over it costs ``weight``."""
+
+    name: str
+    experiment: str
+    series: tuple[str, ...]
+    max: float
+    weight: float = 5.0
+
+
+# ----------------------------------------------------------------------------- the target spec
+@dataclass
+class TargetSpec:
+    """A parsed targets file (module docstring)."""
+
+    origin: str = "python"
+    base: str = "thesis"
+    fixed: dict[str, dict[str, Any]] = field(default_factory=dict)
+    free: list[FreeParameter] = field(default_factory=list)
+    basis: tuple[str, ...] = ("prediction",)
+    claims: tuple[str, ...] = ()
+    exclude: tuple[str, ...] = ()
+    experiments: dict[str, dict[str, Any]] = field(default_factory=dict)
+    holdout_experiments: dict[str, dict[str, Any]] = field(default_factory=dict)
+    holdout_claims: tuple[str, ...] = ()
+    metrics: list[MetricTarget] = field(default_factory=list)
+    limits: list[Limit] = field(default_factory=list)
+    weights: dict[str, float] = field(default_factory=dict)
+    maxiter: int = 10
+    popsize: int = 4
+    seed: int = 1
+    local: bool = True
+    description: str = ""
+    recalibrate_amplifier: bool = False
+    loss: str = "squared"
+
+    @property
+    def uses_claims(self) -> bool:
+        return bool(self.claims)
+
+
+_CAL_KEYS = {"base", "basis", "claims", "exclude", "maxiter", "popsize", "seed", "local", "description", "weights",
+             "recalibrate_amplifier", "loss"}
+
+
+def load_targets(path: str | Path) -> TargetSpec:
+    """Read and check a targets file; one :class:`CalibrationError` names the file and key."""
+    label = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise CalibrationError(label, "-", "file not found", "a targets TOML file (docs/identify.md)") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CalibrationError(label, "-", f"not valid TOML: {exc}") from None
+    known = {"calibration", "fixed", "free", "experiments", "holdout", "target", "limit"}
+    for k in data:
+        if k not in known:
+            raise CalibrationError(label, k, "unknown section", "sections: " + ", ".join(sorted(known)))
+    cal = data.get("calibration", {})
+    for k in cal:
+        if k not in _CAL_KEYS:
+            raise CalibrationError(label, f"calibration.{k}", "unknown key", "keys: " + ", ".join(sorted(_CAL_KEYS)))
+    spec = TargetSpec(origin=label)
+    spec.base = str(cal.get("base", "thesis"))
+    spec.basis = tuple(cal.get("basis", ["prediction"]))
+    spec.claims = tuple(cal.get("claims", []))
+    spec.exclude = tuple(cal.get("exclude", []))
+    spec.maxiter = int(cal.get("maxiter", 10))
+    spec.popsize = int(cal.get("popsize", 4))
+    spec.seed = int(cal.get("seed", 1))
+    spec.local = bool(cal.get("local", True))
+    spec.description = str(cal.get("description", ""))
+    spec.recalibrate_amplifier = bool(cal.get("recalibrate_amplifier", False))
+    spec.loss = str(cal.get("loss", "squared"))
+    if spec.loss not in LOSSES:
+        raise CalibrationError(label, "calibration.loss", f"unknown loss {spec.loss!r}", "one of " + ", ".join(LOSSES))
+    spec.weights = {str(k): float(v) for k, v in (cal.get("weights") or {}).items()}
+    for key, raw in (data.get("fixed") or {}).items():
+        if key not in SPECS:
+            _si(f"{label} [fixed]", key, 0.0)
+        if not isinstance(raw, Mapping) or "value" not in raw:
+            raise CalibrationError(label, f"fixed.{key}", "expected { value = ..., why = ... }", "a value and its justification")
+        if not str(raw.get("why", "")).strip():
+            raise CalibrationError(label, f"fixed.{key}", "a held deviation needs its justification", "why = \"...\"")
+        spec.fixed[key] = {"value": raw["value"], "why": str(raw["why"])}
+    for key, raw in (data.get("free") or {}).items():
+        if not isinstance(raw, Mapping) or "lo" not in raw or "hi" not in raw:
+            raise CalibrationError(label, f"free.{key}", "expected { lo = ..., hi = ..., why = ... }", "bounds and a justification")
+        spec.free.append(_free(f"{label} [free]", key, raw["lo"], raw["hi"], str(raw.get("why", "")), bool(raw.get("log", False))))
+    spec.experiments = {str(k): dict(v) for k, v in (data.get("experiments") or {}).items()}
+    ho = data.get("holdout") or {}
+    spec.holdout_experiments = {str(k): dict(v) for k, v in (ho.get("experiments") or {}).items()}
+    spec.holdout_claims = tuple(ho.get("claims", []))
+    for i, t in enumerate(data.get("limit") or []):
+        where = f"{label} [[limit]] #{i + 1}"
+        try:
+            ser = t["series"]
+            spec.limits.append(Limit(str(t.get("name", f"limit {i + 1}")), str(t["experiment"]),
+                                     tuple([ser] if isinstance(ser, str) else ser), float(t["max"]), float(t.get("weight", 5.0))))
+        except KeyError as exc:
+            raise CalibrationError(where, str(exc.args[0]), "missing key", "experiment, series, max (weight, name)") from None
+    for i, t in enumerate(data.get("target") or []):
+        where = f"{label} [[target]] #{i + 1}"
+        try:
+            name = str(t.get("name", f"target {i + 1}"))
+            metric = t["metric"]
+            if metric not in METRICS:
+                raise CalibrationError(where, "metric", f"unknown metric {metric!r}", "one of " + ", ".join(METRICS))
+            col = str(t.get("column", "motor_speed_rad_s"))
+            from ..engine.result import COLUMNS
+
+            if col not in COLUMNS:
+                raise CalibrationError(where, "column", f"unknown column {col!r}", "a result column: " + ", ".join(COLUMNS))
+            unit = _metric_unit(metric, col)
+            value = to_si(t["value"], unit) if isinstance(t["value"], str) else float(t["value"])
+            tol_raw = t.get("tolerance", 0.1)
+            relative = not isinstance(tol_raw, str)
+            tol = float(tol_raw) if relative else to_si(tol_raw, unit)
+            win = t.get("window")
+            window = (to_si(win[0], "s"), to_si(win[1], "s")) if win else None
+            spec.metrics.append(MetricTarget(name, str(t.get("scenario", "standard-step")), dict(t.get("set", {})), metric, col,
+                                             value, tol, relative, float(t.get("weight", 1.0)), window))
+        except KeyError as exc:
+            raise CalibrationError(where, str(exc.args[0]), "missing key", "name, scenario, set, metric, column, value, tolerance") from None
+        except UnitError as exc:
+            raise CalibrationError(where, "value", str(exc), "a quantity in the metric's unit") from None
+    return spec
+
+
+def _metric_unit(metric: str, column: str) -> str:
+    if metric in ("rise_time", "rise_time_10_90", "settling_time", "peak_time"):
+        return "s"
+    if metric in ("percent_overshoot", "undershoot_percent", "limit_cycle"):
+        return "dimensionless"
+    from ..sweep.metrics import column_unit
+
+    u = column_unit(column)
+    return u or "dimensionless"
+
+
+# ----------------------------------------------------------------------------- evaluation
+@dataclass
+class Term:
+    name: str
+    residual: float
+    weight: float
+    verdict: str = ""
+    simulated: str = ""
+    basis: str = ""
+    loss: str = "squared"
+
+    @property
+    def cost(self) -> float:
+        """squared: r^2; count (claims): 1 if not "yes", plus COUNT_LAMBDA min(r, 3)^2."""
+        if self.loss == "count" and self.verdict:
+            return (0.0 if self.verdict == "yes" else 1.0) + COUNT_LAMBDA * self.residual ** 2
+        return self.residual ** 2
+
+
+@dataclass
+class Evaluation:
+    """One evaluation of a parameter vector: misfit, per-target terms, claim counts."""
+
+    misfit: float
+    terms: list[Term]
+    counts: dict[str, int] = field(default_factory=dict)
+    rows: list[dict] = field(default_factory=list)
+    seconds: float = 0.0
+    error: str = ""
+
+    @property
+    def residuals(self) -> np.ndarray:
+        """Residual vector whose sum of squares is the weighted misfit (for least squares)."""
+        return np.array([math.sqrt(t.weight * t.cost) for t in self.terms])
+
+    def yes_fraction(self, basis: str | None = None) -> float:
+        ts = [t for t in self.terms if t.verdict and (basis is None or t.basis == basis)]
+        return float(np.mean([t.verdict == "yes" for t in ts])) if ts else math.nan
+
+    def n_yes(self, basis: str | None = None) -> tuple[int, int]:
+        ts = [t for t in self.terms if t.verdict and (basis is None or t.basis == basis)]
+        return sum(t.verdict == "yes" for t in ts), len(ts)
+
+
+def _claim_residual(row: Mapping[str, Any]) -> float:
+    level = VERDICT_LEVEL.get(row["verdict"], 2.0)
+    v = row.get("_value")
+    r = 0.0
+    kind = row["kind"]
+    try:
+        if v is not None and math.isfinite(float(v)):
+            v = float(v)
+            if kind == "value":
+                pub = float(row["published"])
+                if "efficiency" in row["quantity"]:
+                    r = abs(v - pub) / 1.0
+                elif pub != 0 and v > 0 and pub > 0:
+                    r = abs(math.log(v / pub)) / math.log(1.25)
+                elif pub != 0:
+                    r = abs(v - pub) / (0.25 * abs(pub))
+            elif kind == "trend":
+                sgn = -1.0 if "decreas" in row["published"] else 1.0
+                r = max(0.0, 0.7 - sgn * v) / 0.35
+    except (TypeError, ValueError):
+        r = 0.0
+    return min(R_CLIP, max(level, r if level > 0 or r <= 1.0 else 1.0))
+
+
+def _experiment_variant(name: str, opts: Mapping[str, Any]):
+    """The shipped experiment ``name`` with the targets file's options (points, methods...)."""
+    from ..experiments import load_experiment
+    from ..experiments.spec import Field, _convert, point_unit
+
+    e = load_experiment(name)
+    vals = dict(e.values)
+    pts, raw = e.points, e.points_raw
+    for k, v in opts.items():
+        if k == "points":
+            raw = tuple(str(x) for x in v)
+            pts = tuple(_convert(e.origin, "points", Field("quantities", point_unit(e.points_key or "")), list(raw)))
+        elif k == "quick":
+            if v:
+                e = e.shortened()
+                pts, raw = e.points, e.points_raw
+        elif k in vals:
+            vals[k] = tuple(v) if isinstance(v, list) else v
+        else:
+            raise CalibrationError(f"experiments.{name}", k, "not a key of this experiment",
+                                   "points, quick, or one of " + ", ".join(sorted(vals)[:12]) + " ...")
+    return replace(e, values=vals, points=pts, points_raw=raw)
+
+
+class Problem:
+    """A calibration problem: base set + fixed deviations + free parameters + targets.
+
+    ``evaluate(u, split)`` takes the free parameters on the unit scale (0-1 per bound) and
+    returns an :class:`Evaluation` over the ``"fit"`` or the ``"holdout"`` targets.
+    """
+
+    def __init__(self, spec: TargetSpec, free: Sequence[FreeParameter] | None = None):
+        self.spec = spec
+        self.free = list(free if free is not None else spec.free)
+        if not self.free:
+            raise CalibrationError(spec.origin, "free", "no free parameters", "--free KEY[lo:hi] or a [free] table")
+        keys = [f.key for f in self.free]
+        if len(set(keys)) != len(keys):
+            raise CalibrationError(spec.origin, "free", "a parameter is free twice", ", ".join(keys))
+        self.base = load_params(spec.base)
+        self.fixed_set = self.base.derive({k: {"value": v["value"], "source": v["why"]} for k, v in spec.fixed.items()},
+                                          where=f"{spec.origin} [fixed]")
+        self._claims = None
+        self._exps: dict[str, dict] = {}
+
+    # -- parameters
+    def pset(self, u: Sequence[float], name: str = "calibration-trial") -> ParameterSet:
+        over = {f.key: f.from_unit(x) for f, x in zip(self.free, u)}
+        ps = self.fixed_set.derive(over, name=name)
+        if self.spec.recalibrate_amplifier and "amplifier.gain" not in over:
+            # SPEC Conventions: the amplifier gain is calibrated on Table 3.1 at 0 MPa (linearised 1 kHz loop)
+            from ..tuning import calibrate_amplifier_gain
+
+            g = calibrate_amplifier_gain(ps)
+            ps = ps.derive({"amplifier.gain": {"value": g, "source": AMP_SOURCE}}, name=name)
+        return ps
+
+    def unit_of(self, pset: ParameterSet) -> np.ndarray:
+        return np.array([min(max(f.to_unit(float(pset[f.key])), 0.0), 1.0) for f in self.free])
+
+    # -- targets
+    def claims(self) -> list[dict]:
+        if self._claims is None:
+            from ..report.claims import load_claims
+
+            rows = load_claims()
+            sel = [r for r in rows if r["basis"] in self.spec.basis
+                   and any(fnmatch.fnmatchcase(r["claim_id"], p) for p in self.spec.claims)
+                   and not any(fnmatch.fnmatchcase(r["claim_id"], p) for p in self.spec.exclude)]
+            self._claims = sel
+        return self._claims
+
+    def _listed_holdout(self, claim_id: str) -> bool:
+        return any(fnmatch.fnmatchcase(claim_id, p) for p in self.spec.holdout_claims)
+
+    def experiments(self, split: str) -> dict:
+        if split not in self._exps:
+            from ..experiments import shipped_experiments
+
+            shipped = set(shipped_experiments())
+            if split == "fit":
+                needed = sorted(({c["experiment"] for c in self.claims() if not self._listed_holdout(c["claim_id"])}
+                                 | {lim.experiment for lim in self.spec.limits}) & shipped)
+                opts = dict(self.spec.experiments)
+            else:
+                needed = sorted(({c["experiment"] for c in self.claims() if self._listed_holdout(c["claim_id"])}
+                                 | set(self.spec.holdout_experiments)) & shipped)
+                opts = {k: {**self.spec.experiments.get(k, {}), **self.spec.holdout_experiments.get(k, {})}
+                        for k in set(self.spec.experiments) | set(self.spec.holdout_experiments)}
+            self._exps[split] = {n: _experiment_variant(n, opts.get(n, {})) for n in needed}
+        return self._exps[split]
+
+    def in_split(self, claim: Mapping[str, Any], split: str) -> bool:
+        """Whether the claim can be judged in ``split``: a claim at one operating point (its
+        condition "5.18 MPa") belongs to the split whose experiment runs that point."""
+        import re
+
+        if split == "fit" and self._listed_holdout(claim["claim_id"]):
+            return False
+        e = self.experiments(split).get(claim["experiment"])
+        if e is None:
+            return False
+        m = re.match(r"^\s*([0-9.]+)\s*MPa\s*$", claim.get("condition", ""))
+        if not m or e.points_key is None or not e.points:
+            return True
+        x = float(m.group(1)) * 1e6
+        return any(abs(x - p) <= 0.1e6 for p in e.points)
+
+    def holdout_ids(self) -> set[str]:
+        """Claims checked in the holdout split: those of the held-out experiments (and any listed)."""
+        if not self.spec.holdout_experiments and not self.spec.holdout_claims:
+            return set()
+        exps = set(self.spec.holdout_experiments)
+        return {c["claim_id"] for c in self.claims() if c["experiment"] in exps
+                or any(fnmatch.fnmatchcase(c["claim_id"], p) for p in self.spec.holdout_claims)}
+
+    def evaluate(self, u: Sequence[float], split: str = "fit", *, pset: ParameterSet | None = None) -> Evaluation:
+        from ..experiments import run_experiment
+        from ..report.claims import evaluate_claims
+
+        t0 = time.perf_counter()
+        ps = pset if pset is not None else self.pset(u)
+        terms: list[Term] = []
+        rows: list[dict] = []
+        counts: dict[str, int] = {}
+        outs, fails = {}, {}
+        if self.spec.uses_claims or (self.spec.limits and split == "fit"):
+            for n, e in self.experiments(split).items():
+                try:
+                    outs[n] = run_experiment(e, ps, figures=False, data="none")
+                except Exception as exc:  # a failed experiment makes its claims "no"
+                    fails[n] = f"{type(exc).__name__}: {exc}"
+            claims = [c for c in self.claims() if self.in_split(c, split)]
+            if split == "holdout":
+                ho = self.holdout_ids()
+                claims = [c for c in claims if c["claim_id"] in ho]
+            rows = evaluate_claims(outs, ps.name, claims, fails)
+            for r in rows:
+                w = self.spec.weights.get(r["claim_id"], 1.0)
+                terms.append(Term(r["claim_id"], _claim_residual(r), w, r["verdict"], r["simulated"], r["basis"], self.spec.loss))
+                counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+        if split == "fit":
+            for mt in self.spec.metrics:
+                terms.append(Term(mt.name, mt.residual(self._metric(mt, ps)), mt.weight, "", ""))
+            for lim in self.spec.limits:
+                o = outs.get(lim.experiment)
+                over = 0
+                for name in lim.series:
+                    ser = None if o is None else o.series.get(name)
+                    y = np.asarray(ser.y, float) if ser is not None else np.array([math.inf])
+                    over += int(np.sum(~(np.nan_to_num(y, nan=math.inf) <= lim.max)))
+                # cost = weight per point over the limit (residual sqrt(n), so r^2 = n)
+                terms.append(Term(lim.name, math.sqrt(over), lim.weight, "", f"{over} point(s) over"))
+        wsum = sum(t.weight for t in terms) or 1.0
+        mis = sum(t.weight * t.cost for t in terms) / wsum
+        return Evaluation(mis, terms, counts, rows, time.perf_counter() - t0)
+
+    def _metric(self, mt: MetricTarget, ps: ParameterSet) -> float:
+        from ..engine import SimulationError, simulate
+        from ..scenarios import load_scenario
+
+        try:
+            sc = load_scenario(mt.scenario, dict(mt.keys), params=ps)
+            return metric_of(simulate(sc), mt)
+        except (SimulationError, ValueError):
+            return math.nan
+
+
+# ----------------------------------------------------------------------------- parallel evaluation
+_PROBLEM: Problem | None = None
+
+
+def _init_worker(problem: Problem) -> None:
+    global _PROBLEM
+    _PROBLEM = problem
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def _misfit(u) -> float:
+    return _eval_fit(u).misfit
+
+
+def _eval_fit(u) -> Evaluation:
+    assert _PROBLEM is not None
+    try:
+        return _PROBLEM.evaluate(np.asarray(u, float), "fit")
+    except Exception as exc:  # a trial that breaks the model is a bad trial, not a crash
+        return Evaluation(R_CLIP ** 2, [], {}, [], 0.0, f"{type(exc).__name__}: {exc}")
+
+
+def _eval_split(args) -> Evaluation:
+    u, split = args
+    return _PROBLEM.evaluate(np.asarray(u, float), split)
+
+
+class _Pool:
+    """Evaluations in worker processes (or in this one with workers=1), counted for the progress bar."""
+
+    def __init__(self, problem: Problem, workers: int, progress: Callable[[int, float], None] | None):
+        self.problem = problem
+        self.workers = max(1, int(workers))
+        self.progress = progress
+        self.count = 0
+        self.best = math.inf
+        self.ex = None
+        if self.workers > 1:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("spawn" if os.name == "nt" else "fork")
+            self.ex = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_init_worker, initargs=(problem,))
+        else:
+            _init_worker(problem)
+
+    def map_eval(self, us) -> list[Evaluation]:
+        us = [np.asarray(u, float) for u in us]
+        it = self.ex.map(_eval_fit, us) if self.ex is not None else map(_eval_fit, us)
+        out = []
+        for ev in it:
+            out.append(ev)
+            self.count += 1
+            self.best = min(self.best, ev.misfit)
+            if self.progress:
+                self.progress(1, self.best)
+        return out
+
+    def map_misfit(self, fn, us):  # the ``workers=`` callable of differential_evolution
+        return [e.misfit for e in self.map_eval(list(us))]
+
+    def split(self, u, split: str) -> Evaluation:
+        if self.ex is not None:
+            return self.ex.submit(_eval_split, (np.asarray(u, float), split)).result()
+        return _eval_split((np.asarray(u, float), split))
+
+    def close(self):
+        if self.ex is not None:
+            self.ex.shutdown(cancel_futures=True)
+
+
+# ----------------------------------------------------------------------------- the fit
+@dataclass
+class Sensitivity:
+    key: str
+    step: float                 # in the fitted unit scale (fraction of the bound range)
+    misfit_minus: float
+    misfit_plus: float
+    dmisfit: float              # (plus - minus) / (2 step): per unit of the bound range
+    curvature: float
+    top: list[tuple[str, float]] = field(default_factory=list)   # residuals most moved by this parameter
+
+
+@dataclass
+class CalibrationResult:
+    problem: Problem
+    u: np.ndarray
+    pset: ParameterSet
+    before: Evaluation
+    after: Evaluation
+    holdout_before: Evaluation | None
+    holdout_after: Evaluation | None
+    sensitivities: list[Sensitivity]
+    evaluations: int
+    seconds: float
+    stages: list[dict]
+    date: str = field(default_factory=lambda: _dt.date.today().isoformat())
+    literal: Evaluation | None = None            # the base set itself (no deviation), fit split
+    holdout_literal: Evaluation | None = None    # ... and held-out split
+
+    def values(self) -> dict[str, float]:
+        return {f.key: float(self.pset[f.key]) for f in self.problem.free}
+
+    def summary(self) -> dict[str, Any]:
+        def yes(ev):
+            return None if ev is None else {b: ev.n_yes(b) for b in ("prediction", "derived", None)}
+        return {"misfit_literal": None if self.literal is None else self.literal.misfit,
+                "fit_yes_literal": yes(self.literal), "holdout_yes_literal": yes(self.holdout_literal),
+                "misfit_before": self.before.misfit, "misfit_after": self.after.misfit, "fit_yes_before": yes(self.before),
+                "fit_yes_after": yes(self.after), "holdout_yes_before": yes(self.holdout_before),
+                "holdout_yes_after": yes(self.holdout_after), "values": self.values(), "evaluations": self.evaluations,
+                "seconds": self.seconds}
+
+    def to_toml(self, name: str, description: str = "", header: str = "") -> str:
+        """The calibrated set: derived from the base, each deviation with bound, value and justification."""
+        p = self.problem
+        keys, srcs = [], {}
+        sens = {s.key: s for s in self.sensitivities}
+        for f in p.free:
+            s = sens.get(f.key)
+            sn = f"; misfit sensitivity d(misfit)/d(range) {s.dmisfit:+.3g}" if s else ""
+            srcs[f.key] = (f"calibrated by hydrorig calibrate ({Path(p.spec.origin).name}, {self.date}): "
+                           f"{p.base.display(f.key)} in {p.spec.base} -> {self.pset.display(f.key)}, bound {f.bounds_text}{sn}. "
+                           f"Why: {f.why or 'not given'}")
+            keys.append(f.key)
+        if p.spec.recalibrate_amplifier and "amplifier.gain" not in keys:
+            srcs["amplifier.gain"] = (f"{AMP_SOURCE}: {p.base.display('amplifier.gain')} in {p.spec.base} -> "
+                                      f"{self.pset.display('amplifier.gain')}")
+            keys.append("amplifier.gain")
+        for k, v in p.spec.fixed.items():
+            srcs[k] = f"held deviation ({Path(p.spec.origin).name}): {p.base.display(k)} in {p.spec.base} -> " \
+                      f"{p.fixed_set.display(k)}. Why: {v['why']}"
+            keys.append(k)
+        ps = ParameterSet(name, self.pset.values, {**self.pset.sources, **srcs}, "", description)
+        order = [k for k in SPECS if k in keys]
+        text = ps.to_toml(only=order, base=p.spec.base)
+        b, a = (self.literal or self.before), self.after
+        lines = [header.rstrip()] if header else []
+        lines += [f"# calibrated with hydrorig calibrate on {self.date}: targets {Path(p.spec.origin).name}",
+                  f"# misfit ({p.spec.base} -> this set) {b.misfit:.4g} -> {a.misfit:.4g}; claims yes (fitted): "
+                  + ", ".join(f"{k or 'all'} {b.n_yes(k)[0]}/{b.n_yes(k)[1]} -> {a.n_yes(k)[0]}/{a.n_yes(k)[1]}"
+                              for k in ("prediction", None))]
+        if self.holdout_after is not None and self.holdout_before is not None:
+            hb, ha = (self.holdout_literal or self.holdout_before), self.holdout_after
+            lines.append("# held out: " + ", ".join(f"{k or 'all'} {hb.n_yes(k)[0]}/{hb.n_yes(k)[1]} -> {ha.n_yes(k)[0]}/{ha.n_yes(k)[1]}"
+                                                    for k in ("prediction", None)))
+        return "\n".join(lines) + "\n" + text
+
+
+def _sensitivities(pool: _Pool, problem: Problem, u: np.ndarray, base: Evaluation, step: float = 0.1) -> list[Sensitivity]:
+    trials = []
+    for i in range(len(u)):
+        for sgn in (-1.0, 1.0):
+            v = u.copy()
+            v[i] = min(max(v[i] + sgn * step, 0.0), 1.0)
+            trials.append(v)
+    evs = pool.map_eval(trials)
+    out = []
+    r0 = {t.name: t.residual for t in base.terms}
+    for i, f in enumerate(problem.free):
+        em, ep = evs[2 * i], evs[2 * i + 1]
+        hm = u[i] - max(u[i] - step, 0.0)
+        hp = min(u[i] + step, 1.0) - u[i]
+        d = (ep.misfit - em.misfit) / max(hm + hp, 1e-12)
+        curv = ((ep.misfit - base.misfit) / max(hp, 1e-12) - (base.misfit - em.misfit) / max(hm, 1e-12)) / max(0.5 * (hm + hp), 1e-12)
+        moved = {}
+        for t in ep.terms + em.terms:
+            moved[t.name] = max(moved.get(t.name, 0.0), abs(t.residual - r0.get(t.name, t.residual)))
+        top = sorted(moved.items(), key=lambda kv: -kv[1])[:4]
+        out.append(Sensitivity(f.key, step, em.misfit, ep.misfit, d, curv, [(k, v) for k, v in top if v > 0]))
+    return out
+
+
+def calibrate(spec: TargetSpec, free: Sequence[FreeParameter] | None = None, *, workers: int | None = None,
+              maxiter: int | None = None, popsize: int | None = None, seed: int | None = None, local: bool | None = None,
+              start: ParameterSet | None = None, progress: Callable[[int, float], None] | None = None,
+              on_stage: Callable[[str, int], None] | None = None) -> CalibrationResult:
+    """Fit the free parameters of ``spec`` (module docstring): global stage, local stage, report.
+
+    ``workers``: processes for the evaluations (default: the cores, at most 2 on CI machines
+    is what the thesis campaign needs); ``progress(n, best)`` is called after each evaluation;
+    ``on_stage(name, evaluations)`` when a stage begins (for a progress bar's total).
+    """
+    from scipy.optimize import differential_evolution, least_squares
+
+    t0 = time.perf_counter()
+    problem = Problem(spec, free)
+    n = len(problem.free)
+    maxiter = spec.maxiter if maxiter is None else int(maxiter)
+    popsize = spec.popsize if popsize is None else int(popsize)
+    seed = spec.seed if seed is None else int(seed)
+    local = spec.local if local is None else bool(local)
+    workers = workers or min(2, os.cpu_count() or 1)
+    pool = _Pool(problem, workers, progress)
+    stages: list[dict] = []
+    try:
+        u_start = problem.unit_of(start or problem.fixed_set)
+        if on_stage:
+            on_stage("before", 1)
+        before = pool.map_eval([u_start])[0]
+        best_u, best = u_start, before
+        if maxiter > 0:
+            if on_stage:
+                on_stage("global (differential evolution)", (maxiter + 1) * max(5, popsize * n))
+            rng = np.random.default_rng(seed)
+            init = rng.random((max(5, popsize * n), n))
+            init[0] = u_start
+            res = differential_evolution(_misfit, [(0.0, 1.0)] * n, maxiter=maxiter, popsize=popsize, init=init, seed=seed,
+                                         polish=False, updating="deferred", workers=pool.map_misfit, tol=1e-6,
+                                         mutation=(0.5, 1.0), recombination=0.7)
+            stages.append({"stage": "global", "misfit": float(res.fun), "evaluations": int(res.nfev)})
+            if res.fun < best.misfit:
+                best_u = np.asarray(res.x)
+                best = pool.map_eval([best_u])[0]
+        if local and best.terms:
+            if on_stage:
+                on_stage("local (least squares)", 12 * (n + 1))
+            cache: dict[tuple, Evaluation] = {}
+
+            def resid(u):
+                key = tuple(np.round(u, 10))
+                if key not in cache:
+                    cache[key] = pool.map_eval([u])[0]
+                ev = cache[key]
+                r = ev.residuals
+                return r if r.size == best.residuals.size else np.full(best.residuals.size, R_CLIP)
+
+            ls = least_squares(resid, best_u, bounds=(0.0, 1.0), diff_step=0.03, max_nfev=10 * (n + 1), method="trf",
+                               x_scale=1.0)
+            ev = pool.map_eval([ls.x])[0]
+            stages.append({"stage": "local", "misfit": float(ev.misfit), "evaluations": int(ls.nfev)})
+            if ev.misfit < best.misfit:
+                best_u, best = np.asarray(ls.x), ev
+        if on_stage:
+            on_stage("sensitivities", 2 * n)
+        sens = _sensitivities(pool, problem, np.asarray(best_u, float), best)
+        ho_b = ho_a = ho_l = None
+        lit = problem.evaluate([], "fit", pset=problem.base) if start is not None or spec.fixed else before
+        if problem.holdout_ids():
+            if on_stage:
+                on_stage("held-out check", 2)
+            ho_b = pool.split(u_start, "holdout")
+            ho_a = pool.split(best_u, "holdout")
+            ho_l = problem.evaluate([], "holdout", pset=problem.base)
+        pset = problem.pset(best_u, name="calibrated")
+        return CalibrationResult(problem, np.asarray(best_u), pset, before, best, ho_b, ho_a, sens, pool.count,
+                                 time.perf_counter() - t0, stages, literal=lit, holdout_literal=ho_l)
+    finally:
+        pool.close()

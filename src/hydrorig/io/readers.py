@@ -1,0 +1,410 @@
+"""Measured data in: rig logs as CSV or NI TDMS, mapped onto named signals in SI.
+
+A procedure (identification, analysis) asks for *fields*: a name and its SI unit, e.g.
+``{"t": "s", "angle": "rad", "torque": "N*m", "pressure": "Pa"}``.  A *column mapping*
+says where each field is in the file and in which unit it was logged::
+
+    angle=RVIT[deg]            # column "RVIT", logged in degrees
+    pressure=Pump/P1[MPa]      # TDMS: group "Pump", channel "P1", in MPa
+    torque=I_brush[A]*0.28[N*m/A]   # a column times a factor with its unit (0.28 N m/A, Appendix A.7)
+    t=@time                    # TDMS: the waveform time track (wf_increment) of the channels
+
+Fields the mapping does not name are looked for under their own name, then under the
+usual hydrorig column names (``t_s``, ``swash_deg``, ``pump_pressure_Pa``, ...; see
+:data:`DEFAULT_COLUMNS`), so files written by ``hydrorig simulate`` and by the
+identification experiments read without a mapping.  CSV headers may carry a unit in
+brackets (``pressure [MPa]``), used when the mapping gives none.
+
+Anything wrong with a file -- missing column, unreadable number, NaN, a time column that
+does not increase, too few rows -- raises ONE :class:`DataError` naming the file and the
+column, and what the file has instead.  Nothing is written.
+
+>>> from hydrorig.io import read_log          # doctest: +SKIP
+>>> d = read_log("ramp.csv", {"t": "s", "angle": "rad"}, ["angle=RVIT[deg]"])
+>>> d["angle"]                                # radians
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ..params import ParameterError
+from ..units import UnitError, to_si
+
+__all__ = ["DataError", "ColumnSpec", "DataLog", "parse_mapping", "read_log", "read_columns", "DEFAULT_COLUMNS",
+           "write_log_csv"]
+
+#: usual column names (hydrorig's own result columns and the identification logs), per field
+DEFAULT_COLUMNS: dict[str, tuple[str, ...]] = {
+    "t": ("t_s", "time", "time_s", "Time"),
+    "angle": ("swash_deg[deg]", "angle_rad", "swash_angle_rad"),
+    "angle_cmd": ("swash_cmd_deg[deg]",),
+    "pressure": ("pump_pressure_Pa", "pressure_Pa"),
+    "speed": ("motor_speed_meas_rad_s", "motor_speed_rad_s", "speed_rad_s"),
+    "current": ("dc_current_A", "current_A"),
+    "torque": ("torque_Nm[N*m]", "torque_N_m[N*m]"),
+    "opening": ("needle_opening",),
+    "reference": ("reference",),
+    "output": ("output_V[V]", "output"),
+    "flow": ("flow_m3_s",),
+}
+
+_MAP_RE = re.compile(r"^\s*([A-Za-z_][\w.]*)\s*=\s*(.+?)\s*$")
+_COL_RE = re.compile(r"^(?P<col>.+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*(?:\*\s*(?P<scale>[-+0-9.eE]+)\s*(?:\[(?P<sunit>[^\]]*)\])?)?\s*$")
+_HEADER_UNIT = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\]]+)\]\s*$")
+
+
+class DataError(ParameterError):
+    """A measured-data file that cannot be used: (file, column, problem, what is allowed)."""
+
+    def __init__(self, source: str, column: str, problem: str, allowed: str = ""):
+        super().__init__(source, column, problem, allowed)
+        msg = f"{source}: {problem}" if column in ("-", "") else f"{source}: column '{column}': {problem}"
+        if allowed:
+            msg += f" ({allowed})"
+        self.args = (msg,)
+
+    def __str__(self) -> str:  # ParameterError formats "key"; data files have columns
+        return self.args[0]
+
+
+@dataclass(frozen=True)
+class ColumnSpec:
+    """Where one field is in a file: column (or TDMS ``group/channel``), its unit, a factor."""
+
+    column: str
+    unit: str = ""
+    scale: float = 1.0
+    scale_unit: str = ""
+
+    def describe(self) -> str:
+        s = self.column + (f"[{self.unit}]" if self.unit else "")
+        return s + (f"*{self.scale:g}" if self.scale != 1.0 or self.scale_unit else "") + (f"[{self.scale_unit}]" if self.scale_unit else "")
+
+    def product_unit(self, header_unit: str = "") -> str:
+        """Unit of column x factor: the column's unit times the factor's (either may be absent)."""
+        u = self.unit or header_unit
+        if self.scale_unit:
+            return f"({u})*({self.scale_unit})" if u else self.scale_unit
+        return u
+
+
+def parse_mapping(items: Iterable[str] | Mapping[str, str] | None) -> dict[str, ColumnSpec]:
+    """``["angle=RVIT[deg]", "t=Time"]`` or ``{"angle": "RVIT[deg]"}`` -> {field: ColumnSpec}.
+
+    Items may also be comma-separated in one string (``"angle=RVIT[deg],t=Time"``).
+    """
+    out: dict[str, ColumnSpec] = {}
+    if items is None:
+        return out
+    if isinstance(items, Mapping):
+        pairs = [(str(k), str(v)) for k, v in items.items()]
+    else:
+        pairs = []
+        for item in items:
+            for part in _split_items(str(item)):
+                m = _MAP_RE.match(part)
+                if not m:
+                    raise DataError("--map", part, "expected FIELD=COLUMN, FIELD=COLUMN[unit] or FIELD=COLUMN[unit]*factor",
+                                    "e.g. angle=RVIT[deg]")
+                pairs.append((m.group(1), m.group(2)))
+    for name, spec in pairs:
+        m = _COL_RE.match(spec)
+        if not m or not m.group("col").strip():
+            raise DataError("--map", name, f"cannot read the column spec {spec!r}", "COLUMN, COLUMN[unit] or COLUMN[unit]*factor")
+        scale = float(m.group("scale")) if m.group("scale") else 1.0
+        out[name] = ColumnSpec(m.group("col").strip(), (m.group("unit") or "").strip(), scale, (m.group("sunit") or "").strip())
+    return out
+
+
+def _split_items(s: str) -> list[str]:
+    # split on commas that are not inside brackets
+    parts, depth, cur = [], 0, ""
+    for ch in s:
+        if ch == "[":
+            depth += 1
+        elif ch == "]":
+            depth -= 1
+        if ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    if cur.strip():
+        parts.append(cur)
+    return [p for p in parts if p.strip()]
+
+
+@dataclass(frozen=True)
+class DataLog:
+    """Named signals of one file, SI, one row per sample; ``sources`` says which column gave each."""
+
+    path: str
+    signals: Mapping[str, np.ndarray]
+    sources: Mapping[str, str] = field(default_factory=dict)
+    columns: tuple[str, ...] = ()
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.signals
+
+    def get(self, name: str, default=None):
+        return self.signals.get(name, default)
+
+    @property
+    def n(self) -> int:
+        return len(next(iter(self.signals.values()))) if self.signals else 0
+
+    def error(self, column: str, problem: str, allowed: str = "") -> DataError:
+        """A :class:`DataError` about ``column`` (a field name) of this file, naming the file's column."""
+        return DataError(self.path, self.sources.get(column, column), problem, allowed)
+
+
+# ----------------------------------------------------------------------------- raw tables
+def read_columns(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str], dict[str, np.ndarray]]:
+    """All columns of a CSV or TDMS file: (columns, header units, time tracks).
+
+    CSV: first non-comment line is the header; ``,``, ``;`` or tab separated; units in
+    brackets after a name are split off (the column is then available under both names).
+    A cell that is not a number reads as NaN.  TDMS: every channel as ``group/channel`` (and
+    as ``channel`` when that name is unique), with its ``unit_string`` property and its
+    waveform time track when it has ``wf_increment``.
+    """
+    cols, units, times, _bad, _names = _read_any(path)
+    return cols, units, times
+
+
+def _read_any(path):
+    p = Path(path)
+    label = str(path)
+    if not p.exists():
+        raise DataError(label, "-", "file not found", "a CSV or TDMS file")
+    if p.suffix.lower() == ".tdms":
+        cols, units, times = _read_tdms(p, label)
+        return cols, units, times, {}, sorted(k for k in cols if '/' in k)
+    return _read_csv(p, label)
+
+
+def _read_csv(p: Path, label: str):
+    try:
+        text = p.read_text(errors="replace").splitlines()
+    except OSError as exc:
+        raise DataError(label, "-", f"cannot read the file: {exc}") from None
+    numbered = [(i + 1, ln) for i, ln in enumerate(text) if ln.strip() and not ln.lstrip().startswith("#")]
+    if not numbered:
+        raise DataError(label, "-", "the file is empty", "a header line and data rows")
+    sample = numbered[0][1]
+    delim = max((",", ";", "\t"), key=sample.count)
+    if sample.count(delim) == 0:
+        delim = ","
+    rows = list(csv.reader([ln for _, ln in numbered], delimiter=delim))
+    header = [h.strip() for h in rows[0]]
+    data = rows[1:]
+    line_no = [n for n, _ in numbered[1:]]
+    cols: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
+    bad: dict[str, int] = {}
+    for j, h in enumerate(header):
+        m = _HEADER_UNIT.match(h)
+        name = m.group("name").strip() if m else h
+        vals = np.full(len(data), math.nan)
+        for i, r in enumerate(data):
+            if j < len(r) and r[j].strip() != "":
+                try:
+                    vals[i] = float(r[j])
+                except ValueError:
+                    bad.setdefault(name, line_no[i])
+        for key in {name, h}:
+            cols[key] = vals
+            if m:
+                units[key] = m.group("unit").strip()
+            if name in bad:
+                bad[key] = bad[name]
+    return cols, units, {}, bad, header
+
+
+def _read_tdms(p: Path, label: str):
+    try:
+        from nptdms import TdmsFile
+    except ImportError:  # pragma: no cover - npTDMS is a dependency
+        raise DataError(label, "-", "reading TDMS needs npTDMS", "pip install npTDMS") from None
+    try:
+        f = TdmsFile.read(str(p))
+    except Exception as exc:
+        raise DataError(label, "-", f"not a readable TDMS file: {exc}") from None
+    cols: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
+    times: dict[str, np.ndarray] = {}
+    counts: dict[str, int] = {}
+    for g in f.groups():
+        for ch in g.channels():
+            counts[ch.name] = counts.get(ch.name, 0) + 1
+    for g in f.groups():
+        for ch in g.channels():
+            try:
+                v = np.asarray(ch[:], dtype=float)
+            except (TypeError, ValueError):
+                continue
+            names = [f"{g.name}/{ch.name}"] + ([ch.name] if counts[ch.name] == 1 else [])
+            u = str(ch.properties.get("unit_string", "") or "")
+            tt = None
+            if "wf_increment" in ch.properties:
+                try:
+                    tt = np.asarray(ch.time_track(), dtype=float)
+                except Exception:
+                    tt = None
+            for n in names:
+                cols[n] = v
+                if u:
+                    units[n] = u
+                if tt is not None:
+                    times[n] = tt
+    return cols, units, times
+
+
+# ----------------------------------------------------------------------------- mapped read
+def _factor(label: str, col: str, unit: str, si_unit: str) -> float:
+    if not unit or unit == si_unit:
+        return 1.0
+    try:
+        return to_si(f"1 {unit}", si_unit)
+    except UnitError as exc:
+        raise DataError(label, col, f"unit {unit!r}: {exc}", f"a unit convertible to {si_unit}") from None
+
+
+def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str] | Mapping[str, str] | None = None, *,
+             optional: Sequence[str] = (), min_rows: int = 3, time_field: str | None = "t") -> DataLog:
+    """Read ``fields`` ({name: SI unit}) from a CSV or TDMS file through a column mapping.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.tdms`` is read with npTDMS; anything else as CSV.
+    fields : mapping
+        The signals wanted, name -> SI unit (``""`` for a plain number).
+    mapping : list of ``FIELD=COLUMN[unit]*factor`` or dict, optional
+        Where each field is (see the module docstring); fields it omits are looked up by
+        name and in :data:`DEFAULT_COLUMNS`.
+    optional : sequence of str
+        Fields that may be absent.
+    min_rows : int
+        Fewer rows is an error ("too few points").
+    time_field : str or None
+        This field must be finite and strictly increasing; in a TDMS file it may come from a
+        channel's waveform time track (``t=@time``, or unmapped).
+
+    Returns
+    -------
+    DataLog
+
+    Raises
+    ------
+    DataError
+        Naming the file and the column: missing, unreadable, NaN, non-increasing time, too few rows.
+    """
+    label = str(path)
+    cols, units, times, bad, shown = _read_any(path)
+    spec = parse_mapping(mapping)
+    unknown = [k for k in spec if k not in fields]
+    if unknown:
+        raise DataError(label, unknown[0], "the mapping names a field this procedure does not use",
+                        "fields: " + ", ".join(fields))
+    signals: dict[str, np.ndarray] = {}
+    sources: dict[str, str] = {}
+    available = list(shown)
+
+    def missing(name: str, col: str) -> DataError:
+        close = difflib.get_close_matches(col, sorted(set(cols)), n=3, cutoff=0.5)
+        hint = ("did you mean " + " or ".join(map(repr, close)) + "? " if close else "") + \
+            "columns in the file: " + ", ".join(available[:20]) + (" ..." if len(available) > 20 else "")
+        return DataError(label, col, f"missing (field '{name}'" + (", mapped with --map" if name in spec else
+                                                                      "; map it with --map " + name + "=COLUMN[unit]") + ")", hint)
+
+    for name, si in fields.items():
+        cs = spec.get(name)
+        if cs is not None and cs.column == "@time":
+            signals[name] = None  # resolved below from a channel's time track
+            sources[name] = "@time"
+            continue
+        if cs is None:
+            for cand in (name,) + DEFAULT_COLUMNS.get(name, ()):
+                m = _COL_RE.match(cand)
+                col, unit = m.group("col"), m.group("unit") or ""
+                if col in cols:
+                    cs = ColumnSpec(col, unit)
+                    break
+        if cs is None:
+            if name == time_field and times:
+                signals[name] = None
+                sources[name] = "@time"
+                continue
+            if name in optional:
+                continue
+            raise missing(name, name)
+        if cs.column not in cols:
+            if name in optional and name not in spec:
+                continue
+            raise missing(name, cs.column)
+        if cs.column in bad:
+            raise DataError(label, cs.column, f"not a number at line {bad[cs.column]}", "numeric values in every row")
+        unit = cs.product_unit(units.get(cs.column, ""))
+        v = cols[cs.column] * (_factor(label, cs.column, unit, si) * cs.scale)
+        signals[name] = v
+        sources[name] = cs.describe()
+    # time tracks (TDMS waveforms)
+    for name, v in list(signals.items()):
+        if v is None:
+            ref = next((spec[k].column for k in spec if spec[k].column in times), None) or next(iter(times), None)
+            if ref is None:
+                raise DataError(label, name, "no time column and no waveform timing (wf_increment) in the file",
+                                "map a time column, e.g. --map t=Time[s]")
+            signals[name] = times[ref]
+            sources[name] = f"time track of {ref}"
+    n = {len(v) for v in signals.values()}
+    if len(n) > 1:
+        lens = ", ".join(f"{sources[k]}: {len(v)}" for k, v in signals.items())
+        raise DataError(label, next(iter(sources.values())), f"columns of different lengths ({lens})", "one row per sample")
+    rows = n.pop() if n else 0
+    if rows < min_rows:
+        raise DataError(label, next(iter(sources.values()), "-"), f"too few points: {rows} rows", f"at least {min_rows}")
+    for name, v in signals.items():
+        bad = ~np.isfinite(v)
+        if bad.any():
+            raise DataError(label, sources[name], f"NaN or empty value at data row {int(np.argmax(bad)) + 1}",
+                            "finite numbers in every row")
+    if time_field and time_field in signals:
+        t = signals[time_field]
+        d = np.diff(t)
+        if (d <= 0).any():
+            raise DataError(label, sources[time_field], f"time does not increase at data row {int(np.argmax(d <= 0)) + 2}",
+                            "a strictly increasing time column")
+    return DataLog(label, signals, sources, tuple(available))
+
+
+def write_log_csv(path: str | Path, signals: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None,
+                  header_comment: str = "") -> Path:
+    """Write signals as a CSV with ``name [unit]`` headers (atomic), e.g. a virtual-rig log."""
+    from .atomic import atomic_path
+
+    names = list(signals)
+    data = np.column_stack([np.asarray(signals[k], float) for k in names])
+    units = units or {}
+    head = ",".join(f"{k} [{units[k]}]" if units.get(k) else k for k in names)
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as fh:
+            if header_comment:
+                for line in header_comment.splitlines():
+                    fh.write(f"# {line}\n")
+            fh.write(head + "\n")
+            np.savetxt(fh, data, delimiter=",", fmt="%.9g")
+    return Path(path)

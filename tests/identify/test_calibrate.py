@@ -1,0 +1,80 @@
+"""The calibration tool on a small synthetic problem, its targets file, and its output set."""
+
+import math
+
+import pytest
+
+import hydrorig as hr
+from hydrorig.identify.calibrate import (CalibrationError, FreeParameter, MetricTarget, TargetSpec, calibrate,
+                                         load_targets, metric_of, parse_free)
+
+TRUE = {"amplifier.gain": 2.5, "swashplate.viscous": 0.30}
+
+
+def _targets():
+    ps = hr.load_params("thesis").derive(TRUE)
+    out = []
+    for rel in ("1 MPa", "6.9 MPa"):
+        keys = {"command.values": ["2 deg", "10 deg"], "bench.relief_setting": rel}
+        r = hr.simulate(hr.load_scenario("pump-step", keys, params=ps))
+        for m in ("rise_time", "percent_overshoot"):
+            proto = MetricTarget(f"{m} at {rel}", "pump-step", keys, m, "swash_deg", 0.0, 0.02)
+            out.append(MetricTarget(proto.name, proto.scenario, keys, m, "swash_deg", metric_of(r, proto), 0.02))
+    return out
+
+
+def test_synthetic_two_parameter_problem_is_recovered():
+    spec = TargetSpec(metrics=_targets(), maxiter=6, popsize=6, seed=3)
+    free = [parse_free("amplifier.gain[1.5 A/V:4 A/V]", why="test"), parse_free("swashplate.viscous[0.1:0.6]", why="test")]
+    res = calibrate(spec, free, workers=2)
+    v = res.values()
+    assert v["amplifier.gain"] == pytest.approx(TRUE["amplifier.gain"], rel=0.05)
+    assert v["swashplate.viscous"] == pytest.approx(TRUE["swashplate.viscous"], rel=0.05)
+    assert res.after.misfit < 0.05 * res.before.misfit
+    assert [s.key for s in res.sensitivities] == ["amplifier.gain", "swashplate.viscous"]
+    text = res.to_toml("synthetic")
+    assert 'base = "thesis"' in text and "bound [1.5 A/V, 4 A/V]" in text and "Why: test" in text
+    assert res.evaluations > 20 and {s["stage"] for s in res.stages} == {"global", "local"}
+
+
+def test_one_parameter_in_process():
+    spec = TargetSpec(metrics=[t for t in _targets() if "6.9" in t.name], maxiter=4, popsize=5, seed=1)
+    spec2 = TargetSpec(metrics=spec.metrics, maxiter=4, popsize=5, seed=1)
+    res = calibrate(spec2, [FreeParameter("swashplate.viscous", 0.1, 0.6, "test")], workers=1, start=hr.load_params("thesis"))
+    # amplifier gain held at the thesis value: the viscous fit compensates but stays inside its bounds
+    assert 0.1 <= res.values()["swashplate.viscous"] <= 0.6
+    assert res.after.misfit <= res.before.misfit
+
+
+def test_parse_free_and_bad_targets(tmp_path):
+    f = parse_free("fluid.bulk_modulus[0.5 GPa:1.45 GPa]")
+    assert (f.lo, f.hi) == (pytest.approx(0.5e9), pytest.approx(1.45e9))
+    assert parse_free("line.wall_lag[log:2 ms:40 ms]").log
+    with pytest.raises(CalibrationError, match="fluid.bulk_modulu"):
+        parse_free("fluid.bulk_modulu[0.5 GPa:1 GPa]")
+    with pytest.raises(CalibrationError, match="lo < hi"):
+        parse_free("fluid.bulk_modulus[1 GPa:0.5 GPa]")
+    with pytest.raises(CalibrationError, match="allowed"):
+        parse_free("relief.override[0:0.9]")
+    p = tmp_path / "t.toml"
+    p.write_text('[calibration]\nbase = "thesis"\nmaxiterr = 3\n')
+    with pytest.raises(CalibrationError, match="calibration.maxiterr"):
+        load_targets(p)
+    p.write_text('[fixed]\n"amplifier.voltage_limited" = { value = "yes" }\n')
+    with pytest.raises(CalibrationError, match="justification"):
+        load_targets(p)
+    p.write_text('[[target]]\nname = "x"\nmetric = "rise"\nvalue = 1\n')
+    with pytest.raises(CalibrationError, match="unknown metric"):
+        load_targets(p)
+
+
+def test_shipped_targets_file_parses():
+    from importlib import resources
+
+    path = resources.files("hydrorig.identify") / "data" / "thesis-calibration.toml"
+    spec = load_targets(str(path))
+    assert spec.uses_claims and spec.basis == ("prediction",) and len(spec.free) >= 3
+    assert all(f.why for f in spec.free) and all(v["why"] for v in spec.fixed.values())
+    # the held-out points are not fitted: no pressure is in both splits
+    for name, opts in spec.holdout_experiments.items():
+        assert not set(opts["points"]) & set(spec.experiments[name]["points"])
