@@ -39,8 +39,7 @@ def test_synthetic_two_parameter_problem_is_recovered():
 
 def test_one_parameter_in_process():
     spec = TargetSpec(metrics=[t for t in _targets() if "6.9" in t.name], maxiter=4, popsize=5, seed=1)
-    spec2 = TargetSpec(metrics=spec.metrics, maxiter=4, popsize=5, seed=1)
-    res = calibrate(spec2, [FreeParameter("swashplate.viscous", 0.1, 0.6, "test")], workers=1, start=hr.load_params("thesis"))
+    res = calibrate(spec, [FreeParameter("swashplate.viscous", 0.1, 0.6, "test")], workers=1, start=hr.load_params("thesis"))
     # amplifier gain held at the thesis value: the viscous fit compensates but stays inside its bounds
     assert 0.1 <= res.values()["swashplate.viscous"] <= 0.6
     assert res.after.misfit <= res.before.misfit
@@ -78,3 +77,33 @@ def test_shipped_targets_file_parses():
     # the held-out points are not fitted: no pressure is in both splits
     for name, opts in spec.holdout_experiments.items():
         assert not set(opts["points"]) & set(spec.experiments[name]["points"])
+
+
+def test_cli_calibrate_writes_a_loadable_set(tmp_path):
+    from typer.testing import CliRunner
+
+    from hydrorig.cli.main import app
+
+    t = tmp_path / "targets.toml"
+    t.write_text('''[calibration]
+base = "thesis"
+maxiter = 1
+popsize = 5
+
+[[target]]
+name = "pump step rise at 6.9 MPa"
+scenario = "pump-step"
+set = { "command.values" = ["2 deg", "10 deg"], "bench.relief_setting" = "6.9 MPa" }
+metric = "rise_time"
+column = "swash_deg"
+value = "12 ms"
+tolerance = 0.05
+''')
+    out = tmp_path / "mine.toml"
+    res = CliRunner().invoke(app, ["calibrate", "--targets", str(t), "--free", "swashplate.viscous[0.1:0.6]", "--out", str(out),
+                                   "--no-local", "-j", "1", "--report", str(tmp_path / "s.json")])
+    assert res.exit_code == 0, res.output
+    s = hr.load_params(str(out))
+    assert 0.1 <= s["swashplate.viscous"] <= 0.6 and "bound [0.1 N*m*s/rad, 0.6 N*m*s/rad]" in s.sources["swashplate.viscous"]
+    bad = CliRunner().invoke(app, ["calibrate", "--targets", str(t), "--free", "swashplate.viscos[0.1:0.6]", "--out", str(out)])
+    assert bad.exit_code == 2 and "swashplate.viscos" in bad.output

@@ -141,6 +141,7 @@ def build_circuit(pset: ParameterSet, scenario) -> Circuit:
     # Section D.2 used a short pipe instead, so it has none
     p[L.P_CW] = g("line.wall_compliance") if circuit != "motor-needle" else 0.0
     p[L.P_INVTAUW] = 1.0 / g("line.wall_lag")
+    p[L.P_INVIND] = 1.0 / p[L.P_IND]
     te_grid = te_curve(pset)
     cp_sw = swash_controller_params(pset)
     if circuit == "valve-bench":

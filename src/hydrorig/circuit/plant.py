@@ -87,7 +87,10 @@ def rhs(p: np.ndarray, th: float, wp: float, cur: float, pr: float, wm: float, q
             v = min(max(p[L.P_KV] * u_dc, -p[L.P_VMAX]), p[L.P_VMAX])
             dcur = dc_motor.current_rate_voltage_mode(v, cur, wp, p[L.P_RES], p[L.P_IND], p[L.P_KB])
         if p[L.P_VLIM] != 0.0:
-            dcur = dc_motor.clip_by_supply(dcur, cur, wp, p[L.P_RES], p[L.P_IND], p[L.P_KB], p[L.P_VMAX])
+            # supply limit (Eq B.1): R i + L di/dt + K_b omega within +-V_max, i.e.
+            # dc_motor.clip_by_supply with 1/L precomputed (no division in the hot loop)
+            e = -(p[L.P_RES] * cur + p[L.P_KB] * wp)
+            dcur = min(max(dcur, (e - p[L.P_VMAX]) * p[L.P_INVIND]), (e + p[L.P_VMAX]) * p[L.P_INVIND])
     # --- source flow into the node
     if p[L.P_HASNEEDLE] != 0.0:
         q_src = min(u_s * p[L.P_CNMAX] * servo_valve.sqrt_drop(max(p[L.P_PSUP] - pc, 0.0), p[L.P_PLAM]),

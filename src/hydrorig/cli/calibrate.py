@@ -22,10 +22,10 @@ from .common import console, err_console, user_errors
 
 def calibrate_cmd(
     targets: Path = typer.Option(..., "--targets", "-t", help="targets file (TOML, docs/identify.md)"),
-    free: Optional[list[str]] = typer.Option(None, "--free", help="KEY[lo:hi] free parameter, repeatable, e.g. "
-                                             "'fluid.bulk_modulus[0.5 GPa:1.45 GPa]' (log: 'KEY[log:lo:hi]')"),
+    free: Optional[list[str]] = typer.Option(None, "--free", help="KEY\\[lo:hi] free parameter, repeatable, e.g. "
+                                             "'fluid.bulk_modulus\\[0.5 GPa:1.45 GPa]' (log scale: 'KEY\\[log:lo:hi]')"),
     out: Path = typer.Option(..., "--out", "-o", help="write the calibrated set here"),
-    name: str = typer.Option("", help="[meta] name of the set (default: the file's stem)"),
+    name: str = typer.Option("", help="\\[meta] name of the set (default: the file's stem)"),
     workers: int = typer.Option(0, "--workers", "-j", help="worker processes (0: the cores, at most 2)"),
     maxiter: Optional[int] = typer.Option(None, help="generations of the global stage (default: the targets file's)"),
     popsize: Optional[int] = typer.Option(None, help="population per free parameter (default: the targets file's)"),
@@ -95,15 +95,16 @@ def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
 
 def _print(res) -> None:
     t = Table(title="calibrated parameters")
-    for c in ("key", "base", "fitted", "bound", "d misfit / d range", "moves most"):
+    for c in ("key", "base", "fitted", "bound", "misfit at -/+10 % of range", "moves most"):
         t.add_column(c)
     sens = {s.key: s for s in res.sensitivities}
     p = res.problem
     for f in p.free:
         s = sens.get(f.key)
         t.add_row(f.key, p.base.display(f.key), res.pset.display(f.key), f.bounds_text,
-                  f"{s.dmisfit:+.3g}" if s else "-", ", ".join(k for k, _ in (s.top if s else [])[:3]))
+                  f"{s.misfit_minus:.4g} / {s.misfit_plus:.4g}" if s else "-", ", ".join(k for k, _ in (s.top if s else [])[:3]))
     console.print(t)
+    console.print(f"misfit at the fit: {res.after.misfit:.4g} (a minimum along a parameter when both neighbours are higher)")
     b, a, lit = res.before, res.after, res.literal or res.before
     m = Table(title="misfit and claims agreement ('yes' / judged)")
     for c in ("", f"{p.spec.base} (literal)", "start", "after"):

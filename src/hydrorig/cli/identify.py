@@ -21,7 +21,7 @@ app = typer.Typer(help="Identify model parameters from test data: swashplate fri
                        "motor friction, sensor calibrations.", no_args_is_help=True)
 
 FILES = typer.Argument(None, help="rig logs (CSV or TDMS); none with --simulate")
-MAP = typer.Option(None, "--map", "-m", help="FIELD=COLUMN[unit]*factor, repeatable (e.g. angle=RVIT[deg])")
+MAP = typer.Option(None, "--map", "-m", help="FIELD=COLUMN\\[unit]*factor, repeatable (e.g. angle=RVIT\\[deg])")
 OUT = typer.Option(None, "--out", "-o", help="write the TOML fragment here")
 FIG = typer.Option(None, "--figure", help="fit-versus-data PNG (default: beside --out)")
 SIM = typer.Option(False, "--simulate", help="make the test data on the virtual rig first")
@@ -30,7 +30,7 @@ SETS = typer.Option(None, "--set", help="KEY=VALUE overrides of that set (--simu
 DATA_OUT = typer.Option(None, "--data-out", help="folder for the simulated logs (CSV)")
 SEED = typer.Option(0, "--seed", help="seed of the simulated sensor noise")
 NOISE = typer.Option(1.0, "--noise", help="sensor scatter relative to Appendix A (0: ideal sensors)")
-BASE = typer.Option("thesis", "--base", help="[meta] base of the fragment ('' for none)")
+BASE = typer.Option("thesis", "--base", help="\\[meta] base of the fragment ('' for none)")
 
 
 def _figure(fig: Optional[Path], out: Optional[Path], stem: str) -> Optional[Path]:

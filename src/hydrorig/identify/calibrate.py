@@ -713,7 +713,8 @@ class CalibrationResult:
         sens = {s.key: s for s in self.sensitivities}
         for f in p.free:
             s = sens.get(f.key)
-            sn = f"; misfit sensitivity d(misfit)/d(range) {s.dmisfit:+.3g}" if s else ""
+            sn = (f"; misfit {self.after.misfit:.4g} here, {s.misfit_minus:.4g} / {s.misfit_plus:.4g} at -/+{100 * s.step:g} % "
+                  f"of the bound range" if s else "")
             srcs[f.key] = (f"calibrated by hydrorig calibrate ({Path(p.spec.origin).name}, {self.date}): "
                            f"{p.base.display(f.key)} in {p.spec.base} -> {self.pset.display(f.key)}, bound {f.bounds_text}{sn}. "
                            f"Why: {f.why or 'not given'}")
