@@ -43,14 +43,13 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..params.loader import flatten
+from ..params.loader import flatten, read_toml
 
 from ..params import ParameterError
 from ..params import SPECS as PARAM_SPECS
@@ -328,14 +327,8 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
     from .procedures import PROCEDURES
 
     path, label = experiment_path(name_or_path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ExperimentError(label, "-", "file not found",
-                              "a shipped experiment (" + ", ".join(shipped_experiments()) + ") or a TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ExperimentError(label, "-", f"not valid TOML: {exc}") from None
+    data = read_toml(path, label, "a shipped experiment (" + ", ".join(shipped_experiments()) + ") or a TOML file",
+                     ExperimentError)
     if not isinstance(data.get("experiment"), Mapping):
         raise ExperimentError(label, "experiment", "missing section", "every experiment file starts with [experiment]")
     rig = _flatten(data.pop("rig", {}) or {})

@@ -63,7 +63,6 @@ import fnmatch
 import math
 import os
 import time
-import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -265,13 +264,9 @@ _CAL_KEYS = {"base", "basis", "claims", "exclude", "maxiter", "popsize", "seed",
 def load_targets(path: str | Path) -> TargetSpec:
     """Read and check a targets file; one :class:`CalibrationError` names the file and key."""
     label = str(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise CalibrationError(label, "-", "file not found", "a targets TOML file (docs/identify.md)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CalibrationError(label, "-", f"not valid TOML: {exc}") from None
+    from ..params.loader import read_toml
+
+    data = read_toml(path, label, "a targets TOML file (docs/identify.md)", CalibrationError)
     known = {"calibration", "fixed", "free", "experiments", "holdout", "target", "limit"}
     for k in data:
         if k not in known:

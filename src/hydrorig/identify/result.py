@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -190,13 +189,9 @@ def fragment_overrides(path: str | Path) -> dict[str, dict[str, Any]]:
     from ..params.loader import _flatten, _suggest
 
     label = str(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParameterError(label, "-", "file not found", "a fragment written by hydrorig identify") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(label, "-", f"not valid TOML: {exc}") from None
+    from ..params.loader import read_toml
+
+    data = read_toml(path, label, "a fragment written by hydrorig identify")
     data.pop("meta", None)
     data.pop("sensors", None)
     out: dict[str, dict[str, Any]] = {}

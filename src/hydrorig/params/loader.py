@@ -173,14 +173,23 @@ def _check_consistency(vals: Mapping[str, Any], where: str) -> None:
                              "pilot_full_pressure > pilot_min_pressure")
 
 
-def _read_toml(path: Path, label: str) -> dict[str, Any]:
+def read_toml(path: str | Path, label: str, allowed: str, error: type[ParameterError] = ParameterError) -> dict[str, Any]:
+    """Parse a TOML file; a missing or malformed file raises ONE ``error`` naming ``label``.
+
+    ``allowed`` says what the caller accepts instead (e.g. the shipped names).  Shared by the
+    parameter, scenario, experiment, calibration-target and fragment loaders.
+    """
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
-        raise ParameterError(label, "-", "file not found", "a shipped set name (" + ", ".join(shipped_sets()) + ") or a TOML file path") from None
+        raise error(label, "-", "file not found", allowed) from None
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(label, "-", f"not valid TOML: {exc}") from None
+        raise error(label, "-", f"not valid TOML: {exc}") from None
+
+
+def _read_toml(path: Path, label: str) -> dict[str, Any]:
+    return read_toml(path, label, "a shipped set name (" + ", ".join(shipped_sets()) + ") or a TOML file path")
 
 
 def load(name_or_path: str | Path = "thesis", overrides: Mapping[str, Any] | None = None) -> ParameterSet:

@@ -22,7 +22,6 @@ it overrides the set for this scenario.  Errors name the file, the key and what 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
@@ -30,7 +29,7 @@ from typing import Any, Mapping
 
 from ..params import ParameterError, ParameterSet, SPECS as PARAM_SPECS
 from ..params import load as load_params
-from ..params.loader import flatten
+from ..params.loader import flatten, read_toml
 from ..units import UnitError, to_si
 
 CIRCUITS = ("full", "pump-relief", "valve-bench", "motor-needle")
@@ -290,13 +289,8 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
         label = f"{text}.toml"
     else:
         path, label = Path(text), text
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise _err(label, "-", "file not found", "a shipped scenario (" + ", ".join(shipped_scenarios()) + ") or a TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise _err(label, "-", f"not valid TOML: {exc}") from None
+    data = read_toml(path, label, "a shipped scenario (" + ", ".join(shipped_scenarios()) + ") or a TOML file",
+                     ScenarioError)
     raw = flatten(data, unwrap=True)
     if overrides:
         raw.update(overrides)
