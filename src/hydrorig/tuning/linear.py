@@ -52,9 +52,9 @@ __all__ = [
 
 #: rhs state order (the motor angle, which no derivative depends on, is left out)
 PLANT_STATES = ("swash_angle_rad", "swash_speed_rad_s", "dc_current_A", "pump_pressure_Pa",
-                "motor_speed_rad_s", "valve_spool_m3_s", "valve_spool_rate_m3_s2")
+                "motor_speed_rad_s", "valve_spool_m3_s", "valve_spool_rate_m3_s2", "hose_wall_volume_m3")
 PLANT_INPUTS = ("dc_cmd_V", "valve_cmd_V", "source_cmd")
-_STATE_SCALE = np.array([0.1, 1.0, 1.0, 1e6, 100.0, 1e-4, 2e-2])  # typical magnitudes (SI)
+_STATE_SCALE = np.array([0.1, 1.0, 1.0, 1e6, 100.0, 1e-4, 2e-2, 1e-7])  # typical magnitudes (SI)
 _INPUT_SCALE = np.array([1.0, 1.0, 1.0])
 
 #: default operating angle of the pump loop: the middle of the thesis's 2 -> 14 deg step
@@ -103,6 +103,11 @@ class OperatingPoint:
     label: str = ""
     setting: float = 0.0          # the pressure the operator set [Pa] (relief or RV2 setting)
     ff_gain: float = 0.0          # d(theta_cmd)/dP of the D.10 feedforward [rad/Pa] (full circuit)
+
+    def __post_init__(self) -> None:
+        # the hose wall (circuit/plant.py; zero in the literal set) is in equilibrium with P
+        if len(self.x) == len(PLANT_STATES):
+            self.x[7] = self.circuit.p[L.P_CW] * max(float(self.x[3]), 0.0)
 
     @property
     def pressure(self) -> float:
@@ -233,8 +238,9 @@ def _expm_taylor(M: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- Jacobian
 def _f(p: np.ndarray, x: np.ndarray, u: np.ndarray, inv_te: float) -> np.ndarray:
-    r = rhs(p, x[0], x[1], x[2], x[3], x[4], x[5], x[6], u[0], u[1], u[2], inv_te, 1.0, 1.0)
-    return np.array(r[:7])
+    vw = x[7] if p[L.P_CW] != 0.0 else math.nan
+    r = rhs(p, x[0], x[1], x[2], x[3], x[4], x[5], x[6], u[0], u[1], u[2], inv_te, 1.0, 1.0, 1.0, 0.0, vw)
+    return np.array(r[:7] + (r[12],))
 
 
 def _active_states(p: np.ndarray) -> list[int]:
@@ -246,6 +252,8 @@ def _active_states(p: np.ndarray) -> list[int]:
         idx.append(4)
     if p[L.P_HASVALVE] != 0.0:
         idx += [5, 6]
+    if p[L.P_CW] != 0.0:
+        idx.append(7)                  # the hose wall's stored volume (circuit/plant.py)
     return idx
 
 
