@@ -1,5 +1,7 @@
 """Scenarios (TOML data) and their loader."""
 
-from .loader import Scenario, ScenarioError, load_scenario, make_scenario, shipped_scenarios
+from .loader import (SCENARIO_KEYS, Scenario, ScenarioError, build_scenario, load_scenario, make_scenario,
+                     shipped_scenarios)
 
-__all__ = ["Scenario", "ScenarioError", "load_scenario", "make_scenario", "shipped_scenarios"]
+__all__ = ["SCENARIO_KEYS", "Scenario", "ScenarioError", "build_scenario", "load_scenario", "make_scenario",
+           "shipped_scenarios"]

@@ -277,6 +277,16 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
     )
 
 
+#: public names: the scenario schema and the builder from flat dotted keys (used by sweeps)
+SCENARIO_KEYS = _KEYS
+
+
+def build_scenario(raw: Mapping[str, Any], where: str, params: ParameterSet | None = None) -> Scenario:
+    """A scenario from flat dotted keys (file keys and overrides), on ``params`` if given
+    (else the set named by ``scenario.params``); errors name ``where`` and the key."""
+    return _build(raw, where, base_params=params)
+
+
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None,
                   params: ParameterSet | str | None = None) -> Scenario:
     """Load a shipped scenario (``"standard-step"``) or a TOML file; apply dotted ``overrides``.

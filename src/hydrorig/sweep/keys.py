@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..params import SPECS
-from ..scenarios.loader import _KEYS, COMMAND_UNIT, Scenario
+from ..scenarios.loader import COMMAND_UNIT, Scenario
+from ..scenarios.loader import SCENARIO_KEYS as _KEYS
 from ..units import UnitError, to_si
 from .errors import SweepError
 

@@ -57,11 +57,11 @@ class BatchResult:
 
 def build_scenario(ctx: RunContext, overrides: Mapping[str, Any], where: str):
     """The run's scenario: the base's raw keys plus the overrides, on the base parameter set."""
-    from ..scenarios.loader import _build
+    from ..scenarios import build_scenario as _build_scenario
 
     raw = {**ctx.base_raw, **overrides}
     base_params = None if "scenario.params" in overrides else ctx.base_params
-    return _build(raw, where, base_params=base_params)
+    return _build_scenario(raw, where, base_params)
 
 
 def _ref_key(ctx: RunContext, overrides: Mapping[str, Any]) -> str:
