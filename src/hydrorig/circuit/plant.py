@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from ..components import dc_motor, hydraulic_motor, node, pump, relief_valve, servo_valve, swashplate
-from ..components._jit import jit, jit_inline
+from ..components._jit import jit_inline
 from . import layout as L
 
 

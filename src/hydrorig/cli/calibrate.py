@@ -17,7 +17,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .common import console, err_console, user_errors
+from .common import console, user_errors
 
 
 def calibrate_cmd(
@@ -35,7 +35,7 @@ def calibrate_cmd(
     report: Optional[Path] = typer.Option(None, "--report", help="also write a JSON summary here"),
 ) -> None:
     """Fit free parameters to targets (global then local stage, parallel evaluations); write the set."""
-    from ..identify.calibrate import calibrate, load_targets, parse_free
+    from ..identify.calibrate import load_targets, parse_free
     from ..params import load as load_params
 
     with user_errors():

@@ -249,7 +249,7 @@ def schedule_cmd(
     controller (prints the parameter-set overrides; --toml writes them)."""
     from ..io import atomic_write_text
     from ..params import thesis_table
-    from ..tuning import compare_curves, design_schedule, fit_schedule, thesis_schedule, ziegler_nichols
+    from ..tuning import compare_curves, design_schedule, fit_schedule, thesis_schedule
     from ..tuning.reference import table_3_3_at
 
     rows: list[dict] = []

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..params import ParameterSet
 from .linear import CriticalGain, bypass_operating_point, critical_gain_linear, linearize_bypass
-from .oscillation import Oscillation, classify_oscillation
+from .oscillation import bisect_critical_gain, classify_oscillation
 from .zn import TABLE_4_1_KCR, TABLE_4_1_PCR, Design, zn_all
 
 __all__ = ["bypass_critical_gain_linear", "bypass_critical_gain_simulated", "run_bypass_p", "bypass_designs",
@@ -116,32 +116,21 @@ def bypass_critical_gain_simulated(pset: ParameterSet, backpressure: float = 4e6
     of the motor speed after a 2 rad/s flow step), in the engine's flow-source configuration;
     bracket from the linearised value of the same configuration."""
     guess = bypass_critical_gain_linear(pset, backpressure, speed, angle=angle, source=True).kcr
-    cache: dict[float, Oscillation] = {}
     w0 = 0.05 + settle
 
-    def test(k):
-        if k not in cache:
-            t, w, _ = run_bypass_p(pset, k, backpressure, speed, angle=angle, duration=duration)
-            cache[k] = classify_oscillation(t, w, w0, duration, floor=floor)
-        return cache[k]
+    runs: list[float] = []
 
-    lo, hi = 0.8 * guess, 1.25 * guess
-    while test(lo).unstable and lo > guess / 64:
-        hi, lo = lo, lo * 0.5
-    while not test(hi).unstable:
-        lo, hi = hi, hi * 1.6
-        if hi > 64 * guess:
-            return CriticalGain(float(backpressure), "simulate", math.nan, math.nan, "V/(rad/s)",
-                                {"runs": len(cache)})
-    while (hi - lo) / hi > rtol and len(cache) < 40:
-        mid = 0.5 * (lo + hi)
-        if test(mid).unstable:
-            hi = mid
-        else:
-            lo = mid
+    def run(k):
+        runs.append(k)
+        t, w, _ = run_bypass_p(pset, k, backpressure, speed, angle=angle, duration=duration)
+        return classify_oscillation(t, w, w0, duration, floor=floor)
+
+    lo, hi, test = bisect_critical_gain(run, guess, rtol=rtol, max_runs=40, raise_if_always_unstable=False)
+    if math.isnan(hi):
+        return CriticalGain(float(backpressure), "simulate", math.nan, math.nan, "V/(rad/s)", {"runs": len(runs)})
     o = test(hi)
     return CriticalGain(float(backpressure), "simulate", 0.5 * (lo + hi), o.frequency, "V/(rad/s)",
-                        {"runs": len(cache), "lo": lo, "hi": hi, "osc_hi": o, "osc_lo": test(lo),
+                        {"runs": len(runs), "lo": lo, "hi": hi, "osc_hi": o, "osc_lo": test(lo),
                          "speed_rad_s": speed, "linear_same_configuration": guess})
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..analysis import find_peaks_psd, has_limit_cycle, psd_welch, zero_crossing_frequency
 
-__all__ = ["Oscillation", "classify_oscillation", "KINDS"]
+__all__ = ["Oscillation", "classify_oscillation", "bisect_critical_gain", "KINDS"]
 
 KINDS = ("none", "decaying", "sustained", "growing")
 
@@ -88,3 +88,40 @@ def classify_oscillation(t, x, t0: float, t1: float, *, floor: float = 1e-3, dec
     else:
         kind = "decaying"
     return Oscillation(kind, float(lc.amplitude), float(freq), float(ratio), peak, float(lc.periodicity))
+
+
+def bisect_critical_gain(run, guess: float, *, rtol: float, max_runs: int, k_max_factor: float = 64.0,
+                         raise_if_always_unstable: bool = True):
+    """Bracket then bisect the gain at which ``run(k) -> Oscillation`` turns unstable.
+
+    Starts from ``[0.8, 1.25] x guess``, halves the lower end while it oscillates and grows the
+    upper end by 1.6 while it does not (up to ``k_max_factor`` x guess or ``max_runs`` runs),
+    then bisects until ``(hi - lo)/hi <= rtol``.  Returns ``(lo, hi, test)`` with ``test`` the
+    cached ``run``; ``hi`` is nan when no gain in range oscillates.  Shared by the swashplate
+    (tuning.simulation) and bypass (tuning.bypass) critical-gain searches.
+    """
+    cache: dict[float, Oscillation] = {}
+
+    def test(k: float) -> Oscillation:
+        if k not in cache:
+            cache[k] = run(k)
+        return cache[k]
+
+    lo, hi = 0.8 * guess, 1.25 * guess
+    while test(lo).unstable:
+        hi, lo = lo, 0.5 * lo
+        if lo < guess / k_max_factor:
+            if raise_if_always_unstable:
+                raise RuntimeError(f"the loop oscillates at every gain down to {lo:.3g} (SI): open-loop unstable?")
+            break
+    while not test(hi).unstable:
+        lo, hi = hi, 1.6 * hi
+        if hi > k_max_factor * guess or len(cache) >= max_runs:
+            return lo, math.nan, test
+    while (hi - lo) / hi > rtol and len(cache) < max_runs:
+        mid = 0.5 * (lo + hi)
+        if test(mid).unstable:
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi, test

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from ..params import ParameterSet
 from ..units import DEG
 from .linear import DEFAULT_ANGLE, CriticalGain, pump_critical_gain, pump_scenario
-from .oscillation import Oscillation, classify_oscillation
+from .oscillation import Oscillation, bisect_critical_gain, classify_oscillation
 
 __all__ = ["SimulationSetup", "run_pump_p", "critical_gain_simulated"]
 
@@ -92,36 +92,23 @@ def critical_gain_simulated(pset: ParameterSet, pressure: float, setup: Simulati
             guess = pump_critical_gain(pset, pressure, setup.angle).kcr
         except ValueError:
             guess = 0.2 / DEG
-    runs = 0
-    cache: dict[float, Oscillation] = {}
+    done: list[float] = []
 
-    def test(k: float) -> Oscillation:
-        nonlocal runs
-        if k not in cache:
-            runs += 1
-            cache[k] = run_pump_p(pset, pressure, k, setup, friction=friction, extra=extra)[1]
-        return cache[k]
+    def run(k: float) -> Oscillation:
+        done.append(k)
+        return run_pump_p(pset, pressure, k, setup, friction=friction, extra=extra)[1]
 
-    lo, hi = 0.8 * guess, 1.25 * guess
-    while test(lo).unstable:
-        hi = lo
-        lo *= 0.5
-        if lo < guess / k_max_factor:
-            raise RuntimeError(f"the loop oscillates at every gain down to {lo * DEG:.3g} V/deg at "
-                               f"{pressure / 1e6:g} MPa: open-loop unstable?")
-    while not test(hi).unstable:
-        lo = hi
-        hi *= 1.6
-        if hi > guess * k_max_factor or runs >= setup.max_runs:
-            info = {"runs": runs, "friction": friction, "step_deg": setup.step / DEG, "lo": lo,
-                    "hi": math.nan, "osc_lo": test(lo), "osc_hi": None, "guess": guess}
-            return CriticalGain(float(pressure), "simulate", math.nan, math.nan, "V/rad", info)
-    while (hi - lo) / hi > setup.rtol and runs < setup.max_runs:
-        mid = 0.5 * (lo + hi)
-        if test(mid).unstable:
-            hi = mid
-        else:
-            lo = mid
+    try:
+        lo, hi, test = bisect_critical_gain(run, guess, rtol=setup.rtol, max_runs=setup.max_runs,
+                                            k_max_factor=k_max_factor)
+    except RuntimeError:
+        raise RuntimeError(f"the loop oscillates at every gain down to {guess / k_max_factor * DEG:.3g} V/deg at "
+                           f"{pressure / 1e6:g} MPa: open-loop unstable?") from None
+    runs = len(done)
+    if math.isnan(hi):
+        info = {"runs": runs, "friction": friction, "step_deg": setup.step / DEG, "lo": lo,
+                "hi": math.nan, "osc_lo": test(lo), "osc_hi": None, "guess": guess}
+        return CriticalGain(float(pressure), "simulate", math.nan, math.nan, "V/rad", info)
     o = test(hi)
     info = {"runs": runs, "friction": friction, "step_deg": setup.step / DEG, "lo": lo, "hi": hi,
             "osc_lo": test(lo), "osc_hi": o, "psd_peak_hz": o.psd_peak_hz, "rtol": setup.rtol, "guess": guess}
