@@ -130,3 +130,26 @@ def test_zero_crossing_frequency():
     x = 3 + np.sin(2 * np.pi * 7.3 * t + 0.4) + 0.05 * rng.standard_normal(t.size)
     assert zero_crossing_frequency(t, x) == pytest.approx(7.3, abs=0.02)
     assert np.isnan(zero_crossing_frequency(t, t))   # a ramp has one crossing
+
+
+def test_ripple_band_times_the_transient_not_the_ripple():
+    """A second-order step with a steady sine ripple of RMS 0.03 (peak a = 0.042): a 2 % band
+    is left by the ripple until the end of the record (last 50 ms); the ripple band (3 RMS = 9 %) times the
+    transient, bracketed by the clean response's settling in the bands 9 % -/+ a."""
+    from hydrorig.analysis import ripple_band
+
+    t, y = second_order()
+    a = 0.03 * np.sqrt(2)
+    yr = y + np.where(t >= T_STEP, a * np.sin(2 * np.pi * 47 * t), 0.0)
+    assert settling_time(t, yr, T_STEP, 1.0, 0.0, band=0.02) > t[-1] - T_STEP - 0.05   # the ripple
+    rms = rms_ripple(yr[t > 2.0])
+    assert rms == pytest.approx(0.03, rel=0.02)
+    band = ripple_band(0.02, rms, 1.0, factor=3.0)
+    assert band == pytest.approx(0.09, rel=0.02)
+    ts = settling_time(t, yr, T_STEP, 1.0, 0.0, band=band)
+    assert settling_time(t, y, T_STEP, 1.0, 0.0, band=band + a) <= ts <= settling_time(t, y, T_STEP, 1.0, 0.0, band=band - a)
+    # a band already wider than the ripple is kept; a negative increment works; bad input refused
+    assert ripple_band(0.2, rms, -1.0) == 0.2
+    assert ripple_band(0.05, np.nan, 1.0) == 0.05
+    with pytest.raises(ValueError, match="factor"):
+        ripple_band(0.05, rms, 1.0, factor=-1)

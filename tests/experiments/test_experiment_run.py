@@ -2,6 +2,7 @@
 
 import csv
 
+import numpy as np
 import pytest
 
 from hydrorig.experiments import run_experiment, shipped_experiments
@@ -52,3 +53,34 @@ def test_bypass_comparison_reproduces_the_disturbance(thesis):
     # the plain PI opens late (integrator wound up in the undershoot), the resettable ones at once
     assert s["pi:opening_delay_s"] > 0.02
     assert s["resettable-pi:opening_delay_s"] < 0.005
+
+
+def test_step_measure_ripple_band_and_despike():
+    """The constant-load campaign's settling time: the band widened to 3 RMS of the steady
+    ripple, and isolated single-sample spurts removed by a 5-sample running median first."""
+    from hydrorig.experiments.procedures._common import step_measure
+
+    t = np.arange(0.0, 4.0, 1e-3)
+    tau = np.clip(t - 2.0, 0.0, None)
+    x = 40.0 + 60.0 * (1.0 - np.exp(-tau / 0.02)) + np.where(t >= 2.0, 1.0 * np.sin(2 * np.pi * 30 * t), 0.0)
+    x[3500] += 12.0                                     # one spurt at 3.5 s
+
+    class R:
+        def __init__(self):
+            self.t = t
+
+        def __getitem__(self, k):
+            return x
+
+    cfg = {"signal": "motor_speed_meas_rad_s", "step_at": 2.0, "initial_window": (1.5, 2.0),
+           "final_window": (2.5, 4.0), "band": 0.01, "steady_window": (2.5, 4.0)}
+    plain = step_measure(R(), None, cfg)
+    assert plain["settling_time_ms"] > 1900.0                                # the ripple leaves a 1 % band
+    wide = step_measure(R(), None, {**cfg, "band_ripple_factor": 3.0})
+    assert wide["settling_band"] == pytest.approx(3 * plain["rms_ripple"] / (wide["final"] - wide["initial"]), rel=1e-9)
+    assert wide["settling_time_ms"] == pytest.approx(1500.0, abs=2.0)        # the spurt still leaves the band
+    clean = step_measure(R(), None, {**cfg, "band_ripple_factor": 3.0, "despike_s": 0.005})
+    # the exponential alone enters a band of b*60 rad/s at -tau ln(b*60/60), the ripple shortens it
+    b = wide["settling_band"]
+    assert clean["settling_time_ms"] < 1e3 * -0.02 * np.log(b - 1.0 / 60.0) + 1.0
+    assert clean["settling_time_ms"] > 1e3 * -0.02 * np.log(b + 1.0 / 60.0) - 1.0

@@ -79,6 +79,22 @@ def test_shipped_targets_file_parses():
         assert not set(opts["points"]) & set(spec.experiments[name]["points"])
 
 
+def test_split_judges_a_trend_only_on_three_points():
+    """A trend over a pressure range is judged in a split only when three of the split's points
+    lie in the range: F38-trend (0-6.9 MPa) is fitted (0, 3.45, 6.9 MPa) and not held out
+    (1.725, 5.175 MPa only); F39-trend (0-13.8 MPa) is both."""
+    from importlib import resources
+
+    from hydrorig.identify.calibrate import Problem
+
+    spec = load_targets(str(resources.files("hydrorig.identify") / "data" / "thesis-calibration.toml"))
+    pb = Problem(spec)
+    claims = {c["claim_id"]: c for c in pb.claims()}
+    assert pb.in_split(claims["F38-trend"], "fit") and not pb.in_split(claims["F38-trend"], "holdout")
+    assert pb.in_split(claims["F39-trend"], "fit") and pb.in_split(claims["F39-trend"], "holdout")
+    assert pb.in_split(claims["F52-rise"], "holdout") != pb.in_split(claims["F52-rise"], "fit")   # 5.18 MPa
+
+
 def test_cli_calibrate_writes_a_loadable_set(tmp_path):
     from typer.testing import CliRunner
 

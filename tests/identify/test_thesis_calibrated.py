@@ -11,7 +11,7 @@ from hydrorig.analysis import has_limit_cycle, step_metrics
 
 # what the calibration may change (docs/identify.md); everything else stays Appendix C / thesis
 ALLOWED = {"fluid.bulk_modulus", "line.wall_compliance", "line.wall_lag", "amplifier.voltage_limit",
-           "amplifier.voltage_limited", "amplifier.gain", "servo_valve.amp_gain", "servo_valve.natural_freq",
+           "amplifier.voltage_limited", "amplifier.gain", "servo_valve.amp_gain", "servo_valve.natural_freq", "servo_valve.damping",
            "servo_valve.pilot_full_pressure", "amplifier.te_scale", "ripple.piston_per_10MPa"}
 MEASURED = ("swashplate.coulomb", "swashplate.viscous", "swashplate.s1", "swashplate.s2", "swashplate.kp1",
             "swashplate.kp2", "swashplate.pressure_torque_scale", "hydraulic_motor.coulomb", "hydraulic_motor.viscous",

@@ -95,3 +95,31 @@ def test_tdms_channels_and_waveform_time(tmp_path):
     # an ambiguous bare channel name is not offered; the group/channel name is
     with pytest.raises(DataError, match="'P1': missing"):
         read_log(path, {"t": "s", "pressure": "Pa"}, ["pressure=P1"])
+
+
+class _Line:
+    """Any object with convert/input_unit/output_unit is a calibration for @KIND (no hydrorig.identify needed)."""
+
+    input_unit, output_unit, source = "A", "V", "current.toml"
+
+    def convert(self, v):
+        return (v - 0.1) / 0.5          # 0.5 V/A, 0.1 V offset
+
+
+def test_sensor_suffix_through_a_calibration_then_a_factor(tmp_path):
+    from hydrorig.io import SensorConversion
+
+    path = tmp_path / "raw.csv"
+    n = 20
+    write_log_csv(path, {"Time": np.arange(n) * 1e-3, "I1": np.full(n, 1100.0)}, {"Time": "s", "I1": "mV"})
+    assert isinstance(_Line(), SensorConversion)
+    m = parse_mapping(["torque=I1[V]@current*0.28[N*m/A]", "t=@time"])
+    assert m["torque"].sensor == "current" and m["torque"].scale == 0.28 and m["torque"].unit == "V"
+    assert m["t"].column == "@time" and m["t"].sensor == ""
+    d = read_log(path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@current*0.28[N*m/A]"], sensors={"current": _Line()})
+    assert d["torque"][0] == pytest.approx((1.1 - 0.1) / 0.5 * 0.28)      # header mV -> V -> 2 A -> 0.56 N m
+    assert d.sources["torque"] == "I1@current*0.28[N*m/A]"
+    with pytest.raises(DataError, match="calibrations given: current"):
+        read_log(path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@torque-constant"], sensors={"current": _Line()})
+    with pytest.raises(DataError, match="cannot take"):      # A into N*m without the factor
+        read_log(path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@current"], sensors={"current": _Line()})

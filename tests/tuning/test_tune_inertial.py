@@ -30,3 +30,20 @@ def test_probe_reports_cycling_at_every_gain(pset):
     k = probe_modes(ps, 3.45e6).kcr
     probe = probe_modes(ps, 3.45e6, k_start=1.2 * k)
     assert probe.cycles_at_every_gain and probe.gains_tried == (1.2 * k,)
+
+
+def test_probe_starts_at_the_sets_controller_gain(pset):
+    # "the proportional gain of the DC motor controller was increased": the probe's first gain
+    # is Eq 3.2 at the circuit's steady pump pressure (above the backpressure by the motor's
+    # friction), in V/deg; a fixed-gain controller gives its K_p
+    from hydrorig.tuning.inertial import controller_p_gain
+    from hydrorig.tuning.linear import full_operating_point
+
+    ps = pset.derive({"swashplate.pressure_torque_scale": 0.0})
+    p = full_operating_point(ps, 3.45e6, 100.0, flywheel=True).pressure
+    assert 3.45e6 < p < 8e6
+    k = controller_p_gain(ps, 3.45e6)
+    assert k == pytest.approx(0.0777 * math.exp(0.142 * p / 1e6), rel=1e-3)
+    assert probe_modes(ps, 3.45e6).gains_tried[0] == pytest.approx(k)
+    fixed = ps.derive({"swash_controller.kind": "pid", "swash_controller.kp": "0.13 V/deg"})
+    assert controller_p_gain(fixed, 3.45e6) == pytest.approx(0.13)

@@ -26,7 +26,7 @@ from ._checks import as_1d, sample_period, time_series, window_mask
 
 __all__ = [
     "steady_state", "steady_state_window", "rms_ripple", "rise_time", "overshoot",
-    "percent_overshoot", "undershoot", "settling_time", "StepMetrics", "step_metrics",
+    "percent_overshoot", "undershoot", "settling_time", "ripple_band", "StepMetrics", "step_metrics",
     "LimitCycle", "has_limit_cycle", "zero_crossing_frequency",
 ]
 
@@ -208,6 +208,26 @@ def settling_time(t, x, t_step: float, final=None, initial=None, band: float = 0
     t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
                                               final_window, initial_window)
     return _settling(t[i0:], r, band) - float(t_step)
+
+
+def ripple_band(band: float, ripple_rms: float, increment: float, factor: float = 3.0) -> float:
+    """Settling band (fraction of |increment|) that a steady ripple cannot leave by itself:
+    ``max(band, factor * ripple_rms / |increment|)``, capped below 1.
+
+    The thesis reads "reached steady state" past the ripple ("the motor rotational speed
+    reached the steady state but was superimposed by ripples", Section 5.2.1; "approach
+    steady state in less than 100 ms", Section 5.2.3).  A fixed band narrower than the ripple
+    measures the ripple, not the transient: the last exit then falls at the end of the
+    record.  ``factor`` = 3 keeps a ripple of several harmonics (crest factor up to about 3)
+    inside the band.  ``ripple_rms`` in signal units (:func:`rms_ripple` of the steady part).
+    """
+    if not 0 < band < 1:
+        raise ValueError(f"band={band}; allowed is a fraction 0 < band < 1 (e.g. 0.02)")
+    if factor < 0:
+        raise ValueError(f"factor={factor}; allowed is >= 0 (0: the band alone)")
+    if not (np.isfinite(ripple_rms) and np.isfinite(increment)) or increment == 0:
+        return float(band)
+    return float(min(max(band, factor * abs(ripple_rms) / abs(increment)), 0.99))
 
 
 def _settling(tt, r, band):

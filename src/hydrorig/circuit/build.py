@@ -145,7 +145,7 @@ def build_circuit(pset: ParameterSet, scenario) -> Circuit:
     te_grid = te_curve(pset)
     cp_sw = swash_controller_params(pset)
     if circuit == "valve-bench":
-        cp_by = flow_controller_params(pset, scenario.flow_gains)
+        cp_by = flow_controller_params(pset, scenario.flow_gains, scenario.flow_filter)
     else:
         cp_by = bypass_controller_params(pset, scenario.bypass and circuit == "full", scenario.bypass_controller)
     return Circuit(p, te_grid, cp_sw, cp_by, circuit)

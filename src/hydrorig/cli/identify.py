@@ -5,6 +5,10 @@ signal is) or, with ``--simulate``, makes the test data on the virtual rig first
 the set to make it with, ``--set`` overrides, ``--data-out`` to keep the CSV logs), identifies
 the parameters, prints them with their 95 % intervals, and writes a TOML fragment (``--out``)
 and a fit-versus-data figure (``--figure``, default beside the fragment).
+
+Raw transducer logs: ``--sensors FILE`` (repeatable) loads the ``[sensors.KIND]`` fragments of
+``hydrorig identify sensor KIND ... --out FILE``, and ``--map FIELD=COLUMN[V]@KIND`` reads a
+column of volts through the calibration of KIND (e.g. ``--map angle=RVIT[V]@angle``).
 """
 
 from __future__ import annotations
@@ -21,7 +25,10 @@ app = typer.Typer(help="Identify model parameters from test data: swashplate fri
                        "motor friction, sensor calibrations.", no_args_is_help=True)
 
 FILES = typer.Argument(None, help="rig logs (CSV or TDMS); none with --simulate")
-MAP = typer.Option(None, "--map", "-m", help="FIELD=COLUMN\\[unit]*factor, repeatable (e.g. angle=RVIT\\[deg])")
+MAP = typer.Option(None, "--map", "-m", help="FIELD=COLUMN\\[unit]*factor or FIELD=COLUMN\\[V]@KIND (through the --sensors "
+                                             "calibration of KIND), repeatable (e.g. angle=RVIT\\[deg], angle=RVIT\\[V]@angle)")
+SENSORS = typer.Option(None, "--sensors", help="\\[sensors.KIND] fragment of 'hydrorig identify sensor' for the @KIND "
+                                               "items of --map, repeatable")
 OUT = typer.Option(None, "--out", "-o", help="write the TOML fragment here")
 FIG = typer.Option(None, "--figure", help="fit-versus-data PNG (default: beside --out)")
 SIM = typer.Option(False, "--simulate", help="make the test data on the virtual rig first")
@@ -72,14 +79,17 @@ def _make(what: str, fn, params: str, sets, seed: int, noise: float, data_out: O
     return logs
 
 
-def _read(files, fields, mapping, optional=()):
+def _read(files, fields, mapping, optional=(), sensors=None):
+    """Logs from files through ``--map``; ``sensors``: the ``--sensors`` fragment paths."""
+    from ..identify import load_sensor_calibrations
     from ..identify._data import as_logs
 
+    cal = load_sensor_calibrations(sensors) if sensors else None
     with progress() as bar:
         task = bar.add_task("reading logs", total=len(files))
         logs = []
         for f in files:
-            logs += as_logs(f, fields, mapping, optional=optional)
+            logs += as_logs(f, fields, mapping, optional=optional, sensors=cal)
             bar.advance(task)
     return logs
 
@@ -90,7 +100,8 @@ def _need(files, simulate: bool) -> None:
 
 
 @app.command("swashplate-friction")
-def friction_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, out: Optional[Path] = OUT,
+def friction_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
+                 out: Optional[Path] = OUT,
                  figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
                  data_out: Optional[Path] = DATA_OUT, seed: int = SEED, noise: float = NOISE, base: str = BASE,
                  speeds: str = typer.Option("2,5,10,20,40", help="ramp speeds (deg/s) of the simulated test"),
@@ -102,14 +113,15 @@ def friction_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] =
     with user_errors():
         logs = (_make("friction ramps", friction_test, params, set, seed, noise, data_out,
                       speeds=[float(s) for s in speeds.split(",")]) if simulate else [])
-        logs += _read(files or [], FRICTION_FIELDS, map)
+        logs += _read(files or [], FRICTION_FIELDS, map, sensors=sensors)
         lo, hi = (float(x) for x in window.split(","))
         ident = identify_swashplate_friction(logs, window=(lo, hi), figure=_figure(figure, out, "friction"))
     _finish(ident, out, base, "Swashplate friction")
 
 
 @app.command("pressure-torque")
-def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, out: Optional[Path] = OUT,
+def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
+                 out: Optional[Path] = OUT,
                  figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
                  data_out: Optional[Path] = DATA_OUT, seed: int = SEED, noise: float = NOISE, base: str = BASE,
                  friction: Optional[Path] = typer.Option(None, help="fragment of swashplate-friction (default: Appendix C's T_fc 0.36, B_p 0.28)"),
@@ -125,14 +137,15 @@ def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] =
             p = load("thesis").derive(fragment_overrides(friction))
             fr = (p["swashplate.coulomb"], p["swashplate.viscous"] + p["dc_motor.viscous"])
         logs = _make("pressure ramps", pressure_torque_test, params, set, seed, noise, data_out) if simulate else []
-        logs += _read(files or [], FRICTION_FIELDS, map)
+        logs += _read(files or [], FRICTION_FIELDS, map, sensors=sensors)
         ident = identify_pressure_torque(logs, friction=fr, min_pressure=min_pressure * 1e6,
                                          figure=_figure(figure, out, "pressure-torque"))
     _finish(ident, out, base, "Pressure and rotation torques")
 
 
 @app.command("motor-friction")
-def motor_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, out: Optional[Path] = OUT,
+def motor_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
+              out: Optional[Path] = OUT,
               figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
               data_out: Optional[Path] = DATA_OUT, seed: int = SEED, noise: float = NOISE, base: str = BASE,
               displacement: float = typer.Option(2.38e-6, help="motor displacement D_m (m^3/rad)"),
@@ -143,14 +156,15 @@ def motor_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MA
     _need(files, simulate)
     with user_errors():
         logs = _make("needle-valve test", motor_friction_test, params, set, seed, noise, data_out, cycles=cycles) if simulate else []
-        logs += _read(files or [], MOTOR_FIELDS, map, optional=("opening",))
+        logs += _read(files or [], MOTOR_FIELDS, map, optional=("opening",), sensors=sensors)
         ident = identify_motor_friction(logs, displacement=displacement, figure=_figure(figure, out, "motor-friction"))
     _finish(ident, out, base, "Hydraulic motor friction")
 
 
 @app.command("sensor")
 def sensor_cmd(kind: str = typer.Argument(..., help="daq-input, daq-output, angle, pressure, tachometer, flowmeter, current, torque-constant"),
-               files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, out: Optional[Path] = OUT,
+               files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP,
+               sensors: Optional[list[Path]] = SENSORS, out: Optional[Path] = OUT,
                figure: Optional[Path] = FIG, simulate: bool = SIM, seed: int = SEED, noise: float = NOISE,
                data_out: Optional[Path] = DATA_OUT,
                v_fs: float = typer.Option(10.0, "--vfs", help="flow meter full-scale voltage V_fs (Eq A.1)")) -> None:
@@ -164,7 +178,7 @@ def sensor_cmd(kind: str = typer.Argument(..., help="daq-input, daq-output, angl
         raise typer.BadParameter(f"unknown sensor {kind!r}; one of {', '.join(SENSOR_KINDS)}")
     with user_errors():
         logs = sensor_calibration_test(kind, seed=seed, noise=noise, out_dir=data_out) if simulate else []
-        logs += _read(files or [], CAL_FIELDS, map)
+        logs += _read(files or [], CAL_FIELDS, map, sensors=sensors)
         ident = identify_sensor(logs, kind, v_fs=v_fs, figure=_figure(figure, out, "sensor"))
     _show(ident, f"Calibration: {SENSOR_KINDS[kind].what}")
     if out is not None:

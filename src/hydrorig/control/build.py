@@ -45,11 +45,12 @@ def bypass_controller_params(pset, enabled: bool, kind: str = "default") -> np.n
     return cp
 
 
-def flow_controller_params(pset, gains: tuple[float, float, float]) -> np.ndarray:
-    """The valve bench's flow PID (Section 4.2.1): gains in V/(m^3/s), V/m^3, V s^2/m^3."""
+def flow_controller_params(pset, gains: tuple[float, float, float], derivative_filter: float = float("nan")) -> np.ndarray:
+    """The valve bench's flow PID (Section 4.2.1): gains in V/(m^3/s), V/m^3, V s^2/m^3;
+    ``derivative_filter`` [s] (nan: the set's ``bypass_controller.derivative_filter``)."""
     cp = np.zeros(C.N_BY)
     cp[C.BY_KIND] = C.BY_FLOW_PID
     cp[C.BY_KP], cp[C.BY_KI], cp[C.BY_KD] = gains
-    cp[C.BY_TF] = pset["bypass_controller.derivative_filter"]
+    cp[C.BY_TF] = pset["bypass_controller.derivative_filter"] if np.isnan(derivative_filter) else derivative_filter
     cp[C.BY_UMAX] = pset["bypass_controller.output_limit"]
     return cp

@@ -23,8 +23,14 @@ def as_pset(params: ParameterSet | str | Path | None, overrides: Mapping | None 
     return p.derive(overrides) if overrides else p
 
 
-def as_logs(data, fields: Mapping[str, str], mapping=None, *, optional: Sequence[str] = (), min_rows: int = 20) -> list[DataLog]:
-    """DataLogs from DataLog objects or file paths (CSV / TDMS, through ``mapping``)."""
+def as_logs(data, fields: Mapping[str, str], mapping=None, *, optional: Sequence[str] = (), min_rows: int = 20,
+            sensors: Mapping | None = None) -> list[DataLog]:
+    """DataLogs from DataLog objects or file paths (CSV / TDMS, through ``mapping``).
+
+    ``sensors`` (kind -> calibration, :func:`hydrorig.identify.load_sensor_calibrations`) is
+    passed to :func:`hydrorig.io.read_log` for ``FIELD=COLUMN[V]@KIND`` items of ``mapping``;
+    DataLog objects are taken as they are (already in SI).
+    """
     if isinstance(data, (str, Path, DataLog)):
         data = [data]
     logs = []
@@ -35,7 +41,7 @@ def as_logs(data, fields: Mapping[str, str], mapping=None, *, optional: Sequence
                 raise DataError(d.path, missing[0], "missing", "fields: " + ", ".join(fields))
             logs.append(d)
         else:
-            logs.append(read_log(d, fields, mapping, optional=optional, min_rows=min_rows))
+            logs.append(read_log(d, fields, mapping, optional=optional, min_rows=min_rows, sensors=sensors))
     if not logs:
         raise DataError("-", "-", "no data files given", "one or more CSV or TDMS files")
     return logs

@@ -523,11 +523,19 @@ class Problem:
         e = self.experiments(split).get(claim["experiment"])
         if e is None:
             return False
-        m = re.match(r"^\s*([0-9.]+)\s*MPa\s*$", claim.get("condition", ""))
-        if not m or e.points_key is None or not e.points:
+        cond = claim.get("condition", "")
+        if e.points_key is None or not e.points:
             return True
-        x = float(m.group(1)) * 1e6
-        return any(abs(x - p) <= 0.1e6 for p in e.points)
+        m = re.match(r"^\s*([0-9.]+)\s*MPa\s*$", cond)
+        if m:
+            x = float(m.group(1)) * 1e6
+            return any(abs(x - p) <= 0.1e6 for p in e.points)
+        m = re.match(r"^\s*([0-9.]+)\s*-\s*([0-9.]+)\s*MPa\s*$", cond)
+        if m and claim.get("kind") == "trend":
+            # a trend over a pressure range needs three of the split's points inside it
+            lo, hi = float(m.group(1)) * 1e6 - 0.1e6, float(m.group(2)) * 1e6 + 0.1e6
+            return sum(lo <= p <= hi for p in e.points) >= 3
+        return True
 
     def holdout_ids(self) -> set[str]:
         """Claims checked in the holdout split: those of the held-out experiments (and any listed)."""

@@ -137,7 +137,8 @@ def _breakaway(t: np.ndarray, p: np.ndarray, p10: np.ndarray, r0: int, i: int, d
 def identify_motor_friction(data, mapping=None, *, displacement: float = 2.38e-6, start_speed: float = 5.0,
                             rest_speed: float = 2.0, fit_min_speed: float = 15.0, fit_max_fraction: float = 0.95,
                             breakaway_drop: float = 0.3e6,
-                            smooth: float = 0.025, figure: str | Path | None = None) -> Identification:
+                            smooth: float = 0.025, figure: str | Path | None = None,
+                            sensors: Mapping | None = None) -> Identification:
     """T_sm, T_fm and B_m from the pressure-speed test (Section D.2, Figure D.3).
 
     Parameters
@@ -158,8 +159,12 @@ def identify_motor_friction(data, mapping=None, *, displacement: float = 2.38e-6
         slower than ``fit_max_fraction`` of the top speed (clear of the flow limit).
     smooth : s
         Moving-average window for the pressure and speed (noise; the test is quasi-static).
+    sensors : mapping of kind -> calibration, optional
+        Transducer calibrations (:func:`hydrorig.identify.load_sensor_calibrations`) for raw
+        logs mapped ``FIELD=COLUMN[V]@KIND``, e.g. ``pressure=P2[V]@pressure`` (V -> MPa -> Pa),
+        ``speed=Tach[V]@tachometer`` (V -> rad/s).
     """
-    logs = as_logs(data, MOTOR_FIELDS, mapping, optional=("opening",))
+    logs = as_logs(data, MOTOR_FIELDS, mapping, optional=("opening",), sensors=sensors)
     dm = float(displacement)
     peaks, branch_pts = [], {"opening": [], "closing": []}
     allw, allp = [], []

@@ -15,13 +15,21 @@ intercept, scatter and the 95 % prediction band): transducer constants are not p
 the circuit model, so this fragment is read by tools that convert rig logs, not by the
 parameter loader; the torque sensitivity it identifies is the ``kt_cal`` of
 :class:`~hydrorig.identify.Measurement` and the 0.28 N m/A the torque tests use.
+
+**Using the calibrations**: :func:`load_sensor_calibrations` reads one or more fragments into
+:class:`SensorCalibration` objects, which convert a transducer's output back to what it
+measures (``(V - intercept) / slope``; the flow meter's Eq A.1).  A column mapping
+``FIELD=COLUMN[V]@KIND`` then reads a raw-voltage rig log through them
+(:func:`hydrorig.io.read_log`, ``sensors=``; ``hydrorig identify ... --sensors FILE``).
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
@@ -30,7 +38,8 @@ from ..io import DataLog
 from ._data import as_logs, fmt_files, make_log
 from .result import Estimate, Identification, IdentificationError
 
-__all__ = ["SENSOR_KINDS", "SensorKind", "sensor_calibration_test", "identify_sensor"]
+__all__ = ["SENSOR_KINDS", "SensorKind", "sensor_calibration_test", "identify_sensor", "sensor_fragment",
+           "SensorCalibration", "load_sensor_calibrations"]
 
 
 @dataclass(frozen=True)
@@ -93,15 +102,24 @@ def _kind(kind: str) -> SensorKind:
     return SENSOR_KINDS[kind]
 
 
-def identify_sensor(data, kind: str, mapping=None, *, v_fs: float = 10.0, figure: str | Path | None = None) -> Identification:
+def _ratio_unit(out_u: str, in_u: str) -> str:
+    """``out/in`` written so that pint reads it as meant (``V/(rad/s)``, ``A/(N*m)``)."""
+    return f"{out_u}/({in_u})" if any(c in in_u for c in "*/^") else f"{out_u}/{in_u}"
+
+
+def identify_sensor(data, kind: str, mapping=None, *, v_fs: float = 10.0, figure: str | Path | None = None,
+                    sensors=None) -> Identification:
     """Calibration line (or Eq A.1) of one transducer from (reference, output) points.
 
-    Returns an :class:`Identification` with ``slope``, ``intercept`` (output units per input
-    unit), ``scatter`` (the largest residual, Appendix A's "+-" error) and, for the torque
-    constant, ``kt`` [N m/A]; for the flow meter ``q_fs`` [l/min] at ``v_fs`` [V].
+    Returns an :class:`Identification` with ``slope`` (output unit per input unit, e.g.
+    V/deg), ``intercept`` (output unit), ``scatter`` (the largest residual, Appendix A's "+-"
+    error) and, for the torque constant, ``kt`` [N m/A]; for the flow meter ``q_fs`` [l/min]
+    at ``v_fs`` [V].  ``sensors`` (kind -> calibration) is passed to
+    :func:`hydrorig.io.read_log` for ``@KIND`` in ``mapping`` (e.g. the output read through
+    the DAQ input's own calibration, ``output=AI0[V]@daq-input``).
     """
     k = _kind(kind)
-    logs = as_logs(data, CAL_FIELDS, mapping, min_rows=3)
+    logs = as_logs(data, CAL_FIELDS, mapping, min_rows=3, sensors=sensors)
     x = np.concatenate([l["reference"] for l in logs])
     y = np.concatenate([l["output"] for l in logs])
     if x.size < 3:
@@ -110,6 +128,8 @@ def identify_sensor(data, kind: str, mapping=None, *, v_fs: float = 10.0, figure
         raise IdentificationError(logs[0].path, "reference", "all reference values are equal", "a range of reference inputs")
     est: dict[str, Estimate] = {}
     details: dict = {"x": x, "y": y, "kind": k.name}
+    if k.name == "flowmeter":
+        details["v_fs"] = float(v_fs)
     if k.name == "flowmeter":
         fit = flowmeter_sqrt_fit(y, x, v_fs)   # Q = sqrt(V / V_fs) Q_fs
         # interval of q_fs from the residual scatter of Q = c sqrt(V)
@@ -126,7 +146,7 @@ def identify_sensor(data, kind: str, mapping=None, *, v_fs: float = 10.0, figure
         n = x.size
         se_slope = fit.std_error / math.sqrt(fit.sxx)
         se_icpt = fit.std_error * math.sqrt(1.0 / n + fit.x_mean ** 2 / fit.sxx)
-        unit = f"{k.output_unit}/{k.input_unit}"
+        unit = _ratio_unit(k.output_unit, k.input_unit)
         est["slope"] = Estimate.from_fit("slope", fit.slope, se_slope, n - 2, unit=unit)
         est["intercept"] = Estimate.from_fit("intercept", fit.intercept, se_icpt, n - 2, unit=k.output_unit)
         est["scatter"] = Estimate("scatter", fit.max_abs_error, 0.0, fit.max_abs_error, fit.max_abs_error, unit=k.output_unit,
@@ -148,7 +168,12 @@ def identify_sensor(data, kind: str, mapping=None, *, v_fs: float = 10.0, figure
 
 
 def sensor_fragment(ident: Identification) -> str:
-    """The ``[sensors.KIND]`` TOML fragment of a sensor identification (provenance in comments)."""
+    """The ``[sensors.KIND]`` TOML fragment of a sensor identification (provenance in comments).
+
+    Entries: ``slope`` (output unit per input unit), ``intercept`` (output unit), ``scatter``,
+    ``band95``; the flow meter's ``q_fs`` (l/min) and ``v_fs`` (V, the full-scale voltage of
+    Eq A.1); the torque constant's ``kt`` (N m/A).  :func:`load_sensor_calibrations` reads it.
+    """
     k = ident.details["kind"]
     lines = [f"# hydrorig sensor calibration: {SENSOR_KINDS[k].what} ({ident.thesis})",
              f"# data: {', '.join(ident.files)}; date {ident.date}; 95 % confidence intervals",
@@ -159,4 +184,164 @@ def sensor_fragment(ident: Identification) -> str:
         ci = f'ci95 = ["{e.lo:.6g} {e.unit}", "{e.hi:.6g} {e.unit}"], ' if e.stderr > 0 else ""
         lines.append(f'{e.name} = {{ value = "{e.value:.8g} {e.unit}", {ci}'
                      f'source = "{ident.procedure} ({ident.thesis}) on {ident.date}"' + (f', note = "{e.note}"' if e.note else "") + " }")
+    if k == "flowmeter" and "v_fs" in ident.details:
+        lines.append(f'v_fs = {{ value = "{float(ident.details["v_fs"]):.8g} V", source = "given to {ident.procedure}", '
+                     'note = "full-scale voltage of Eq A.1" }')
     return "\n".join(lines) + "\n"
+
+
+# ----------------------------------------------------------------------------- using calibrations
+@dataclass(frozen=True)
+class SensorCalibration:
+    """One transducer's calibration, to read its raw output back as what it measures.
+
+    Linear kinds: ``output = slope x input + intercept`` (``slope`` in output unit per input
+    unit, e.g. V/deg; ``intercept`` in the output unit, e.g. V), so
+    ``input = (output - intercept) / slope``.  The flow meter (Eq A.1):
+    ``Q = sqrt(max(V, 0) / v_fs) x q_fs`` (``q_fs`` in l/min, ``v_fs`` in V; a negative
+    output, offset noise at zero flow, reads as no flow).  Units are those of the kind
+    (:data:`SENSOR_KINDS`): :meth:`convert` takes ``output_unit`` and gives ``input_unit``.
+    ``source`` is the fragment file it came from.
+    """
+
+    kind: str
+    input_unit: str
+    output_unit: str
+    slope: float = math.nan
+    intercept: float = 0.0
+    q_fs: float = math.nan
+    v_fs: float = math.nan
+    source: str = ""
+
+    def convert(self, values) -> np.ndarray:
+        """Transducer output (``output_unit``, e.g. V) -> measured input (``input_unit``, e.g. deg)."""
+        v = np.asarray(values, dtype=float)
+        if self.kind == "flowmeter":
+            return np.sqrt(np.maximum(v, 0.0) / self.v_fs) * self.q_fs
+        return (v - self.intercept) / self.slope
+
+    def output(self, inputs) -> np.ndarray:
+        """The inverse: measured input (``input_unit``) -> transducer output (``output_unit``)."""
+        x = np.asarray(inputs, dtype=float)
+        if self.kind == "flowmeter":
+            return self.v_fs * (np.asarray(x) / self.q_fs) ** 2
+        return self.slope * x + self.intercept
+
+    def describe(self) -> str:
+        if self.kind == "flowmeter":
+            return f"{self.kind}: Q = sqrt(V/{self.v_fs:g} V) x {self.q_fs:.6g} {self.input_unit} ({self.source})"
+        return (f"{self.kind}: ({self.output_unit} - {self.intercept:.6g} {self.output_unit}) / "
+                f"{self.slope:.6g} {_ratio_unit(self.output_unit, self.input_unit)} ({self.source})")
+
+
+_FRAGMENT_HINT = "a [sensors.KIND] fragment written by `hydrorig identify sensor KIND ... --out FILE`"
+_VFS_NOTE = re.compile(r"V_fs\s*=\s*([-+0-9.eE]+)\s*V\b")
+
+
+def _entry(label: str, kind: str, table: Mapping[str, Any], name: str, unit: str, *, legacy_unit: str = "",
+           required: bool = True) -> float | None:
+    """The value of ``[sensors.KIND] name`` in ``unit`` (a quantity string, plain or ``{ value = ... }``)."""
+    key = f"sensors.{kind}.{name}"
+    if name not in table:
+        if required:
+            raise IdentificationError(label, key, "missing", f"'{name} = {{ value = \"... {unit}\" }}' in [sensors.{kind}]; "
+                                      + _FRAGMENT_HINT)
+        return None
+    raw = table[name]
+    if isinstance(raw, Mapping):
+        if "value" not in raw:
+            raise IdentificationError(label, key, "inline table without 'value'", f'{name} = {{ value = "... {unit}" }}')
+        raw = raw["value"]
+    if not isinstance(raw, str):
+        raise IdentificationError(label, key, f"{raw!r} has no unit", f'a quantity string in {unit}, e.g. "{raw} {unit}"')
+    from ..units import UnitError, parse_quantity, to_si
+
+    try:
+        num, u = parse_quantity(raw)
+        if legacy_unit and u.replace(" ", "") == legacy_unit.replace(" ", ""):
+            v = num   # written before units were bracketed (e.g. "V/rad/s" for V/(rad/s)): the kind's own unit
+        else:
+            v = to_si(raw, unit, require_unit=True)
+    except UnitError as exc:
+        raise IdentificationError(label, key, f"cannot read {raw!r}: {exc}", f"a quantity convertible to {unit}") from None
+    if not math.isfinite(v):
+        raise IdentificationError(label, key, f"value {raw!r} is not finite", f"a finite quantity in {unit}")
+    return float(v)
+
+
+def _calibration(label: str, kind: str, table: Any) -> SensorCalibration:
+    if kind not in SENSOR_KINDS:
+        raise IdentificationError(label, f"sensors.{kind}", "unknown sensor kind", "one of " + ", ".join(SENSOR_KINDS))
+    if not isinstance(table, Mapping):
+        raise IdentificationError(label, f"sensors.{kind}", "not a table", _FRAGMENT_HINT)
+    k = SENSOR_KINDS[kind]
+    if kind == "flowmeter":
+        q_fs = _entry(label, kind, table, "q_fs", k.input_unit)
+        if not q_fs > 0:
+            raise IdentificationError(label, f"sensors.{kind}.q_fs", f"Q_fs must be > 0 (got {q_fs:g} {k.input_unit})",
+                                      "the full-scale flow of Eq A.1")
+        v_fs = _entry(label, kind, table, "v_fs", "V", required=False)
+        if v_fs is None:    # older fragments: V_fs only in the note of q_fs ("Eq A.1 with V_fs = 10 V"), else 10 V
+            note = table["q_fs"].get("note", "") if isinstance(table["q_fs"], Mapping) else ""
+            m = _VFS_NOTE.search(str(note))
+            v_fs = float(m.group(1)) if m else 10.0
+        if not v_fs > 0:
+            raise IdentificationError(label, f"sensors.{kind}.v_fs", f"V_fs must be > 0 (got {v_fs:g} V)",
+                                      "the full-scale voltage of Eq A.1, e.g. \"10 V\"")
+        return SensorCalibration(kind, k.input_unit, k.output_unit, q_fs=q_fs, v_fs=v_fs, source=label)
+    ratio = _ratio_unit(k.output_unit, k.input_unit)
+    slope = _entry(label, kind, table, "slope", ratio, legacy_unit=f"{k.output_unit}/{k.input_unit}")
+    if slope == 0:
+        raise IdentificationError(label, f"sensors.{kind}.slope", "the slope is zero: the output does not depend on the input, "
+                                  "so it cannot be converted back", f"a non-zero slope in {ratio}")
+    intercept = _entry(label, kind, table, "intercept", k.output_unit)
+    return SensorCalibration(kind, k.input_unit, k.output_unit, slope=slope, intercept=intercept, source=label)
+
+
+def load_sensor_calibrations(paths: str | Path | Iterable[str | Path]) -> dict[str, SensorCalibration]:
+    """Sensor calibrations from ``[sensors.KIND]`` fragments (:func:`sensor_fragment`).
+
+    Parameters
+    ----------
+    paths : path or paths
+        TOML files, each with one or more ``[sensors.KIND]`` tables (KIND one of
+        :data:`SENSOR_KINDS`): ``slope`` (e.g. ``"0.125 V/deg"``; any unit convertible to the
+        kind's output per input unit) and ``intercept`` (``"0.02 V"``); for the flow meter
+        ``q_fs`` (``"19 l/min"``) and ``v_fs`` (``"10 V"``; if absent, the ``V_fs`` of the
+        ``q_fs`` note, else 10 V).  Other entries (scatter, band95, kt, ci95) are ignored.
+
+    Returns
+    -------
+    dict
+        kind -> :class:`SensorCalibration` (for ``read_log(..., sensors=...)`` and ``@KIND``
+        in a column mapping).
+
+    Raises
+    ------
+    IdentificationError
+        ONE error naming the file and the key: no ``[sensors]`` table, an unknown kind, a
+        missing slope/intercept (q_fs), a value without a unit or with one of the wrong
+        dimension, a zero slope, the same kind in two files.
+    """
+    from ..params import ParameterError
+    from ..params.loader import read_toml
+
+    if isinstance(paths, (str, Path)):
+        paths = [paths]
+    out: dict[str, SensorCalibration] = {}
+    for path in paths:
+        label = str(path)
+        try:
+            data = read_toml(path, label, _FRAGMENT_HINT)
+        except ParameterError as exc:
+            raise IdentificationError(label, "file", exc.problem, exc.allowed) from None
+        tables = data.get("sensors")
+        if not isinstance(tables, Mapping) or not tables:
+            found = ", ".join(f"[{k}]" for k in data) or "nothing"
+            raise IdentificationError(label, "sensors", f"no [sensors.KIND] table (the file has {found})", _FRAGMENT_HINT)
+        for kind, table in tables.items():
+            if kind in out:
+                raise IdentificationError(label, f"sensors.{kind}", f"the {kind} sensor is calibrated already in {out[kind].source}",
+                                          "one calibration per sensor kind")
+            out[kind] = _calibration(label, kind, table)
+    return out

@@ -134,7 +134,7 @@ def _pass_speed(log: DataLog, idx: np.ndarray, what: str, tol: float) -> tuple[f
 
 def identify_swashplate_friction(data, mapping=None, *, window: tuple[float, float] = (4.0, 16.0),
                                  bin_width: float = 0.5, rotor_viscous: float = 1.43e-3, speed_tol: float = 0.15,
-                                 figure: str | Path | None = None) -> Identification:
+                                 figure: str | Path | None = None, sensors: Mapping | None = None) -> Identification:
     """T_fc and B_p from forward/backward ramps at several speeds (Eq B.20, Figure B.6).
 
     Parameters
@@ -152,13 +152,16 @@ def identify_swashplate_friction(data, mapping=None, *, window: tuple[float, flo
         A pass whose two halves differ in speed by more than this fraction is rejected.
     figure : path, optional
         Write Figure B.6 (T_f against speed, fit and 95 % band) and a Figure B.5-style ramp.
+    sensors : mapping of kind -> calibration, optional
+        Transducer calibrations (:func:`hydrorig.identify.load_sensor_calibrations`) for raw
+        logs mapped ``FIELD=COLUMN[V]@KIND``, e.g. ``angle=RVIT[V]@angle`` (volts -> deg -> rad).
 
     Returns
     -------
     Identification
         ``coulomb`` (swashplate.coulomb) and ``viscous`` (swashplate.viscous) with 95 % intervals.
     """
-    logs = as_logs(data, FRICTION_FIELDS, mapping)
+    logs = as_logs(data, FRICTION_FIELDS, mapping, sensors=sensors)
     lo, hi = math.radians(window[0]), math.radians(window[1])
     edges = np.arange(lo, hi + 1e-12, math.radians(bin_width))
     rows = []
@@ -246,7 +249,7 @@ def pressure_torque_test(params: ParameterSet | str | None = "thesis", pressures
 
 def identify_pressure_torque(data, mapping=None, *, friction: Identification | tuple[float, float] = (0.36, 0.28 + 1.43e-3),
                              grid: Sequence[float] = DEFAULT_GRID, half_width: float = 0.25, min_pressure: float = 0.0,
-                             figure: str | Path | None = None) -> Identification:
+                             figure: str | Path | None = None, sensors: Mapping | None = None) -> Identification:
     """S_1, S_2, K_p1, K_p2 from the ramp family (Eqs B.21-B.23, Figures B.8-B.9).
 
     Parameters
@@ -262,8 +265,11 @@ def identify_pressure_torque(data, mapping=None, *, friction: Identification | t
         Samples within this of a grid angle give that curve's point.
     min_pressure : Pa
         Leave out points below (the thesis notes friction dominates below about 1 MPa).
+    sensors : mapping of kind -> calibration, optional
+        Transducer calibrations for raw logs mapped ``FIELD=COLUMN[V]@KIND`` (e.g.
+        ``pressure=P1[V]@pressure``: volts -> MPa -> Pa); see :func:`hydrorig.io.read_log`.
     """
-    logs = as_logs(data, FRICTION_FIELDS, mapping)
+    logs = as_logs(data, FRICTION_FIELDS, mapping, sensors=sensors)
     if isinstance(friction, Identification):
         tfc = friction.value("coulomb")
         bsh = friction.details.get("fit", {}).get("slope", friction.value("viscous") + friction.details.get("rotor_viscous", 0.0))

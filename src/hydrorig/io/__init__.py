@@ -1,7 +1,8 @@
 """Files in and out: atomic writes, result tables (CSV, Parquet), measured rig logs (CSV, NI TDMS)."""
 
 from .atomic import atomic_path, atomic_write_text
-from .readers import DEFAULT_COLUMNS, ColumnSpec, DataError, DataLog, parse_mapping, read_columns, read_log, write_log_csv
+from .readers import (DEFAULT_COLUMNS, ColumnSpec, DataError, DataLog, SensorConversion, parse_mapping, read_columns, read_log,
+                      write_log_csv)
 
 __all__ = ["atomic_path", "atomic_write_text", "DataError", "DataLog", "ColumnSpec", "parse_mapping", "read_log",
-           "read_columns", "write_log_csv", "DEFAULT_COLUMNS"]
+           "read_columns", "write_log_csv", "DEFAULT_COLUMNS", "SensorConversion"]

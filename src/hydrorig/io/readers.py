@@ -8,6 +8,17 @@ says where each field is in the file and in which unit it was logged::
     pressure=Pump/P1[MPa]      # TDMS: group "Pump", channel "P1", in MPa
     torque=I_brush[A]*0.28[N*m/A]   # a column times a factor with its unit (0.28 N m/A, Appendix A.7)
     t=@time                    # TDMS: the waveform time track (wf_increment) of the channels
+    angle=RVIT[V]@angle        # raw RVIT volts through the [sensors.angle] calibration
+    torque=I1[V]@current*0.28[N*m/A]   # volts -> A (current transducer), times 0.28 N m/A
+
+``@KIND`` after the column (and its unit, before any factor) converts the column -- in the
+transducer's *output* unit, e.g. volts -- through the calibration of that sensor kind into the
+kind's *input* unit (deg, MPa, A, l/min, ...), then the factor applies and the result goes to
+the field's SI unit.  The calibrations are passed as ``read_log(..., sensors={kind: cal})``
+(:func:`hydrorig.identify.load_sensor_calibrations` reads them from the fragments that
+``hydrorig identify sensor`` writes); anything with ``convert``, ``input_unit`` and
+``output_unit`` works (:class:`SensorConversion`).  A column without a unit is taken to be in
+the calibration's output unit.
 
 Fields the mapping does not name are looked for under their own name, then under the
 usual hydrorig column names (``t_s``, ``swash_deg``, ``pump_pressure_Pa``, ...; see
@@ -32,15 +43,15 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
+from typing import Iterable, Mapping, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
 from ..params import ParameterError
 from ..units import UnitError, to_si
 
-__all__ = ["DataError", "ColumnSpec", "DataLog", "parse_mapping", "read_log", "read_columns", "DEFAULT_COLUMNS",
-           "write_log_csv"]
+__all__ = ["DataError", "ColumnSpec", "DataLog", "SensorConversion", "parse_mapping", "read_log", "read_columns",
+           "DEFAULT_COLUMNS", "write_log_csv"]
 
 #: usual column names (hydrorig's own result columns and the identification logs), per field
 DEFAULT_COLUMNS: dict[str, tuple[str, ...]] = {
@@ -58,7 +69,8 @@ DEFAULT_COLUMNS: dict[str, tuple[str, ...]] = {
 }
 
 _MAP_RE = re.compile(r"^\s*([A-Za-z_][\w.]*)\s*=\s*(.+?)\s*$")
-_COL_RE = re.compile(r"^(?P<col>.+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*(?:\*\s*(?P<scale>[-+0-9.eE]+)\s*(?:\[(?P<sunit>[^\]]*)\])?)?\s*$")
+_COL_RE = re.compile(r"^(?P<col>.+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*(?:@(?P<sensor>[A-Za-z][\w.-]*))?"
+                     r"\s*(?:\*\s*(?P<scale>[-+0-9.eE]+)\s*(?:\[(?P<sunit>[^\]]*)\])?)?\s*$")
 _HEADER_UNIT = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\]]+)\]\s*$")
 
 
@@ -76,17 +88,35 @@ class DataError(ParameterError):
         return self.args[0]
 
 
+@runtime_checkable
+class SensorConversion(Protocol):
+    """A transducer calibration as :func:`read_log` uses it (``@KIND`` in a mapping).
+
+    ``convert(values)`` takes an array in ``output_unit`` (what the transducer gives, e.g.
+    ``"V"``) and returns the measured quantity in ``input_unit`` (e.g. ``"deg"``, ``"MPa"``).
+    :class:`hydrorig.identify.SensorCalibration` is one; an optional ``source`` attribute (the
+    file it came from) is named in error messages.
+    """
+
+    input_unit: str
+    output_unit: str
+
+    def convert(self, values: np.ndarray) -> np.ndarray: ...
+
+
 @dataclass(frozen=True)
 class ColumnSpec:
-    """Where one field is in a file: column (or TDMS ``group/channel``), its unit, a factor."""
+    """Where one field is in a file: column (or TDMS ``group/channel``), its unit, a sensor
+    calibration to convert it through (``sensor``: the ``@KIND``), a factor."""
 
     column: str
     unit: str = ""
     scale: float = 1.0
     scale_unit: str = ""
+    sensor: str = ""
 
     def describe(self) -> str:
-        s = self.column + (f"[{self.unit}]" if self.unit else "")
+        s = self.column + (f"[{self.unit}]" if self.unit else "") + (f"@{self.sensor}" if self.sensor else "")
         return s + (f"*{self.scale:g}" if self.scale != 1.0 or self.scale_unit else "") + (f"[{self.scale_unit}]" if self.scale_unit else "")
 
     def product_unit(self, header_unit: str = "") -> str:
@@ -113,15 +143,21 @@ def parse_mapping(items: Iterable[str] | Mapping[str, str] | None) -> dict[str, 
             for part in _split_items(str(item)):
                 m = _MAP_RE.match(part)
                 if not m:
-                    raise DataError("--map", part, "expected FIELD=COLUMN, FIELD=COLUMN[unit] or FIELD=COLUMN[unit]*factor",
-                                    "e.g. angle=RVIT[deg]")
+                    raise DataError("--map", part, "expected FIELD=COLUMN, FIELD=COLUMN[unit], FIELD=COLUMN[unit]*factor "
+                                    "or FIELD=COLUMN[unit]@KIND", "e.g. angle=RVIT[deg] or angle=RVIT[V]@angle")
                 pairs.append((m.group(1), m.group(2)))
     for name, spec in pairs:
         m = _COL_RE.match(spec)
         if not m or not m.group("col").strip():
-            raise DataError("--map", name, f"cannot read the column spec {spec!r}", "COLUMN, COLUMN[unit] or COLUMN[unit]*factor")
+            raise DataError("--map", name, f"cannot read the column spec {spec!r}",
+                            "COLUMN, COLUMN[unit], COLUMN[unit]*factor or COLUMN[unit]@KIND*factor")
+        col = m.group("col").strip()
+        if ("@" in col.lstrip("@") and ("[" in col or "*" in col)) or (m.group("sensor") and ("*" in col or "]" in col)):
+            raise DataError("--map", name, f"cannot read the column spec {spec!r}: @KIND goes right after the column "
+                            "and its unit, before a factor", "e.g. torque=I1[V]@current*0.28[N*m/A]")
         scale = float(m.group("scale")) if m.group("scale") else 1.0
-        out[name] = ColumnSpec(m.group("col").strip(), (m.group("unit") or "").strip(), scale, (m.group("sunit") or "").strip())
+        out[name] = ColumnSpec(col, (m.group("unit") or "").strip(), scale, (m.group("sunit") or "").strip(),
+                               (m.group("sensor") or "").strip())
     return out
 
 
@@ -282,8 +318,41 @@ def _factor(label: str, col: str, unit: str, si_unit: str) -> float:
         raise DataError(label, col, f"unit {unit!r}: {exc}", f"a unit convertible to {si_unit}") from None
 
 
+def _through_sensor(label: str, name: str, cs: ColumnSpec, raw: np.ndarray, header_unit: str, cal: SensorConversion,
+                    si_unit: str) -> np.ndarray:
+    """Column (transducer output) -> calibration -> kind's input unit -> x factor -> field's SI unit."""
+    col, kind = cs.column, cs.sensor
+    src = str(getattr(cal, "source", "") or "")
+    where = f" (from {src})" if src else ""
+    out_u, in_u = str(cal.output_unit), str(cal.input_unit)
+    unit = cs.unit or header_unit
+    f_out = 1.0
+    if unit and unit != out_u:
+        try:
+            f_out = to_si(f"1 {unit}", out_u)
+        except UnitError as exc:
+            raise DataError(label, col, f"--map {name}={cs.describe()}: the column's unit {unit!r} cannot go through the "
+                            f"'{kind}' calibration{where}, whose output is in {out_u}: {exc}",
+                            f"a column in {out_u} or a unit convertible to it (the transducer's raw output), "
+                            f"or map it without @{kind}") from None
+    try:
+        x = np.asarray(cal.convert(np.asarray(raw, dtype=float) * f_out), dtype=float)
+    except (TypeError, ValueError, ArithmeticError) as exc:
+        raise DataError(label, col, f"--map {name}={cs.describe()}: the '{kind}' calibration{where} failed: {exc}") from None
+    got = f"({in_u})*({cs.scale_unit})" if cs.scale_unit else in_u
+    try:
+        f_si = 1.0 if not got or got == si_unit else to_si(f"1 {got}", si_unit)
+    except UnitError as exc:
+        raise DataError(label, col, f"--map {name}={cs.describe()}: the '{kind}' calibration{where} gives {in_u}"
+                        + (f" (times the factor's {cs.scale_unit})" if cs.scale_unit else "")
+                        + f", which field '{name}' cannot take: {exc}",
+                        f"a quantity convertible to {si_unit or 'a plain number'}: another @KIND, or a factor with a unit") from None
+    return x * (f_si * cs.scale)
+
+
 def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str] | Mapping[str, str] | None = None, *,
-             optional: Sequence[str] = (), min_rows: int = 3, time_field: str | None = "t") -> DataLog:
+             optional: Sequence[str] = (), min_rows: int = 3, time_field: str | None = "t",
+             sensors: Mapping[str, SensorConversion] | None = None) -> DataLog:
     """Read ``fields`` ({name: SI unit}) from a CSV or TDMS file through a column mapping.
 
     Parameters
@@ -294,7 +363,8 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
         The signals wanted, name -> SI unit (``""`` for a plain number).
     mapping : list of ``FIELD=COLUMN[unit]*factor`` or dict, optional
         Where each field is (see the module docstring); fields it omits are looked up by
-        name and in :data:`DEFAULT_COLUMNS`.
+        name and in :data:`DEFAULT_COLUMNS`.  ``FIELD=COLUMN[V]@KIND`` reads the column
+        (in the calibration's output unit, e.g. V) through ``sensors[KIND]``.
     optional : sequence of str
         Fields that may be absent.
     min_rows : int
@@ -302,6 +372,10 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
     time_field : str or None
         This field must be finite and strictly increasing; in a TDMS file it may come from a
         channel's waveform time track (``t=@time``, or unmapped).
+    sensors : mapping of kind -> :class:`SensorConversion`, optional
+        Transducer calibrations for ``@KIND`` in the mapping (e.g. the result of
+        :func:`hydrorig.identify.load_sensor_calibrations`): each converts the column from its
+        ``output_unit`` (V) into its ``input_unit`` (deg, MPa, ...), then into the field's SI unit.
 
     Returns
     -------
@@ -310,7 +384,9 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
     Raises
     ------
     DataError
-        Naming the file and the column: missing, unreadable, NaN, non-increasing time, too few rows.
+        Naming the file and the column: missing, unreadable, NaN, non-increasing time, too few rows;
+        an ``@KIND`` without a calibration in ``sensors`` (listing the kinds given), a column unit
+        not convertible to the calibration's output unit.
     """
     label = str(path)
     cols, units, times, bad, shown = _read_any(path)
@@ -319,6 +395,13 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
     if unknown:
         raise DataError(label, unknown[0], "the mapping names a field this procedure does not use",
                         "fields: " + ", ".join(fields))
+    sensors = dict(sensors or {})
+    for name, cs in spec.items():
+        if cs.sensor and cs.sensor not in sensors:
+            given = ("calibrations given: " + ", ".join(sorted(sensors))) if sensors else "no sensor calibrations given"
+            raise DataError(label, cs.column, f"--map {name}={cs.describe()}: no calibration for sensor '{cs.sensor}'",
+                            f"{given}; pass the [sensors.{cs.sensor}] fragment of `hydrorig identify sensor {cs.sensor}` "
+                            "with --sensors FILE")
     signals: dict[str, np.ndarray] = {}
     sources: dict[str, str] = {}
     available = list(shown)
@@ -357,8 +440,11 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
             raise missing(name, cs.column)
         if cs.column in bad:
             raise DataError(label, cs.column, f"not a number at line {bad[cs.column]}", "numeric values in every row")
-        unit = cs.product_unit(units.get(cs.column, ""))
-        v = cols[cs.column] * (_factor(label, cs.column, unit, si) * cs.scale)
+        if cs.sensor:
+            v = _through_sensor(label, name, cs, cols[cs.column], units.get(cs.column, ""), sensors[cs.sensor], si)
+        else:
+            unit = cs.product_unit(units.get(cs.column, ""))
+            v = cols[cs.column] * (_factor(label, cs.column, unit, si) * cs.scale)
         signals[name] = v
         sources[name] = cs.describe()
     # time tracks (TDMS waveforms)

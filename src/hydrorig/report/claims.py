@@ -347,6 +347,10 @@ def trend(exp: str, name: str, direction: str, where=None, extra: Callable | Non
 
 
 # --------------------------------------------------------------------------- claim-specific evaluators
+_SETTLE_NOTE = ("settling: last exit from a band of 5 % of the increment or 3 RMS of the steady ripple, whichever is "
+                "wider, on the 250 Hz tachometer signal with its single-sample PWM spurts removed (5-sample running "
+                "median): the thesis reads 'steady state' past the ripple (Sections 5.2.1, 5.2.3)")
+
 PS, CL, SV, BC, RS, IL = ("pump-step", "constant-load-campaign", "servo-valve-step", "bypass-controller-comparison",
                           "ripple-spectrum", "inertial-load-campaign")
 
@@ -734,7 +738,7 @@ def _build() -> dict[str, Callable]:
     E["F54-none"] = range_over(CL, ["no-bypass:percent_overshoot"])
     E["F54-half"] = mean_over(CL, "bypass:percent_overshoot", divide="no-bypass:percent_overshoot")
     E["F53-trend"] = trend(CL, "no-bypass:percent_overshoot", "increasing")
-    E["F54-settle"] = mean_over(CL, "no-bypass:settling_time_ms")
+    E["F54-settle"] = mean_over(CL, "no-bypass:settling_time_ms", extra=lambda c: _SETTLE_NOTE)
     E["F57-ss"] = range_over(CL, ["no-bypass:steady_mean", "bypass:steady_mean"], where=lambda x: x < 6.9, rule=STEADY_SPEED)
     E["F57-hi"] = _lower_above
     E["F56-ratio"] = mean_over(CL, "bypass:rms_ripple", divide="no-bypass:rms_ripple")

@@ -64,6 +64,7 @@ _KEYS: dict[str, tuple[str, Any, float, float]] = {
     "bench.flow_kp": ("num", "V/(m^3/s)", 0.0, math.inf),
     "bench.flow_ki": ("num", "V/m^3", 0.0, math.inf),
     "bench.flow_kd": ("num", "V*s^2/m^3", 0.0, math.inf),
+    "bench.flow_derivative_filter": ("num", "s", 0.0, 1.0),
     "solver.control_rate": ("num", "Hz", 10.0, 1e5),
     "solver.substeps": ("int", None, 1, 10000),
     "solver.delay_samples": ("int", None, 0, 100),
@@ -78,6 +79,7 @@ _DEFAULTS: dict[str, Any] = {
     "bypass.enabled": False, "bypass.controller": "default",
     "bench.relief_setting": 0.0, "bench.supply_pressure": 13.8e6,
     "bench.flow_kp": 0.0, "bench.flow_ki": 0.0, "bench.flow_kd": 0.0,
+    "bench.flow_derivative_filter": math.nan,   # nan: the set's bypass_controller.derivative_filter
     "solver.control_rate": 1000.0, "solver.substeps": 10, "solver.delay_samples": 0,
     "solver.friction": "exact", "solver.friction_smoothing": 0.01,
 }
@@ -109,6 +111,7 @@ class Scenario:
     relief_setting: float = 0.0
     supply_pressure: float = 13.8e6
     flow_gains: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    flow_filter: float = math.nan
     control_rate: float = 1000.0
     substeps: int = 10
     delay_samples: int = 0
@@ -270,6 +273,7 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
         bypass_controller=v["bypass.controller"], relief_setting=v["bench.relief_setting"],
         supply_pressure=v["bench.supply_pressure"],
         flow_gains=(v["bench.flow_kp"], v["bench.flow_ki"], v["bench.flow_kd"]),
+        flow_filter=v["bench.flow_derivative_filter"],
         control_rate=v["solver.control_rate"], substeps=v["solver.substeps"],
         delay_samples=v["solver.delay_samples"], friction=v["solver.friction"],
         friction_smoothing=v["solver.friction_smoothing"], seed=v["scenario.seed"],

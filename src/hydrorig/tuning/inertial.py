@@ -11,10 +11,15 @@ The thesis's procedure with the flywheel on the motor and a fixed backpressure:
 Here each step is a run of the full circuit (Chapter 5 step, 40 -> 100 rad/s) with the
 flywheel; the PSD is Eq E.3 (analysis.psd_e3, 4096 points) and the peaks come from
 analysis.find_peaks_psd; a limit cycle is analysis.has_limit_cycle on the motor speed.
-The probe of step 1 scans P gains upward by a factor 1.5 from ``k_start``; if the smallest gain
-already cycles (the literal thesis set does: the pressure torque closes a positive loop that a
-P controller cannot stabilise with the flywheel on, see docs/tuning.md), that is reported
-and the modes are taken at that gain.
+The probe of step 1 scans P gains upward by a factor 1.5 from ``k_start``, by default the
+set's own controller's proportional gain at the operating point's steady pump pressure (the
+thesis "increased" the gain of the controller it had: below it a P-only loop with the
+flywheel may fail in other ways -- the swashplate sinking to its stop, or a slow pressure-torque
+cycle -- that are not the mode the procedure looks for).  A gain counts as critical when the
+motor speed or the swashplate angle limit-cycles (the thesis saw the angle's 30 Hz cycle).  If
+the first gain already cycles (the literal thesis set does: the pressure torque closes a
+positive loop that a P controller cannot stabilise with the flywheel on, see docs/tuning.md),
+that is reported and the modes are taken at that gain.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from ..params import ParameterSet
 from .linear import full_scenario
 from .zn import Design, ziegler_nichols
 
-__all__ = ["ModeProbe", "RedesignCheck", "probe_modes", "redesign", "check_controller"]
+__all__ = ["ModeProbe", "RedesignCheck", "controller_p_gain", "probe_modes", "redesign", "check_controller"]
 
 
 def _pid_over(kp: float, ki: float = 0.0, kd: float = 0.0) -> dict:
@@ -74,16 +79,33 @@ class ModeProbe:
     info: dict = field(default_factory=dict, compare=False)
 
 
-def probe_modes(pset: ParameterSet, backpressure: float, *, k_start: float = 0.01, k_max: float = 2.0,
+def controller_p_gain(pset: ParameterSet, backpressure: float, speed: float = 100.0) -> float:
+    """The set's swashplate controller's proportional gain [V/deg] at the steady pump pressure
+    of the full circuit at ``speed`` against ``backpressure`` (Eq 3.2 for the scheduled kind)."""
+    if pset["swash_controller.kind"] != "scheduled":
+        return float(pset["swash_controller.kp"]) * math.pi / 180.0
+    from .linear import full_operating_point
+
+    try:
+        p = full_operating_point(pset, backpressure, speed, flywheel=True).pressure
+    except ValueError:
+        p = float(backpressure)
+    p = min(max(p, 0.0), 13.8e6)          # the schedule's range (Table 3.3)
+    return float(pset["swash_controller.kp_a"] * math.exp(pset["swash_controller.kp_b"] * p)) * math.pi / 180.0
+
+
+def probe_modes(pset: ParameterSet, backpressure: float, *, k_start: float | None = None, k_max: float = 2.0,
                 duration: float = 6.0, t_step: float = 1.0, w0: float = 40.0, w1: float = 100.0) -> ModeProbe:
-    """Steps 1-2 of the Section 5.3 procedure (gains in V/deg)."""
-    k = k_start
+    """Steps 1-2 of the Section 5.3 procedure (gains in V/deg); ``k_start`` None: the set's
+    controller gain (:func:`controller_p_gain`)."""
+    k = controller_p_gain(pset, backpressure, w1) if k_start is None else float(k_start)
     tried = []
     while k <= k_max:
         tried.append(k)
         r = _step_run(pset, backpressure, _pid_over(k), duration, t_step, w0, w1)
         w = r["motor_speed_rad_s"] if r is not None else None
-        if r is None or has_limit_cycle(r.t, w, t_step + 1.0, duration).flag:
+        if r is None or has_limit_cycle(r.t, w, t_step + 1.0, duration).flag or \
+                has_limit_cycle(r.t, r["swash_deg"], t_step + 1.0, duration).flag:
             sp = _peaks(w) if r is not None else np.empty(0)
             sw = _peaks(r["swash_deg"]) if r is not None else np.empty(0)
             return ModeProbe(float(backpressure), float(k), tuple(map(float, sp)), tuple(map(float, sw)),

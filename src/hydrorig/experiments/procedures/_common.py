@@ -46,10 +46,11 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
     """Section 2.5 metrics of one step response, per the experiment's ``[measure]`` keys.
 
     cfg: signal, unit, filter_hz, step_at, initial ("command"|"window"), initial_window,
-    final ("command"|"window"), final_window, band, steady_window, lc_signal, lc_window,
+    final ("command"|"window"), final_window, band, band_ripple_factor, despike_s, steady_window, lc_signal, lc_window,
     lc_min_amplitude, reached_fraction.  Times in the result: ms; percentages: %.
     """
-    from ...analysis import rms_ripple, step_metrics
+    from ...analysis import ripple_band, rms_ripple, settling_time, step_metrics
+    from ...analysis._checks import sample_period
 
     t = r.t
     col, unit = cfg["signal"], cfg.get("unit", "")
@@ -66,11 +67,30 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
         w = cfg.get("final_window") or (ts + 0.75 * (t[-1] - ts), t[-1] + 1e-3)
         x1 = window_mean(t, x, w)
     out: dict[str, Any] = {"initial": x0, "final": x1}
+    sw = cfg.get("steady_window")
+    ripple = NAN
+    if sw:
+        m_ = (t >= sw[0]) & (t < sw[1] + 1e-9)
+        out["steady_mean"] = float(np.mean(x[m_])) if m_.any() else NAN
+        ripple = out["rms_ripple"] = rms_ripple(x[m_]) if m_.sum() > 1 else NAN
+    band = cfg.get("band", 0.02)
+    if cfg.get("band_ripple_factor", 0.0) > 0 and sw:
+        # the band widened to clear the steady ripple (analysis.ripple_band, Section 5.2.1)
+        band = ripple_band(band, ripple, x1 - x0, cfg["band_ripple_factor"])
+    out["settling_band"] = band
     try:
-        m = step_metrics(t, x, ts, final=x1, initial=x0, band=cfg.get("band", 0.02))
+        m = step_metrics(t, x, ts, final=x1, initial=x0, band=band)
         out.update(rise_time_ms=m.rise_time * 1e3, rise_time_10_90_ms=m.rise_time_10_90 * 1e3,
                    percent_overshoot=m.percent_overshoot, undershoot_percent=m.undershoot_percent,
                    settling_time_ms=m.settling_time * 1e3, peak=m.peak, peak_time_ms=m.peak_time * 1e3)
+        k = int(round(cfg.get("despike_s", 0.0) / sample_period(t))) if cfg.get("despike_s", 0.0) > 0 else 0
+        if k >= 2:
+            # isolated single-sample spurts (the tachometer's PWM spurts, Section 5.2.3) are not
+            # motion: the band test runs on a running median of k samples (odd)
+            from scipy.signal import medfilt
+
+            xs = medfilt(x, k + 1 - k % 2)
+            out["settling_time_ms"] = settling_time(t, xs, ts, final=x1, initial=x0, band=band) * 1e3
         rr = (x[t >= ts - 1e-9] - x0) / (x1 - x0)
         tt = t[t >= ts - 1e-9]
         above = np.nonzero(rr >= 1.0)[0]
@@ -86,11 +106,6 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
     out["max_value"] = float(np.max(post)) if post.size else NAN
     frac = cfg.get("reached_fraction", 0.98)
     out["reached"] = bool(np.isfinite(x1) and post.size and (np.max(post) - x0) >= frac * (x1 - x0)) if x1 > x0 else True
-    sw = cfg.get("steady_window")
-    if sw:
-        m_ = (t >= sw[0]) & (t < sw[1] + 1e-9)
-        out["steady_mean"] = float(np.mean(x[m_])) if m_.any() else NAN
-        out["rms_ripple"] = rms_ripple(x[m_]) if m_.sum() > 1 else NAN
     lw = cfg.get("lc_window")
     if lw:
         lcol = cfg.get("lc_signal") or col

@@ -13,7 +13,7 @@ from . import Procedure
 from ._common import NAN, step_measure, tag
 
 FIELDS: dict[str, Field] = {
-    "inertial.k_start": Field("float", default=0.01, lo=1e-6, doc="first P gain of the probe (V/deg)"),
+    "inertial.k_start": Field("float", lo=1e-6, doc="first P gain of the probe (V/deg); absent: the set's controller gain"),
     "inertial.k_max": Field("float", default=2.0, lo=1e-6, doc="largest P gain of the probe (V/deg)"),
     "inertial.acceptable_settling": Field("quantity", "s", default=1.0, lo=0.0,
                                           doc="a response that settles later than this is not acceptable"),
@@ -135,8 +135,10 @@ def _run(ctx) -> None:
     ctx.series("probe:motor_mode_Hz", x, probe_mo, "Hz")
     ctx.series("probe:cycles_at_every_gain", x, every.astype(float), "")
     ctx.note("Section 5.3's redesign (hydrorig.tuning.inertial): with the flywheel, the P gain of the swashplate "
-             f"controller raised by factors of 1.5 from {exp.get('inertial.k_start'):g} V/deg until the motor speed "
-             "limit-cycles; the PSD (Eq E.3) of the swashplate angle and of the motor speed there; a ZN PID on the "
+             "controller raised by factors of 1.5 from "
+             + (f"{exp.get('inertial.k_start'):g} V/deg" if exp.get("inertial.k_start") is not None else
+                "the set's controller gain at the steady pump pressure (Eq 3.2)")
+             + " until the motor speed or the swashplate angle limit-cycles; the PSD (Eq E.3) of the swashplate angle and of the motor speed there; a ZN PID on the "
              "swashplate's strongest mode and one on the motor speed's strongest lower mode (the thesis: 30 Hz and "
              "11 Hz), each run on the step without the bypass. A response counts as a limit cycle when the motor "
              f"speed oscillates over {lw[0]:g}-{lw[1]:g} s; settling time in a {100 * exp.get('measure.settling_band'):g} % band. "

@@ -27,6 +27,10 @@ FIELDS: dict[str, Field] = {
     "measure.final": Field("choice", choices=("window", "command"), default="window"),
     "measure.final_window": Field("window", "s"),
     "measure.settling_band": Field("float", default=0.02, lo=1e-4, hi=0.5),
+    "measure.settling_ripple_factor": Field("float", default=0.0, lo=0.0, hi=10.0,
+                                            doc="widen the band to this many RMS of the steady ripple (0: off)"),
+    "measure.settling_despike": Field("quantity", "s", default=0.0, lo=0.0, hi=0.05,
+                                      doc="running-median window that removes isolated spurts before the band test (0: off)"),
     "measure.steady_window": Field("window", "s"),
     "measure.limit_cycle_signal": column_field(),
     "measure.limit_cycle_window": Field("window", "s"),
@@ -45,6 +49,8 @@ FIELDS: dict[str, Field] = {
     "design.duration": Field("quantity", "s", default=1.0, lo=0.1),
     "design.gain_bracket": Field("quantities", "V/(m^3/s)", lo=0.0),
     "design.rtol": Field("float", default=0.01, lo=1e-4, hi=0.5),
+    "design.derivative_n": Field("float", default=0.0, lo=0.0, hi=100.0,
+                                 doc="derivative filter T_f = T_d / N of the designed PID (0: the set's filter)"),
     "figures.style": Field("choice", choices=("pump-step", "valve-step", "proof-of-concept", "constant-load"), required=True),
     "figures.response_at": Field("texts"),
     "figures.zoom": Field("window", "s"),
@@ -98,7 +104,8 @@ def _cfg(exp) -> dict:
             "step_at": exp["measure.step_at"], "initial": exp.get("measure.initial"),
             "initial_window": exp.get("measure.initial_window"), "final": exp.get("measure.final"),
             "final_window": exp.get("measure.final_window"), "band": exp.get("measure.settling_band"),
-            "steady_window": exp.get("measure.steady_window"), "lc_signal": exp.get("measure.limit_cycle_signal"),
+            "band_ripple_factor": exp.get("measure.settling_ripple_factor"),
+            "despike_s": exp.get("measure.settling_despike"), "steady_window": exp.get("measure.steady_window"), "lc_signal": exp.get("measure.limit_cycle_signal"),
             "lc_window": exp.get("measure.limit_cycle_window"),
             "lc_min_amplitude": exp.get("measure.limit_cycle_min_amplitude"),
             "reached_fraction": exp.get("measure.reached_fraction")}
@@ -175,7 +182,14 @@ def _design_flow_loop(ctx) -> dict:
              f"{exp.get('design.rule').upper()} on the simulated rig): K_cr = {kcr * LPM:.4g} V/(l/min), "
              f"f_cr = {f:.1f} Hz; gains K_p = {d.kp:.4g} V/(m^3/s), K_i = {d.ki:.4g} V/m^3, K_d = {d.kd:.4g} V s^2/m^3 "
              f"(K_p = {d.kp * LPM:.4g} V/(l/min)).")
-    return {"bench.flow_kp": d.kp, "bench.flow_ki": d.ki, "bench.flow_kd": d.kd}
+    out = {"bench.flow_kp": d.kp, "bench.flow_ki": d.ki, "bench.flow_kd": d.kd}
+    n_d = exp.get("design.derivative_n")
+    if n_d and d.kp > 0 and d.kd > 0:
+        # the designed PID's derivative filter in proportion to its own derivative time
+        out["bench.flow_derivative_filter"] = d.kd / d.kp / n_d
+        ctx.note(f"Flow-loop derivative filter T_f = T_d / {n_d:g} = {1e3 * d.kd / d.kp / n_d:.3g} ms "
+                 f"(T_d = K_d / K_p = {1e3 * d.kd / d.kp:.3g} ms).")
+    return out
 
 
 # --------------------------------------------------------------------------- the runs
