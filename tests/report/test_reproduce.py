@@ -93,3 +93,20 @@ def test_two_sets_give_98_rows_each(tmp_path):
         assert [r["claim_id"] for r in rows if r["params"] == s] == IDS
     text = (tmp_path / "out" / "report.html").read_text()
     assert "Quick run" in text and "stiff" in text
+    # the derived set's deviation from Appendix C is listed with its source, and only it
+    assert "stiff: 1 value(s) that differ from <code>thesis</code>" in text
+    assert "<code>fluid.bulk_modulus</code>" in text and "1.45 GPa" in text and "1.6 GPa" in text
+
+
+def test_deviations_of_the_calibrated_set_are_the_ones_its_file_lists():
+    import tomllib
+    from importlib import resources
+
+    import hydrorig as hr
+    from hydrorig.report.html import deviations
+
+    text = (resources.files("hydrorig.params") / "data" / "thesis-calibrated.toml").read_text()
+    listed = {f"{sec}.{k}" for sec, tab in tomllib.loads(text).items() if sec != "meta" for k in tab}
+    dev = deviations(hr.load_params("thesis-calibrated"), hr.load_params("thesis"))
+    assert {k for k, *_ in dev} == listed
+    assert all(src for *_, src in dev)

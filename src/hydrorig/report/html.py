@@ -160,6 +160,46 @@ def _claims_table(rows_by_set: dict, claims: list[dict], sets: Sequence[str]) ->
     return "".join(out)
 
 
+def deviations(pset, base) -> list[tuple[str, str, str, str]]:
+    """(key, base value, value, source) of every value of ``pset`` that differs from ``base``."""
+    import math
+
+    out = []
+    for k, v in pset.values.items():
+        b = base.values.get(k)
+        same = (v == b) if isinstance(v, str) or isinstance(b, str) else math.isclose(float(v), float(b), rel_tol=1e-12, abs_tol=0.0)
+        if not same:
+            out.append((k, base.display(k), pset.display(k), pset.sources.get(k, "")))
+    return out
+
+
+def _deviations_html(res) -> str:
+    """For every set but the literal one: what it changes from Appendix C (the literal set) and why."""
+    from ..params import load as load_params
+
+    try:
+        literal = load_params("thesis")
+    except Exception:  # pragma: no cover - the literal set ships with hydrorig
+        return ""
+    parts = []
+    for s in res.sets:
+        ps = res.psets.get(s) or load_params(s)
+        if ps.name == literal.name:
+            continue
+        dev = deviations(ps, literal)
+        if not dev:
+            continue
+        parts.append(f"<h3>{_e(ps.name)}: {len(dev)} value(s) that differ from <code>thesis</code> (Appendix C)</h3>"
+                     "<p class='note'>Each is a deviation from the published parameters, made to match the published "
+                     "results (fitted by <code>hydrorig calibrate</code>, held, or recalibrated), with its bound and "
+                     "justification as the set file gives it.</p>"
+                     "<table><tr><th>key</th><th>thesis</th><th>this set</th><th>source and justification</th></tr>"
+                     + "".join(f"<tr><td><code>{_e(k)}</code></td><td class='num'>{_e(a)}</td><td class='num'>{_e(b)}</td>"
+                               f"<td class='note'>{_e(src)}</td></tr>" for k, a, b, src in dev)
+                     + "</table>")
+    return "".join(parts)
+
+
 def write_report(path: str | Path, res, claims: list[dict]) -> Path:
     """Render ``report.html`` for a :class:`~hydrorig.report.reproduce.ReproduceResult`."""
     from .. import __version__
@@ -239,6 +279,7 @@ def write_report(path: str | Path, res, claims: list[dict]) -> Path:
         ps = res.psets.get(s) or load_params(s)
         P.append(f"<tr><td><b>{_e(ps.name)}</b></td><td>{_e(ps.description)}</td><td><code>{_e(ps.origin)}</code></td></tr>")
     P.append("</table>")
+    P.append(_deviations_html(res))
     P.append("<p class='note'>Data: <code>claims.csv</code> beside this file; each experiment's <code>metrics.csv</code>, "
              "figures and time series under <code>&lt;set&gt;/&lt;experiment&gt;/</code>.</p>")
     P.append(SCRIPT + "</body></html>")
