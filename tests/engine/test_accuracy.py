@@ -52,3 +52,16 @@ def test_pump_step_agrees_with_lsoda(thesis):
     ref = simulate_reference(sc, method="LSODA")
     a, b = _metrics(eng, "swash_deg", 0.5, 2.0), _metrics(ref, "swash_deg", 0.5, 2.0)
     assert np.all(np.abs(a - b) <= 0.005 * np.abs(b)), (a, b)
+
+
+def test_engine_agrees_with_radau_with_the_hose_wall():
+    # thesis-calibrated: the viscoelastic hose wall is a ninth state in both integrators
+    # (with the wall frozen in the reference, as before, they differ by about 37 % of the swing)
+    cal = hr.load_params("thesis-calibrated")
+    assert cal["line.wall_compliance"] > 0
+    sc = _small_speed_step(cal, friction="tanh").with_(duration=0.4)
+    eng = hr.simulate(sc)
+    ref = simulate_reference(sc, method="Radau")
+    for col in ("motor_speed_rad_s", "swash_deg", "pump_pressure_Pa"):
+        scale = np.ptp(ref[col]) + 1e-12
+        assert np.max(np.abs(eng[col] - ref[col])) < 1e-3 * scale, col

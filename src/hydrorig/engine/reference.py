@@ -55,10 +55,15 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
     kq, ct, dm = p[L.P_KQP], p[L.P_CTP] + p[L.P_CM], p[L.P_DM]
     vol = np.zeros(L.N_VOL)
 
-    def f(_t, yy, u_dc, u_v):
-        d = rhs(p, yy[0], yy[1], yy[2], yy[3], yy[4], yy[6], yy[7], u_dc, u_v, 0.0,
-                inverse_time_constant(c.te_grid, yy[3]), 1.0, 1.0)
-        return [d[0], d[1], d[2], d[3], d[4], yy[4], d[5], d[6], d[7], d[8], d[9], d[10], d[11]]
+    # the hose wall's volume (circuit/plant.py, docs/modelling.md choice 20) is a ninth state,
+    # started in equilibrium with the pressure as in the engine; z = [y (8), V_w, 5 volumes]
+    wall = p[L.P_CW] > 0.0
+    vw = p[L.P_CW] * max(y[L.PR], 0.0)
+
+    def f(_t, zz, u_dc, u_v):
+        d = rhs(p, zz[0], zz[1], zz[2], zz[3], zz[4], zz[6], zz[7], u_dc, u_v, 0.0,
+                inverse_time_constant(c.te_grid, zz[3]), 1.0, 1.0, 1.0, 0.0, zz[8] if wall else math.nan)
+        return [d[0], d[1], d[2], d[3], d[4], zz[4], d[5], d[6], d[12] if wall else 0.0, d[7], d[8], d[9], d[10], d[11]]
 
     for k in range(n + 1):
         t = k * dt_c
@@ -72,21 +77,22 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
         u_dc = swash_step(c.cp_sw, cs_sw, th_cmd, y[L.TH], p_m, dt_c)
         qv_m = bypass_flow(y[L.QV], p_m, p[L.P_INVSQRTPR], p[L.P_PLAM]) if p[L.P_HASVALVE] else 0.0
         u_v = bypass_step(c.cp_by, cs_by, w_cmd, y[L.WM], 0.0, qv_m, dt_c)
-        d = f(t, y, u_dc, u_v)
+        d = f(t, np.concatenate([y, [vw]]), u_dc, u_v)
         rec[k, [L.C_T, L.C_TH, L.C_THCMD, L.C_CUR, L.C_P, L.C_WM, L.C_WCMD]] = (
             t, math.degrees(y[L.TH]), math.degrees(th_cmd), y[L.CUR], y[L.PR], y[L.WM], w_cmd)
-        rec[k, [L.C_QP, L.C_QM, L.C_QV, L.C_QL, L.C_QR]] = d[8:13]
+        rec[k, [L.C_QP, L.C_QM, L.C_QV, L.C_QL, L.C_QR]] = d[9:14]
         rec[k, L.C_UV], rec[k, L.C_UDC], rec[k, L.C_SPOOL], rec[k, L.C_WP], rec[k, L.C_THM] = u_v, u_dc, y[L.QV], y[L.WP], y[L.THM]
         if k == n:
             break
-        z0 = np.concatenate([y, np.zeros(5)])
+        z0 = np.concatenate([y, [vw], np.zeros(5)])
         sol = solve_ivp(f, (t, t + dt_c), z0, method=method, rtol=rtol,
-                        atol=np.concatenate([atol, np.full(5, 1e-14)]), args=(u_dc, u_v), max_step=max_step)
+                        atol=np.concatenate([atol, [1e-14], np.full(5, 1e-14)]), args=(u_dc, u_v), max_step=max_step)
         if not sol.success:
             raise RuntimeError(f"reference integrator failed at t = {t:.4f} s: {sol.message}")
         z = sol.y[:, -1]
         y = z[:8].copy()
-        vol[:5] += z[8:13]
+        vw = float(z[8])
+        vol[:5] += z[9:14]
         y[L.TH] = min(max(y[L.TH], p[L.P_THMIN]), p[L.P_THMAX])
         if y[L.PR] < 0.0:
             vol[L.V_CAV] += -y[L.PR] * p[L.P_VOL] / p[L.P_BETA]
