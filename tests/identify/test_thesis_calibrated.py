@@ -72,3 +72,25 @@ def test_flow_balance_with_the_hose_wall(cal):
     compress = (vol / cal["fluid.bulk_modulus"] + cal["line.wall_compliance"]) * (p[-1] - p[0])   # both ends settled
     out = v["motor"] + v["bypass"] + v["leak"] + v["relief"] - v["cavitation"] + compress
     assert v["pump"] == pytest.approx(out, rel=2e-3)
+
+
+def test_shipped_calibration_meets_the_spec_targets(tmp_path):
+    """SPEC Targets for `thesis-calibrated`, judged by the report's own rule: >= 70 % of all
+    claims and >= 60 % of the prediction claims "yes", the named trends right (rise time
+    falling with pressure, the bypass removing about half of the overshoot, steady efficiency
+    falling with pressure), no limit cycle in the constant-load campaign."""
+    from hydrorig.report.reproduce import reproduce
+
+    res = reproduce(tmp_path, ["thesis-calibrated"], data="none")
+    rows = {r["claim_id"]: r for r in res.rows}
+    yes = [r for r in rows.values() if r["verdict"] == "yes"]
+    pred = [r for r in rows.values() if r["basis"] == "prediction"]
+    assert len(yes) >= 0.70 * len(rows)
+    assert sum(r["verdict"] == "yes" for r in pred) >= 0.60 * len(pred)
+    for cid in ("F38-trend", "F55-trend", "F54-half"):
+        assert rows[cid]["verdict"] == "yes", rows[cid]
+    eff = [float(rows[c]["simulated"]) for c in ("F58-ss-lo", "F58-ss-mid", "F58-ss-hi")]
+    assert eff[0] > eff[1] > eff[2]
+    cl = res.outcomes["thesis-calibrated"]["constant-load-campaign"]
+    for name in ("no-bypass:limit_cycle", "bypass:limit_cycle"):
+        assert not np.any(np.asarray(cl.series[name].y, float) > 0.5), name
