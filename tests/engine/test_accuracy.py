@@ -36,13 +36,17 @@ def test_step_halving(thesis, case):
     assert np.all(np.abs(b - a) <= 0.005 * np.abs(b)), (a, b)
 
 
-def test_engine_agrees_with_radau(thesis):
-    sc = _small_speed_step(thesis, friction="tanh").with_(duration=0.4)
+def _agrees_with_radau(pset):
+    sc = _small_speed_step(pset, friction="tanh").with_(duration=0.4)
     eng = hr.simulate(sc)
     ref = simulate_reference(sc, method="Radau")
     for col in ("motor_speed_rad_s", "swash_deg", "pump_pressure_Pa"):
         scale = np.ptp(ref[col]) + 1e-12
         assert np.max(np.abs(eng[col] - ref[col])) < 1e-3 * scale, col
+
+
+def test_engine_agrees_with_radau(thesis):
+    _agrees_with_radau(thesis)
 
 
 def test_pump_step_agrees_with_lsoda(thesis):
@@ -59,9 +63,4 @@ def test_engine_agrees_with_radau_with_the_hose_wall():
     # (with the wall frozen in the reference, as before, they differ by about 37 % of the swing)
     cal = hr.load_params("thesis-calibrated")
     assert cal["line.wall_compliance"] > 0
-    sc = _small_speed_step(cal, friction="tanh").with_(duration=0.4)
-    eng = hr.simulate(sc)
-    ref = simulate_reference(sc, method="Radau")
-    for col in ("motor_speed_rad_s", "swash_deg", "pump_pressure_Pa"):
-        scale = np.ptp(ref[col]) + 1e-12
-        assert np.max(np.abs(eng[col] - ref[col])) < 1e-3 * scale, col
+    _agrees_with_radau(cal)
