@@ -132,10 +132,11 @@ def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] =
 
     _need(files, simulate)
     with user_errors():
-        fr = (0.36, 0.28 + 1.43e-3)
+        # the friction subtracted from the drive torque: Appendix C's (the literal set's), or a fragment's
+        p = load("thesis")
         if friction is not None:
-            p = load("thesis").derive(fragment_overrides(friction))
-            fr = (p["swashplate.coulomb"], p["swashplate.viscous"] + p["dc_motor.viscous"])
+            p = p.derive(fragment_overrides(friction))
+        fr = (p["swashplate.coulomb"], p["swashplate.viscous"] + p["dc_motor.viscous"])
         logs = _make("pressure ramps", pressure_torque_test, params, set, seed, noise, data_out) if simulate else []
         logs += _read(files or [], FRICTION_FIELDS, map, sensors=sensors)
         ident = identify_pressure_torque(logs, friction=fr, min_pressure=min_pressure * 1e6,
