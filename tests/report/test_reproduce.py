@@ -103,10 +103,8 @@ def test_deviations_of_the_calibrated_set_are_the_ones_its_file_lists():
     from importlib import resources
 
     import hydrorig as hr
-    from hydrorig.report.html import deviations
-
     text = (resources.files("hydrorig.params") / "data" / "thesis-calibrated.toml").read_text()
     listed = {f"{sec}.{k}" for sec, tab in tomllib.loads(text).items() if sec != "meta" for k in tab}
-    dev = deviations(hr.load_params("thesis-calibrated"), hr.load_params("thesis"))
+    dev = hr.load_params("thesis-calibrated").differences(hr.load_params("thesis"))
     assert {k for k, *_ in dev} == listed
     assert all(src for *_, src in dev)

@@ -129,6 +129,17 @@ class ParameterSet:
         _check_consistency(vals, where)
         return ParameterSet(name or self.name, vals, srcs, self.origin, self.description)
 
+    def differences(self, base: "ParameterSet") -> list[tuple[str, str, str, str]]:
+        """(key, value in ``base``, value here, source here) of every value that differs from ``base``."""
+        out = []
+        for k, v in self.values.items():
+            b = base.values.get(k)
+            same = (v == b) if isinstance(v, str) or isinstance(b, str) else \
+                math.isclose(float(v), float(b), rel_tol=1e-12, abs_tol=0.0)
+            if not same:
+                out.append((k, base.display(k), self.display(k), self.sources.get(k, "")))
+        return out
+
     def display(self, key: str) -> str:
         """The value of ``key`` in its edge unit, e.g. ``'20 deg'``."""
         sp = SPECS[key]

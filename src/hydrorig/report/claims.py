@@ -190,21 +190,20 @@ class Ctx:
             raise Missing(f"experiment {exp} not available: {why}")
         return o
 
-    def series(self, exp: str, name: str):
+    def _get(self, exp: str, name: str, table: str):
         o = self.outcome(exp)
-        if name not in o.series:
+        values = getattr(o, table)
+        if name not in values:
             if o.scalars.get("tuning_available") is False:
                 raise Missing("not available: hydrorig.tuning could not be imported")
             raise Missing(f"{exp} produced no {name!r}")
-        return o.series[name]
+        return values[name]
+
+    def series(self, exp: str, name: str):
+        return self._get(exp, name, "series")
 
     def scalar(self, exp: str, name: str):
-        o = self.outcome(exp)
-        if name not in o.scalars:
-            if o.scalars.get("tuning_available") is False:
-                raise Missing("not available: hydrorig.tuning could not be imported")
-            raise Missing(f"{exp} produced no {name!r}")
-        return o.scalars[name]
+        return self._get(exp, name, "scalars")
 
 
 def _points(s, where: Callable[[np.ndarray], np.ndarray] | None = None, at: float | None = None):
@@ -347,9 +346,19 @@ def trend(exp: str, name: str, direction: str, where=None, extra: Callable | Non
 
 
 # --------------------------------------------------------------------------- claim-specific evaluators
-_SETTLE_NOTE = ("settling: last exit from a band of 5 % of the increment or 3 RMS of the steady ripple, whichever is "
-                "wider, on the 250 Hz tachometer signal with its single-sample PWM spurts removed (5-sample running "
-                "median): the thesis reads 'steady state' past the ripple (Sections 5.2.1, 5.2.3)")
+def _settle_note(c: Ctx) -> str:
+    """How the campaign's settling time was measured (its [measure] keys)."""
+    try:
+        e = c.outcome(CL).experiment
+    except Missing:
+        return ""
+    band, k, ds = e.get("measure.settling_band"), e.get("measure.settling_ripple_factor"), e.get("measure.settling_despike")
+    txt = f"settling: last exit from a band of {100 * band:g} % of the increment"
+    if k:
+        txt += f" or {k:g} RMS of the steady ripple, whichever is wider (the thesis reads 'steady state' past the ripple, Sections 5.2.1, 5.2.3)"
+    if ds:
+        txt += f"; single-sample spurts removed by a {1e3 * ds:g} ms running median first"
+    return txt
 
 PS, CL, SV, BC, RS, IL = ("pump-step", "constant-load-campaign", "servo-valve-step", "bypass-controller-comparison",
                           "ripple-spectrum", "inertial-load-campaign")
@@ -738,7 +747,7 @@ def _build() -> dict[str, Callable]:
     E["F54-none"] = range_over(CL, ["no-bypass:percent_overshoot"])
     E["F54-half"] = mean_over(CL, "bypass:percent_overshoot", divide="no-bypass:percent_overshoot")
     E["F53-trend"] = trend(CL, "no-bypass:percent_overshoot", "increasing")
-    E["F54-settle"] = mean_over(CL, "no-bypass:settling_time_ms", extra=lambda c: _SETTLE_NOTE)
+    E["F54-settle"] = mean_over(CL, "no-bypass:settling_time_ms", extra=_settle_note)
     E["F57-ss"] = range_over(CL, ["no-bypass:steady_mean", "bypass:steady_mean"], where=lambda x: x < 6.9, rule=STEADY_SPEED)
     E["F57-hi"] = _lower_above
     E["F56-ratio"] = mean_over(CL, "bypass:rms_ripple", divide="no-bypass:rms_ripple")

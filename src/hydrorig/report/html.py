@@ -160,19 +160,6 @@ def _claims_table(rows_by_set: dict, claims: list[dict], sets: Sequence[str]) ->
     return "".join(out)
 
 
-def deviations(pset, base) -> list[tuple[str, str, str, str]]:
-    """(key, base value, value, source) of every value of ``pset`` that differs from ``base``."""
-    import math
-
-    out = []
-    for k, v in pset.values.items():
-        b = base.values.get(k)
-        same = (v == b) if isinstance(v, str) or isinstance(b, str) else math.isclose(float(v), float(b), rel_tol=1e-12, abs_tol=0.0)
-        if not same:
-            out.append((k, base.display(k), pset.display(k), pset.sources.get(k, "")))
-    return out
-
-
 def _deviations_html(res) -> str:
     """For every set but the literal one: what it changes from Appendix C (the literal set) and why."""
     from ..params import load as load_params
@@ -186,7 +173,7 @@ def _deviations_html(res) -> str:
         ps = res.psets.get(s) or load_params(s)
         if ps.name == literal.name:
             continue
-        dev = deviations(ps, literal)
+        dev = ps.differences(literal)
         if not dev:
             continue
         parts.append(f"<h3>{_e(ps.name)}: {len(dev)} value(s) that differ from <code>thesis</code> (Appendix C)</h3>"

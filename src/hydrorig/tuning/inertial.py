@@ -90,8 +90,9 @@ def controller_p_gain(pset: ParameterSet, backpressure: float, speed: float = 10
         p = full_operating_point(pset, backpressure, speed, flywheel=True).pressure
     except ValueError:
         p = float(backpressure)
-    p = min(max(p, 0.0), 13.8e6)          # the schedule's range (Table 3.3)
-    return float(pset["swash_controller.kp_a"] * math.exp(pset["swash_controller.kp_b"] * p)) * math.pi / 180.0
+    from ..control.schedule import scheduled_gains
+
+    return float(scheduled_gains(p, pset)[0]) * math.pi / 180.0     # V/rad -> V/deg
 
 
 def probe_modes(pset: ParameterSet, backpressure: float, *, k_start: float | None = None, k_max: float = 2.0,
