@@ -1,5 +1,5 @@
 """Step halving changes metrics of settling runs by < 0.5 %; the fixed-step engine agrees with
-scipy's adaptive stiff integrator on the same regularised model (SPEC Targets, Accuracy)."""
+scipy's adaptive stiff integrator on the same regularised model (the accuracy target: halving the step changes the metrics by < 0.5 %)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Flow balance over a transient run (SPEC Conventions):
+"""Flow balance over a transient run (docs/conventions.md, columns):
 pump = motor + bypass + leakage + relief - cavitation + (V/beta) dP, within 0.1 %."""
 
 import pytest
@@ -8,7 +8,8 @@ import hydrorig as hr
 
 @pytest.mark.parametrize("bypass", [False, True])
 def test_flow_balance_standard_step(thesis, bypass):
-    r = hr.simulate("standard-step", overrides={"bypass.enabled": bypass})
+    # the literal set: rigid lines, so the balance's compressibility term is V/beta dP alone
+    r = hr.simulate("standard-step", params="thesis", overrides={"bypass.enabled": bypass})
     v = r.volumes
     vol = thesis["pump.volume"] + thesis["hydraulic_motor.volume"]
     dp = r["pump_pressure_Pa"][-1] - r["pump_pressure_Pa"][0]

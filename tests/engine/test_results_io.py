@@ -5,7 +5,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import hydrorig as hr
-from hydrorig.circuit.layout import RESULT_COLUMNS
+from hydrorig.engine.columns import RESULT_COLUMNS
 from hydrorig.io import atomic_path
 
 
@@ -38,7 +38,7 @@ def test_unphysical_run_stops_with_time_and_state():
 
     with pytest.raises(hr.SimulationError) as e:
         hr.simulate("pump-step", initial=SteadyState(0.1, float("nan"), 0.0, 0.0, 0.0))
-    assert "t = 0.0010 s" in str(e.value) and "pump_pressure_Pa=nan" in str(e.value)
+    assert "t = 0.0010 s" in str(e.value) and "line.pressure=nan" in str(e.value)
 
 
 def test_too_stiff_plant_is_refused():

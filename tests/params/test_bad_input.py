@@ -1,5 +1,5 @@
 """Every bad-input case of a parameter or scenario file gives ONE clear error naming the
-file, the key and what is allowed (issue 2, item 3)."""
+file, the key and what is allowed."""
 
 import pytest
 

@@ -8,7 +8,9 @@ from hydrorig.tuning import (bypass_critical_gain_linear, bypass_critical_gain_s
 
 def test_operating_point(pset):
     op = bypass_operating_point(pset, 4e6, 100.0)
-    assert abs(op.residual()[3]) < 1.0 and abs(op.residual()[4]) < 1e-6
+    r = op.residual()
+    ix = op.circuit.state_index
+    assert abs(r[ix("line.pressure")]) < 1.0 and abs(r[ix("motor.omega")]) < 1e-6
     assert op.u[1] > 0                        # the valve is open: the one-sided conditioner is inactive
     assert op.pressure > 4e6                  # RV2 setting + motor friction and damping
 

@@ -1,4 +1,4 @@
-"""``hydrorig tune ...``: tables printed, CSVs with the issue's column names."""
+"""``hydrorig tune ...``: tables printed, CSVs with the documented column names (docs/tuning.md)."""
 
 import csv
 

@@ -8,7 +8,7 @@ from hydrorig.tuning.inertial import probe_modes, redesign
 
 
 def test_redesign_procedure_without_pressure_torque(pset):
-    # with the pressure torque K_p1 P off the full circuit settles (SPEC), so the probe has a
+    # with the pressure torque K_p1 P off the full circuit settles (docs/modelling.md), so the probe has a
     # gain range to work in; the model's swashplate mode at 3.45 MPa lands near the thesis's 30 Hz
     ps = pset.derive({"swashplate.pressure_torque_scale": 0.0})
     probe, checks = redesign(ps, 3.45e6)
@@ -24,7 +24,7 @@ def test_redesign_procedure_without_pressure_torque(pset):
 
 def test_probe_reports_cycling_at_every_gain(pset):
     # if the smallest gain tried already limit-cycles (the literal set with the flywheel does,
-    # SPEC: the pressure torque closes a positive loop), the probe says so instead of calling
+    # docs/modelling.md: the pressure torque closes a positive loop), the probe says so instead of calling
     # it a critical gain
     ps = pset.derive({"swashplate.pressure_torque_scale": 0.0})
     k = probe_modes(ps, 3.45e6).kcr

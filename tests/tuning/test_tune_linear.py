@@ -69,14 +69,17 @@ def test_expm_matches_series_definition():
 
 def test_operating_point_is_a_steady_state(pset):
     op = pump_operating_point(pset, 6.9e6)
-    assert np.all(np.abs(op.residual()[:4]) < 1e-6 * np.array([1, 1, 1, 1e6]))
+    ix = op.circuit.state_index
+    th, w, i, pr = ix("plate.theta"), ix("plate.omega"), ix("drive.i"), ix("line.pressure")
+    res = op.residual()
+    assert np.all(np.abs(res[[th, w, i, pr]]) < 1e-6 * np.array([1, 1, 1, 1e6]))
     A, B = jacobian(op)
     # swashplate row: -(S2 + Kp2 P)/J stiffness and -(Bp + Bd)/J damping (Eq B.7 linearised)
     j = pset["swashplate.inertia"] + pset["dc_motor.inertia"]
     stiff = pset["swashplate.s2"] + pset["swashplate.kp2"] * op.pressure
-    assert A[1, 0] == pytest.approx(-stiff / j, rel=1e-5)
-    assert A[1, 1] == pytest.approx(-(pset["swashplate.viscous"] + pset["dc_motor.viscous"]) / j, rel=1e-6)
-    assert B[2, 0] == pytest.approx(pset["amplifier.gain"] / op.te, rel=1e-6)
+    assert A[w, th] == pytest.approx(-stiff / j, rel=1e-5)
+    assert A[w, w] == pytest.approx(-(pset["swashplate.viscous"] + pset["dc_motor.viscous"]) / j, rel=1e-6)
+    assert B[i, 0] == pytest.approx(pset["amplifier.gain"] / op.te, rel=1e-6)
 
 
 def test_kcr_at_0_mpa_near_table_3_1(pset):

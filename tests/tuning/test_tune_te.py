@@ -56,7 +56,7 @@ def test_eq31_printed_vs_table_3_2():
     p = d["pressure_MPa"]
     assert np.all(np.abs(d["rel_err_eq31"][p <= 6.9]) < 0.05)             # fine at low pressure
     at138 = float(eval_eq31(EQ31_PRINTED, 13.8))
-    assert at138 == pytest.approx(0.25e-3, abs=0.02e-3)                    # SPEC: ~0.24 ms, not 0.94 ms
+    assert at138 == pytest.approx(0.25e-3, abs=0.02e-3)                    # errata: ~0.24 ms, not 0.94 ms
     assert float(eval_eq31(EQ31_PRINTED, 14.3)) < 0                        # negative above ~14.2 MPa
     assert np.all(np.abs(d["rel_err_refit"]) < 0.03)                       # a 5th-order refit is fine
 

@@ -20,7 +20,7 @@ def test_rules_by_hand():
 
 
 def test_table_3_3_pid3_with_2pi_reading():
-    # SPEC erratum: the "Period Time" column is 1/omega_cr, so Pcr = 2 pi x 0.0059 s
+    # docs/conventions.md, errata: the "Period Time" column is 1/omega_cr, so Pcr = 2 pi x 0.0059 s
     pcr = pcr_from_table_3_3(0.0059)
     assert pcr == pytest.approx(0.03707, rel=1e-3)
     d = ziegler_nichols(0.33, pcr, "pid")

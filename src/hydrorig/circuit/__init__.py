@@ -1,6 +1,7 @@
-"""The plant: state layout, the compiled right-hand side, configurations and steady states."""
+"""Circuits: definitions as data (``circuit/data/*.toml``), the builder that binds them to
+parameter values, the generated kernel, steady states and the C printer."""
 
-from .build import Circuit, build_circuit
-from .steady_state import SteadyState, steady_state_full, steady_state_pump
+from .build import Circuit, build
+from .definition import CircuitDef, CircuitError, load_circuit, shipped_circuits
 
-__all__ = ["Circuit", "build_circuit", "SteadyState", "steady_state_full", "steady_state_pump"]
+__all__ = ["Circuit", "CircuitDef", "CircuitError", "build", "load_circuit", "shipped_circuits"]

@@ -1,173 +1,254 @@
-"""Assemble the numeric plant for one scenario: parameter array, Te table, configuration flags.
+"""From a circuit definition and parameter values to a built circuit and its generated kernel.
 
-Configurations (SPEC, Conventions), chosen by ``scenario.circuit``:
-- ``full``: pump -> one node -> motor with RV2 (backpressure), bypass valve, RV1 (Figures 2.5, 5.1).
-- ``pump-relief``: pump against a test relief valve at ``bench.relief_setting``, no motor
-  (Chapter 3, Appendix B.4).  Node volume V_p + V_m (pump chamber and the rig's lines).
-- ``valve-bench``: pump at full stroke (swashplate held on its maximum stop), test relief valve
-  setting the valve's supply pressure, servo valve to tank in a flow loop (Figure 4.2).
-- ``motor-needle``: a relief-held supply at ``bench.supply_pressure`` feeding the motor through a
-  needle valve whose opening is the command, motor outlet to tank (Section D.2).  The supply
-  side is a source Q = min(opening C_n sqrt(P_s - P), Q_pump,max) into the motor node.
+:func:`build` binds a :class:`~hydrorig.circuit.definition.CircuitDef` to a parameter set and a
+scenario: each component declares itself for the build's options (friction law, amplifier
+mode), its parameters are read by key (several keys summed), derived, and packed into one
+vector whose slots the generator names; then :mod:`hydrorig.circuit.codegen` writes the
+circuit's functions (right-hand side, held values, end-of-step events, sensors, initial
+states) as a Python module of calls to the components' own functions, and numba compiles it.
+
+Names are ``instance.name`` everywhere (``motor.dm``, ``line.pressure``); no index is written
+by hand.  The scenario contributes the values it owns (``load.backpressure``,
+``bench.relief_setting``, ``bench.supply_pressure``, ``load.flywheel``,
+``solver.friction_smoothing``) and its switches (``bypass.enabled``).
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any, Mapping
 
 import numpy as np
 
-from ..components import relief_valve
-from ..components.pump import flow_coefficient
-from ..control.build import bypass_controller_params, flow_controller_params, swash_controller_params
-from ..params import ParameterSet, thesis_table
-from . import layout as L
+from ..components.declare import Component, Options
+from . import codegen
+from .definition import CircuitDef, CircuitError, Connection, component_types, load_circuit
+
+#: scenario keys a component parameter may name, and the Scenario attribute that holds each
+SCENARIO_KEYS = {"load.backpressure": "backpressure", "bench.relief_setting": "relief_setting",
+                 "bench.supply_pressure": "supply_pressure", "solver.friction_smoothing": "friction_smoothing"}
+SWITCHES = {"bypass.enabled": "bypass"}
 
 
-@dataclass(frozen=True)
+@dataclass
 class Circuit:
-    """Numeric arrays the compiled engine runs on."""
+    """A circuit bound to parameter values, with its generated, compiled kernel.
 
-    p: np.ndarray
-    te_grid: np.ndarray
-    cp_sw: np.ndarray
-    cp_by: np.ndarray
-    circuit: str
-
-    def value(self, name: str) -> float:
-        return float(self.p[L.PARAM_NAMES.index(name)])
-
-
-TE_GRID_STEP = 0.05e6  # Pa
-TE_GRID_MAX = 13.8e6   # Pa; held constant above (Table 3.2's range)
-
-
-def te_curve(pset: ParameterSet) -> np.ndarray:
-    """T_e(P) [s] on a uniform 0.05 MPa grid over 0-13.8 MPa, by the set's model, times te_scale.
-
-    ``table``: Table 3.2 interpolated log-linearly (SPEC errata: the default); ``eq3.1``: the
-    printed polynomial, floored at 0.1 ms.  The engine interpolates this grid linearly
-    (no exp or search in the hot loop; the difference from exact log-linear is < 0.1 %).
+    ``p``: the packed parameter vector (``param_names`` in order); ``tables``: array
+    parameters by ``instance.table``; ``state_names``/``state_units``: the state vector.
     """
-    from ..components.dc_motor import te_eq31
 
-    grid = np.arange(0.0, TE_GRID_MAX + 0.5 * TE_GRID_STEP, TE_GRID_STEP)
-    if pset["amplifier.te_model"] == "table":
-        t = thesis_table("3.2")
-        te = np.exp(np.interp(grid, np.asarray(t["pressure_MPa"]) * 1e6, np.log(np.asarray(t["te_s"]))))
-    else:
-        te = np.array([te_eq31(x) for x in grid])
-    return te * pset["amplifier.te_scale"]
+    definition: CircuitDef
+    comps: dict[str, Component]
+    values: dict[str, dict[str, float]]
+    p: np.ndarray
+    param_names: tuple[str, ...]
+    tables: dict[str, np.ndarray]
+    state_names: tuple[str, ...]
+    state_units: tuple[str, ...]
+    frozen: frozenset[str]
+    friction: str
+    actuators: dict[str, str]
+    kernel: Any = field(repr=False, default=None)
+    source: str = field(repr=False, default="")
+
+    @property
+    def name(self) -> str:
+        return self.definition.name
+
+    # -- names
+    def value(self, name: str, default: float | None = None) -> float:
+        """A parameter value [SI] by ``instance.name``; ``default`` when the part is absent."""
+        inst, _, local = name.partition(".")
+        if inst not in self.values:
+            if default is not None:
+                return default
+            raise KeyError(f"circuit {self.name!r} has no component {inst!r} (has {', '.join(self.comps)})")
+        try:
+            return self.values[inst][local]
+        except KeyError:
+            if default is not None:
+                return default
+            raise KeyError(f"{self.comps[inst].type} {inst!r} has no parameter {local!r} "
+                           f"(has {', '.join(self.values[inst])})") from None
+
+    def has(self, inst: str) -> bool:
+        return inst in self.comps
+
+    def state_index(self, name: str) -> int:
+        return self.state_names.index(name)
+
+    def table_arrays(self) -> tuple[np.ndarray, ...]:
+        return tuple(self.tables[k] for k in self.kernel.TABLES)
+
+    def with_values(self, changes: Mapping[str, float]) -> "Circuit":
+        """A copy whose parameter vector has ``instance.name`` values replaced (derived values
+        are not recomputed: change what the kernel reads)."""
+        p = self.p.copy()
+        vals = {k: dict(v) for k, v in self.values.items()}
+        for k, v in changes.items():
+            p[self.param_names.index(k)] = v
+            inst, _, local = k.partition(".")
+            vals[inst][local] = float(v)
+        return Circuit(self.definition, self.comps, vals, p, self.param_names, self.tables, self.state_names,
+                       self.state_units, self.frozen, self.friction, self.actuators, self.kernel, self.source)
+
+    # -- generated functions, called from Python (reference integrator, linearisation)
+    def rates(self, x: np.ndarray, u: Mapping[str, float] | None = None,
+              held: Mapping[str, float] | None = None) -> tuple[np.ndarray, dict[str, float]]:
+        """(state rates in ``state_names`` order, observed signals by name) at state ``x`` [SI].
+
+        ``u``: actuator and engine inputs by name (``dc``, ``valve``, ``source``, ``q_mult``,
+        ``t_rip``; missing ones 0, ``q_mult`` 1); ``held``: held values by ``instance.name``
+        (default: as the engine computes them at ``x``)."""
+        k = self.kernel
+        uu = self.input_vector(u)
+        h = self.held_values(x, u) if held is None else held
+        hv = [float(h.get(n, 1.0)) if isinstance(h, Mapping) else float(h[i]) for i, n in enumerate(k.HELD)]
+        out = k.rhs(self.p, *self.table_arrays(), *map(float, x), *uu, *hv)
+        n = len(self.state_names)
+        return np.array(out[:n]), dict(zip(k.OBSERVED, out[n:]))
+
+    def held_values(self, x: np.ndarray, u: Mapping[str, float] | None = None) -> dict[str, float]:
+        k = self.kernel
+        out = k.held(self.p, *self.table_arrays(), *map(float, x), *self.input_vector(u))
+        return dict(zip(k.HELD, out[:len(k.HELD)]))
+
+    def input_vector(self, u: Mapping[str, float] | None) -> list[float]:
+        u = dict(u or {})
+        defaults = {"q_mult": 1.0}
+        return [float(u.get(n, defaults.get(n, 0.0))) for n in self.kernel.INPUTS]
+
+    def initial_states(self, x: np.ndarray) -> np.ndarray:
+        """``x`` with the parts that start in equilibrium with their inputs set (hose wall,
+        accumulator)."""
+        k = self.kernel
+        y = np.array(x, float)
+        out = k.init(self.p, *self.table_arrays(), *map(float, y))
+        for name, v in zip(k.INIT, out):
+            y[self.state_index(name)] = v
+        return y
+
+    def zero_state(self) -> np.ndarray:
+        return np.zeros(len(self.state_names))
+
+    def time_constants(self) -> list[float]:
+        """The short linear time constants [s] each part declares (for the fixed step)."""
+        ctx = _Ctx(self)
+        out: list[float] = []
+        for name, comp in self.comps.items():
+            if comp.stiffness is not None and name not in self.frozen:
+                ctx.inst = name
+                out.extend(comp.stiffness(self.values[name], ctx))
+        return out
 
 
-def build_circuit(pset: ParameterSet, scenario) -> Circuit:
-    """Plant and controller arrays for ``scenario`` with parameter set ``pset``."""
-    g = pset.get
-    p = np.zeros(L.N_PARAM)
-    kqp = flow_coefficient(g("pump.speed"), g("pump.n_pistons"), g("pump.piston_area"), g("pump.pitch_radius"))
-    circuit = scenario.circuit
-    has_motor = circuit in ("full", "motor-needle")
-    p[L.P_KQP] = kqp
-    p[L.P_CTP] = g("pump.leakage") if circuit != "motor-needle" else 0.0
-    p[L.P_CM] = g("hydraulic_motor.leakage")
-    p[L.P_VOL] = g("pump.volume") + g("hydraulic_motor.volume") if circuit != "motor-needle" else g("hydraulic_motor.volume")
-    p[L.P_BETA] = g("fluid.bulk_modulus")
-    p[L.P_JSW] = g("swashplate.inertia") + g("dc_motor.inertia")
-    p[L.P_BSW] = g("swashplate.viscous") + g("dc_motor.viscous")
-    p[L.P_TFC] = g("swashplate.coulomb")
-    p[L.P_S1] = g("swashplate.s1")
-    p[L.P_S2] = g("swashplate.s2")
-    scale = g("swashplate.pressure_torque_scale")
-    p[L.P_KP1] = g("swashplate.kp1") * scale
-    p[L.P_KP2] = g("swashplate.kp2") * scale
-    p[L.P_THMIN] = g("swashplate.min_angle")
-    p[L.P_THMAX] = g("swashplate.max_angle")
-    p[L.P_SWFIXED] = 1.0 if circuit in ("valve-bench", "motor-needle") else 0.0
-    p[L.P_KT] = g("dc_motor.torque_constant")
-    p[L.P_KB] = g("dc_motor.back_emf")
-    p[L.P_RES] = g("dc_motor.resistance")
-    p[L.P_IND] = g("dc_motor.inductance")
-    p[L.P_AMPMODE] = 0.0 if g("amplifier.mode") == "current" else 1.0
-    p[L.P_KAMP] = g("amplifier.gain")
-    p[L.P_KV] = g("amplifier.voltage_gain")
-    p[L.P_IMAX] = g("amplifier.current_limit")
-    p[L.P_VMAX] = g("amplifier.voltage_limit")
-    p[L.P_VLIM] = 1.0 if g("amplifier.voltage_limited") == "yes" else 0.0
-    p[L.P_TEMODEL] = 0.0 if g("amplifier.te_model") == "table" else 1.0
-    p[L.P_TESCALE] = g("amplifier.te_scale")
-    p[L.P_HASMOTOR] = 1.0 if has_motor else 0.0
-    p[L.P_DM] = g("hydraulic_motor.displacement")
-    p[L.P_JM] = g("hydraulic_motor.inertia") + (g("hydraulic_motor.flywheel_inertia") if scenario.flywheel else 0.0)
-    p[L.P_BM] = g("hydraulic_motor.viscous")
-    p[L.P_TFM] = g("hydraulic_motor.coulomb")
-    p[L.P_TSM] = max(g("hydraulic_motor.static_friction"), g("hydraulic_motor.coulomb"))
-    ov, qr, dp0 = g("relief.override"), g("relief.rated_flow"), g("relief.open_drop")
-    p[L.P_HASRV2] = 1.0 if circuit == "full" else 0.0
-    p[L.P_RV2SET] = scenario.backpressure
-    p[L.P_RV2K] = relief_valve.conductance(scenario.backpressure, ov, qr, dp0)
-    p[L.P_RV1SET] = g("relief.rv1_setting")
-    p[L.P_RV1K] = relief_valve.conductance(g("relief.rv1_setting"), ov, qr, dp0)
-    p[L.P_HASTR] = 1.0 if circuit in ("pump-relief", "valve-bench") else 0.0
-    p[L.P_TRSET] = scenario.relief_setting
-    p[L.P_TRK] = relief_valve.conductance(scenario.relief_setting, ov, qr, dp0)
-    p[L.P_HASVALVE] = 1.0 if (circuit == "full" and scenario.bypass) or circuit == "valve-bench" else 0.0
-    p[L.P_KA] = g("servo_valve.amp_gain")
-    p[L.P_KQ] = g("servo_valve.flow_gain")
-    p[L.P_ZETA] = g("servo_valve.damping")
-    p[L.P_WN] = g("servo_valve.natural_freq")
-    p[L.P_IRATED] = g("servo_valve.rated_current")
-    p[L.P_PRATED] = g("servo_valve.rated_drop")
-    p[L.P_PMIN] = g("servo_valve.pilot_min_pressure")
-    p[L.P_PFULL] = g("servo_valve.pilot_full_pressure")
-    p[L.P_PLAM] = g("servo_valve.laminar_drop")
-    p[L.P_HASNEEDLE] = 1.0 if circuit == "motor-needle" else 0.0
-    p[L.P_PSUP] = scenario.supply_pressure
-    qmax = kqp * math.tan(g("swashplate.max_angle"))
-    p[L.P_QSRCMAX] = qmax
-    # needle fully open passes the pump's full flow with 10 % of the supply pressure across it
-    p[L.P_CNMAX] = qmax / math.sqrt(max(0.1 * scenario.supply_pressure, 1e5))
-    p[L.P_HASFLOWSRC] = 0.0
-    p[L.P_FRICMODE] = 0.0 if scenario.friction == "exact" else 1.0
-    p[L.P_FRICEPS] = scenario.friction_smoothing
-    # derived constants (so the hot loop multiplies instead of dividing)
-    p[L.P_INVJSW] = 1.0 / p[L.P_JSW]
-    p[L.P_INVJM] = 1.0 / p[L.P_JM]
-    p[L.P_NODEGAIN] = p[L.P_BETA] / p[L.P_VOL]
-    p[L.P_RV2RES] = 1.0 / p[L.P_RV2K]
-    p[L.P_INVSQRTPR] = 1.0 / math.sqrt(p[L.P_PRATED])
-    p[L.P_PILOTINV] = 1.0 / (p[L.P_PFULL] - p[L.P_PMIN])
-    # hose wall (plant.rhs): on the lines between pump and motor; the needle-valve test of
-    # Section D.2 used a short pipe instead, so it has none
-    p[L.P_CW] = g("line.wall_compliance") if circuit != "motor-needle" else 0.0
-    p[L.P_INVTAUW] = 1.0 / g("line.wall_lag")
-    p[L.P_INVIND] = 1.0 / p[L.P_IND]
-    te_grid = te_curve(pset)
-    cp_sw = swash_controller_params(pset)
-    if circuit == "valve-bench":
-        cp_by = flow_controller_params(pset, scenario.flow_gains, scenario.flow_filter)
-    else:
-        cp_by = bypass_controller_params(pset, scenario.bypass and circuit == "full", scenario.bypass_controller)
-    return Circuit(p, te_grid, cp_sw, cp_by, circuit)
+class _Ctx:
+    """What a part's ``stiffness`` may ask of its neighbours."""
+
+    def __init__(self, c: Circuit):
+        self.c, self.friction, self.inst = c, c.friction, ""
+
+    def _peer(self, port: str) -> str | None:
+        for con in self.c.definition.connections:
+            if (self.inst, port) in con.targets and len(con.sources) == 1:
+                return con.sources[0][0]
+            if (self.inst, port) in con.sources:
+                return con.targets[0][0]
+        return None
+
+    def peer(self, port: str, name: str, default: float) -> float:
+        """Parameter ``name`` of the part on the other end of ``port`` (``default`` if none)."""
+        other = self._peer(port)
+        if other is None or other not in self.c.values:
+            return default
+        return self.c.values[other].get(name, default)
+
+    def cap(self, port: str) -> float:
+        """Capacitance V/beta [m^3/Pa] of the node on ``port``."""
+        return self.peer(port, "cap", float("nan"))
 
 
-def stiff_time_constant(c: Circuit) -> float:
-    """Shortest linear time constant [s] the fixed-step integrator must resolve (estimate)."""
-    p = c.p
-    cap = p[L.P_VOL] / p[L.P_BETA]
-    taus = [cap / p[L.P_RV1K]]
-    if p[L.P_CW] > 0.0:
-        # node + wall: the fast eigenvalue is -(1 + C_w beta/V)/tau_w
-        taus.append(1.0 / (p[L.P_INVTAUW] * (1.0 + p[L.P_CW] / cap)))
-    if p[L.P_HASTR]:
-        taus.append(cap / p[L.P_TRK])
-    if p[L.P_HASRV2] and p[L.P_HASMOTOR]:
-        # motor speed through the RV2 override slope: J / (D_m^2 / k)
-        taus.append(p[L.P_JM] * p[L.P_RV2K] / p[L.P_DM] ** 2)
-    if p[L.P_FRICMODE] == 1.0:
-        if not p[L.P_SWFIXED]:
-            taus.append(p[L.P_JSW] * p[L.P_FRICEPS] / max(p[L.P_TFC], 1e-12))
-        if p[L.P_HASMOTOR]:
-            slope = p[L.P_TFM] + 0.5 * p[L.P_RV2SET] * p[L.P_DM] * p[L.P_HASRV2]
-            taus.append(p[L.P_JM] * p[L.P_FRICEPS] / max(slope, 1e-12))
-    return min(taus)
+def _read(key: str | tuple[str, ...], pset, sc, where: str) -> float:
+    keys = key if isinstance(key, tuple) else (key,)
+    total = 0.0
+    for k in keys:
+        if k in SCENARIO_KEYS:
+            if sc is None:
+                raise CircuitError(where, k, "needs a scenario", "build with a scenario")
+            total += float(getattr(sc, SCENARIO_KEYS[k]))
+        else:
+            total += float(pset[k])
+    return total
+
+
+def _active(d: CircuitDef, sc, replace: Mapping[str, str]) -> dict[str, str]:
+    """Instance -> type of the parts present in this build."""
+    out = {}
+    for i in d.instances:
+        if i.optional is not None:
+            if i.optional not in SWITCHES:
+                raise CircuitError(d.origin, f"components.{i.name}.optional", f"unknown switch {i.optional!r}",
+                                   ", ".join(SWITCHES))
+            if sc is None or not getattr(sc, SWITCHES[i.optional]):
+                continue
+        out[i.name] = replace.get(i.name, i.type)
+    return out
+
+
+def build(definition: CircuitDef | str, pset, scenario=None, *, friction: str | None = None,
+          frozen: tuple[str, ...] = (), replace: Mapping[str, str] | None = None,
+          actuators: Mapping[str, str] | None = None) -> Circuit:
+    """Bind ``definition`` to ``pset`` and ``scenario``; generate and compile its kernel.
+
+    ``frozen``: parts whose states are held (added to the file's); ``replace``: instance ->
+    another component type with the same outputs (a prescribed flow for the pump);
+    ``actuators``: extra actuator bindings.
+    """
+    d = load_circuit(definition) if isinstance(definition, str) else definition
+    replace = dict(replace or {})
+    fr = friction or (scenario.friction if scenario is not None else "exact")
+    opts = Options(friction=fr, params=pset, scenario=scenario)
+    types = component_types()
+    active = _active(d, scenario, replace)
+    comps = {name: types[t](opts) for name, t in active.items()}
+    # drop the connections and terms of absent parts, and inputs a replacement does not have
+    conns = []
+    for c in d.connections:
+        src = tuple(s for s in c.sources if s[0] in comps and comps[s[0]].port(s[1]) is not None)
+        dst = tuple(t for t in c.targets if t[0] in comps and comps[t[0]].port(t[1]) is not None)
+        if src and dst:
+            conns.append(Connection(src, dst, c.text))
+    acts = {k: v for k, v in {**d.actuators, **dict(actuators or {})}.items() if v.split(".")[0] in comps}
+    fz = frozenset(f for f in tuple(d.frozen) + tuple(frozen) if f in comps)
+    dd = CircuitDef(d.name, d.description, d.origin, d.instances, tuple(conns), tuple(fz),
+                    {k: v for k, v in d.sensors.items() if v.split(".")[0] in comps}, acts,
+                    {k: v for k, v in d.ripple.items() if v.split(".")[0] in comps},
+                    d.record, d.volumes)
+    from .definition import check_structure
+
+    check_structure(dd, comps)
+    values: dict[str, dict[str, float]] = {}
+    tables: dict[str, np.ndarray] = {}
+    for name, comp in comps.items():
+        inst = d.instance(name)
+        v = {}
+        for prm in comp.params:
+            key = inst.params.get(prm.name, prm.key)
+            if key is None:
+                raise CircuitError(d.origin, f"components.{name}.params.{prm.name}", "needs a key",
+                                   f"params = {{ {prm.name} = \"section.key\" }}")
+            v[prm.name] = _read(key, pset, scenario, d.origin)
+        if comp.derive is not None:
+            v.update(comp.derive(v, opts))
+        values[name] = v
+        if comp.make_tables is not None:
+            for tk, arr in comp.make_tables(opts).items():
+                tables[f"{name}.{tk}"] = np.ascontiguousarray(arr, float)
+    names = tuple(f"{i}.{n}" for i, comp in comps.items() for n in comp.param_names)
+    p = np.array([values[n.split(".")[0]][n.split(".")[1]] for n in names], float)
+    states = tuple(f"{i}.{s.name}" for i, comp in comps.items() for s in comp.states)
+    units = tuple(s.unit for comp in comps.values() for s in comp.states)
+    c = Circuit(dd, comps, values, p, names, tables, states, units, fz, fr, acts)
+    c.source, c.kernel = codegen.compile_circuit(c)
+    return c

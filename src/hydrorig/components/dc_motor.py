@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ._jit import jit_inline as jit
+from .declare import Component, Equation, Options, Param, Port, Record, State
 
 # Eq 3.1 coefficients, P in MPa, highest power first.
 EQ31 = (-2.52e-7, 1.15e-5, -2.07e-4, 1.89e-3, -9.61e-3, 0.026)
@@ -78,3 +79,123 @@ def clip_by_supply(didt: float, i: float, omega: float, r: float, l: float, kb: 
     hi = (v_max - r * i - kb * omega) / l
     lo = (-v_max - r * i - kb * omega) / l
     return min(max(didt, lo), hi)
+
+
+@jit
+def drive_torque(i: float, kt: float) -> float:
+    """K_t i [N m] (Eq B.3)."""
+    return kt * i
+
+
+@jit
+def inverse_time_constant(te_grid: np.ndarray, p: float) -> float:
+    """1/T_e(P) [1/s] from the set's T_e grid (0.05 MPa spacing from 0), linear between points."""
+    x = max(p, 0.0) * (1.0 / 0.05e6)
+    n = te_grid.shape[0] - 1
+    if x >= n:
+        return 1.0 / te_grid[n]
+    i = int(x)
+    w = x - i
+    return 1.0 / (te_grid[i] + w * (te_grid[i + 1] - te_grid[i]))
+
+
+@jit
+def current_rate_amplified(u: float, i: float, inv_te: float, gain: float, i_max: float) -> float:
+    """di/dt [A/s] behind the current-mode amplifier (Section 3.1.3)."""
+    return current_rate_current_mode(u, i, inv_te, gain, i_max)
+
+
+@jit
+def current_rate_amplified_limited(u: float, i: float, omega: float, inv_te: float, gain: float, i_max: float,
+                                   r: float, kb: float, v_max: float, inv_l: float) -> float:
+    """di/dt [A/s] behind the current-mode amplifier, within the supply limit of Eq B.1:
+    R i + L di/dt + K_b omega within +-V_max (dc_motor.clip_by_supply with 1/L precomputed)."""
+    didt = current_rate_current_mode(u, i, inv_te, gain, i_max)
+    e = -(r * i + kb * omega)
+    return min(max(didt, (e - v_max) * inv_l), (e + v_max) * inv_l)
+
+
+@jit
+def current_rate_voltage_amplifier(u: float, i: float, omega: float, kv: float, r: float, l: float, kb: float,
+                                   v_max: float) -> float:
+    """di/dt [A/s] behind a voltage amplifier V = clip(K_v u, +-V_max) (Eqs B.1, B.2)."""
+    v = min(max(kv * u, -v_max), v_max)
+    return current_rate_voltage_mode(v, i, omega, r, l, kb)
+
+
+@jit
+def current_rate_voltage_amplifier_limited(u: float, i: float, omega: float, kv: float, r: float, l: float,
+                                           kb: float, v_max: float, inv_l: float) -> float:
+    """As current_rate_voltage_amplifier, then the supply limit of Eq B.1."""
+    v = min(max(kv * u, -v_max), v_max)
+    didt = current_rate_voltage_mode(v, i, omega, r, l, kb)
+    e = -(r * i + kb * omega)
+    return min(max(didt, (e - v_max) * inv_l), (e + v_max) * inv_l)
+
+
+def te_grid(pset) -> np.ndarray:
+    """T_e(P) [s] on a uniform 0.05 MPa grid over 0-13.8 MPa, by the set's model, times te_scale.
+
+    ``table``: Table 3.2 interpolated log-linearly (the default, see docs/modelling.md); ``eq3.1``:
+    the printed polynomial, floored at 0.1 ms.  The engine interpolates this grid linearly (no
+    exp or search in the hot loop; the difference from exact log-linear is < 0.1 %).
+    """
+    from ..params import thesis_table
+
+    grid = np.arange(0.0, TE_GRID_MAX + 0.5 * TE_GRID_STEP, TE_GRID_STEP)
+    if pset["amplifier.te_model"] == "table":
+        t = thesis_table("3.2")
+        te = np.exp(np.interp(grid, np.asarray(t["pressure_MPa"]) * 1e6, np.log(np.asarray(t["te_s"]))))
+    else:
+        te = np.array([te_eq31(x) for x in grid])
+    return te * pset["amplifier.te_scale"]
+
+
+TE_GRID_STEP = 0.05e6  # Pa
+TE_GRID_MAX = 13.8e6   # Pa; held constant above (Table 3.2's range)
+
+
+def declare(opts: Options) -> Component:
+    """The DC motor's winding and its amplifier: the current state, the drive torque.
+
+    The amplifier's mode (``amplifier.mode``: current or voltage) and its supply limit
+    (``amplifier.voltage_limited``) choose the equations at build time.
+    """
+    g = opts.params.get
+    current = g("amplifier.mode") == "current"
+    limited = g("amplifier.voltage_limited") == "yes"
+    params = (
+        Param("kt", "dc_motor.torque_constant", "N*m/A", "Eq B.3"),
+        Param("kb", "dc_motor.back_emf", "V*s/rad", "Eq B.2"),
+        Param("r", "dc_motor.resistance", "ohm", "Eq B.1"),
+        Param("l", "dc_motor.inductance", "H", "Eq B.1"),
+        Param("gain", "amplifier.gain", "A/V", "current-mode gain K_amp"),
+        Param("kv", "amplifier.voltage_gain", "V/V", "voltage-mode gain"),
+        Param("i_max", "amplifier.current_limit", "A", "current limit"),
+        Param("v_max", "amplifier.voltage_limit", "V", "supply voltage limit"),
+    )
+    ports = (
+        Port("u", "command", "in", "V", doc="amplifier command"),
+        Port("omega", "speed", "in", "rad/s", doc="rotor speed (the yoke's), back-EMF"),
+        Port("p", "pressure", "in", "Pa", doc="pump pressure, for T_e(P) (Table 3.2)"),
+        Port("torque", "torque", "out", "N*m"),
+    )
+    held: tuple[Equation, ...] = ()
+    if current and limited:
+        rate = Equation(current_rate_amplified_limited, ("d_i",))
+        held = (Equation(inverse_time_constant, ("inv_te",)),)
+    elif current:
+        rate = Equation(current_rate_amplified, ("d_i",))
+        held = (Equation(inverse_time_constant, ("inv_te",)),)
+    elif limited:
+        rate = Equation(current_rate_voltage_amplifier_limited, ("d_i",))
+    else:
+        rate = Equation(current_rate_voltage_amplifier, ("d_i",))
+    return Component("dc_motor", __doc__, params, (State("i", "A"),), ports,
+                     (Equation(drive_torque, ("torque",)), rate), held, None,
+                     records=(Record("i", "A"),), tables=("te_grid",) if current else (),
+                     derive=lambda v, o: {"inv_l": 1.0 / v["l"]}, derived=(Param("inv_l", None, "1/H"),),
+                     make_tables=lambda o: {"te_grid": te_grid(o.params)})
+
+
+COMPONENTS = {"dc_motor": declare}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from ._jit import jit_inline as jit
+from .declare import Component, Equation, Options, Param, Port, Record
 
 
 def flow_coefficient(speed: float, n_pistons: float, piston_area: float, pitch_radius: float) -> float:
@@ -27,3 +28,32 @@ def ideal_flow(theta: float, kq: float) -> float:
 def leakage(p: float, c_tp: float) -> float:
     """Pump leakage Q_lp = C_tp P [m^3/s] (Eq B.15); P [Pa] (floored at 0)."""
     return c_tp * p
+
+
+@jit
+def delivered_flow(theta: float, kq: float, q_mult: float) -> float:
+    """K_p tan(theta) times the ripple factor (components/ripple.py) [m^3/s] (Eq B.13)."""
+    return ideal_flow(theta, kq) * q_mult
+
+
+def declare(opts: Options) -> Component:
+    """The pump's flow into its node at the yoke's angle, and its leakage (Eqs B.13, B.15)."""
+    params = (
+        Param("speed", "pump.speed", "rad/s", "prime mover speed omega_p"),
+        Param("n_pistons", "pump.n_pistons", "1", "N"),
+        Param("piston_area", "pump.piston_area", "m^2", "A_p"),
+        Param("pitch_radius", "pump.pitch_radius", "m", "R_p"),
+        Param("c_tp", "pump.leakage", "m^3/(s*Pa)", "C_tp (Eq B.15)"),
+    )
+    return Component("pump", __doc__, params, (),
+                     (Port("theta", "angle", "in", "rad"), Port("p", "pressure", "in", "Pa"),
+                      Port("q_mult", "factor", "in", "1", default=1.0, doc="ripple factor (engine)"),
+                      Port("q", "flow", "out", "m^3/s"), Port("q_leak", "flow", "out", "m^3/s")),
+                     (Equation(delivered_flow, ("q",)), Equation(leakage, ("q_leak",))),
+                     records=(Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
+                     derive=lambda v, o: {"kq": flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"],
+                                                                 v["pitch_radius"])},
+                     derived=(Param("kq", None, "m^3/s", "K_p (Eq B.13)"),))
+
+
+COMPONENTS = {"pump": declare}

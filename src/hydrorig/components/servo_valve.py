@@ -1,10 +1,10 @@
 """Moog 760 servo valve used as a one-sided bypass (Appendix D.1, Section 4.2).
 
-Amplifier: coil current i_c = K_a u (Eq D.2 read with K_a in mA/V, SPEC), limited to the
+Amplifier: coil current i_c = K_a u (Eq D.2 read with K_a in mA/V, docs/modelling.md), limited to the
 rated current (spool travel).  Spool: second order from current to flow at the rated drop,
 Q_v(s)/i_c(s) = K_q w_n^2/(s^2 + 2 xi w_n s + w_n^2) (Eq D.3).  Plumbed as Figure 4.4(c):
 only a positive spool opening passes flow, pump line to tank; a negative one blocks.
-Flow scales with sqrt(dP / dP_rated) (SPEC Conventions), laminar (linear) below laminar_drop.
+Flow scales with sqrt(dP / dP_rated) (docs/modelling.md), laminar (linear) below laminar_drop.
 Pilot stage (Figure 4.3): the flapper needs supply pressure; the spool's dynamics run on a
 clock slowed by f = clip((P - P_min)/(P_full - P_min), 0, 1) (dq/dt = f v, dv/dt = f (D.3)):
 the spool freezes below P_min, is slow below 3.45 MPa and has full speed from P_full; with the flow capacity K_q i_r sqrt(P/dP_r) this
@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 from ._jit import jit_inline as jit
+from .declare import Component, Equation, Options, Param, Port, Record, State
 
 
 @jit
@@ -56,3 +57,46 @@ def bypass_flow(q: float, p: float, inv_sqrt_rated: float, dp_lam: float) -> flo
     if q <= 0.0 or p <= 0.0:
         return 0.0
     return q * sqrt_drop(p, dp_lam) * inv_sqrt_rated
+
+
+@jit
+def spool_rates(spool: float, spool_rate: float, u: float, p: float, ka: float, i_rated: float, kq: float,
+                wn: float, zeta: float, p_min: float, inv_span: float) -> tuple[float, float]:
+    """(q', q'') of the spool's flow-equivalent opening (Eqs D.2, D.3), on the pilot's clock."""
+    ic = coil_current(u, ka, i_rated)
+    f = pilot_factor(p, p_min, inv_span)
+    return f * spool_rate, f * spool_accel(spool, spool_rate, ic, kq, wn, zeta)
+
+
+@jit
+def flow(spool: float, p: float, inv_sqrt_rated: float, dp_lam: float) -> float:
+    """Bypass flow to tank [m^3/s] (Figure 4.4(c), one-sided)."""
+    return bypass_flow(spool, p, inv_sqrt_rated, dp_lam)
+
+
+def declare(opts: Options) -> Component:
+    """The servo valve as a one-sided bypass from its node to tank (Appendix D.1, Section 4.2)."""
+    params = (
+        Param("ka", "servo_valve.amp_gain", "A/V", "K_a (Eq D.2)"),
+        Param("kq", "servo_valve.flow_gain", "m^3/(s*A)", "K_q (Eq D.3)"),
+        Param("zeta", "servo_valve.damping", "1", "xi (Eq D.3)"),
+        Param("wn", "servo_valve.natural_freq", "rad/s", "w_n (Eq D.3)"),
+        Param("i_rated", "servo_valve.rated_current", "A", "rated current"),
+        Param("rated_drop", "servo_valve.rated_drop", "Pa", "drop of the rated flow"),
+        Param("p_min", "servo_valve.pilot_min_pressure", "Pa", "pilot stops below"),
+        Param("p_full", "servo_valve.pilot_full_pressure", "Pa", "pilot at full speed from"),
+        Param("dp_lam", "servo_valve.laminar_drop", "Pa", "laminar below"),
+    )
+    derived = (Param("inv_sqrt_rated", None, "Pa^-0.5"), Param("inv_span", None, "1/Pa"))
+    return Component("servo_valve", __doc__, params,
+                     (State("spool", "m^3/s", "flow-equivalent opening"), State("spool_rate", "m^3/s^2")),
+                     (Port("u", "command", "in", "V"), Port("p", "pressure", "in", "Pa"),
+                      Port("q", "flow", "out", "m^3/s")),
+                     (Equation(spool_rates, ("d_spool", "d_spool_rate")), Equation(flow, ("q",))),
+                     records=(Record("q", "m^3/s"), Record("spool", "m^3/s")),
+                     derive=lambda v, o: {"inv_sqrt_rated": 1.0 / math.sqrt(v["rated_drop"]),
+                                          "inv_span": 1.0 / (v["p_full"] - v["p_min"])},
+                     derived=derived)
+
+
+COMPONENTS = {"servo_valve": declare}

@@ -1,7 +1,7 @@
 """Reference path: scipy's adaptive integrators, restarted at every control sample.
 
 For verification of the compiled engine, not for production.  Adaptive solvers stall on an
-exact sign() friction (STYLE numerics), so the reference requires ``solver.friction = "tanh"``
+exact sign() friction (docs/modelling.md, numerics), so the reference requires ``solver.friction = "tanh"``
 (T tanh(omega / eps)); compare it with the engine run on the same regularised model.
 The controllers are the engine's own compiled step functions, called from Python with
 the same zero-order hold, so only the plant integration differs.  Supported: the full circuit
@@ -15,17 +15,15 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..circuit import layout as L
-from ..circuit.build import build_circuit
-from ..circuit.plant import inverse_time_constant, rhs
+from ..scenarios import Scenario
+from .columns import columns_for
+from .core import ENGINE_COLUMNS, volume_names
+from .protocols import protocol_for
+from .result import Result
+from .simulate import build_for, controller_arrays, initial_state
 from ..control import layout as C
 from ..control.dispatch import bypass_step, swash_step
 from ..control.feedforward import angle_for_speed_c
-from ..components.servo_valve import bypass_flow
-from ..scenarios import Scenario
-from .core import CMD_ANGLE, CMD_SPEED
-from .result import Result
-from .simulate import _cmd_kind, initial_state
 
 
 def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-7, atol_scale: float = 1e-6,
@@ -33,69 +31,101 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
     """Run ``sc`` with ``scipy.integrate.solve_ivp`` restarted at each control sample.
 
     ``method`` is any solve_ivp method ("Radau", "LSODA", "BDF", "RK45").  Absolute
-    tolerances are ``atol_scale`` times a typical magnitude of each state.
+    tolerances are ``atol_scale`` times a typical magnitude of each state (by its unit).
+    The right-hand side is the circuit's generated one, the same the engine runs.
     """
     if sc.friction != "tanh":
         raise ValueError("the reference integrator needs solver.friction = 'tanh' (adaptive solvers stall on sign())")
-    kind = _cmd_kind(sc)
-    if kind not in (CMD_SPEED, CMD_ANGLE):
+    proto = protocol_for(sc)
+    if proto.name not in ("speed", "angle"):
         raise ValueError("the reference integrator supports speed (full) and angle (pump-relief) commands only")
-    c = build_circuit(sc.params, sc)
-    p = c.p
-    ss = initial_state(c, sc)
-    y = ss.state()
-    scale = np.array([0.35, 10.0, 10.0, 1e7, 100.0, 100.0, 3e-4, 0.1])
+    c = build_for(sc, proto)
+    k = c.kernel
+    tabs = c.table_arrays()
+    ss = initial_state(c, sc, proto)
+    y = ss.vector(c)
+    typical = {"rad": 0.35, "rad/s": 10.0, "A": 10.0, "Pa": 1e7, "m^3/s": 3e-4, "m^3/s^2": 0.1, "m^3": 1e-14}
+    units = list(c.state_units)
+    for i, n in enumerate(c.state_names):
+        if n.endswith("omega") and n.startswith("motor"):
+            units[i] = "motor"
+    scale = np.array([100.0 if u == "motor" else (100.0 if n == "motor.angle" else typical.get(u, 1.0))
+                      for u, n in zip(units, c.state_names)])
     atol = atol_scale * scale
+    atol[[u == "m^3" for u in c.state_units]] = 1e-14     # stored volumes (hose wall): absolute
     dt_c = 1.0 / sc.control_rate
     n = int(round(sc.duration * sc.control_rate))
-    rec = np.zeros((n + 1, L.N_COL))
+    cols = columns_for(c.definition.record)
+    rec = np.zeros((n + 1, len(cols)))
+    cp_sw, cp_by, cmdx = controller_arrays(c, sc, proto)
     cs_sw = np.zeros(C.N_CS)
     cs_sw[C.S_I] = ss.u_dc
     cs_by = np.zeros(C.N_CS)
-    kq, ct, dm = p[L.P_KQP], p[L.P_CTP] + p[L.P_CM], p[L.P_DM]
-    vol = np.zeros(L.N_VOL)
+    vnames = volume_names(c)
+    vol = np.zeros(len(vnames))
+    ns = len(c.state_names)
+    vrefs = [c.definition.volumes[v] for v in c.definition.volumes]
+    obs = list(k.OBSERVED)
 
-    # the hose wall's volume (circuit/plant.py, docs/modelling.md choice 20) is a ninth state,
-    # started in equilibrium with the pressure as in the engine; z = [y (8), V_w, 5 volumes]
-    wall = p[L.P_CW] > 0.0
-    vw = p[L.P_CW] * max(y[L.PR], 0.0)
+    def vflows(out) -> list[float]:
+        res = []
+        for refs in vrefs:
+            tot = 0.0
+            for r in refs:
+                if r in obs:
+                    tot += out[ns + obs.index(r)]
+            res.append(tot)
+        return res
 
-    def f(_t, zz, u_dc, u_v):
-        d = rhs(p, zz[0], zz[1], zz[2], zz[3], zz[4], zz[6], zz[7], u_dc, u_v, 0.0,
-                inverse_time_constant(c.te_grid, zz[3]), 1.0, 1.0, 1.0, 0.0, zz[8] if wall else math.nan)
-        return [d[0], d[1], d[2], d[3], d[4], zz[4], d[5], d[6], d[12] if wall else 0.0, d[7], d[8], d[9], d[10], d[11]]
+    def f(_t, z, u_dc, u_v):
+        x = z[:ns]
+        h = k.held(c.p, *tabs, *x, u_dc, u_v, 0.0, 1.0, 0.0)
+        out = k.rhs(c.p, *tabs, *x, u_dc, u_v, 0.0, 1.0, 0.0, *h[:len(k.HELD)])
+        return list(out[:ns]) + vflows(out)
 
-    for k in range(n + 1):
-        t = k * dt_c
+    ix = {name: c.state_index(name) for name in c.state_names}
+    th_lo, th_hi = c.value("plate.th_min"), c.value("plate.th_max")
+    for kk in range(n + 1):
+        t = kk * dt_c
         r = sc.command_at(t)
-        p_m = max(y[L.PR], 0.0)
-        if kind == CMD_SPEED:
+        s_angle, s_pressure, s_speed, s_valve_flow = k.observe(c.p, *tabs, *y)
+        if proto.name == "speed":
             w_cmd = r
-            th_cmd = angle_for_speed_c(w_cmd, p_m, kq, ct, dm, p[L.P_THMIN], p[L.P_THMAX])
+            th_cmd = angle_for_speed_c(w_cmd, s_pressure, cmdx[4], cmdx[5], cmdx[6], th_lo, th_hi)
         else:
             w_cmd, th_cmd = math.nan, r
-        u_dc = swash_step(c.cp_sw, cs_sw, th_cmd, y[L.TH], p_m, dt_c)
-        qv_m = bypass_flow(y[L.QV], p_m, p[L.P_INVSQRTPR], p[L.P_PLAM]) if p[L.P_HASVALVE] else 0.0
-        u_v = bypass_step(c.cp_by, cs_by, w_cmd, y[L.WM], 0.0, qv_m, dt_c)
-        d = f(t, np.concatenate([y, [vw]]), u_dc, u_v)
-        rec[k, [L.C_T, L.C_TH, L.C_THCMD, L.C_CUR, L.C_P, L.C_WM, L.C_WCMD]] = (
-            t, math.degrees(y[L.TH]), math.degrees(th_cmd), y[L.CUR], y[L.PR], y[L.WM], w_cmd)
-        rec[k, [L.C_QP, L.C_QM, L.C_QV, L.C_QL, L.C_QR]] = d[9:14]
-        rec[k, L.C_UV], rec[k, L.C_UDC], rec[k, L.C_SPOOL], rec[k, L.C_WP], rec[k, L.C_THM] = u_v, u_dc, y[L.QV], y[L.WP], y[L.THM]
-        if k == n:
+        u_dc = swash_step(cp_sw, cs_sw, th_cmd, s_angle, s_pressure, dt_c)
+        u_v = bypass_step(cp_by, cs_by, w_cmd, s_speed, 0.0, s_valve_flow, dt_c) if "valve" in c.actuators else 0.0
+        h = k.held(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0)
+        out = k.rhs(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0, *h[:len(k.HELD)])
+        row = {"t_s": t, "swash_cmd_deg": math.degrees(th_cmd), "speed_cmd_rad_s": w_cmd, "valve_cmd": u_v,
+               "dc_cmd_V": u_dc, "bypass_integrator_V": cs_by[C.S_I], "motor_speed_meas_rad_s": s_speed}
+        for ci, col in enumerate(cols):
+            if col in row:
+                rec[kk, ci] = row[col]
+            elif col in c.definition.record:
+                refs, unit = c.definition.record[col]
+                v = 0.0
+                for ref in refs:
+                    if ref in ix:
+                        v += y[ix[ref]]
+                    elif ref in obs:
+                        v += out[ns + obs.index(ref)]
+                rec[kk, ci] = math.degrees(v) if unit == "deg" else v
+        if kk == n:
             break
-        z0 = np.concatenate([y, [vw], np.zeros(5)])
+        z0 = np.concatenate([y, np.zeros(len(vrefs))])
         sol = solve_ivp(f, (t, t + dt_c), z0, method=method, rtol=rtol,
-                        atol=np.concatenate([atol, [1e-14], np.full(5, 1e-14)]), args=(u_dc, u_v), max_step=max_step)
+                        atol=np.concatenate([atol, np.full(len(vrefs), 1e-14)]), args=(u_dc, u_v), max_step=max_step)
         if not sol.success:
             raise RuntimeError(f"reference integrator failed at t = {t:.4f} s: {sol.message}")
         z = sol.y[:, -1]
-        y = z[:8].copy()
-        vw = float(z[8])
-        vol[:5] += z[9:14]
-        y[L.TH] = min(max(y[L.TH], p[L.P_THMIN]), p[L.P_THMAX])
-        if y[L.PR] < 0.0:
-            vol[L.V_CAV] += -y[L.PR] * p[L.P_VOL] / p[L.P_BETA]
-            y[L.PR] = 0.0
-    return Result(scenario=sc, data=rec, volumes=dict(zip(("pump", "motor", "bypass", "leak", "relief", "cavitation"), vol)),
-                  initial=ss, substeps=0, circuit=c)
+        y = z[:ns].copy()
+        vol[:len(vrefs)] += z[ns:]
+        y[ix["plate.theta"]] = min(max(y[ix["plate.theta"]], th_lo), th_hi)
+        if y[ix["line.pressure"]] < 0.0:
+            vol[vnames.index("cavitation")] += -y[ix["line.pressure"]] * c.value("line.cap")
+            y[ix["line.pressure"]] = 0.0
+    volumes = {k_: 0.0 for k_ in ("pump", "motor", "bypass", "leak", "relief", "cavitation")}
+    volumes.update(dict(zip(vnames, map(float, vol))))
+    return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=0, circuit=c, names=cols)

@@ -9,15 +9,15 @@ from typing import Any
 
 import numpy as np
 
-from ..circuit import layout as L
+from . import columns as L
 from ..io import atomic_path
 
-COLUMNS = L.RESULT_COLUMNS + L.EXTRA_COLUMNS
+COLUMNS = L.STANDARD
 
 
 @dataclass(frozen=True)
 class Result:
-    """Time series of one run (SI; the two angle columns in degrees, SPEC Conventions).
+    """Time series of one run (SI; the two angle columns in degrees).
 
     ``result["motor_speed_rad_s"]`` gives a column; ``result.t`` the sample times [s];
     ``result.volumes`` the integrated flows [m^3] over the run (pump, motor, bypass, leak,
@@ -30,12 +30,13 @@ class Result:
     initial: Any = None
     substeps: int = 10
     circuit: Any = field(default=None, repr=False)
+    names: tuple[str, ...] = COLUMNS          # the columns of ``data``: the standard ones, then the circuit's own
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
-            return self.data[:, COLUMNS.index(name)]
+            return self.data[:, self.names.index(name)]
         except ValueError:
-            raise KeyError(f"no column {name!r}; columns: {', '.join(COLUMNS)}") from None
+            raise KeyError(f"no column {name!r}; columns: {', '.join(self.names)}") from None
 
     @property
     def t(self) -> np.ndarray:
@@ -43,22 +44,29 @@ class Result:
 
     @property
     def columns(self) -> tuple[str, ...]:
-        return COLUMNS
+        return self.names
+
+    def units(self) -> dict[str, str]:
+        """Each column's unit."""
+        return {c: L.unit_of(c) for c in self.names}
+
+    def _cols(self, extra: bool) -> tuple[str, ...]:
+        own = tuple(c for c in self.names if c not in COLUMNS)
+        return (self.names if extra else L.RESULT_COLUMNS + own)
 
     def table(self, extra: bool = False) -> dict[str, np.ndarray]:
-        cols = COLUMNS if extra else L.RESULT_COLUMNS
-        return {c: self[c] for c in cols}
+        return {c: self[c] for c in self._cols(extra)}
 
     def write_csv(self, path: str | Path, extra: bool = False) -> Path:
-        """CSV with the SPEC column names (atomic write)."""
-        cols = COLUMNS if extra else L.RESULT_COLUMNS
-        idx = [COLUMNS.index(c) for c in cols]
+        """CSV with the standard column names (atomic write)."""
+        cols = self._cols(extra)
+        idx = [self.names.index(c) for c in cols]
         with atomic_path(path) as tmp:
             np.savetxt(tmp, self.data[:, idx], delimiter=",", header=",".join(cols), comments="", fmt="%.9g")
         return Path(path)
 
     def write_parquet(self, path: str | Path, extra: bool = False) -> Path:
-        """Parquet with the SPEC column names and the scenario as metadata (atomic write)."""
+        """Parquet with the standard column names and the scenario as metadata (atomic write)."""
         import json
 
         import pyarrow as pa
@@ -71,6 +79,17 @@ class Result:
         with atomic_path(path) as tmp:
             pq.write_table(tab, tmp)
         return Path(path)
+
+    def write_mat(self, path: str | Path, extra: bool = False) -> Path:
+        """MATLAB ``.mat`` file (atomic write): one variable per column, named as the column
+        (column vectors in the columns' units: SI, the two angle columns in degrees), a ``units``
+        struct (column -> unit string, e.g. ``units.pump_pressure_Pa = 'Pa'``), a ``columns``
+        cell array of the names in order, and a ``meta`` struct (scenario and parameter-set
+        names).  ``extra`` adds the extra columns, as for :meth:`write_csv`."""
+        from ..io.matfile import write_mat
+
+        meta = {"scenario": self.scenario.name, "params": self.scenario.params.name}
+        return write_mat(path, self.table(extra), meta=meta)
 
     def plot(self, path: str | Path | None = None, *, others: "list[tuple[str, Result]] | None" = None, title: str | None = None):
         """Speed, swashplate angle, pressure and bypass flow against time (like Figure 5.2)."""

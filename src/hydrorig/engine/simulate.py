@@ -7,15 +7,16 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..circuit import layout as L
-from ..circuit.build import Circuit, build_circuit, stiff_time_constant
-from ..circuit.steady_state import (SteadyState, steady_state_fixed_angle, steady_state_full,
-                                    steady_state_pump, node_pressure)
+from ..circuit.build import Circuit, build
+from ..circuit.steady_state import SteadyState, node_pressure, steady_state_fixed_angle, steady_state_full, steady_state_pump
 from ..control import layout as C
+from ..control.build import bypass_controller_params, flow_controller_params, swash_controller_params
 from ..params import ParameterSet
 from ..scenarios import Scenario, load_scenario
 from ..components import ripple as ripple_model
-from .core import CMD_ANGLE, CMD_FIXED, CMD_NEEDLE, CMD_SOURCE, CMD_SPEED, CMD_VALVE_FLOW, run_loop
+from .columns import columns_for
+from .core import COMMAND_SLOTS, RIPPLE_SLOTS, compile_loop, volume_names
+from .protocols import Protocol, protocol_for
 from .result import Result
 
 
@@ -31,27 +32,26 @@ class SimulationError(RuntimeError):
 
 MAX_SUBSTEPS = 20000  # per control period (a 4 s run would take seconds beyond this)
 
-_CMD = {"speed": CMD_SPEED, "angle": CMD_ANGLE, "fixed-angle": CMD_FIXED, "source-speed": CMD_SOURCE}
+def build_for(sc: Scenario, proto: Protocol | None = None, friction: str | None = None) -> Circuit:
+    """The circuit a scenario runs, bound to its parameters, with its protocol's changes."""
+    proto = proto or protocol_for(sc)
+    return build(sc.circuit, sc.params, sc, friction=friction, frozen=proto.frozen, replace=proto.replace,
+                 actuators=proto.actuators)
 
 
-def _cmd_kind(sc: Scenario) -> int:
-    if sc.circuit == "full":
-        return _CMD[sc.command_kind]
-    return {"pump-relief": CMD_ANGLE, "valve-bench": CMD_VALVE_FLOW, "motor-needle": CMD_NEEDLE}[sc.circuit]
-
-
-def initial_state(c: Circuit, sc: Scenario) -> SteadyState:
+def initial_state(c: Circuit, sc: Scenario, proto: Protocol | None = None) -> SteadyState:
     """The steady state at the first command value (the rig ran settled before each test)."""
+    proto = proto or protocol_for(sc)
     r0 = sc.command_values[0]
-    if sc.circuit == "full":
-        if sc.command_kind in ("speed", "source-speed"):
-            return steady_state_full(c, r0)
+    if proto.name in ("speed", "source-speed") and c.has("motor"):
+        return steady_state_full(c, r0)
+    if proto.name in ("angle", "fixed-angle") and c.has("motor"):
         return steady_state_fixed_angle(c, r0)
-    if sc.circuit == "pump-relief":
+    if proto.name == "angle":
         return steady_state_pump(c, r0)
-    if sc.circuit == "valve-bench":
-        th = c.p[L.P_THMAX]
-        return SteadyState(th, node_pressure(c, c.p[L.P_KQP] * math.tan(th)), 0.0, 0.0, 0.0)
+    if proto.name == "valve-flow":
+        th = c.value("plate.th_max")
+        return SteadyState(th, node_pressure(c, th), 0.0, 0.0, 0.0)
     return SteadyState(0.0, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -59,7 +59,7 @@ def substeps_for(c: Circuit, sc: Scenario, substeps: int | None = None) -> int:
     """Plant steps per control period: the scenario's, raised where the plant is stiffer."""
     n = substeps or sc.substeps
     dt_c = 1.0 / sc.control_rate
-    tau = stiff_time_constant(c)
+    tau = min(c.time_constants())
     # classical RK4 is stable for dt < 2.78 tau on a real pole; keep dt <= tau for accuracy
     need = int(math.ceil(dt_c / tau))
     if need > MAX_SUBSTEPS:
@@ -70,29 +70,55 @@ def substeps_for(c: Circuit, sc: Scenario, substeps: int | None = None) -> int:
 
 
 def ripple_arrays(sc: Scenario, n: int, dt_c: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Ripple amplitudes, seeded phases and per-step rotations, and the seeded spurt noise."""
+    """Ripple amplitudes, seeded phases and per-step rotations, and the seeded spurt noise
+    (slots: engine.core.RIPPLE_SLOTS)."""
     g = sc.params.get
-    rip = np.zeros(L.N_RIP)
+    rip = np.zeros(len(RIPPLE_SLOTS))
     noise = np.zeros(n)
     if not sc.ripple:
         return rip, noise
+    R = {k: i for i, k in enumerate(RIPPLE_SLOTS)}
     rng = np.random.default_rng(sc.seed)
-    rip[L.R_ON] = 1.0
-    for key, i0 in (("pump_shaft", L.R_A1_0), ("piston", L.R_A9_0), ("motor_shaft", L.R_M1_0),
-                    ("motor_2nd", L.R_M2_0), ("motor_4th", L.R_M4_0)):
-        rip[i0], rip[i0 + 1] = g(f"ripple.{key}"), g(f"ripple.{key}_per_10MPa")
-    rip[L.R_COMM], rip[L.R_NBARS] = g("ripple.commutator"), g("ripple.commutator_bars")
+    rip[R["on"]] = 1.0
+    for key, slot in (("pump_shaft", "a1"), ("piston", "a9"), ("motor_shaft", "m1"), ("motor_2nd", "m2"),
+                      ("motor_4th", "m4")):
+        rip[R[slot + "_0"]], rip[R[slot + "_1"]] = g(f"ripple.{key}"), g(f"ripple.{key}_per_10MPa")
+    rip[R["comm"]], rip[R["nbars"]] = g("ripple.commutator"), g("ripple.commutator_bars")
+    rip[R["dm"]] = g("hydraulic_motor.displacement")
     ph = rng.uniform(0.0, 2.0 * math.pi, 6)
     wp = g("pump.speed")
-    rip[L.R_P1C], rip[L.R_P1S] = math.cos(ph[0]), math.sin(ph[0])
-    rip[L.R_P9C], rip[L.R_P9S] = math.cos(ph[1]), math.sin(ph[1])
-    rip[L.R_ROT1C], rip[L.R_ROT1S] = math.cos(wp * dt), math.sin(wp * dt)
-    rip[L.R_ROT9C], rip[L.R_ROT9S] = math.cos(9 * wp * dt), math.sin(9 * wp * dt)
-    for (ic, is_), phi in zip(((L.R_PHM1C, L.R_PHM1S), (L.R_PHM2C, L.R_PHM2S), (L.R_PHM4C, L.R_PHM4S)), ph[2:5]):
-        rip[ic], rip[is_] = math.cos(phi), math.sin(phi)
-    rip[L.R_PHCOMM] = ph[5]
+    rip[R["p1c"]], rip[R["p1s"]] = math.cos(ph[0]), math.sin(ph[0])
+    rip[R["p9c"]], rip[R["p9s"]] = math.cos(ph[1]), math.sin(ph[1])
+    rip[R["rot1c"]], rip[R["rot1s"]] = math.cos(wp * dt), math.sin(wp * dt)
+    rip[R["rot9c"]], rip[R["rot9s"]] = math.cos(9 * wp * dt), math.sin(9 * wp * dt)
+    for slot, phi in zip(("phm1", "phm2", "phm4"), ph[2:5]):
+        rip[R[slot + "c"]], rip[R[slot + "s"]] = math.cos(phi), math.sin(phi)
+    rip[R["phcomm"]] = ph[5]
     noise = ripple_model.spurts(n, dt_c, g("ripple.spurt_rate"), g("ripple.spurt_size"), rng)
     return rip, noise
+
+
+def controller_arrays(c: Circuit, sc: Scenario, proto: Protocol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(swashplate controller, bypass controller, command extras) for the loop."""
+    pset = sc.params
+    cp_sw = swash_controller_params(pset)
+    if proto.name == "valve-flow":
+        cp_by = flow_controller_params(pset, sc.flow_gains, sc.flow_filter)
+    else:
+        cp_by = bypass_controller_params(pset, sc.bypass and c.has("bypass"), sc.bypass_controller)
+    if proto.feedforward:
+        cp_sw[C.SW_PNOM] = steady_state_full(c, sc.command_values[-1]).pressure
+    X = {k: i for i, k in enumerate(COMMAND_SLOTS)}
+    cmdx = np.zeros(len(COMMAND_SLOTS))
+    cmdx[X["sine_amp"]], cmdx[X["sine_freq"]], cmdx[X["sine_t0"]] = sc.sine
+    cmdx[X["bypass_setpoint"]] = sc.bypass_setpoint
+    if c.has("motor"):
+        cmdx[X["ff_kq"]] = c.value("pump.kq", 0.0)
+        cmdx[X["ff_ct"]] = pset["pump.leakage"] + pset["hydraulic_motor.leakage"]
+        cmdx[X["ff_dm"]] = c.value("motor.dm")
+    if c.has("plate"):
+        cmdx[X["ff_th_lo"]], cmdx[X["ff_th_hi"]] = c.value("plate.th_min"), c.value("plate.th_max")
+    return cp_sw, cp_by, cmdx
 
 
 def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,
@@ -123,36 +149,31 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
             sc = sc.with_(params=load_params(params) if isinstance(params, str) else params)
         if overrides:
             sc = sc.set(overrides)
-    c = build_circuit(sc.params, sc)
-    kind = _cmd_kind(sc)
-    if kind == CMD_FIXED:
-        c.p[L.P_SWFIXED] = 1.0
-    if kind == CMD_SOURCE:
-        c.p[L.P_SWFIXED] = 1.0
-        c.p[L.P_HASFLOWSRC] = 1.0
-    ss = initial or initial_state(c, sc)
-    if kind == CMD_SPEED:
-        c.cp_sw[C.SW_PNOM] = steady_state_full(c, sc.command_values[-1]).pressure
-    y0 = ss.state()
+    proto = protocol_for(sc)
+    c = build_for(sc, proto)
+    ss = initial or initial_state(c, sc, proto)
+    y0 = ss.vector(c)
+    cp_sw, cp_by, cmdx = controller_arrays(c, sc, proto)
     n_sub = substeps_for(c, sc, substeps)
     dt_c = 1.0 / sc.control_rate
     n = int(round(sc.duration * sc.control_rate))
-    rec = np.zeros((n + 1, L.N_COL))
-    vol = np.zeros(L.N_VOL)
-    err = np.zeros(L.N_STATE + 1)
+    cols = columns_for(c.definition.record)
+    rec = np.zeros((n + 1, len(cols)))
+    vnames = volume_names(c)
+    vol = np.zeros(len(vnames))
+    err = np.zeros(len(c.state_names) + 1)
     cs_sw = np.zeros(C.N_CS)
     cs_sw[C.S_I] = ss.u_dc
     cs_by = np.zeros(C.N_CS)
     rip, noise = ripple_arrays(sc, n + 1, dt_c, dt_c / n_sub)
-    cmdx = np.zeros(L.N_CMDX)
-    cmdx[L.K_SINEAMP], cmdx[L.K_SINEFREQ], cmdx[L.K_SINET0] = sc.sine
-    cmdx[L.K_BYSET] = sc.bypass_setpoint
-    status = run_loop(c.p, c.te_grid, c.cp_sw, c.cp_by, y0, cs_sw, cs_by, kind,
-                      np.asarray(sc.command_times, float), np.asarray(sc.command_values, float),
-                      sc.interpolation == "linear", dt_c, n, n_sub, sc.delay_samples, ss.u_dc,
-                      rip, noise, cmdx, rec, vol, err)
+    run = compile_loop(c, proto, cols)
+    status = run(c.p, *c.table_arrays(), y0, cp_sw, cs_sw, cp_by, cs_by,
+                 np.asarray(sc.command_times, float), np.asarray(sc.command_values, float),
+                 sc.interpolation == "linear", dt_c, n, n_sub, sc.delay_samples, ss.u_dc,
+                 rip, noise, cmdx, rec, vol, err)
     if status != 0:
-        state = dict(zip(L.STATE_NAMES, err[1:]))
+        state = dict(zip(c.state_names, err[1:]))
         raise SimulationError(err[0] * dt_c, state, sc.name)
-    return Result(scenario=sc, data=rec, volumes=dict(zip(("pump", "motor", "bypass", "leak", "relief", "cavitation"), vol)),
-                  initial=ss, substeps=n_sub, circuit=c)
+    volumes = {k: 0.0 for k in ("pump", "motor", "bypass", "leak", "relief", "cavitation")}
+    volumes.update(dict(zip(vnames, map(float, vol))))
+    return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=n_sub, circuit=c, names=cols)

@@ -1,7 +1,7 @@
 """The parameter-set schema: every key, its SI unit, its allowed range, its meaning.
 
 One dotted key per value (``pump.speed``, ``hydraulic_motor.static_friction``),
-the same syntax used by ``--set``, calibration and sweeps (SPEC, Conventions).
+the same syntax used by ``--set``, calibration and sweeps (docs/conventions.md, keys).
 Symbols follow the thesis's nomenclature (Appendices B-D).
 """
 
@@ -17,7 +17,7 @@ class Spec:
 
     ``lo``/``hi`` are inclusive bounds unless ``lo_open`` (strictly greater).
     ``choices`` marks a text-valued key.  ``require_unit`` rejects bare numbers
-    (controller gains, SPEC Conventions).  ``edge_unit`` is the unit shown to
+    (controller gains, docs/conventions.md, units).  ``edge_unit`` is the unit shown to
     users (tables, ``params show``).
     """
 
@@ -151,7 +151,33 @@ _SPECS: list[Spec] = [
     Spec("bypass_controller.output_limit", "V", "-", "DAQ output limit", **POS),
 ]
 
+
+
+def _component_specs() -> list[Spec]:
+    """Keys that component modules add themselves (``parameter_specs()`` in their module), so a
+    new component declares its parameters in one place."""
+    import importlib
+    import pkgutil
+
+    from .. import components
+
+    out: list[Spec] = []
+    for m in sorted(pkgutil.iter_modules(components.__path__), key=lambda m: m.name):
+        mod = importlib.import_module(f"{components.__name__}.{m.name}")
+        f = getattr(mod, "parameter_specs", None)
+        if f is not None:
+            out.extend(f())
+    return out
+
+
 SPECS: dict[str, Spec] = {s.key: s for s in _SPECS}
+for _s in _component_specs():
+    if _s.key in SPECS:
+        raise RuntimeError(f"parameter key {_s.key!r} is declared twice")
+    SPECS[_s.key] = _s
+# keep each section's keys together (files are written section by section)
+_order = list(dict.fromkeys(k.split(".")[0] for k in SPECS))
+SPECS = dict(sorted(SPECS.items(), key=lambda kv: _order.index(kv[0].split(".")[0])))
 
 
 def spec(key: str) -> Spec:

@@ -50,16 +50,16 @@ def bypass_critical_gain_linear(pset: ParameterSet, backpressure: float = 4e6, s
     pl = linearize_bypass(pset, backpressure, speed, angle=angle, source=source)
     cg = critical_gain_linear(pl, sampled=sampled)
     cg.info.update({"speed_rad_s": speed, "valve_cmd_V": float(pl.op.u[1]),
-                    "bypass_flow_m3_s": _valve_flow(pl.op), "angle_rad": float(pl.op.x[0]), "source": source})
+                    "bypass_flow_m3_s": _valve_flow(pl.op), "angle_rad": pl.op.state("plate.theta"), "source": source})
     return cg
 
 
 def _valve_flow(op) -> float:
-    from ..circuit import layout as L
     from ..components import servo_valve
 
-    p = op.circuit.p
-    return float(servo_valve.bypass_flow(op.x[5], op.x[3], p[L.P_INVSQRTPR], p[L.P_PLAM]))
+    v = op.circuit.value
+    return float(servo_valve.bypass_flow(op.state("bypass.spool"), op.pressure, v("bypass.inv_sqrt_rated"),
+                                         v("bypass.dp_lam")))
 
 
 def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed: float = 100.0, *,
@@ -70,9 +70,6 @@ def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed
     valve command u0 the operating point needs), started in that steady state, the source
     stepped up by ``kick`` rad/s of motor flow at ``t_kick``.  Returns (t, motor speed [rad/s],
     valve command [V]); the speed is all nan if the run failed."""
-    from dataclasses import dataclass as _dc
-
-    from ..circuit import layout as L
     from ..circuit.steady_state import SteadyState
     from ..engine import SimulationError, simulate
     from ..scenarios import make_scenario
@@ -82,7 +79,7 @@ def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed
     setpoint = speed - u0 / kp
     if setpoint < 0:
         raise ValueError(f"gain {kp:g} V/(rad/s) too small to hold the valve open at {speed:g} rad/s with P control")
-    dm = op.circuit.p[L.P_DM]
+    dm = op.circuit.value("motor.dm")
     r0 = float(op.u[2]) / dm
     sc = make_scenario(params=pset, **{
         "scenario.name": "tune-bypass", "scenario.circuit": "full", "command.kind": "source-speed",
@@ -91,16 +88,8 @@ def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed
         "scenario.duration": float(duration), "command.times": [0.0, float(t_kick)],
         "command.values": [r0, r0 + kick]})
 
-    @_dc(frozen=True)
-    class _Start(SteadyState):
-        spool: float = 0.0
-
-        def state(self):
-            y = super().state()
-            y[L.QV] = self.spool
-            return y
-
-    start = _Start(float(op.x[0]), float(op.x[3]), float(op.x[4]), 0.0, 0.0, float(op.x[5]))
+    start = SteadyState(op.state("plate.theta"), op.pressure, op.state("motor.omega"), 0.0, 0.0,
+                        op.state("bypass.spool"))
     try:
         r = simulate(sc, initial=start)
     except SimulationError:

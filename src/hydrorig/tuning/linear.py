@@ -4,9 +4,10 @@ The thesis found every controller's critical gain and period "for the linearized
 Appendix B ... at various operating points" (Section 3.2, step 1).  Here:
 
 1. an operating point (a steady state of the compiled plant: circuit.steady_state);
-2. the Jacobian of ``circuit.plant.rhs`` there by central differences (A, B, C, D in SI);
+2. the Jacobian of the circuit's generated right-hand side there by central differences (A, B,
+   C, D in SI, states named as the circuit names them: ``plate.theta``, ``line.pressure``...);
 3. the 1 kHz sample-and-hold: ZOH discretisation at the control period, plus the engine's
-   optional extra delay of whole samples (SPEC Conventions: the output computed from sample
+   optional extra delay of whole samples (docs/modelling.md: the output computed from sample
    k is held from k to k+1);
 4. the P controller closing the loop, ``u_k = -sign K y_k``; ``K_cr`` is the smallest gain at
    which a closed-loop eigenvalue reaches the unit circle, and its angle gives the frequency.
@@ -22,8 +23,7 @@ What the linearisation leaves out (by construction, not by choice of numbers):
 - T_e(P)'s dependence on pressure: it multiplies (K_amp u - i), which is zero at a steady
   state, so holding 1/T_e at the operating pressure is exact to first order.
 
-SI throughout: the swashplate loop's gain is V/rad (``* DEG`` gives V/deg, the thesis's unit,
-SPEC Conventions), the bypass loop's V/(rad/s).
+SI throughout: the swashplate loop's gain is V/rad (``* DEG`` gives V/deg, the thesis's unit), the bypass loop's V/(rad/s).
 """
 
 from __future__ import annotations
@@ -35,27 +35,28 @@ import numpy as np
 from scipy.linalg import matrix_balance
 from scipy.optimize import brentq
 
-from ..circuit import layout as L
-from ..circuit.build import Circuit, build_circuit
-from ..circuit.plant import inverse_time_constant, rhs
+from ..circuit.build import Circuit
 from ..circuit.steady_state import SteadyState, steady_state_fixed_angle, steady_state_full, steady_state_pump
 from ..components import servo_valve
+from ..components.dc_motor import inverse_time_constant
+from ..engine.protocols import PROTOCOLS
+from ..engine.simulate import build_for
 from ..params import ParameterSet
+from ..components.pump import flow_coefficient
 from ..units import DEG, MPA
 
 __all__ = [
     "OperatingPoint", "LinearPlant", "CriticalGain", "pump_scenario", "full_scenario",
     "pump_operating_point", "full_operating_point", "bypass_operating_point", "linearize",
     "linearize_pump", "linearize_bypass", "linearize_full_swash", "critical_gain_discrete",
-    "critical_gain_linear", "critical_gain_continuous", "stable_range_discrete", "pump_critical_gain", "calibrate_amplifier_gain", "DEFAULT_ANGLE", "PLANT_STATES",
+    "critical_gain_linear", "critical_gain_continuous", "stable_range_discrete", "pump_critical_gain", "calibrate_amplifier_gain", "DEFAULT_ANGLE", "PLANT_INPUTS",
 ]
 
-#: rhs state order (the motor angle, which no derivative depends on, is left out)
-PLANT_STATES = ("swash_angle_rad", "swash_speed_rad_s", "dc_current_A", "pump_pressure_Pa",
-                "motor_speed_rad_s", "valve_spool_m3_s", "valve_spool_rate_m3_s2", "hose_wall_volume_m3")
+#: the inputs a loop may be opened at: the DC motor command, the valve command, the source
 PLANT_INPUTS = ("dc_cmd_V", "valve_cmd_V", "source_cmd")
-_STATE_SCALE = np.array([0.1, 1.0, 1.0, 1e6, 100.0, 1e-4, 2e-2, 1e-7])  # typical magnitudes (SI)
+_INPUT_KEYS = {"dc_cmd_V": "dc", "valve_cmd_V": "valve", "source_cmd": "source"}
 _INPUT_SCALE = np.array([1.0, 1.0, 1.0])
+_UNIT_SCALE = {"rad": 0.1, "rad/s": 1.0, "A": 1.0, "Pa": 1e6, "m^3/s": 1e-4, "m^3/s^2": 2e-2, "m^3": 1e-7}
 
 #: default operating angle of the pump loop: the middle of the thesis's 2 -> 14 deg step
 DEFAULT_ANGLE = 8.0 * DEG
@@ -94,43 +95,48 @@ def full_scenario(pset: ParameterSet, backpressure: float, speed: float = 100.0,
 # --------------------------------------------------------------------------- operating points
 @dataclass(frozen=True)
 class OperatingPoint:
-    """A steady state of the compiled plant and the inputs that hold it (SI)."""
+    """A steady state of a circuit and the inputs that hold it (SI).
+
+    ``x`` is the circuit's state vector (``circuit.state_names``), ``u`` the inputs in
+    PLANT_INPUTS order."""
 
     circuit: Circuit
-    x: np.ndarray                 # PLANT_STATES order
-    u: np.ndarray                 # PLANT_INPUTS order
+    x: np.ndarray
+    u: np.ndarray
     te: float                     # electrical time constant used [s]
     label: str = ""
     setting: float = 0.0          # the pressure the operator set [Pa] (relief or RV2 setting)
     ff_gain: float = 0.0          # d(theta_cmd)/dP of the D.10 feedforward [rad/Pa] (full circuit)
 
     def __post_init__(self) -> None:
-        # the hose wall (circuit/plant.py; zero in the literal set) is in equilibrium with P
-        if len(self.x) == len(PLANT_STATES):
-            self.x[7] = self.circuit.p[L.P_CW] * max(float(self.x[3]), 0.0)
+        # parts that start in equilibrium with their node (hose wall) are set from the pressure
+        self.x[:] = self.circuit.initial_states(self.x)
 
     @property
     def pressure(self) -> float:
         """Node (pump) pressure [Pa]."""
-        return float(self.x[3])
+        return float(self.x[self.circuit.state_index("line.pressure")])
+
+    def state(self, name: str) -> float:
+        return float(self.x[self.circuit.state_index(name)])
+
+    def held(self) -> dict[str, float]:
+        """Sliding friction modes (a sliding Coulomb term is a constant) and 1/T_e at ``te``."""
+        return {"plate.mode": 1.0, "motor.mode": 1.0, "drive.inv_te": 1.0 / self.te}
+
+    def inputs(self, u: np.ndarray | None = None) -> dict[str, float]:
+        uu = self.u if u is None else u
+        return {_INPUT_KEYS[n]: float(v) for n, v in zip(PLANT_INPUTS, uu)}
 
     def residual(self) -> np.ndarray:
-        """State derivatives at the point without the (constant) Coulomb terms: ~0."""
-        p = self.circuit.p.copy()
-        p[L.P_FRICMODE] = 0.0
-        p[L.P_TFC] = 0.0
-        p[L.P_TFM] = 0.0
-        r = _f(p, self.x, self.u, 1.0 / self.te)
-        # the motor's Coulomb friction is part of the steady state (Eq D.7): add it back
-        if p[L.P_HASMOTOR] != 0.0 and self.x[4] > 0.0:
-            r[4] -= self.circuit.p[L.P_TFM] * p[L.P_INVJM]
-        return r
+        """State rates at the point without the swashplate's (constant) Coulomb term: ~0.
+        The motor's Coulomb friction is part of its steady state (Eq D.7) and stays."""
+        c = self.circuit.with_values({"plate.t_fc": 0.0}) if self.circuit.has("plate") else self.circuit
+        return c.rates(self.x, self.inputs(), self.held())[0]
 
 
-def _x_from_ss(ss: SteadyState) -> np.ndarray:
-    x = np.zeros(len(PLANT_STATES))
-    x[0], x[2], x[3], x[4] = ss.theta, ss.current, ss.pressure, ss.omega
-    return x
+def _x_from_ss(c: Circuit, ss: SteadyState) -> np.ndarray:
+    return ss.vector(c)
 
 
 def _te_at(c: Circuit, pressure: float, te: float | None) -> float:
@@ -138,7 +144,7 @@ def _te_at(c: Circuit, pressure: float, te: float | None) -> float:
         if not te > 0:
             raise ValueError(f"te={te!r} s; must be > 0")
         return float(te)
-    return 1.0 / float(inverse_time_constant(c.te_grid, max(pressure, 0.0)))
+    return 1.0 / float(inverse_time_constant(c.tables["drive.te_grid"], max(pressure, 0.0)))
 
 
 def pump_operating_point(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE,
@@ -147,10 +153,10 @@ def pump_operating_point(pset: ParameterSet, pressure: float, angle: float = DEF
     ``angle`` [rad] (Section 3.1.2).  The node pressure sits a little above the setting (the
     relief valve's override at the pump's flow); ``te`` [s] replaces T_e(P) of the set."""
     sc = pump_scenario(pset, pressure, angle)
-    c = build_circuit(sc.params, sc)
+    c = build_for(sc, friction="exact")
     ss = steady_state_pump(c, angle)
     u = np.array([ss.u_dc, 0.0, 0.0])
-    return OperatingPoint(c, _x_from_ss(ss), u, _te_at(c, ss.pressure, te), f"pump-relief {pressure / MPA:g} MPa",
+    return OperatingPoint(c, _x_from_ss(c, ss), u, _te_at(c, ss.pressure, te), f"pump-relief {pressure / MPA:g} MPa",
                           float(pressure))
 
 
@@ -159,14 +165,14 @@ def full_operating_point(pset: ParameterSet, backpressure: float, speed: float =
     """The full circuit running steadily at ``speed`` [rad/s] against RV2 at ``backpressure``
     (valve closed; the swashplate loop closes around the D.10 feedforward angle)."""
     sc = full_scenario(pset, backpressure, speed, flywheel=flywheel)
-    c = build_circuit(sc.params, sc)
+    c = build_for(sc, friction="exact")
     ss = steady_state_full(c, speed)
-    p = c.p
-    if not (p[L.P_THMIN] < ss.theta < p[L.P_THMAX]):
+    v = c.value
+    if not (v("plate.th_min") < ss.theta < v("plate.th_max")):
         raise ValueError(f"speed {speed:g} rad/s needs the swashplate at a stop ({math.degrees(ss.theta):.3g} deg)")
-    ct = p[L.P_CTP] + p[L.P_CM]
-    ff = ct / p[L.P_KQP] * math.cos(ss.theta) ** 2     # d atan((D_m w + C_t P)/K_q) / dP
-    return OperatingPoint(c, _x_from_ss(ss), np.array([ss.u_dc, 0.0, 0.0]), _te_at(c, ss.pressure, te),
+    ct = v("pump.c_tp") + v("motor.c_m")
+    ff = ct / v("pump.kq") * math.cos(ss.theta) ** 2     # d atan((D_m w + C_t P)/K_q) / dP
+    return OperatingPoint(c, _x_from_ss(c, ss), np.array([ss.u_dc, 0.0, 0.0]), _te_at(c, ss.pressure, te),
                           f"full {backpressure / MPA:g} MPa, {speed:g} rad/s" + (", flywheel" if flywheel else ""),
                           float(backpressure), ff)
 
@@ -181,30 +187,34 @@ def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed:
     when the pump cannot deliver that speed or the valve cannot pass the excess within its
     rated current."""
     sc = full_scenario(pset, backpressure, speed, flywheel=flywheel, bypass=True)
-    c = build_circuit(sc.params, sc)
-    p = c.p
-    p[L.P_SWFIXED] = 1.0
-    th = p[L.P_THMAX] if angle is None else float(angle)
-    ss = steady_state_full(c, speed)                    # P and the motor at that speed
-    pr = ss.pressure
-    ct = p[L.P_CTP] + p[L.P_CM]
-    q_pump = p[L.P_KQP] * math.tan(th)
-    q_v = q_pump - p[L.P_DM] * speed - ct * pr
-    free = steady_state_fixed_angle(c, th)
+    proto = PROTOCOLS["source-speed" if source else "fixed-angle"]
+    c = build_for(sc, proto, friction="exact")
+    v = c.value
+    kq = flow_coefficient(pset["pump.speed"], pset["pump.n_pistons"], pset["pump.piston_area"], pset["pump.pitch_radius"])
+    th = v("plate.th_max") if angle is None else float(angle)
+    ss = steady_state_full(c, speed) if not source else None
+    if source:
+        dm = v("motor.dm")
+        pm = v("load.setting") + dm * speed / v("load.k")
+        pr = pm + (v("motor.bm") * speed + v("motor.t_fm")) / dm
+    else:
+        pr = ss.pressure                                  # P and the motor at that speed
+    ct = pset["pump.leakage"] + pset["hydraulic_motor.leakage"]
+    q_pump = kq * math.tan(th)
+    q_v = q_pump - v("motor.dm") * speed - ct * pr
+    free = steady_state_fixed_angle(c, th, kq=kq)
     if q_v <= 0.0:
         raise ValueError(f"at {math.degrees(th):.3g} deg the pump gives only {free.omega:.4g} rad/s at "
                          f"{backpressure / MPA:g} MPa: nothing left for the bypass at {speed:g} rad/s")
-    spool = q_v / (servo_valve.sqrt_drop(pr, p[L.P_PLAM]) * p[L.P_INVSQRTPR])
-    ic = spool / p[L.P_KQ]
-    if ic >= p[L.P_IRATED]:
-        raise ValueError(f"the valve would need {ic * 1e3:.3g} mA (> rated {p[L.P_IRATED] * 1e3:.3g} mA)")
-    x = np.zeros(len(PLANT_STATES))
-    x[0], x[3], x[4], x[5] = th, pr, speed, spool
+    spool = q_v / (servo_valve.sqrt_drop(pr, v("bypass.dp_lam")) * v("bypass.inv_sqrt_rated"))
+    ic = spool / v("bypass.kq")
+    if ic >= v("bypass.i_rated"):
+        raise ValueError(f"the valve would need {ic * 1e3:.3g} mA (> rated {v('bypass.i_rated') * 1e3:.3g} mA)")
+    x = SteadyState(th, pr, speed, 0.0, 0.0, spool).vector(c)
     u_s = 0.0
     if source:
-        p[L.P_HASFLOWSRC] = 1.0
         u_s = q_pump - ct * pr                          # motor-flow part of the source (it adds C_t P itself)
-    u = np.array([0.0, ic / p[L.P_KA], u_s])
+    u = np.array([0.0, ic / v("bypass.ka"), u_s])
     return OperatingPoint(c, x, u, _te_at(c, pr, None), f"bypass {backpressure / MPA:g} MPa, {speed:g} rad/s"
                           + (" (flow source)" if source else ""), float(backpressure))
 
@@ -237,50 +247,50 @@ def _expm_taylor(M: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- Jacobian
-def _f(p: np.ndarray, x: np.ndarray, u: np.ndarray, inv_te: float) -> np.ndarray:
-    vw = x[7] if p[L.P_CW] != 0.0 else math.nan
-    r = rhs(p, x[0], x[1], x[2], x[3], x[4], x[5], x[6], u[0], u[1], u[2], inv_te, 1.0, 1.0, 1.0, 0.0, vw)
-    return np.array(r[:7] + (r[12],))
-
-
-def _active_states(p: np.ndarray) -> list[int]:
+def _active_states(op: OperatingPoint) -> list[int]:
+    """The states the loop has: not frozen, not of an idle part (a hose wall of zero
+    compliance), and read by some rate (the motor's shaft angle is not)."""
+    c = op.circuit
+    A, _ = jacobian(op)
     idx = []
-    if p[L.P_SWFIXED] == 0.0:
-        idx += [0, 1, 2]
-    idx.append(3)
-    if p[L.P_HASMOTOR] != 0.0:
-        idx.append(4)
-    if p[L.P_HASVALVE] != 0.0:
-        idx += [5, 6]
-    if p[L.P_CW] != 0.0:
-        idx.append(7)                  # the hose wall's stored volume (circuit/plant.py)
+    for i, name in enumerate(c.state_names):
+        inst = name.split(".")[0]
+        comp = c.comps[inst]
+        if inst in c.frozen or (comp.idle is not None and comp.idle(c.values[inst])):
+            continue
+        col = A[:, i].copy()
+        col[i] = 0.0
+        if not np.any(col != 0.0):
+            continue
+        idx.append(i)
     return idx
 
 
 def jacobian(op: OperatingPoint, rel_step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of all PLANT_STATES and PLANT_INPUTS at ``op`` by central differences.
+    """(A, B) over all circuit states and PLANT_INPUTS at ``op`` by central differences.
 
-    The exact friction mode is forced (a sliding Coulomb term is a constant, no Jacobian);
-    the plant array is copied, never changed.
+    The exact friction law with sliding modes is used (a sliding Coulomb term is a constant,
+    no Jacobian); the circuit is not changed.
     """
-    p = op.circuit.p.copy()
-    p[L.P_FRICMODE] = 0.0
-    ite = 1.0 / op.te
-    n, m = len(PLANT_STATES), len(PLANT_INPUTS)
+    c = op.circuit
+    held = op.held()
+    scale = np.array([_UNIT_SCALE.get(u, 1.0) for u in c.state_units])
+    n, m = len(c.state_names), len(PLANT_INPUTS)
     A = np.zeros((n, n))
     B = np.zeros((n, m))
+    f = lambda x, u: c.rates(x, op.inputs(u), held)[0]
     for j in range(n):
-        h = rel_step * max(abs(op.x[j]), _STATE_SCALE[j])
+        h = rel_step * max(abs(op.x[j]), scale[j])
         xp, xm = op.x.copy(), op.x.copy()
         xp[j] += h
         xm[j] -= h
-        A[:, j] = (_f(p, xp, op.u, ite) - _f(p, xm, op.u, ite)) / (2 * h)
+        A[:, j] = (f(xp, op.u) - f(xm, op.u)) / (2 * h)
     for j in range(m):
         h = rel_step * max(abs(op.u[j]), _INPUT_SCALE[j])
         up, um = op.u.copy(), op.u.copy()
         up[j] += h
         um[j] -= h
-        B[:, j] = (_f(p, op.x, up, ite) - _f(p, op.x, um, ite)) / (2 * h)
+        B[:, j] = (f(op.x, up) - f(op.x, um)) / (2 * h)
     return A, B
 
 
@@ -340,9 +350,10 @@ class LinearPlant:
 
         if discrete:
             Ad, Bd, Cd, Dd = self.discrete()
-            return control.ss(Ad, Bd, Cd, Dd, self.dt, inputs=[self.input], outputs=[self.output])
-        return control.ss(self.A, self.B, self.C, self.D, inputs=[self.input], outputs=[self.output],
-                          states=list(self.states))
+            return control.ss(Ad, Bd, Cd, Dd, self.dt, inputs=[self.input], outputs=[self.output.replace(".", "_")])
+        # python-control refuses dots in signal names: instance_state
+        return control.ss(self.A, self.B, self.C, self.D, inputs=[self.input], outputs=[self.output.replace(".", "_")],
+                          states=[s.replace(".", "_") for s in self.states])
 
     def to_tf(self, discrete: bool = True):
         """The plant as a python-control ``TransferFunction`` (y/u; multiply by -sign for the loop)."""
@@ -366,22 +377,24 @@ class LinearPlant:
 def linearize(op: OperatingPoint, input: str, output: str | np.ndarray, *, dt: float = 1e-3, delay: int = 0,
               sign: float = 1.0, gain_unit: str = "V/rad") -> LinearPlant:
     """SISO linear plant at ``op`` from ``input`` (a PLANT_INPUTS name) to ``output`` (a
-    PLANT_STATES name, or a row over all PLANT_STATES), keeping the configuration's states."""
+    circuit state name such as ``plate.theta``, or a row over all the circuit's states), keeping
+    the loop's states (:func:`_active_states`)."""
     A, B = jacobian(op)
-    keep = _active_states(op.circuit.p)
+    keep = _active_states(op)
+    names = op.circuit.state_names
     if isinstance(output, str):
-        row = np.zeros(len(PLANT_STATES))
-        row[PLANT_STATES.index(output)] = 1.0
+        row = np.zeros(len(names))
+        row[names.index(output)] = 1.0
         out_name = output
     else:
         row = np.asarray(output, float)
         out_name = "y"
-    dropped = [i for i in range(len(PLANT_STATES)) if i not in keep and row[i] != 0.0]
+    dropped = [i for i in range(len(names)) if i not in keep and row[i] != 0.0]
     if dropped:
-        raise ValueError(f"output uses states the configuration does not have: {[PLANT_STATES[i] for i in dropped]}")
+        raise ValueError(f"output uses states the configuration does not have: {[names[i] for i in dropped]}")
     j = PLANT_INPUTS.index(input)
     return LinearPlant(A[np.ix_(keep, keep)], B[keep, j:j + 1], row[keep][None, :], np.zeros((1, 1)),
-                       tuple(PLANT_STATES[i] for i in keep), input, out_name, dt, delay, sign, op, gain_unit)
+                       tuple(names[i] for i in keep), input, out_name, dt, delay, sign, op, gain_unit)
 
 
 def linearize_pump(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, *, te: float | None = None,
@@ -389,7 +402,7 @@ def linearize_pump(pset: ParameterSet, pressure: float, angle: float = DEFAULT_A
     """Swashplate loop of the Chapter 3 test rig (pump against its relief valve at ``pressure``):
     DC motor command [V] to swashplate angle [rad]; states angle, speed, current, pressure."""
     op = pump_operating_point(pset, pressure, angle, te)
-    return linearize(op, "dc_cmd_V", "swash_angle_rad", dt=dt, delay=delay, sign=1.0)
+    return linearize(op, "dc_cmd_V", "plate.theta", dt=dt, delay=delay, sign=1.0)
 
 
 def linearize_full_swash(pset: ParameterSet, backpressure: float, speed: float = 100.0, *, flywheel: bool = False,
@@ -397,8 +410,9 @@ def linearize_full_swash(pset: ParameterSet, backpressure: float, speed: float =
     """Swashplate loop inside the full circuit (Section 5.3): command [V] to the loop's error
     signal theta - d(theta_ff)/dP P (the D.10 feedforward reads the measured pressure)."""
     op = full_operating_point(pset, backpressure, speed, flywheel=flywheel, te=te)
-    row = np.zeros(len(PLANT_STATES))
-    row[0], row[3] = 1.0, -op.ff_gain
+    names = op.circuit.state_names
+    row = np.zeros(len(names))
+    row[names.index("plate.theta")], row[names.index("line.pressure")] = 1.0, -op.ff_gain
     return linearize(op, "dc_cmd_V", row, dt=dt, delay=delay, sign=1.0)
 
 
@@ -409,7 +423,7 @@ def linearize_bypass(pset: ParameterSet, backpressure: float = 4e6, speed: float
     stroke (or the engine's flow source, ``source=True``); the controller acts on
     omega - omega_cmd (sign -1)."""
     op = bypass_operating_point(pset, backpressure, speed, angle=angle, flywheel=flywheel, source=source)
-    return linearize(op, "valve_cmd_V", "motor_speed_rad_s", dt=dt, delay=delay, sign=-1.0,
+    return linearize(op, "valve_cmd_V", "motor.omega", dt=dt, delay=delay, sign=-1.0,
                      gain_unit="V/(rad/s)")
 
 
@@ -467,7 +481,7 @@ def stable_range_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale:
     K_min is 0 for an asymptotically stable open loop (and for poles on the unit circle that a
     small gain stabilises, e.g. an integrator); it is > 0 when the open loop is unstable but a
     P gain stabilises it (the full circuit: the pressure torque K_p1 P closes a positive loop,
-    SPEC).  Gains are scanned from 1e-3 to 1e5 x the inverse DC gain in steps of a factor 1.5
+    docs/modelling.md).  Gains are scanned from 1e-3 to 1e5 x the inverse DC gain in steps of a factor 1.5
     (a stable window narrower than that could be missed), then refined by Brent's method.
     K_cr = nan when the loop is still stable at the end of the scan; ValueError when no gain
     in the scan stabilises it.
@@ -576,7 +590,7 @@ def pump_critical_gain(pset: ParameterSet, pressure: float, angle: float = DEFAU
 def calibrate_amplifier_gain(pset: ParameterSet, kcr_target: float = 0.14, pressure: float = 0.0,
                              angle: float = DEFAULT_ANGLE, *, sampled: bool = True) -> float:
     """The current-mode amplifier gain [A/V] at which the linearised P loop at ``pressure``
-    [Pa] has ``Kcr = kcr_target`` [V/deg] (Table 3.1 at 0 MPa: 0.14; SPEC Conventions: the
+    [Pa] has ``Kcr = kcr_target`` [V/deg] (Table 3.1 at 0 MPa: 0.14; docs/modelling.md: the
     1 kHz loop, ``sampled=True``; ``sampled=False`` calibrates the continuous loop instead).
     K_cr scales exactly as 1/K_amp (K_amp u is the loop's only use of u), so one evaluation
     suffices; the result is checked by a second."""

@@ -10,7 +10,7 @@ plant depends on T_e (current mode: di/dt = (K_amp u - i)/T_e), so one Jacobian 
 serves every trial T_e.
 
 Then the fifth-order polynomial of Eq 3.1 is fitted to (P, T_e) (P in MPa), and the printed
-Eq 3.1 is compared with Table 3.2 (SPEC errata: 0.24 ms instead of 0.94 ms at 13.8 MPa).
+Eq 3.1 is compared with Table 3.2 (docs/conventions.md, errata: 0.24 ms instead of 0.94 ms at 13.8 MPa).
 """
 
 from __future__ import annotations
@@ -35,11 +35,11 @@ TE_BOUNDS = (1e-5, 1.0)  # s
 
 def plant_with_te(plant: LinearPlant, te: float) -> LinearPlant:
     """The same linearised plant with the amplifier's current lag at ``te`` [s]."""
-    if plant.op is None or "dc_current_A" not in plant.states:
+    if plant.op is None or "drive.i" not in plant.states:
         raise ValueError("the plant has no amplifier current state")
-    if plant.op.circuit.value("AMPMODE") != 0.0:
+    if "drive.te_grid" not in plant.op.circuit.tables:
         raise ValueError("T_e identification applies to the current-mode amplifier (amplifier.mode = current)")
-    j = plant.states.index("dc_current_A")
+    j = plant.states.index("drive.i")
     s = plant.op.te / te
     A, B = plant.A.copy(), plant.B.copy()
     A[j, :] *= s

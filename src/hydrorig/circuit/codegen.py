@@ -1,0 +1,362 @@
+"""Write a built circuit's functions as Python source, and compile them with numba.
+
+The generated module (one per circuit structure, cached on disk by the hash of its source) has:
+
+- ``rhs(p, <tables>, <states>, <inputs>, <held>)`` -> state rates (state order), then the
+  observed signals (``OBSERVED``: what the result records and the flow balance integrates);
+- ``held(p, <tables>, <states>, <inputs>)`` -> the values held over one plant step (``HELD``:
+  friction modes, 1/T_e(P)), then the states they reset (``RESETS``);
+- ``after(p, <states>, <held>)`` -> the states the end-of-step events set (``AFTER``), then
+  the volumes they book (``BOOKS``);
+- ``observe(p, <tables>, <states>)`` -> the sensors (``SENSORS``: angle, pressure, speed,
+  valve flow; 0 where the circuit has none);
+- ``init(p, <tables>, <states>)`` -> the states that start in equilibrium (``INIT``).
+
+Each line is a call of a component's own function with arguments named
+``<instance>_<name>``; parameters are read from the packed vector ``p`` by slots the builder
+assigned (``PARAMS`` lists them).  Nothing here knows any component: it only follows the
+declarations.  The same source is what :mod:`hydrorig.circuit.cprint` prints as C.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..components.declare import Equation
+
+if TYPE_CHECKING:
+    from .build import Circuit
+
+INPUTS = ("dc", "valve", "source", "q_mult", "t_rip")
+SENSORS = ("angle", "pressure", "speed", "valve_flow")
+_RIPPLE_INPUT = {"flow_factor": "in_q_mult", "torque": "in_t_rip"}
+
+
+def _fname(eq: Equation) -> tuple[str, str]:
+    f = getattr(eq.fn, "py_func", eq.fn)
+    mod = f.__module__
+    return mod, f"{mod.rsplit('.', 1)[-1]}_.{f.__name__}"
+
+
+class _Gen:
+    """Name resolution over one built circuit."""
+
+    def __init__(self, c: "Circuit"):
+        self.c = c
+        d = c.definition
+        self.modules: set[str] = set()
+        self.params_used: set[str] = set()
+        # who drives each input
+        self.driver: dict[tuple[str, str], list[tuple[str, str]]] = {}
+        for con in d.connections:
+            for t in con.targets:
+                self.driver.setdefault(t, []).extend(con.sources)
+        self.act = {tuple(v.split(".")): f"in_{k}" for k, v in d.actuators.items()}
+        self.act.update({tuple(v.split(".")): _RIPPLE_INPUT[k] for k, v in d.ripple.items() if k in _RIPPLE_INPUT})
+        # the equation producing each signal variable (rhs context)
+        self.producer: dict[str, tuple[str, Equation]] = {}
+        for inst, comp in c.comps.items():
+            for eq in comp.equations:
+                for o in eq.outputs:
+                    self.producer[f"{inst}_{o}"] = (inst, eq)
+
+    # ---- names
+    def signal_var(self, inst: str, name: str) -> str:
+        """The variable of output/state/signal ``name`` of ``inst``."""
+        comp = self.c.comps[inst]
+        port = comp.port(name)
+        if port is not None and port.state is not None:
+            return f"{inst}_{port.state}"
+        if port is not None and port.direction == "in":
+            return self.arg(inst, name, ())
+        return f"{inst}_{name}"
+
+    def arg(self, inst: str, name: str, held: tuple[str, ...]) -> str:
+        comp = self.c.comps[inst]
+        if name in comp.param_names:
+            self.params_used.add(f"{inst}.{name}")
+            return f"{inst}_{name}"
+        if name in comp.state_names or name in comp.tables:
+            return f"{inst}_{name}"
+        port = comp.port(name)
+        if port is not None and port.direction == "in":
+            src = self.driver.get((inst, name), [])
+            if port.many:
+                return f"{inst}_{name}"          # a sum, emitted before use
+            if src:
+                return self.signal_var(*src[0])
+            if (inst, name) in self.act:
+                return self.act[(inst, name)]
+            if port.default is not None:
+                return repr(float(port.default))
+            return "0.0"                          # a frozen part's open input
+        if f"{inst}_{name}" in held:
+            return f"{inst}_{name}"
+        return f"{inst}_{name}"                   # an equation output (checked by the caller)
+
+    # ---- emission
+    def emit_closure(self, targets: list[str], held: tuple[str, ...], lines: list[str],
+                     done: set[str], extra: dict[str, tuple[str, Equation]] | None = None) -> None:
+        """Emit the equations (and node sums) needed for the variables ``targets``, in order."""
+        producers = dict(self.producer)
+        producers.update(extra or {})
+        visiting: set[str] = set()
+
+        def need(var: str) -> None:
+            if var in done or var in held:
+                return
+            inst, _, local = var.partition("_")
+            comp = self.c.comps.get(inst)
+            if comp is not None and (local in comp.state_names or local in comp.tables or local in comp.param_names):
+                return
+            if var.startswith("in_") or var[0].isdigit() or var in ("0.0", "1.0") or var.startswith("-"):
+                return
+            if comp is not None:
+                port = comp.port(local)
+                if port is not None and port.direction == "in" and port.many:
+                    terms = []
+                    for s in self.driver.get((inst, local), []):
+                        v = self.signal_var(*s)
+                        need(v)
+                        terms.append(v)
+                    lines.append(f"    {var} = {' + '.join(terms) if terms else '0.0'}")
+                    done.add(var)
+                    return
+            if var not in producers:
+                raise KeyError(f"circuit {self.c.name!r}: nothing computes {var.replace('_', '.', 1)!r}")
+            if var in visiting:
+                raise ValueError(f"circuit {self.c.name!r}: an algebraic loop through {var.replace('_', '.', 1)!r}")
+            visiting.add(var)
+            pinst, eq = producers[var]
+            args = [self.arg(pinst, a, held) for a in eq.args]
+            for a in args:
+                need(a)
+            mod, fn = _fname(eq)
+            self.modules.add(mod)
+            outs = [f"{pinst}_{o}" for o in eq.outputs]
+            lhs = ", ".join(outs) if len(outs) > 1 else outs[0]
+            lines.append(f"    {lhs} = {fn}({', '.join(args)})")
+            done.update(outs)
+            visiting.discard(var)
+
+        for t in targets:
+            need(t)
+
+
+def _sum_expr(gen: _Gen, refs: tuple[str, ...]) -> tuple[str, list[str]]:
+    """A sum of signals ``a.q + b.q`` -> (expression, the variables it needs); absent parts are 0."""
+    vs = []
+    for r in refs:
+        inst, name = r.split(".")
+        if inst in gen.c.comps:
+            vs.append(gen.signal_var(inst, name))
+    return (" + ".join(vs) if vs else "0.0"), vs
+
+
+def circuit_source(c: "Circuit") -> str:
+    """The Python source of the circuit's functions (module docstring)."""
+    gen = _Gen(c)
+    comps = c.comps
+    states = [f"{i}_{s}" for i, comp in comps.items() for s in comp.state_names]
+    tables = [f"{k.replace('.', '_')}" for k in c.tables]
+    inputs = [f"in_{n}" for n in INPUTS]
+    held_eqs = [(i, eq) for i, comp in comps.items() if i not in c.frozen for eq in comp.held]
+    held_vars = tuple(f"{i}_{o}" for i, eq in held_eqs for o in eq.outputs if o not in comps[i].state_names)
+    resets = [(i, o) for i, eq in held_eqs for o in eq.outputs if o in comps[i].state_names]
+
+    # ---- rhs
+    body: list[str] = []
+    done: set[str] = set()
+    derivs = []
+    for i, comp in comps.items():
+        for s in comp.state_names:
+            derivs.append("0.0" if i in c.frozen else f"{i}_d_{s}")
+    gen.emit_closure([v for v in derivs if v != "0.0"], held_vars, body, done)
+    observed: list[str] = []
+    for refs in list(c.definition.volumes.values()) + [r for r, _ in c.definition.record.values()]:
+        _, vs = _sum_expr(gen, refs)
+        for v in vs:
+            if v not in observed and v not in states:
+                observed.append(v)
+    gen.emit_closure(observed, held_vars, body, done)
+    rhs_src = body
+
+    # ---- held
+    hb: list[str] = []
+    hdone: set[str] = set()
+    extra = {f"{i}_{o}": (i, eq) for i, eq in held_eqs for o in eq.outputs}
+    for i, eq in held_eqs:
+        for o in eq.outputs:
+            pass
+    # held equations write their state outputs to *_new variables
+    hextra = {}
+    for i, eq in held_eqs:
+        hextra.update({f"{i}_{o}": (i, eq) for o in eq.outputs})
+    held_lines: list[str] = []
+    for i, eq in held_eqs:
+        args = [gen.arg(i, a, ()) for a in eq.args]
+        gen.emit_closure(args, (), hb, hdone)
+        mod, fn = _fname(eq)
+        gen.modules.add(mod)
+        outs = [f"{i}_{o}_new" if o in comps[i].state_names else f"{i}_{o}" for o in eq.outputs]
+        hb.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
+    held_ret = list(held_vars) + [f"{i}_{o}_new" for i, o in resets]
+
+    # ---- after (end-of-step events)
+    ab: list[str] = []
+    after_states: list[str] = []
+    books: list[str] = []
+    for i, comp in comps.items():
+        if comp.after is None or i in c.frozen:
+            continue
+        eq = comp.after
+        args = [gen.arg(i, a, held_vars) for a in eq.args]
+        for a in args:
+            inst, _, local = a.partition("_")
+            if a not in states and a not in held_vars and local not in comps.get(inst, comps[i]).param_names \
+                    and not a[0].isdigit():
+                raise ValueError(f"{comp.type} {i!r}: end-of-step event needs {a!r}, not a state, parameter or held value")
+        mod, fn = _fname(eq)
+        gen.modules.add(mod)
+        outs = []
+        for o in eq.outputs:
+            if o in comp.state_names:
+                outs.append(f"{i}_{o}_new")
+                after_states.append(f"{i}_{o}")
+            else:
+                outs.append(f"{i}_{o}")
+                books.append(f"{i}_{o}")
+        ab.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
+    after_ret = [f"{v}_new" for v in after_states] + books
+
+    # ---- observe (sensors)
+    ob: list[str] = []
+    odone: set[str] = set()
+    sens = []
+    for s in SENSORS:
+        ref = c.definition.sensors.get(s)
+        if ref is None:
+            sens.append("0.0")
+            continue
+        v = gen.signal_var(*ref.split("."))
+        gen.emit_closure([v], (), ob, odone)
+        sens.append(v)
+    for line in ob:
+        if any(h in line for h in held_vars) or "in_" in line:
+            raise ValueError(f"circuit {c.name!r}: a sensor depends on an input or a held value ({line.strip()})")
+
+    # ---- init (states in equilibrium at t = 0)
+    ib: list[str] = []
+    idone: set[str] = set()
+    init_states = []
+    for i, comp in comps.items():
+        if comp.initial is None:
+            continue
+        eq = comp.initial
+        args = [gen.arg(i, a, ()) for a in eq.args]
+        gen.emit_closure(args, (), ib, idone)
+        mod, fn = _fname(eq)
+        gen.modules.add(mod)
+        outs = [f"{i}_{o}_0" for o in eq.outputs]
+        ib.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
+        init_states += [f"{i}_{o}" for o in eq.outputs]
+
+    # ---- parameters: one slot each, read at the top of every function that uses them
+    def loads(lines: list[str]) -> list[str]:
+        text = "\n".join(lines)
+        out = []
+        for k, name in enumerate(c.param_names):
+            var = name.replace(".", "_", 1)
+            if _uses(text, var):
+                out.append(f"    {var} = p[{k}]  # {c.comps[name.split('.')[0]].type}.{name.split('.')[1]}")
+        return out
+
+    def fn(name: str, args: list[str], lines: list[str], ret: list[str], doc: str) -> str:
+        body = loads(lines) + lines
+        r = ", ".join(ret)
+        ret_line = f"    return ({r},)" if len(ret) == 1 else (f"    return ({r})" if ret else "    return (0.0,)")
+        return (f"@_jit\ndef {name}({', '.join(args)}):\n    \"\"\"{doc}\"\"\"\n" + "\n".join(body) +
+                ("\n" if body else "") + ret_line + "\n")
+
+    mods = sorted(gen.modules)
+    head = [f'"""Generated by hydrorig.circuit.codegen from circuit {c.name!r} ({Path(c.definition.origin).name}); '
+            f'friction {c.friction!r}, frozen {sorted(c.frozen)}.  Do not edit."""', "",
+            "import math", "", "import numpy as np", "from numba import njit", ""]
+    head += [f"from {m.rsplit('.', 1)[0]} import {m.rsplit('.', 1)[1]} as {m.rsplit('.', 1)[1]}_" for m in mods]
+    head += ["", "_jit = njit(cache=True, nogil=True, inline='always')", ""]
+    meta = {
+        "NAME": c.name, "STATES": tuple(s.replace("_", ".", 1) for s in states),
+        "INPUTS": INPUTS, "HELD": tuple(h.replace("_", ".", 1) for h in held_vars),
+        "RESETS": tuple(f"{i}.{o}" for i, o in resets), "AFTER": tuple(a.replace("_", ".", 1) for a in after_states),
+        "BOOKS": tuple(b.replace("_", ".", 1) for b in books), "OBSERVED": tuple(o.replace("_", ".", 1) for o in observed),
+        "SENSORS": SENSORS, "INIT": tuple(s.replace("_", ".", 1) for s in init_states),
+        "TABLES": tuple(c.tables), "PARAMS": c.param_names,
+    }
+    head += [f"{k} = {v!r}" for k, v in meta.items()] + ["", ""]
+    parts = [
+        fn("rhs", ["p"] + tables + states + inputs + list(held_vars), rhs_src, derivs + observed,
+           "State rates (STATES order), then the OBSERVED signals."),
+        fn("held", ["p"] + tables + states + inputs, hb, held_ret,
+           "Values held over one plant step (HELD), then the states they reset (RESETS)."),
+        fn("after", ["p"] + states + list(held_vars), ab, after_ret,
+           "End-of-step events: the states they set (AFTER), then the volumes they book (BOOKS)."),
+        fn("observe", ["p"] + tables + states, ob, sens, "The sensors (SENSORS order; 0 where absent)."),
+        fn("init", ["p"] + tables + states, ib, [f"{s}_0" for s in init_states],
+           "The states that start in equilibrium with their inputs (INIT order)."),
+    ]
+    return "\n".join(head) + "\n\n".join(parts)
+
+
+def _uses(text: str, var: str) -> bool:
+    import re
+
+    return re.search(rf"\b{re.escape(var)}\b", text) is not None
+
+
+def cache_dir() -> Path:
+    """Where generated kernels live (``HYDRORIG_CACHE_DIR``, else ~/.cache/hydrorig/kernels)."""
+    base = os.environ.get("HYDRORIG_CACHE_DIR")
+    d = Path(base) if base else Path.home() / ".cache" / "hydrorig" / "kernels"
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        probe = d / ".probe"
+        probe.write_text("")
+        probe.unlink()
+    except OSError:
+        d = Path(tempfile.gettempdir()) / "hydrorig-kernels"
+        d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+_LOADED: dict[str, Any] = {}
+
+
+def load_module(source: str, stem: str) -> Any:
+    """Write ``source`` to the kernel cache (named by its hash) and import it once."""
+    h = hashlib.sha1(source.encode()).hexdigest()[:16]
+    name = f"hydrorig_kernel_{stem.replace('-', '_')}_{h}"
+    if name in _LOADED:
+        return _LOADED[name]
+    path = cache_dir() / f"{name}.py"
+    if not path.exists() or path.read_text() != source:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(source)
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    mod.SOURCE = source
+    _LOADED[name] = mod
+    return mod
+
+
+def compile_circuit(c: "Circuit") -> tuple[str, Any]:
+    src = circuit_source(c)
+    return src, load_module(src, c.name)

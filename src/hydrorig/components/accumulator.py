@@ -1,0 +1,107 @@
+"""Gas-charged (bladder) accumulator on a node, through a line restriction.
+
+Not on the thesis's rig: added for circuits that store energy (a modelling choice, its values
+cited in the parameter file).  The gas follows a polytropic law (n = 1 isothermal, slow
+cycles; n = 1.4 adiabatic, fast ones) from its precharge p_0 over the whole shell volume V_0:
+    p_g = p_0 (V_0 / (V_0 - V_f))^n          for a stored oil volume V_f >= 0,
+and the oil enters through the port's restriction, a sharp-edged orifice (Merritt 1967, 3.x)
+    Q = C_d A sqrt(2 |P - p_g| / rho) sign(P - p_g),      laminar (linear) below dp_lam,
+    dV_f/dt = Q.
+Empty (V_f = 0) it cannot give oil: Q >= 0 there, and a step that would overshoot below
+zero ends at V_f = 0, the overshoot booked so the accumulator's own balance closes.
+At t = 0 it is in equilibrium with its node: p_g = P.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ._jit import jit_inline as jit
+from .declare import Component, Equation, Options, Param, Port, Record, State
+from .servo_valve import sqrt_drop
+
+
+@jit
+def gas_pressure(v_f: float, p_0: float, v_0: float, n: float) -> float:
+    """p_g = p_0 (V_0/(V_0 - V_f))^n [Pa]; the precharge when empty."""
+    if v_f <= 0.0:
+        return p_0
+    return p_0 * (v_0 / (v_0 - v_f)) ** n
+
+
+@jit
+def port_flow(p: float, p_gas: float, v_f: float, k_or: float, dp_lam: float) -> tuple[float, float]:
+    """(dV_f/dt, flow taken from the node) [m^3/s] through the orifice; k_or = C_d A sqrt(2/rho)."""
+    dp = p - p_gas
+    if dp >= 0.0:
+        q = k_or * sqrt_drop(dp, dp_lam)
+    else:
+        q = -k_or * sqrt_drop(-dp, dp_lam)
+        if v_f <= 0.0:
+            q = 0.0
+    return q, q
+
+
+@jit
+def empty_floor(v_f: float) -> tuple[float, float]:
+    """(V_f, overshoot booked [m^3]) at the end of a plant step."""
+    if v_f < 0.0:
+        return 0.0, -v_f
+    return v_f, 0.0
+
+
+@jit
+def equilibrium(p: float, p_0: float, v_0: float, n: float) -> float:
+    """V_f at which p_g = P [m^3] (empty below the precharge)."""
+    if p <= p_0:
+        return 0.0
+    return v_0 * (1.0 - (p_0 / p) ** (1.0 / n))
+
+
+def _derive(v, o):
+    area = 0.25 * math.pi * v["port_diameter"] ** 2
+    return {"k_or": v["discharge_coefficient"] * area * math.sqrt(2.0 / v["density"])}
+
+
+def _stiffness(v, ctx):
+    # the laminar conductance of the port against the node's capacitance (the gas is softer)
+    k_lam = v["k_or"] / math.sqrt(v["dp_lam"])
+    return [ctx.cap("p") / k_lam]
+
+
+def declare(opts: Options) -> Component:
+    """Stored oil volume V_f, the gas pressure and the port's flow."""
+    params = (
+        Param("p_0", "accumulator.precharge_pressure", "Pa", "gas precharge p_0"),
+        Param("v_0", "accumulator.volume", "m^3", "shell (gas) volume V_0"),
+        Param("n", "accumulator.polytropic_index", "1", "1 isothermal ... 1.4 adiabatic"),
+        Param("discharge_coefficient", "accumulator.discharge_coefficient", "1", "orifice C_d"),
+        Param("port_diameter", "accumulator.port_diameter", "m", "orifice diameter"),
+        Param("density", "fluid.density", "kg/m^3", "oil density rho"),
+        Param("dp_lam", "accumulator.laminar_drop", "Pa", "laminar below"),
+    )
+    return Component("accumulator", __doc__, params, (State("v_f", "m^3", "stored oil volume"),),
+                     (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
+                     (Equation(gas_pressure, ("p_gas",)), Equation(port_flow, ("d_v_f", "q"))), (),
+                     Equation(empty_floor, ("v_f", "v_clip")), books=("v_clip",),
+                     records=(Record("q", "m^3/s"), Record("v_f", "m^3"), Record("p_gas", "Pa")),
+                     derive=_derive, derived=(Param("k_or", None, "m^3/(s*Pa^0.5)"),),
+                     initial=Equation(equilibrium, ("v_f",)), stiffness=_stiffness)
+
+
+def parameter_specs():
+    """The parameter-set keys this component adds (unit, symbol, meaning, bounds)."""
+    from ..params.schema import Spec
+
+    return [
+        Spec("accumulator.precharge_pressure", "Pa", "p_0", "gas precharge pressure", lo=1e5, hi=50e6, edge_unit="MPa"),
+        Spec("accumulator.volume", "m^3", "V_0", "shell (gas) volume", lo=1e-6, hi=1.0, edge_unit="l"),
+        Spec("accumulator.polytropic_index", "", "n", "polytropic index of the gas", lo=1.0, hi=1.67),
+        Spec("accumulator.discharge_coefficient", "", "C_d", "port orifice discharge coefficient", lo=0.1, hi=1.0),
+        Spec("accumulator.port_diameter", "m", "d", "port orifice diameter", lo=1e-4, hi=0.1, edge_unit="mm"),
+        Spec("accumulator.laminar_drop", "Pa", "dp_lam", "port laminar below this drop", lo=1.0, hi=5e6, edge_unit="MPa"),
+        Spec("fluid.density", "kg/m^3", "rho", "oil density", lo=500.0, hi=1500.0),
+    ]
+
+
+COMPONENTS = {"accumulator": declare}
