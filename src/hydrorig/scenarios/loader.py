@@ -4,7 +4,8 @@ A scenario file reads like the test sheet of the rig::
 
     [scenario]
     name = "standard-step"
-    params = "thesis"          # a shipped set or a TOML file
+    params = "thesis-calibrated"   # a shipped set or a TOML file (default: thesis-calibrated;
+                                   # "thesis" is Appendix C literally)
     circuit = "full"           # full | pump-relief | valve-bench | motor-needle
     duration = "4 s"
     [load]
@@ -27,14 +28,15 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..params import ParameterError, ParameterSet, SPECS as PARAM_SPECS
+from ..params import DEFAULT_SET, ParameterError, ParameterSet, SPECS as PARAM_SPECS
 from ..params import load as load_params
 from ..params.loader import flatten, read_toml
 from ..units import UnitError, to_si
 
-CIRCUITS = ("full", "pump-relief", "valve-bench", "motor-needle")
-COMMAND_UNIT = {"full": "rad/s", "pump-relief": "rad", "valve-bench": "m^3/s", "motor-needle": ""}
-COMMAND_MEANING = {"full": "motor speed command", "pump-relief": "swashplate angle command",
+#: the shipped circuit definitions (hydrorig/circuit/data); full-accumulator runs the full circuit's commands
+CIRCUITS = ("full", "full-accumulator", "pump-relief", "valve-bench", "motor-needle")
+COMMAND_UNIT = {"full": "rad/s", "full-accumulator": "rad/s", "pump-relief": "rad", "valve-bench": "m^3/s", "motor-needle": ""}
+COMMAND_MEANING = {"full": "motor speed command", "full-accumulator": "motor speed command", "pump-relief": "swashplate angle command",
                    "valve-bench": "valve flow command", "motor-needle": "needle valve opening (0-1)"}
 BYPASS_KINDS = ("default", "resettable-pid", "resettable-pi", "pid", "pi", "p")
 
@@ -72,7 +74,7 @@ _KEYS: dict[str, tuple[str, Any, float, float]] = {
     "solver.friction_smoothing": ("num", "rad/s", 1e-6, 10.0),
 }
 _DEFAULTS: dict[str, Any] = {
-    "scenario.description": "", "scenario.params": "thesis", "scenario.circuit": "full",
+    "scenario.description": "", "scenario.params": DEFAULT_SET, "scenario.circuit": "full",
     "scenario.duration": 4.0, "scenario.seed": 0, "load.backpressure": 0.0, "load.flywheel": False,
     "command.interpolation": "step", "command.kind": "default", "command.sine_amplitude": 0.0,
     "command.sine_frequency": 0.0, "command.sine_start": 0.0, "bypass.setpoint": 100.0, "ripple.enabled": False,
@@ -230,7 +232,7 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
     v: dict[str, Any] = dict(_DEFAULTS)
     kind = _conv(where, "command.kind", flat.get("command.kind", "default"), circuit)
     unit_key = "pump-relief" if kind in ("angle", "fixed-angle") else circuit
-    if kind != "default" and circuit != "full":
+    if kind != "default" and not circuit.startswith("full"):
         raise _err(where, "command.kind", f"{kind!r} applies to the full circuit only", "'default' for " + circuit)
     for key, val in flat.items():
         v[key] = _conv(where, key, val, unit_key)
@@ -266,7 +268,7 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
     return Scenario(
         name=v["scenario.name"], params=pset, circuit=circuit, duration=v["scenario.duration"],
         command_times=ts, command_values=vs, interpolation=v["command.interpolation"],
-        command_kind=("speed" if circuit == "full" else "source") if kind == "default" else kind,
+        command_kind=("speed" if circuit.startswith("full") else "source") if kind == "default" else kind,
         sine=(v["command.sine_amplitude"], v["command.sine_frequency"], v["command.sine_start"]),
         bypass_setpoint=v["bypass.setpoint"], ripple=v["ripple.enabled"],
         backpressure=v["load.backpressure"], flywheel=v["load.flywheel"], bypass=v["bypass.enabled"],
