@@ -103,6 +103,36 @@ def _edge_hint(si_unit: str) -> str:
     return {"V/rad": "V/deg", "V/(rad*s)": "V/(deg*s)", "V*s/rad": "V*s/deg"}.get(si_unit, si_unit)
 
 
+# SI units hydrorig names quantities in, tried in this order by :func:`si_unit_for`
+_SI_NAMES = ("rad/s", "rad", "Pa", "m^3/s", "N*m", "A", "V", "s", "Hz", "m", "m/s", "m^2", "m^3", "N", "W", "kg",
+             "kg*m^2", "N*m*s/rad", "K")
+
+
+@lru_cache(maxsize=512)
+def si_unit_for(unit: str) -> str:
+    """The SI unit a quantity logged in ``unit`` is converted to: ``"rpm"`` -> ``"rad/s"``,
+    ``"deg"`` -> ``"rad"``, ``"MPa"`` or ``"psi"`` -> ``"Pa"``, ``"l/min"`` or ``"gpm"`` -> ``"m^3/s"``,
+    ``"ms"`` -> ``"s"``, ``"mA"`` -> ``"A"``; ``""`` (a plain number) for ``""`` and dimensionless units.
+
+    Raises
+    ------
+    UnitError
+        ``unit`` is not a unit pint knows.
+    """
+    if not unit.strip():
+        return ""
+    try:
+        base = _UREG.Quantity(1.0, _unit(unit)).to_base_units()
+    except Exception as exc:  # pint raises several error types
+        raise UnitError(f"unknown unit {unit!r}") from exc
+    if base.dimensionless and "radian" not in str(base.units):
+        return ""
+    for name in _SI_NAMES:
+        if _UREG.Quantity(1.0, _unit(name)).to_base_units().units == base.units:
+            return name
+    return f"{base.units:~}".replace(" ", "")
+
+
 def check_unit(unit: str, si_unit: str) -> None:
     """Raise :class:`UnitError` unless ``unit`` converts to ``si_unit``."""
     _factor(unit, si_unit)

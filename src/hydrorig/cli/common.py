@@ -26,6 +26,19 @@ def parse_sets(items: list[str] | None) -> dict[str, str]:
     return out
 
 
+def parse_formats(option: str, text: str, allowed: tuple[str, ...], none: bool = False) -> list[str]:
+    """``"csv,mat"`` -> ``["csv", "mat"]`` (order kept, duplicates dropped); each one of
+    ``allowed``.  With ``none``, ``"none"`` gives ``[]``."""
+    items = [s.strip().lower() for s in str(text).split(",") if s.strip()]
+    if none and items == ["none"]:
+        return []
+    bad = [s for s in items if s not in allowed]
+    if bad or not items:
+        raise typer.BadParameter(f"{option} {text!r}: allowed is a comma-separated list of "
+                                 + ", ".join(allowed) + (" (or none)" if none else ""))
+    return list(dict.fromkeys(items))
+
+
 @contextmanager
 def user_errors() -> Iterator[None]:
     """Turn hydrorig's input errors into one clear line and exit code 2."""
@@ -35,10 +48,10 @@ def user_errors() -> Iterator[None]:
     try:
         yield
     except ParameterError as exc:
-        err_console.print(f"[bold red]error:[/] {escape(str(exc))}")
+        err_console.print(f"[bold red]error:[/] {escape(str(exc))}", soft_wrap=True)
         raise typer.Exit(2)
     except SimulationError as exc:
-        err_console.print(f"[bold red]simulation error:[/] {escape(str(exc))}")
+        err_console.print(f"[bold red]simulation error:[/] {escape(str(exc))}", soft_wrap=True)
         raise typer.Exit(3)
 
 

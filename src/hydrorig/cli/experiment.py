@@ -45,18 +45,24 @@ def _summary(o) -> Table:
 
 def run_cmd(
     name: str = typer.Argument(..., help="shipped experiment (see `hydrorig experiment list`) or an experiment TOML file"),
-    params: str = typer.Option("thesis", "--params", help="parameter set name or TOML file"),
+    params: str = typer.Option("thesis-calibrated", "--params",
+                               help="parameter set name or TOML file (thesis: Appendix C literally, which limit-cycles "
+                                    "after the Chapter 5 step)"),
     out: Path = typer.Option(Path("out/experiments"), "--out", "-o", help="output folder (a subfolder NAME is created)"),
     quick: bool = typer.Option(False, "--quick", help="the file's shortened [quick] version"),
-    data: str = typer.Option("parquet", "--data", help="time series of every run: parquet, csv or none"),
+    data: str = typer.Option("parquet", "--data", help="time series of every run: parquet, csv, mat (MATLAB), "
+                             "several comma-separated (csv,mat) or none"),
     figures: bool = typer.Option(True, help="write the PNG figures"),
 ) -> None:
     """Run one experiment: metrics.csv, thesis-style figures and every run's time series in OUT/NAME."""
     from ..experiments import load_experiment, plan_steps, run_experiment
+    from ..experiments.runner import data_formats
     from ..params import load as load_params
 
-    if data not in ("parquet", "csv", "none"):
-        raise typer.BadParameter(f"--data {data!r}: allowed parquet, csv, none")
+    try:
+        data_formats(data)
+    except ValueError:
+        raise typer.BadParameter(f"--data {data!r}: allowed parquet, csv, mat, a comma-separated list of them, or none")
     with user_errors():
         exp = load_experiment(name)
         pset = load_params(params)
@@ -65,6 +71,7 @@ def run_cmd(
             task = bar.add_task(f"{exp.name} ({pset.name})", total=plan_steps(exp, quick))
             o = run_experiment(exp, pset, dest, quick=quick, data=data, figures=figures,
                                advance=lambda n: bar.advance(task, n))
+    console.print(f"parameter set: [bold]{o.params}[/]")
     console.print(_summary(o))
     for n in o.notes:
         console.print(f"[dim]- {n}[/]")

@@ -66,14 +66,18 @@ def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa"
 
 def standard_cmd(
     out: Path = typer.Option(Path("out/standard-test"), "--out", "-o", help="output folder"),
-    params: Optional[list[str]] = typer.Option(None, "--params", help="parameter sets (default: all shipped)"),
+    params: Optional[list[str]] = typer.Option(None, "--params", help="parameter set(s), repeat the option "
+                                               "(default: thesis-calibrated; --params thesis for Appendix C literally, "
+                                               "--params thesis --params thesis-calibrated for both)"),
     backpressure: str = typer.Option("5.18 MPa", help="RV2 backpressure"),
 ) -> None:
     """The thesis's standard test (step 40 -> 100 rad/s at 2 s, 5.18 MPa), with and without bypass."""
-    from ..params import shipped_sets
+    from ..params import DEFAULT_SET
 
+    sets = params or [DEFAULT_SET]
+    console.print("parameter set" + ("s" if len(sets) > 1 else "") + ": [bold]" + ", ".join(sets) + "[/]")
     with user_errors():
-        rows = run_standard_test(out, params or shipped_sets(), backpressure)
+        rows = run_standard_test(out, sets, backpressure)
     t = Table(title=f"standard test at {backpressure} (metrics of the motor speed; thesis Section 2.5 definitions)")
     for c in ("params", "bypass", "rise time (ms)", "overshoot (%)", "steady (rad/s)", "peak (rad/s)", "limit cycle"):
         t.add_column(c)

@@ -34,10 +34,14 @@ def sweep_cmd(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="result folder; rerun into it to resume"),
     workers: Optional[int] = typer.Option(None, "--workers", "-w", help="local worker processes (default: all cores; 0: this process)"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786"),
-    params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the sweep's)"),
+    params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the sweep's; "
+                                         "the shipped sweeps and scenarios use thesis-calibrated, thesis is Appendix C literally)"),
     batch: Optional[int] = typer.Option(None, "--batch", help="runs per task (default: automatic)"),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="redo runs recorded as failed"),
     keep_series: Optional[bool] = typer.Option(None, "--keep-series/--no-keep-series", help="keep each run's time series in OUT/series/"),
+    series_format: Optional[str] = typer.Option(None, "--series-format",
+                                                help="files of the kept series, comma-separated: parquet (default), csv, "
+                                                     "mat (MATLAB: one variable per column, a units struct)"),
     dry_run: bool = typer.Option(False, "--dry-run", help="validate the file and list the runs, run nothing"),
     list_: bool = typer.Option(False, "--list", help="list the shipped sweep files"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
@@ -73,13 +77,13 @@ def sweep_cmd(
     try:
         with user_errors():
             res = execute_sweep(sp, out, workers, scheduler, batch=batch, retry_failed=retry_failed,
-                                keep_series=keep_series, progress=not quiet)
+                                keep_series=keep_series, series_format=series_format, progress=not quiet)
     except KeyboardInterrupt:
         err_console.print(f"[yellow]interrupted[/]: finished runs are saved in {out / 'runs'}; "
                           "rerun the same command to resume")
         raise typer.Exit(130)
     s = res.stats
-    console.print(f"sweep [bold]{s.name}[/]: {s.total} runs: {s.new} run now, {s.reused} already done; "
+    console.print(f"sweep [bold]{s.name}[/] (parameter set [bold]{sp.base.params.name}[/]): {s.total} runs: {s.new} run now, {s.reused} already done; "
                   f"{s.ok} ok, [red]{s.failed} failed[/]")
     if s.new:
         console.print(f"  {s.wall_s:.1f} s wall ({s.startup_s:.1f} s starting {s.workers} {s.backend} "

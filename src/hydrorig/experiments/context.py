@@ -189,11 +189,13 @@ class Context:
             self.outcome.failed_runs += 1
             self.outcome.errors.append(str(exc))
             return None
-        if tag and self.out is not None and self.data != "none":
-            d = self.out / "data"
-            path = d / f"{tag}.{'parquet' if self.data == 'parquet' else 'csv'}"
-            (r.write_parquet if self.data == "parquet" else r.write_csv)(path, extra=True)
-            self.outcome.data_files.append(path)
+        if tag and self.out is not None:
+            from .runner import data_formats
+
+            for fmt in data_formats(self.data):
+                path = self.out / "data" / f"{tag}.{fmt}"
+                {"parquet": r.write_parquet, "csv": r.write_csv, "mat": r.write_mat}[fmt](path, extra=True)
+                self.outcome.data_files.append(path)
         return r
 
     def advance(self, n: int = 1) -> None:

@@ -5,12 +5,24 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
+from ..params import DEFAULT_SET
 from .context import Context, Outcome
 from .spec import Experiment, load_experiment
 
-__all__ = ["run_experiment", "plan_steps"]
+__all__ = ["run_experiment", "plan_steps", "data_formats"]
 
-DATA_FORMATS = ("parquet", "csv", "none")
+DATA_FORMATS = ("parquet", "csv", "mat", "none")
+
+
+def data_formats(data: str) -> tuple[str, ...]:
+    """``"parquet"``, ``"csv,mat"``, ``"none"`` -> the time-series formats to write (``()`` for none)."""
+    items = tuple(dict.fromkeys(s.strip().lower() for s in str(data).split(",") if s.strip()))
+    if items == ("none",):
+        return ()
+    if not items or any(s not in DATA_FORMATS[:-1] for s in items):
+        raise ValueError(f"data={data!r}; allowed: parquet, csv, mat, a comma-separated list of them, or none")
+    return items
+
 
 
 def _resolve(exp: Experiment | str | Path, quick: bool) -> Experiment:
@@ -26,14 +38,16 @@ def plan_steps(exp: Experiment | str | Path, quick: bool = False) -> int:
     return max(1, int(PROCEDURES[e.procedure].plan(e)))
 
 
-def run_experiment(exp: Experiment | str | Path, params="thesis", out: str | Path | None = None, *,
+def run_experiment(exp: Experiment | str | Path, params=DEFAULT_SET, out: str | Path | None = None, *,
                    quick: bool = False, data: str = "parquet", figures: bool = True,
                    advance: Callable[[int], None] | None = None) -> Outcome:
     """Run ``exp`` (a loaded experiment, a shipped name or a TOML path) on ``params`` (a set name,
-    a TOML path or a :class:`~hydrorig.ParameterSet`).
+    a TOML path or a :class:`~hydrorig.ParameterSet`; default ``"thesis-calibrated"``, the set
+    that settles as the rig did; ``"thesis"`` is Appendix C literally).
 
     With ``out``, writes ``metrics.csv``, the figures (PNG) and, unless ``data="none"``, every
-    run's time series under ``out/data/`` (Parquet or CSV).  ``quick`` runs the file's
+    run's time series under ``out/data/`` (``data``: ``"parquet"``, ``"csv"``, ``"mat"`` (MATLAB)
+    or several, comma-separated, e.g. ``"csv,mat"``).  ``quick`` runs the file's
     ``[quick]`` version (fewer operating points and repeats).  ``advance(n)`` is called as the
     runs progress (for a progress bar; :func:`plan_steps` gives the total).
     """
@@ -41,8 +55,7 @@ def run_experiment(exp: Experiment | str | Path, params="thesis", out: str | Pat
     from ..params import load as load_params
     from .procedures import PROCEDURES
 
-    if data not in DATA_FORMATS:
-        raise ValueError(f"data={data!r}; allowed: {', '.join(DATA_FORMATS)}")
+    data_formats(data)
     e = _resolve(exp, quick)
     pset = params if isinstance(params, ParameterSet) else load_params(params)
     out_p = Path(out) if out is not None else None

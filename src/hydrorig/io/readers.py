@@ -48,7 +48,7 @@ from typing import Iterable, Mapping, Protocol, Sequence, runtime_checkable
 import numpy as np
 
 from ..params import ParameterError
-from ..units import UnitError, to_si
+from ..units import UnitError, si_unit_for, to_si
 
 __all__ = ["DataError", "ColumnSpec", "DataLog", "SensorConversion", "parse_mapping", "read_log", "read_columns",
            "DEFAULT_COLUMNS", "write_log_csv"]
@@ -130,13 +130,15 @@ class ColumnSpec:
 def parse_mapping(items: Iterable[str] | Mapping[str, str] | None) -> dict[str, ColumnSpec]:
     """``["angle=RVIT[deg]", "t=Time"]`` or ``{"angle": "RVIT[deg]"}`` -> {field: ColumnSpec}.
 
-    Items may also be comma-separated in one string (``"angle=RVIT[deg],t=Time"``).
+    Items may also be comma-separated in one string (``"angle=RVIT[deg],t=Time"``).  In a dict,
+    a value may also be a :class:`ColumnSpec` (taken as it is: a column name with any characters).
     """
     out: dict[str, ColumnSpec] = {}
     if items is None:
         return out
     if isinstance(items, Mapping):
-        pairs = [(str(k), str(v)) for k, v in items.items()]
+        out.update({str(k): v for k, v in items.items() if isinstance(v, ColumnSpec)})
+        pairs = [(str(k), str(v)) for k, v in items.items() if not isinstance(v, ColumnSpec)]
     else:
         pairs = []
         for item in items:
@@ -181,12 +183,14 @@ def _split_items(s: str) -> list[str]:
 
 @dataclass(frozen=True)
 class DataLog:
-    """Named signals of one file, SI, one row per sample; ``sources`` says which column gave each."""
+    """Named signals of one file, SI, one row per sample; ``sources`` says which column gave each,
+    ``units`` the SI unit each signal is in (``""`` for a plain number)."""
 
     path: str
     signals: Mapping[str, np.ndarray]
     sources: Mapping[str, str] = field(default_factory=dict)
     columns: tuple[str, ...] = ()
+    units: Mapping[str, str] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signals[name]
@@ -318,8 +322,27 @@ def _factor(label: str, col: str, unit: str, si_unit: str) -> float:
         raise DataError(label, col, f"unit {unit!r}: {exc}", f"a unit convertible to {si_unit}") from None
 
 
+def _name_unit(column: str) -> str:
+    """The unit a column's name says, as hydrorig writes its result columns (``motor_speed_rad_s``:
+    rad/s, ``pump_pressure_Pa``: Pa, ``swash_deg``: deg, ``t_s``: s); ``""`` otherwise (a bare
+    ``_s`` ending is only read as seconds in ``t_s``)."""
+    from .matfile import column_unit
+
+    name = column.rsplit("/", 1)[-1]
+    u = column_unit(name)
+    return u if u != "s" or name == "t_s" else ""
+
+
+def _si_of(label: str, col: str, unit: str) -> str:
+    """The SI unit a column logged in ``unit`` goes to (a field read with SI unit None)."""
+    try:
+        return si_unit_for(unit)
+    except UnitError as exc:
+        raise DataError(label, col, f"unit {unit!r}: {exc}", "a unit pint knows, e.g. rpm, deg, MPa, l/min") from None
+
+
 def _through_sensor(label: str, name: str, cs: ColumnSpec, raw: np.ndarray, header_unit: str, cal: SensorConversion,
-                    si_unit: str) -> np.ndarray:
+                    si_unit: str | None) -> tuple[np.ndarray, str]:
     """Column (transducer output) -> calibration -> kind's input unit -> x factor -> field's SI unit."""
     col, kind = cs.column, cs.sensor
     src = str(getattr(cal, "source", "") or "")
@@ -340,6 +363,8 @@ def _through_sensor(label: str, name: str, cs: ColumnSpec, raw: np.ndarray, head
     except (TypeError, ValueError, ArithmeticError) as exc:
         raise DataError(label, col, f"--map {name}={cs.describe()}: the '{kind}' calibration{where} failed: {exc}") from None
     got = f"({in_u})*({cs.scale_unit})" if cs.scale_unit else in_u
+    if si_unit is None:
+        si_unit = _si_of(label, col, got) if got else ""
     try:
         f_si = 1.0 if not got or got == si_unit else to_si(f"1 {got}", si_unit)
     except UnitError as exc:
@@ -347,12 +372,13 @@ def _through_sensor(label: str, name: str, cs: ColumnSpec, raw: np.ndarray, head
                         + (f" (times the factor's {cs.scale_unit})" if cs.scale_unit else "")
                         + f", which field '{name}' cannot take: {exc}",
                         f"a quantity convertible to {si_unit or 'a plain number'}: another @KIND, or a factor with a unit") from None
-    return x * (f_si * cs.scale)
+    return x * (f_si * cs.scale), si_unit
 
 
 def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str] | Mapping[str, str] | None = None, *,
              optional: Sequence[str] = (), min_rows: int = 3, time_field: str | None = "t",
-             sensors: Mapping[str, SensorConversion] | None = None) -> DataLog:
+             sensors: Mapping[str, SensorConversion] | None = None,
+             options: Mapping[str, str] | None = None) -> DataLog:
     """Read ``fields`` ({name: SI unit}) from a CSV or TDMS file through a column mapping.
 
     Parameters
@@ -360,7 +386,10 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
     path : str or Path
         ``.tdms`` is read with npTDMS; anything else as CSV.
     fields : mapping
-        The signals wanted, name -> SI unit (``""`` for a plain number).
+        The signals wanted, name -> SI unit (``""`` for a plain number; ``None``: whatever the
+        column's unit converts to, :func:`hydrorig.units.si_unit_for`, e.g. rpm -> rad/s; the unit
+        is the mapping's, else the header's, else the one a hydrorig column name says
+        (``motor_speed_rad_s``); ``DataLog.units`` says which SI unit each signal is in).
     mapping : list of ``FIELD=COLUMN[unit]*factor`` or dict, optional
         Where each field is (see the module docstring); fields it omits are looked up by
         name and in :data:`DEFAULT_COLUMNS`.  ``FIELD=COLUMN[V]@KIND`` reads the column
@@ -376,6 +405,9 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
         Transducer calibrations for ``@KIND`` in the mapping (e.g. the result of
         :func:`hydrorig.identify.load_sensor_calibrations`): each converts the column from its
         ``output_unit`` (V) into its ``input_unit`` (deg, MPa, ...), then into the field's SI unit.
+    options : mapping of field -> str, optional
+        The command-line option that names each field's column (``{"t": "--time"}``): messages
+        then say "give it with --time COLUMN" instead of the ``--map`` syntax.
 
     Returns
     -------
@@ -404,12 +436,17 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
                             "with --sensors FILE")
     signals: dict[str, np.ndarray] = {}
     sources: dict[str, str] = {}
+    si_units: dict[str, str] = {}
     available = list(shown)
+    options = dict(options or {})
 
     def missing(name: str, col: str) -> DataError:
         close = difflib.get_close_matches(col, sorted(set(cols)), n=3, cutoff=0.5)
         hint = ("did you mean " + " or ".join(map(repr, close)) + "? " if close else "") + \
             "columns in the file: " + ", ".join(available[:20]) + (" ..." if len(available) > 20 else "")
+        if name in options:
+            how = f"given with {options[name]}" if name in spec else f"give it with {options[name]} COLUMN"
+            return DataError(label, col, f"missing ({how})", hint)
         return DataError(label, col, f"missing (field '{name}'" + (", mapped with --map" if name in spec else
                                                                       "; map it with --map " + name + "=COLUMN[unit]") + ")", hint)
 
@@ -441,12 +478,17 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
         if cs.column in bad:
             raise DataError(label, cs.column, f"not a number at line {bad[cs.column]}", "numeric values in every row")
         if cs.sensor:
-            v = _through_sensor(label, name, cs, cols[cs.column], units.get(cs.column, ""), sensors[cs.sensor], si)
+            v, si = _through_sensor(label, name, cs, cols[cs.column], units.get(cs.column, ""), sensors[cs.sensor], si)
         else:
             unit = cs.product_unit(units.get(cs.column, ""))
+            if si is None:
+                if not unit and not cs.scale_unit:
+                    unit = _name_unit(cs.column)
+                si = _si_of(label, cs.column, unit)
             v = cols[cs.column] * (_factor(label, cs.column, unit, si) * cs.scale)
         signals[name] = v
         sources[name] = cs.describe()
+        si_units[name] = si
     # time tracks (TDMS waveforms)
     for name, v in list(signals.items()):
         if v is None:
@@ -456,6 +498,7 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
                                 "map a time column, e.g. --map t=Time[s]")
             signals[name] = times[ref]
             sources[name] = f"time track of {ref}"
+            si_units[name] = "s"
     n = {len(v) for v in signals.values()}
     if len(n) > 1:
         lens = ", ".join(f"{sources[k]}: {len(v)}" for k, v in signals.items())
@@ -474,7 +517,7 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
         if (d <= 0).any():
             raise DataError(label, sources[time_field], f"time does not increase at data row {int(np.argmax(d <= 0)) + 2}",
                             "a strictly increasing time column")
-    return DataLog(label, signals, sources, tuple(available))
+    return DataLog(label, signals, sources, tuple(available), si_units)
 
 
 def write_log_csv(path: str | Path, signals: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None,

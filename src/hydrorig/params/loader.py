@@ -34,6 +34,15 @@ class ParameterError(ValueError):
         super().__init__(msg)
 
 
+#: the set every simulation runs with unless told otherwise (``simulate``, ``standard-test``,
+#: ``experiment run``, sweeps, scenario files, :func:`hydrorig.simulate`): the calibrated set,
+#: which settles after the Chapter 5 step as the rig did
+DEFAULT_SET = "thesis-calibrated"
+#: Appendix C as published (it limit-cycles after the Chapter 5 step); identification and
+#: calibration start from it
+LITERAL_SET = "thesis"
+
+
 def shipped_sets() -> list[str]:
     """Names of the parameter sets shipped with hydrorig."""
     d = resources.files("hydrorig.params") / "data"

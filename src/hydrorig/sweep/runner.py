@@ -136,6 +136,7 @@ def _n_workers(workers: int | None, scheduler: Any, pool: Any) -> int:
 def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
                   workers: int | None = None, scheduler: Any = None, *, pool: Any = None,
                   batch: int | None = None, retry_failed: bool = False, keep_series: bool | None = None,
+                  series_format: str | Sequence[str] | None = None,
                   progress: bool | Callable[[int, int, int], None] = False,
                   _hooks: Mapping[str, Any] | None = None) -> SweepOutcome:
     """Like :func:`run_sweep`, returning the table and the session's :class:`SweepStats`."""
@@ -145,6 +146,12 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
         from dataclasses import replace
 
         spec = replace(spec, keep_series=bool(keep_series))
+    if series_format is not None:
+        from dataclasses import replace
+
+        from .spec import parse_series_formats
+
+        spec = replace(spec, series_formats=parse_series_formats(spec.source, "--series-format", series_format))
     if workers is not None and (isinstance(workers, bool) or int(workers) < 0):
         raise SweepError(spec.source, "--workers", f"invalid worker count {workers!r}", "0 (this process) or more")
     runs = spec.runs()
@@ -159,7 +166,8 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
         prev, problems = store.finished(names)
         done = {rid: o for rid, o in prev.items() if rid in by_id and (o["status"] == "ok" or not retry_failed)}
         if spec.keep_series:
-            done = {rid: o for rid, o in done.items() if o["status"] != "ok" or (store.series_dir / f"{rid}.parquet").exists()}
+            done = {rid: o for rid, o in done.items() if o["status"] != "ok"
+                    or all(p.exists() for p in store.series_paths(rid, spec.series_formats))}
         stats.reused = len(done)
         todo = [r for r in runs if r.run_id not in done]
         n_w = _n_workers(workers, scheduler, pool)
@@ -183,7 +191,8 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
                     run = by_id[o.run_id]
                     store.write_series(o.run_id, spec.series_columns, o.series,
                                        {"run_id": o.run_id, "run_index": run.index, "sweep": spec.name,
-                                        "inputs": json.dumps(run.written)})
+                                        "inputs": json.dumps(run.written), "params": spec.base.params.name},
+                                       spec.series_formats)
                 outs[o.run_id] = outcome_dict(o)
                 part_runs.append(by_id[o.run_id])
                 stats.run_s += o.wall_s
@@ -239,6 +248,7 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
 def run_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
               workers: int | None = None, scheduler: Any = None, *, pool: Any = None, batch: int | None = None,
               retry_failed: bool = False, keep_series: bool | None = None,
+              series_format: str | Sequence[str] | None = None,
               progress: bool | Callable[[int, int, int], None] = False) -> pa.Table:
     """Run a sweep into ``out_dir`` and return its table (one row per run, sorted by run index).
 
@@ -261,6 +271,10 @@ def run_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir:
         Redo runs recorded as failed in ``out_dir`` (default: keep them).
     keep_series : bool, optional
         Keep each run's time series in ``out_dir/series/<run_id>.parquet`` (default: the file's).
+    series_format : str or list of str, optional
+        Files of the kept series: ``"parquet"``, ``"csv"``, ``"mat"`` (MATLAB, one variable per
+        column with a ``units`` struct) or several (``"parquet,mat"``); default: the file's
+        ``series_format``, else Parquet.
     progress : bool or callable
         True: a progress bar on stderr; a callable gets ``(done, failed, total)`` after each batch.
 
@@ -270,7 +284,8 @@ def run_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir:
         Also written to ``out_dir/results.parquet``.
     """
     return execute_sweep(spec_or_path, out_dir, workers, scheduler, pool=pool, batch=batch,
-                         retry_failed=retry_failed, keep_series=keep_series, progress=progress).table
+                         retry_failed=retry_failed, keep_series=keep_series, series_format=series_format,
+                         progress=progress).table
 
 
 # ---------------------------------------------------------------------------- in memory

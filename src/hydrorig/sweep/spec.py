@@ -5,11 +5,12 @@ A sweep file is TOML::
     [sweep]
     name = "constant-load-campaign"
     scenario = "standard-step"        # a shipped scenario or a TOML file (relative to this file)
-    params = "thesis"                 # optional: replaces the scenario's parameter set
+    params = "thesis-calibrated"      # optional: replaces the scenario's parameter set ("thesis": Appendix C literally)
     sampling = "grid"                 # grid (default) | random | lhs
     # samples = 64, seed = 1          # random / lhs: number of samples and the sampler's seed
     # batch = 8                       # runs per task (default: automatic)
     # keep_series = true              # keep each run's time series in OUT/series/
+    # series_format = ["parquet", "mat"]   # the series' files: parquet (default), csv, mat (MATLAB)
     [base]                            # fixed overrides for every run (any scenario or parameter key)
     "scenario.duration" = "4 s"
     [axes]                            # grid axes: the product, in file order, the last varying fastest
@@ -59,7 +60,9 @@ DISTS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("
          "lognormal": ("median", "sigma"), "triangular": ("low", "mode", "high"), "choice": ("values",)}
 _DIST_OPTIONAL = {"normal": ("low", "high")}
 _SWEEP_KEYS = ("name", "description", "scenario", "params", "sampling", "samples", "seed", "batch",
-               "keep_series", "series_columns", "metrics", "max_attempts")
+               "keep_series", "series_columns", "series_format", "metrics", "max_attempts")
+#: file formats of the kept time series (``sweep.series_format``, ``--series-format``)
+SERIES_FORMATS = ("parquet", "csv", "mat")
 _TOP = ("sweep", "base", "axes", "sample", "metrics")
 _AXIS_FIELDS = {"values", "start", "stop", "step", "num", "spacing"}
 
@@ -154,6 +157,7 @@ class SweepSpec:
     batch: int | None = None
     keep_series: bool = False
     series_columns: tuple[str, ...] | None = None
+    series_formats: tuple[str, ...] = ("parquet",)
     max_attempts: int = 3
     text: str | None = field(default=None, repr=False)
     scenario_ref: str = ""
@@ -447,7 +451,7 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
     if not isinstance(keep, bool):
         raise SweepError(where, "sweep.keep_series", f"expected true or false, got {keep!r}", "true, false")
     from ..engine.result import COLUMNS
-    from ..circuit.layout import RESULT_COLUMNS
+    from ..engine.columns import RESULT_COLUMNS
 
     cols = sw.get("series_columns")
     if cols is not None:
@@ -455,6 +459,7 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
             bad = next((c for c in (cols if isinstance(cols, list) else [cols]) if c not in COLUMNS), cols)
             raise SweepError(where, "sweep.series_columns", f"unknown column {bad!r}", "a list of: " + ", ".join(COLUMNS))
         cols = tuple(dict.fromkeys(["t_s", *cols]))
+    fmts = parse_series_formats(where, "sweep.series_format", sw.get("series_format", "parquet"))
     max_att = sw.get("max_attempts", 3)
     if isinstance(max_att, bool) or not isinstance(max_att, int) or max_att < 1:
         raise SweepError(where, "sweep.max_attempts", f"expected a whole number >= 1, got {max_att!r}", "an integer >= 1")
@@ -462,8 +467,21 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
     spec = SweepSpec(name=name, source=where, base=base, axes=tuple(axes), dists=tuple(dists), sampling=sampling,
                      samples=samples, seed=seed, metrics=metrics, base_overrides=base_over, description=str(desc),
                      batch=batch or None, keep_series=keep, series_columns=cols or tuple(RESULT_COLUMNS),
-                     max_attempts=max_att, text=text, scenario_ref=scenario_ref, params_ref=params_ref)
+                     series_formats=fmts, max_attempts=max_att, text=text, scenario_ref=scenario_ref, params_ref=params_ref)
     return spec
+
+
+def parse_series_formats(where: str, key: str, raw: Any) -> tuple[str, ...]:
+    """``"parquet"``, ``"csv,mat"`` or ``["parquet", "mat"]`` -> a tuple of :data:`SERIES_FORMATS`."""
+    items = raw.split(",") if isinstance(raw, str) else raw
+    if not isinstance(items, (list, tuple)) or not all(isinstance(x, str) for x in items):
+        raise SweepError(where, key, f"expected a format or a list of formats, got {raw!r}", ", ".join(SERIES_FORMATS))
+    out = tuple(dict.fromkeys(x.strip().lower() for x in items if x.strip()))
+    bad = [x for x in out if x not in SERIES_FORMATS]
+    if bad or not out:
+        raise SweepError(where, key, f"unknown format {bad[0] if bad else raw!r}",
+                         "one or more of " + ", ".join(SERIES_FORMATS) + ", e.g. [\"parquet\", \"mat\"]")
+    return out
 
 
 def _num_written(where: str, label: str, info: K.KeyInfo, x: Any) -> tuple[float, str]:

@@ -6,6 +6,7 @@
       sweep.toml          the sweep file as run (informative)
       runs/part-*.parquet one small Parquet file per finished batch, written atomically
       series/<run_id>.parquet   each run's time series (with keep_series), written before its part
+                          (also or instead .csv / .mat with series_format: CSV, MATLAB)
       results.parquet     the consolidated table, sorted by run index (at the end of a sweep)
       summary.json        counts and timings of the last session (not part of the table)
       .lock               held while a sweep writes here
@@ -177,14 +178,36 @@ class Store:
             pq.write_table(tab, tmp, compression="zstd")
         return self.runs_dir / name
 
-    def write_series(self, run_id: str, columns: tuple[str, ...], data, meta: Mapping[str, str] | None = None) -> Path:
-        path = self.series_dir / f"{run_id}.parquet"
-        tab = pa.table({c: data[:, i] for i, c in enumerate(columns)})
-        if meta:
-            tab = tab.replace_schema_metadata({k: str(v) for k, v in meta.items()})
-        with atomic_path(path) as tmp:
-            pq.write_table(tab, tmp, compression="zstd")
-        return path
+    def series_paths(self, run_id: str, formats: Iterable[str] = ("parquet",)) -> list[Path]:
+        """Where the time series of ``run_id`` goes, one file per format."""
+        return [self.series_dir / f"{run_id}.{f}" for f in formats]
+
+    def write_series(self, run_id: str, columns: tuple[str, ...], data, meta: Mapping[str, str] | None = None,
+                     formats: Iterable[str] = ("parquet",)) -> Path:
+        """One run's time series (``data``: rows x ``columns``, the result columns' units) in each
+        of ``formats`` (parquet, csv, mat), atomically; returns the first file."""
+        import numpy as np
+
+        from ..io.matfile import write_mat
+
+        paths = self.series_paths(run_id, formats)
+        for path in paths:
+            fmt = path.suffix[1:]
+            if fmt == "parquet":
+                tab = pa.table({c: data[:, i] for i, c in enumerate(columns)})
+                if meta:
+                    tab = tab.replace_schema_metadata({k: str(v) for k, v in meta.items()})
+                with atomic_path(path) as tmp:
+                    pq.write_table(tab, tmp, compression="zstd")
+            elif fmt == "csv":
+                with atomic_path(path) as tmp:
+                    np.savetxt(tmp, np.asarray(data, float), delimiter=",", header=",".join(columns), comments="",
+                               fmt="%.9g")
+            elif fmt == "mat":
+                write_mat(path, {c: data[:, i] for i, c in enumerate(columns)}, meta=meta)
+            else:
+                raise ValueError(f"series format {fmt!r}; allowed: parquet, csv, mat")
+        return paths[0]
 
     def write_results(self, tab: pa.Table) -> Path:
         path = self.root / "results.parquet"
