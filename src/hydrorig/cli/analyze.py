@@ -18,6 +18,7 @@ from typing import Optional
 
 import numpy as np
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from .common import console, err_console, user_errors
@@ -84,10 +85,10 @@ def read_signal(file: Path, signal: str, time: str | None = None, units: str | N
 
 def analyze_cmd(
     file: Path = typer.Argument(..., help="log to analyse: CSV (header row; units in brackets allowed, "
-                                "'speed [rpm]') or NI TDMS"),
-    signal: str = typer.Option(..., "--signal", "-s", help="column to analyse: COLUMN or COLUMN[unit]; TDMS: "
+                                "'speed \\[rpm]') or NI TDMS"),
+    signal: str = typer.Option(..., "--signal", "-s", help="column to analyse: COLUMN or COLUMN\\[unit]; TDMS: "
                                "'Group/Channel', or the channel name alone when unique"),
-    time: Optional[str] = typer.Option(None, "--time", "-t", help="time column, COLUMN or COLUMN[unit] (default: a "
+    time: Optional[str] = typer.Option(None, "--time", "-t", help="time column, COLUMN or COLUMN\\[unit] (default: a "
                                        "column t, t_s, time, time_s or Time; in TDMS the channel's waveform timing, "
                                        "wf_increment and wf_start_offset)"),
     step_at: Optional[float] = typer.Option(None, "--step-at", help=STEP_HELP),
@@ -156,12 +157,13 @@ def analyze_cmd(
     if json_:
         typer.echo(json.dumps({k: _json_value(values[k]) for k in JSON_KEYS}))
         for p in figures:
-            err_console.print(f"wrote {p}", soft_wrap=True)
+            err_console.print(f"wrote {escape(str(p))}", soft_wrap=True)
         return
     how = "given with --step-at" if step_at is not None else ("detected" if s.t_step > t[0] else "start of the log (detected)")
     unit_note = (f"logged in {spec.unit}, " if spec.unit else "") + f"in {si or 'plain numbers'}"
-    console.print(f"file: {file}", soft_wrap=True)
-    console.print(f"signal: {column} ({unit_note}); time: {log.sources['t']}; {log.n} samples at {fs:.6g} Hz "
+    console.print(f"file: {escape(str(file))}", soft_wrap=True)
+    console.print(f"signal: {escape(column)} ({escape(unit_note)}); time: {escape(log.sources['t'])}; "
+                  f"{log.n} samples at {fs:.6g} Hz "
                   f"({log['t'][0]:.6g} to {log['t'][-1]:.6g} s)", soft_wrap=True)
     console.print("low-pass: " + (f"zero-phase 4th-order Butterworth at {lowpass_hz:g} Hz (Section 5.2.1); the "
                                   f"last {end_effect_samples(fs, lowpass_hz)} samples (the filter's end effect) left "
@@ -169,7 +171,7 @@ def analyze_cmd(
     console.print(f"step at {s.t_step:.6g} s ({how}); initial value {_fmt(s.initial, 6)} {si}; steady window "
                   f"[{s.steady_window[0]:.6g}, {s.steady_window[1]:.6g}) s", soft_wrap=True)
     u = si or "-"
-    tab = Table(title=f"{file.name}: {column} (the thesis's Section 2.5 definitions, SI)")
+    tab = Table(title=f"{escape(file.name)}: {escape(column)} (the thesis's Section 2.5 definitions, SI)")
     for c in ("metric", "value", "unit", "definition"):
         tab.add_column(c)
     pct = 100.0 * s.band
@@ -187,7 +189,7 @@ def analyze_cmd(
         console.print(f"no step: the increment {_fmt(s.increment, 4)} {si} is within 3 RMS ripples; the step "
                       "metrics are undefined", soft_wrap=True)
     for p in figures:
-        console.print(f"wrote {p}", soft_wrap=True)
+        console.print(f"wrote {escape(str(p))}", soft_wrap=True)
 
 
 def write_figures(out: Path, file: Path, column: str, unit: str, t, x_raw, x, s, fs: float,
