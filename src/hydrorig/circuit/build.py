@@ -250,5 +250,13 @@ def build(definition: CircuitDef | str, pset, scenario=None, *, friction: str | 
     states = tuple(f"{i}.{s.name}" for i, comp in comps.items() for s in comp.states)
     units = tuple(s.unit for comp in comps.values() for s in comp.states)
     c = Circuit(dd, comps, values, p, names, tables, states, units, fz, fr, acts)
-    c.source, c.kernel = codegen.compile_circuit(c)
+    # the generated source depends only on the structure and the build's choices: generate once
+    key = (d.origin, tuple(active.items()), fz, fr, tuple(sorted(acts.items())), names,
+           tuple((n, tuple(e.fn for e in comp.equations + comp.held)) for n, comp in comps.items()))
+    if key not in _KERNELS:
+        _KERNELS[key] = codegen.compile_circuit(c)
+    c.source, c.kernel = _KERNELS[key]
     return c
+
+
+_KERNELS: dict[tuple, tuple[str, Any]] = {}

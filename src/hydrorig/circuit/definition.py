@@ -22,6 +22,7 @@ Every error names the circuit file and the connection or key at fault.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import pkgutil
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ class CircuitError(ParameterError):
     """A circuit file that cannot be built (file, connection or key, what is allowed)."""
 
 
+@functools.lru_cache(maxsize=1)
 def component_types() -> dict[str, Callable[[Options], Component]]:
     """Every component type: ``COMPONENTS`` of each module in ``hydrorig.components``."""
     from .. import components
@@ -118,6 +120,18 @@ def _sum(where: str, ctx: str, text: Any) -> tuple[str, ...]:
 def load_circuit(name_or_path: str | Path) -> CircuitDef:
     """Read and check a circuit file (shipped name or path)."""
     p = Path(str(name_or_path))
+    if p.suffix != ".toml" and not p.exists() and str(name_or_path) in _SHIPPED:
+        return _SHIPPED[str(name_or_path)]
+    d = _load(name_or_path, p)
+    if p.suffix != ".toml" and not p.exists():
+        _SHIPPED[str(name_or_path)] = d
+    return d
+
+
+_SHIPPED: dict[str, CircuitDef] = {}
+
+
+def _load(name_or_path: str | Path, p: Path) -> CircuitDef:
     if p.suffix != ".toml" and not p.exists():
         names = shipped_circuits()
         if str(name_or_path) not in names:

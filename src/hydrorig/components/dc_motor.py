@@ -8,6 +8,7 @@ T_e(P) of Table 3.2 (log-linear interpolation, held outside 0-13.8 MPa) or Eq 3.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -17,7 +18,7 @@ from .declare import Component, Equation, Options, Param, Port, Record, State
 
 # Eq 3.1 coefficients, P in MPa, highest power first.
 EQ31 = (-2.52e-7, 1.15e-5, -2.07e-4, 1.89e-3, -9.61e-3, 0.026)
-TE_FLOOR = 1.0e-4  # s; Eq 3.1 turns negative above ~14.2 MPa (SPEC errata)
+TE_FLOOR = 1.0e-4  # s; Eq 3.1 turns negative above ~14.2 MPa (docs/conventions.md, errata)
 
 
 def transfer_function_b6(resistance: float, inductance: float, kt: float, kb: float, inertia: float,
@@ -140,15 +141,20 @@ def te_grid(pset) -> np.ndarray:
     the printed polynomial, floored at 0.1 ms.  The engine interpolates this grid linearly (no
     exp or search in the hot loop; the difference from exact log-linear is < 0.1 %).
     """
+    return _te_grid(pset["amplifier.te_model"], float(pset["amplifier.te_scale"])).copy()
+
+
+@functools.lru_cache(maxsize=16)
+def _te_grid(model: str, scale: float) -> np.ndarray:
     from ..params import thesis_table
 
     grid = np.arange(0.0, TE_GRID_MAX + 0.5 * TE_GRID_STEP, TE_GRID_STEP)
-    if pset["amplifier.te_model"] == "table":
+    if model == "table":
         t = thesis_table("3.2")
         te = np.exp(np.interp(grid, np.asarray(t["pressure_MPa"]) * 1e6, np.log(np.asarray(t["te_s"]))))
     else:
         te = np.array([te_eq31(x) for x in grid])
-    return te * pset["amplifier.te_scale"]
+    return te * scale
 
 
 TE_GRID_STEP = 0.05e6  # Pa

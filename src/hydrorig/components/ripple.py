@@ -14,7 +14,7 @@ thesis gives no model, so hydrorig adds:
 Each amplitude grows linearly with pressure, x(P) = x_0 + x_1 P / 10 MPa; each source is
 switched off by setting its amplitudes to zero; all phases and spurts come from the scenario
 seed.  Phasors are rotated each step (a complex multiply), not sin() per evaluation
-(STYLE numerics).
+(docs/conventions.md, numerics).
 """
 
 from __future__ import annotations

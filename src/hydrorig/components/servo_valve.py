@@ -1,10 +1,10 @@
 """Moog 760 servo valve used as a one-sided bypass (Appendix D.1, Section 4.2).
 
-Amplifier: coil current i_c = K_a u (Eq D.2 read with K_a in mA/V, docs/modelling.md), limited to the
+Amplifier: coil current i_c = K_a u (Eq D.2 read with K_a in mA/V, docs/conventions.md, servo valve), limited to the
 rated current (spool travel).  Spool: second order from current to flow at the rated drop,
 Q_v(s)/i_c(s) = K_q w_n^2/(s^2 + 2 xi w_n s + w_n^2) (Eq D.3).  Plumbed as Figure 4.4(c):
 only a positive spool opening passes flow, pump line to tank; a negative one blocks.
-Flow scales with sqrt(dP / dP_rated) (docs/modelling.md), laminar (linear) below laminar_drop.
+Flow scales with sqrt(dP / dP_rated) (docs/conventions.md, servo valve), laminar (linear) below laminar_drop.
 Pilot stage (Figure 4.3): the flapper needs supply pressure; the spool's dynamics run on a
 clock slowed by f = clip((P - P_min)/(P_full - P_min), 0, 1) (dq/dt = f v, dv/dt = f (D.3)):
 the spool freezes below P_min, is slow below 3.45 MPa and has full speed from P_full; with the flow capacity K_q i_r sqrt(P/dP_r) this

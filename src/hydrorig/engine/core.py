@@ -1,6 +1,6 @@
 """The fixed-step engine: 1 kHz controllers with zero-order hold over a circuit's generated kernel.
 
-Timing (docs/modelling.md, conventions): at sample k the controllers read the sensors and
+Timing (docs/conventions.md, timing): at sample k the controllers read the sensors and
 compute their outputs, which are held (ZOH) from t_k to t_k+1, after an optional delay of
 whole samples.  Between samples the plant is integrated with n_sub classical RK4 steps.
 

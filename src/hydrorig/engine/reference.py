@@ -1,7 +1,7 @@
 """Reference path: scipy's adaptive integrators, restarted at every control sample.
 
 For verification of the compiled engine, not for production.  Adaptive solvers stall on an
-exact sign() friction (docs/modelling.md, numerics), so the reference requires ``solver.friction = "tanh"``
+exact sign() friction (docs/conventions.md, numerics), so the reference requires ``solver.friction = "tanh"``
 (T tanh(omega / eps)); compare it with the engine run on the same regularised model.
 The controllers are the engine's own compiled step functions, called from Python with
 the same zero-order hold, so only the plant integration differs.  Supported: the full circuit

@@ -7,7 +7,7 @@ Appendix B ... at various operating points" (Section 3.2, step 1).  Here:
 2. the Jacobian of the circuit's generated right-hand side there by central differences (A, B,
    C, D in SI, states named as the circuit names them: ``plate.theta``, ``line.pressure``...);
 3. the 1 kHz sample-and-hold: ZOH discretisation at the control period, plus the engine's
-   optional extra delay of whole samples (docs/modelling.md: the output computed from sample
+   optional extra delay of whole samples (docs/conventions.md, timing: the output computed from sample
    k is held from k to k+1);
 4. the P controller closing the loop, ``u_k = -sign K y_k``; ``K_cr`` is the smallest gain at
    which a closed-loop eigenvalue reaches the unit circle, and its angle gives the frequency.
