@@ -33,10 +33,13 @@ from ..params import load as load_params
 from ..params.loader import flatten, read_toml
 from ..units import UnitError, to_si
 
-#: the shipped circuit definitions (hydrorig/circuit/data); full-accumulator runs the full circuit's commands
-CIRCUITS = ("full", "full-accumulator", "pump-relief", "valve-bench", "motor-needle")
-COMMAND_UNIT = {"full": "rad/s", "full-accumulator": "rad/s", "pump-relief": "rad", "valve-bench": "m^3/s", "motor-needle": ""}
-COMMAND_MEANING = {"full": "motor speed command", "full-accumulator": "motor speed command", "pump-relief": "swashplate angle command",
+#: the shipped circuit definitions (data files in hydrorig/circuit/data); the bench circuits take
+#: their own commands, every other circuit (full, full-accumulator, ...) the full circuit's
+CIRCUITS = tuple(sorted(p.name[:-5] for p in resources.files("hydrorig.circuit").joinpath("data").iterdir()
+                        if p.name.endswith(".toml")))
+_BENCH_UNIT = {"pump-relief": "rad", "valve-bench": "m^3/s", "motor-needle": ""}
+COMMAND_UNIT = {c: _BENCH_UNIT.get(c, "rad/s") for c in CIRCUITS}
+COMMAND_MEANING = {"full": "motor speed command", "pump-relief": "swashplate angle command",
                    "valve-bench": "valve flow command", "motor-needle": "needle valve opening (0-1)"}
 BYPASS_KINDS = ("default", "resettable-pid", "resettable-pi", "pid", "pi", "p")
 
@@ -232,7 +235,7 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
     v: dict[str, Any] = dict(_DEFAULTS)
     kind = _conv(where, "command.kind", flat.get("command.kind", "default"), circuit)
     unit_key = "pump-relief" if kind in ("angle", "fixed-angle") else circuit
-    if kind != "default" and not circuit.startswith("full"):
+    if kind != "default" and circuit in _BENCH_UNIT:
         raise _err(where, "command.kind", f"{kind!r} applies to the full circuit only", "'default' for " + circuit)
     for key, val in flat.items():
         v[key] = _conv(where, key, val, unit_key)
@@ -268,7 +271,7 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
     return Scenario(
         name=v["scenario.name"], params=pset, circuit=circuit, duration=v["scenario.duration"],
         command_times=ts, command_values=vs, interpolation=v["command.interpolation"],
-        command_kind=("speed" if circuit.startswith("full") else "source") if kind == "default" else kind,
+        command_kind=("speed" if circuit not in _BENCH_UNIT else "source") if kind == "default" else kind,
         sine=(v["command.sine_amplitude"], v["command.sine_frequency"], v["command.sine_start"]),
         bypass_setpoint=v["bypass.setpoint"], ripple=v["ripple.enabled"],
         backpressure=v["load.backpressure"], flywheel=v["load.flywheel"], bypass=v["bypass.enabled"],
