@@ -1,11 +1,11 @@
-"""Engine benchmark for the standard test (issue 2).
+"""Engine benchmark for the standard test.
 
 Prints, all measured in this one process:
   1. median wall time of one 4 s standard-step run on the default model (exact friction);
   2. the same engine on the model with friction regularised as tanh(omega / 0.01 rad/s);
   3. the plain approach on that regularised model: scipy solve_ivp (RK45) restarted at every
      1 ms control sample, with the same compiled controllers (hydrorig.engine.reference);
-  4. the ratios.  Targets (SPEC): (1) <= 5 ms, plain/engine >= 200.
+  4. the ratios.  Targets: (1) <= 5 ms, plain/engine >= 200.
 Run:  python benchmarks/bench_engine.py [--repeats N] [--plain-repeats M]
 """
 
@@ -76,7 +76,7 @@ def main() -> None:
     print(f"  plain scipy solve_ivp RK45 restarted every 1 ms, tanh model : {t_plain * 1e3:8.0f} ms  "
           f"(per 4 s, from a {d:g} s run scaled linearly; median of {a.plain_repeats})")
     print(f"  ratio plain / engine on the same tanh model ({d:g} s run)     : {t_plain_short / t_tanh_short:8.1f}")
-    print(f"  ratio plain / engine default model (the SPEC yardstick)     : {t_plain / t_def:8.0f}   (target >= 200)")
+    print(f"  ratio plain / engine default model (the yardstick)          : {t_plain / t_def:8.0f}   (target >= 200)")
     print(f"  target one run <= 5 ms (ripple on)                          : {'met' if max(t_def, t_rip) <= 5e-3 else 'NOT met'}")
 
 

@@ -1,4 +1,4 @@
-"""Sweep benchmark (issue 6): throughput of the standard test on 1 and 2 local workers, one-run
+"""Sweep benchmark: throughput of the standard test on 1 and 2 local workers, one-run
 latency, the Chapter 5 campaign's wall time, and the ratio to the plain scipy approach.
 
 Prints, all in one run:

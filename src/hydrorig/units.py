@@ -76,7 +76,7 @@ def to_si(value: Any, si_unit: str, *, require_unit: bool = False) -> float:
     si_unit : str
         The SI unit of the key, e.g. ``"Pa"``, ``"m^3/s"``, ``"V/rad"``.
     require_unit : bool
-        Reject bare numbers (used for controller gains, SPEC Conventions).
+        Reject bare numbers (used for controller gains, docs/conventions.md, units).
     """
     if isinstance(value, bool):
         raise UnitError(f"expected a number or a quantity string, got {value!r}")

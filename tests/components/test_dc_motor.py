@@ -1,4 +1,4 @@
-"""B.6 from the Appendix C values of the voltage-mode DC motor alone (SPEC: a test must derive it)."""
+"""B.6 from the Appendix C values of the voltage-mode DC motor alone (docs/conventions.md, parameter sets: derived from the parameters)."""
 
 import pytest
 
@@ -19,7 +19,7 @@ def test_b6_coefficients_from_appendix_c(thesis):
 
 
 def test_eq31_matches_table_32_at_low_pressure_only():
-    """SPEC errata: the printed Eq 3.1 reproduces Table 3.2 at low pressure, not at 13.8 MPa."""
+    """docs/conventions.md, errata: the printed Eq 3.1 reproduces Table 3.2 at low pressure, not at 13.8 MPa."""
     t = thesis_table("3.2")
     assert te_eq31(0.0) == pytest.approx(0.026)
     assert te_eq31(1.73e6) == pytest.approx(t["te_s"][1], rel=0.1)

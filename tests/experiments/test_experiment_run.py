@@ -35,7 +35,7 @@ def test_pump_step_end_to_end(tmp_path, thesis):
 
 
 def test_constant_load_marks_limit_cycles_of_the_literal_set(thesis):
-    """SPEC: the literal set falls into a limit cycle after the Chapter 5 step; the campaign must say so."""
+    """The literal set falls into a limit cycle after the Chapter 5 step (docs/modelling.md); the campaign must say so."""
     o = run_experiment("constant-load-campaign", thesis, quick=True, data="none", figures=False)
     lc = o.series["no-bypass:limit_cycle"]
     assert lc.lc.any()

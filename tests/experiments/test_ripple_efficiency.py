@@ -2,7 +2,7 @@
 falls with pressure, because the bypass answers ripple as if it were overshoot.
 
 The literal ("thesis") set limit-cycles after the Chapter 5 step and with Table 4.1's bypass
-gains (SPEC), so the check isolates the mechanism: the pump is a prescribed steady flow of
+gains (docs/modelling.md), so the check isolates the mechanism: the pump is a prescribed steady flow of
 100 rad/s of motor speed (``command.kind = source-speed``: no swashplate loop), and the bypass
 is a resettable PID with Ziegler-Nichols gains on this set's own bypass critical gain at 4 MPa
 (Section 4.3.1's procedure), a loop that settles at every pressure.  Runs with and without the

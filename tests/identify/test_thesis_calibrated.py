@@ -75,7 +75,7 @@ def test_flow_balance_with_the_hose_wall(cal):
 
 
 def test_shipped_calibration_meets_the_spec_targets(tmp_path):
-    """SPEC Targets for `thesis-calibrated`, judged by the report's own rule: >= 70 % of all
+    """The targets (docs/report.md, targets) for `thesis-calibrated`, judged by the report's own rule: >= 70 % of all
     claims and >= 60 % of the prediction claims "yes", the named trends right (rise time
     falling with pressure, the bypass removing about half of the overshoot, steady efficiency
     falling with pressure), no limit cycle in the constant-load campaign."""

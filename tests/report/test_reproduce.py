@@ -6,7 +6,6 @@ import csv
 import io
 import re
 import shutil
-import subprocess
 
 import pytest
 
@@ -53,7 +52,7 @@ def test_report_is_self_contained_and_complete(full):
     text = (full.out / "report.html").read_text()
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//|file:)""", text, re.I)
     assert "<link" not in text.lower() and "@import" not in text
-    imgs = re.findall(r"<img[^>]*src=\"([^\"]+)\"", text)
+    imgs = re.findall(r"<img src=\"([^\"]+)\"", text)
     assert len(imgs) >= 25
     assert all(s.startswith("data:image/png;base64,") for s in imgs)
     from matplotlib.image import imread
@@ -62,17 +61,16 @@ def test_report_is_self_contained_and_complete(full):
         a = imread(io.BytesIO(base64.b64decode(s.split(",", 1)[1])), format="png")
         assert a.shape[0] > 100 and a.shape[1] > 100
     for cid in IDS:
-        assert f"id='claim-{cid}'" in text
+        assert f'id="claim-{cid}"' in text
     for _, sid, _ in CHAPTERS:
-        assert f"id='{sid}'" in text
+        assert f'id="{sid}"' in text
     assert "Verdict rule" in text and "25 %" in text
+    assert 'id="provenance-block"' in text and "numpy" in text and "plant step" in text
 
 
 @pytest.mark.skipif(not (shutil.which("chromium") or shutil.which("chromium-browser")), reason="no chromium")
-def test_report_opens_in_headless_chromium(full):
-    exe = shutil.which("chromium") or shutil.which("chromium-browser")
-    p = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000", "--dump-dom",
-                        (full.out / "report.html").as_uri()], capture_output=True, text=True, timeout=120)
+def test_report_opens_in_headless_chromium(full, chromium):
+    p = chromium("--virtual-time-budget=10000", "--dump-dom", (full.out / "report.html").as_uri())
     dom = p.stdout
     assert 'data-broken-images="0"' in dom
     n = int(re.search(r'data-images="(\d+)"', dom).group(1))
@@ -86,7 +84,7 @@ def test_two_sets_give_98_rows_each(tmp_path):
     variant.write_text('[meta]\nname = "stiff"\nbase = "thesis"\ndescription = "test variant"\n'
                        '[fluid]\nbulk_modulus = { value = "1.6e9 Pa", source = "test" }\n')
     reproduce(tmp_path / "out", ["thesis", str(variant)], experiments=["model-constants", "pump-step"],
-                    quick=True, data="none")
+              quick=True, data="csv")
     cols, rows = _rows(tmp_path / "out" / "claims.csv")
     assert cols == CLAIM_COLUMNS and len(rows) == 196
     for s in ("thesis", "stiff"):
@@ -96,6 +94,9 @@ def test_two_sets_give_98_rows_each(tmp_path):
     # the derived set's deviation from Appendix C is listed with its source, and only it
     assert "stiff: 1 value(s) that differ from <code>thesis</code>" in text
     assert "<code>fluid.bulk_modulus</code>" in text and "1.45 GPa" in text and "1.6 GPa" in text
+    # the data files are linked, relative to the report
+    assert 'href="stiff/pump-step/data/"' in text and (tmp_path / "out" / "stiff" / "pump-step" / "data").is_dir()
+    assert 'href="thesis/pump-step/metrics.csv"' in text
 
 
 def test_deviations_of_the_calibrated_set_are_the_ones_its_file_lists():

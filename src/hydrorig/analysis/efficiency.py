@@ -1,6 +1,6 @@
 """Relative efficiency of the bypass flow control, Eqs 2.3-2.5 (Sections 2.5, 5.2.2).
 
-Convention (SPEC "Relative efficiency over a window"): the headline value is the
+Convention (docs/conventions.md, efficiency): the headline value is the
 mean over samples of omega_bypass(t) / omega_no_bypass(t) (Section 5.2.2's
 procedure), runs paired by seed, then Eq 2.5 over repeats; the ratio of means
 (Eq 2.4 read literally) alongside; the flow-based Eq 2.3 from simulated flows.

@@ -183,7 +183,7 @@ def _undershoot_r(r: np.ndarray) -> float:
 def undershoot(t, x, t_step: float, final=None, initial=None, final_window=None,
                initial_window=None) -> float:
     """Undershoot (%): final value minus the lowest value after the first peak,
-    in percent of the increment (SPEC Conventions; thesis Figure 3.9).
+    in percent of the increment (docs/conventions.md, undershoot; thesis Figure 3.9).
 
     The first peak is the maximum of the first excursion beyond the final value
     (from the first crossing until the response comes back). Mirrored for a

@@ -1,6 +1,6 @@
 """Power spectral density (Appendix E) and ripple-peak attribution (Section 5.2.3).
 
-Eq E.3 with the SPEC normalisation: mean removed, the first N = L samples
+Eq E.3 with the normalisation of docs/conventions.md, PSD: mean removed, the first N = L samples
 (N = 4096 at fs = 1 kHz in the thesis), ``P_k = |X_k|^2 / (fs L)`` in (unit)^2/Hz,
 two-sided as printed, ``f_k = k fs / N`` for ``k = 0 .. N-1``. Parseval:
 ``sum(P) * fs / N`` equals the mean square of the mean-removed data.

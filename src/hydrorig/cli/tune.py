@@ -179,7 +179,7 @@ def zn_cmd(
     """Ziegler-Nichols designs (Eqs 2.7-2.9; P and PI of Table 4.1).
 
     With no options: Table 3.3 recomputed from its K_cr and P_cr = 2 pi x the listed period
-    (SPEC erratum), and Table 4.1 from K_cr = 0.021, P_cr = 0.035 s.
+    (docs/conventions.md, errata), and Table 4.1 from K_cr = 0.021, P_cr = 0.035 s.
     """
     from ..tuning import table_3_3_designs, table_4_1_designs, ziegler_nichols, zn_all
     from ..tuning.reference import table_3_3_at
@@ -366,7 +366,7 @@ def te_cmd(
         console.print("Eq 3.1 form fitted to the identified T_e (P in MPa, T_e in s): "
                       + " ".join(f"{c:+.3e} P^{len(coeffs) - 1 - i}" for i, c in enumerate(coeffs)))
     cmp = eq31_vs_table_3_2()
-    t3 = Table(title="Printed Eq 3.1 vs Table 3.2 (SPEC errata), and a 5th-order refit of Table 3.2")
+    t3 = Table(title="Printed Eq 3.1 vs Table 3.2 (docs/conventions.md, errata), and a 5th-order refit of Table 3.2")
     for c in ("P (MPa)", "Table 3.2 (ms)", "Eq 3.1 (ms)", "diff", "refit (ms)", "diff", "refit, 3 s.f. (ms)"):
         t3.add_column(c, justify="right")
     for i, p in enumerate(cmp["pressure_MPa"]):

@@ -2,7 +2,7 @@
 
 K_p tan(theta) = C_t P + D_m omega  with dP/dt = 0, so
 theta = atan((D_m omega + (C_tp + C_m) P) / K_p), clipped to the stops.
-Evaluated at the measured pump pressure (the rig could do no better; SPEC Conventions)
+Evaluated at the measured pump pressure (the rig could do no better; docs/conventions.md, feedforward)
 or at a nominal pressure (option).
 """
 

@@ -115,7 +115,7 @@ _COLUMN_SI = {"_Pa": "Pa", "_m3_s": "m^3/s", "_rad_s": "rad/s", "_deg": "deg", "
 
 
 def column_unit(column: str) -> str:
-    """The unit a result column is stored in (SPEC: SI, the two angle columns in degrees)."""
+    """The unit a result column is stored in (docs/conventions.md, columns: SI, the two angle columns in degrees)."""
     for suffix, unit in _COLUMN_SI.items():
         if column.endswith(suffix):
             return unit

@@ -80,7 +80,7 @@ __all__ = ["FreeParameter", "MetricTarget", "TargetSpec", "Evaluation", "Calibra
 R_CLIP = 3.0
 COUNT_LAMBDA = 0.1
 LOSSES = ("squared", "count")
-AMP_SOURCE = ("NOT PUBLISHED. Recalibrated with the other deviations (SPEC Conventions): the linearised 1 kHz P loop "
+AMP_SOURCE = ("NOT PUBLISHED. Recalibrated with the other deviations (docs/conventions.md, timing): the linearised 1 kHz P loop "
               "(ZOH, full pump-relief plant at 0 MPa) has Kcr = 0.14 V/deg (Table 3.1); "
               "hydrorig.tuning.calibrate_amplifier_gain()")
 VERDICT_LEVEL = {"yes": 0.0, "partly": 1.0, "no": 2.0}
@@ -471,7 +471,7 @@ class Problem:
         over = {f.key: f.from_unit(x) for f, x in zip(self.free, u)}
         ps = self.fixed_set.derive(over, name=name)
         if self.spec.recalibrate_amplifier and "amplifier.gain" not in over:
-            # SPEC Conventions: the amplifier gain is calibrated on Table 3.1 at 0 MPa (linearised 1 kHz loop)
+            # docs/conventions.md, timing: the amplifier gain is calibrated on Table 3.1 at 0 MPa (linearised 1 kHz loop)
             from ..tuning import calibrate_amplifier_gain
 
             g = calibrate_amplifier_gain(ps)

@@ -80,10 +80,16 @@ def load_claims(path=None) -> list[dict]:
 
 
 # --------------------------------------------------------------------------- verdict rules
+#: what the simulated column says where there is no number to show (the reason is in the note)
+LIMIT_CYCLE, NOT_SETTLED, NO_PEAK, NOT_MEASURED = "limit cycle", "not settled", "no peak", "not measured"
+
+
 def _fmt(v: float, unit: str = "") -> str:
     if v is None or not np.isfinite(v):
-        return "nan"
+        return NOT_MEASURED
     a = abs(v)
+    if a < 1e-9:                                  # round-off of a zero (an undershoot of 7e-15 %)
+        return "0"
     s = f"{v:.3g}" if (a >= 1e-3 and a < 1e5) or a == 0 else f"{v:.3e}"
     if a >= 100 and a < 1e5:
         s = f"{v:.0f}" if a >= 1000 else f"{v:.1f}"
@@ -219,6 +225,24 @@ def _points(s, where: Callable[[np.ndarray], np.ndarray] | None = None, at: floa
     return idx
 
 
+def _fmt_list(values) -> str:
+    """Comma-separated values; those below 1e-4 of the largest are round-off: shown as 0."""
+    vals = [float(v) for v in values]
+    big = max((abs(v) for v in vals if np.isfinite(v)), default=0.0)
+    return ", ".join("0" if np.isfinite(v) and abs(v) <= 1e-4 * big else _fmt(v) for v in vals)
+
+
+def _missing(s, idx, name: str = "") -> str:
+    """The simulated column's text where no settled value exists: 'limit cycle' when a run at one
+    of the points limit-cycles, 'not settled' for a settling time that was never reached, else
+    'not measured'."""
+    if any(bool(s.lc[i]) for i in idx):
+        return LIMIT_CYCLE
+    if "settling" in name:
+        return NOT_SETTLED
+    return NOT_MEASURED
+
+
 def _lc_text(s, idx, unit_x: str = "MPa") -> str:
     if not np.isfinite(s.x).all():
         return "the run"
@@ -274,7 +298,7 @@ def value_at(exp: str, name: str, at: float, rule: Rule = DEFAULT, lc_policy: bo
         if lc_policy:
             good, note, cap = _settled(s, idx)
             if not good:
-                return Judgement(_fmt(v), "no", _join(note, note_x), v)
+                return Judgement(_missing(s, idx, name), "no", _join(note, note_x), v)
         verdict, why = verdict_value(v, float(claim["published"]), rule)
         where = f"at {s.x[idx[0]]:g} MPa" if np.isfinite(s.x[idx[0]]) else ""
         return Judgement(_fmt(v), verdict, _join(where, why, note_x), v)
@@ -294,15 +318,16 @@ def mean_over(exp: str, name: str, where=None, rule: Rule = DEFAULT, divide: str
             note = note or note2
             cap = cap or cap2
             if not good:
-                return Judgement("nan", "no", note or note2, None)
+                return Judgement(_missing(s, idx, name) if _missing(s, idx, name) != NOT_MEASURED else _missing(d, idx, divide),
+                                 "no", note or note2, None)
             vals = s.y[good] / d.y[good]
         else:
             if not good:
-                return Judgement(_fmt(float(np.nanmean(s.y[idx])) if np.isfinite(s.y[idx]).any() else math.nan), "no", note, None)
+                return Judgement(_missing(s, idx, name), "no", note, None)
             vals = s.y[good]
         v = float(np.mean(vals))
         verdict, why = verdict_value(v, float(claim["published"]), rule)
-        rng = f"mean over {len(good)} point(s) at {_lc_text(s, good)} (each: {', '.join(_fmt(x) for x in vals)})"
+        rng = f"mean over {len(good)} point(s) at {_lc_text(s, good)} (each: {_fmt_list(vals)})"
         return Judgement(_fmt(v), _cap(verdict, cap), _join(rng, why, note, extra(c) if extra else ""), v)
     return ev
 
@@ -311,22 +336,23 @@ def range_over(exp: str, names: Sequence[str], where=None, rule: Rule = DEFAULT,
     def ev(c: Ctx, claim: dict) -> Judgement:
         low = float(claim["low"]) if claim.get("low") not in (None, "") else None
         high = float(claim["high"]) if claim.get("high") not in (None, "") else None
-        vals, notes, caps, allv = [], [], [], []
+        vals, notes, caps, miss = [], [], [], []
         for n in names:
             s = c.series(exp, n)
             idx = _points(s, where)
             good, note, cap = _settled(s, idx)
             vals.extend(s.y[good].tolist())
-            allv.extend(s.y[idx][np.isfinite(s.y[idx])].tolist())
+            miss.append(_missing(s, idx, n))
             if note:
                 notes.append((f"{n.split(':')[0]}: " if len(names) > 1 else "") + note)
             caps.append(cap)
         if not vals:
-            sim = f"{_fmt(min(allv))} to {_fmt(max(allv))}" if allv else "nan"
+            sim = LIMIT_CYCLE if LIMIT_CYCLE in miss else miss[0] if miss else NOT_MEASURED
             return Judgement(sim, "no", _join(*notes, extra(c) if extra else ""), None)
         verdict, why = verdict_range(vals, low, high, rule)
         cap = "no" if "no" in caps and not vals else ("partly" if any(cp for cp in caps) else None)
-        sim = _fmt(vals[0]) if len(vals) == 1 else f"{_fmt(min(vals))} to {_fmt(max(vals))}"
+        lo_s, hi_s = _fmt(min(vals)), _fmt(max(vals))
+        sim = lo_s if len(vals) == 1 or lo_s == hi_s else f"{lo_s} to {hi_s}"
         return Judgement(sim, _cap(verdict, cap), _join(why, *notes, extra(c) if extra else ""), None)
     return ev
 
@@ -337,10 +363,11 @@ def trend(exp: str, name: str, direction: str, where=None, extra: Callable | Non
         idx = _points(s, where)
         good, note, cap = _settled(s, idx)
         if len(good) < 3:
-            return Judgement("nan", "no", _join(note or "", f"only {len(good)} settled point(s): no trend can be judged",
+            return Judgement(LIMIT_CYCLE if any(s.lc[i] for i in idx) else "too few points", "no",
+                             _join(note or "", f"only {len(good)} settled point(s): no trend can be judged",
                                                 extra(c) if extra else ""), None)
         verdict, why, rho = verdict_trend(s.x[good], s.y[good], direction)
-        return Judgement(f"rho = {rho:+.2f}", _cap(verdict, cap), _join(why, f"values {', '.join(_fmt(v) for v in s.y[good])}",
+        return Judgement(f"rho = {rho:+.2f}", _cap(verdict, cap), _join(why, f"values {_fmt_list(s.y[good])}",
                                                                          note, extra(c) if extra else ""), rho)
     return ev
 
@@ -384,8 +411,8 @@ def _undershoot_small(c: Ctx, claim) -> Judgement:
     zero = [i for i in good if np.isfinite(u.y[i]) and u.y[i] < 0.5]
     v = _cap(verdict_fraction(len(hold), len(good)), cap)
     return Judgement(f"{len(hold)} of {len(good)} points", v, _join(
-        "test: undershoot <= half the overshoot at each pressure", f"undershoot {', '.join(_fmt(u.y[i]) for i in good)} % "
-        f"against overshoot {', '.join(_fmt(o.y[i]) for i in good)} %", f"zero (< 0.5 %) at {len(zero)} point(s)", note))
+        "test: undershoot <= half the overshoot at each pressure", f"undershoot {_fmt_list(u.y[i] for i in good)} % "
+        f"against overshoot {_fmt_list(o.y[i] for i in good)} %", f"zero (< 0.5 %) at {len(zero)} point(s)", note))
 
 
 def _tracking(c: Ctx, claim) -> Judgement:
@@ -412,7 +439,7 @@ def _valve_flat(c: Ctx, claim) -> Judgement:
     i, j = _points(r, at=6.9)[0], _points(r, at=7.59)[0]
     good, note, cap = _settled(r, [i, j])
     if len(good) < 2:
-        return Judgement("nan", "no", _join(note, "needs settled runs at 6.9 and 7.6 MPa"))
+        return Judgement(_missing(r, [i, j]), "no", _join(note, "needs settled runs at 6.9 and 7.6 MPa"))
     dr = abs(r.y[j] - r.y[i]) / r.y[i]
     do = abs(o.y[j] - o.y[i])
     n = int(dr <= 0.10) + int(do <= 5.0)
@@ -497,7 +524,7 @@ def _same_rise(c: Ctx, claim) -> Judgement:
     good = [i for i in ga if i in gb]
     bad = [i for i in idx if i not in good]
     if not good:
-        return Judgement("nan", "no", na or nb)
+        return Judgement(_missing(a, idx) if _missing(a, idx) != NOT_MEASURED else _missing(b, idx), "no", na or nb)
     hold = [i for i in good if abs(a.y[i] - b.y[i]) <= max(1.0, 0.05 * b.y[i])]
     v = _cap(verdict_fraction(len(hold), len(good)), "partly" if bad else None)
     return Judgement(f"same at {len(hold)} of {len(good)} points", v, _join(
@@ -512,11 +539,11 @@ def _lower_above(c: Ctx, claim) -> Judgement:
     gb, nb, _ = _settled(b, idx)
     good = [i for i in ga if i in gb]
     if not good:
-        return Judgement("nan", "no", na or nb)
+        return Judgement(_missing(a, idx) if _missing(a, idx) != NOT_MEASURED else _missing(b, idx), "no", na or nb)
     hold = [i for i in good if a.y[i] < b.y[i]]
     v = _cap(verdict_fraction(len(hold), len(good)), "partly" if len(good) < len(idx) else None)
     return Judgement(f"lower at {len(hold)} of {len(good)} points", v, "test: steady mean with bypass < without, "
-                     f"above 6.9 MPa; with {', '.join(_fmt(a.y[i]) for i in good)}, without {', '.join(_fmt(b.y[i]) for i in good)} rad/s")
+                     f"above 6.9 MPa; with {_fmt_list(a.y[i] for i in good)}, without {_fmt_list(b.y[i] for i in good)} rad/s")
 
 
 def _peak_freq(short: str):
@@ -525,7 +552,8 @@ def _peak_freq(short: str):
         idx = _points(s)
         good, note, cap = _settled(s, idx, nan_is_bad=False)
         if not good:
-            return Judgement("nan", "no", _join(note if any(s.lc[idx]) else "", "no spectral peak attributed to this source among "
+            return Judgement(LIMIT_CYCLE if good == [] and all(s.lc[idx]) else NO_PEAK, "no",
+                             _join(note if any(s.lc[idx]) else "", "no spectral peak attributed to this source among "
                                                 "the strongest peaks at any backpressure (no-bypass runs)"))
         v = float(np.median(s.y[good]))
         verdict, why = verdict_value(v, float(claim["published"]))
@@ -572,7 +600,7 @@ def _psd_bypass(c: Ctx, claim) -> Judgement:
         n = sum(1 for x, y in zip(sa, sb) if np.isfinite(x.y[i]) and np.isfinite(y.y[i]) and x.y[i] > y.y[i])
         larger += int(n >= 4)
     if usable == 0:
-        return Judgement("nan", "no", f"the runs limit-cycle at every backpressure ({_lc_text(a0, bad)} MPa)")
+        return Judgement(LIMIT_CYCLE, "no", f"the runs limit-cycle at every backpressure ({_lc_text(a0, bad)} MPa)")
     v = "yes" if larger > usable / 2 else "partly" if larger > 0 else "no"
     v = _cap(v, "partly" if bad else None)
     return Judgement(f"larger at {larger} of {usable} backpressures", v, _join(
@@ -609,7 +637,7 @@ def _il_mode(name: str, which: str):
         i = _points(s, at=3.45)[0]
         v = float(s.y[i])
         if not np.isfinite(v):
-            return Judgement("nan", "no", f"no {which} found in the PSD at the probe's critical gain "
+            return Judgement("no mode found", "no", f"no {which} found in the PSD at the probe's critical gain "
                              f"({_fmt(k.y[i])} V/deg)")
         verdict, why = verdict_value(v, float(claim["published"]))
         return Judgement(_fmt(v), verdict, _join(why, f"probe critical gain {_fmt(k.y[i])} V/deg",
@@ -641,9 +669,9 @@ def _il_settle(c: Ctx, claim) -> Judgement:
     lc = c.series(IL, "design-motor-mode:limit_cycle")
     i = _points(s, at=3.45)[0]
     if not np.isfinite(lc.y[i]):
-        return Judgement("nan", "no", "no redesigned (11 Hz-mode) controller: the probe found no such mode")
+        return Judgement("not designed", "no", "no redesigned (11 Hz-mode) controller: the probe found no such mode")
     if lc.y[i] > 0:
-        return Judgement("nan", "no", "the redesigned controller limit-cycles: no settling time")
+        return Judgement(LIMIT_CYCLE, "no", "the redesigned controller limit-cycles: no settling time")
     v = float(s.y[i])
     verdict, why = verdict_value(v, float(claim["published"]))
     return Judgement(_fmt(v), verdict, _join("the redesigned (motor-mode) controller without bypass at 3.45 MPa, 5 % band", why), v)
@@ -736,7 +764,7 @@ def _build() -> dict[str, Callable]:
     E["F46-PIPID"] = _pipid
     E["F48-delay"] = scalar_value(BC, "pi:t_valve_open_s", extra=lambda c: (
         f"the speed first exceeds 100 rad/s (after the dip) at {_fmt(float(c.scalar(BC, 'pi:t_first_above_s')))} s; "
-        f"opening delay {_fmt(float(c.scalar(BC, 'pi:opening_delay_s')))} s (the thesis's own times give about 0.036 s, SPEC errata)"))
+        f"opening delay {_fmt(float(c.scalar(BC, 'pi:opening_delay_s')))} s (the thesis's own times give about 0.036 s: docs/conventions.md, errata)"))
     E["F410-best"] = _best
     E["F411-rise"] = _poc_rise
     E["F411-os"] = _poc_os
@@ -791,9 +819,9 @@ def evaluate_claims(outcomes: Mapping[str, Any], params: str, claims: list[dict]
                 raise Missing("no evaluator for this claim")
             j = ev(c, cl)
         except Missing as exc:
-            j = Judgement("nan", "no", f"not measured: {exc}")
+            j = Judgement(NOT_MEASURED, "no", f"not measured: {exc}")
         except (KeyError, IndexError, ValueError, TypeError, ZeroDivisionError) as exc:
-            j = Judgement("nan", "no", f"could not be evaluated: {type(exc).__name__}: {exc}")
+            j = Judgement("not evaluated", "no", f"could not be evaluated: {type(exc).__name__}: {exc}")
         if j.verdict not in VERDICTS:  # pragma: no cover - defensive
             j = Judgement(j.simulated, "no", j.note)
         rows.append({"claim_id": cl["claim_id"], "thesis_ref": cl["thesis_ref"], "quantity": cl["quantity"],

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..io import atomic_path
 from ..units import LPM, MPA
 
 
@@ -18,17 +17,22 @@ def _mpl():
     import matplotlib.pyplot as plt
 
     plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 1.1,
-                         "savefig.dpi": 150, "figure.dpi": 100})
+                         "savefig.dpi": 125, "figure.dpi": 100})
     return plt
 
 
-def plot_run(runs: Sequence[tuple[str, object]], path: str | Path | None = None, *, title: str | None = None):
+def plot_run(runs: Sequence[tuple[str, object]], path: str | Path | None = None, *, title: str | None = None,
+             overlays: Mapping[int, Sequence] | None = None, caption: str = "", xlim: tuple[float, float] | None = None):
     """Four stacked panels: motor speed (with command), swashplate angle, pump pressure, bypass flow.
 
-    ``runs`` is a list of (label, Result).  Written atomically as PNG when ``path`` is given.
+    ``runs`` is a list of (label, Result); ``overlays`` maps a panel index (0: speed, 1: angle,
+    2: pressure, 3: bypass flow) to published values (:mod:`hydrorig.report.published`).
+    Written atomically as a palette PNG when ``path`` is given (the figure is then closed).
     """
+    from . import published as pub
+
     plt = _mpl()
-    fig, ax = plt.subplots(4, 1, figsize=(6.5, 7.5), sharex=True)
+    fig, ax = plt.subplots(4, 1, figsize=(7.0, 7.8), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     for n, (label, r) in enumerate(runs):
         ls = styles[n % len(styles)]
@@ -44,17 +48,25 @@ def plot_run(runs: Sequence[tuple[str, object]], path: str | Path | None = None,
     thc = r0["swash_cmd_deg"]
     if np.isfinite(thc).any():
         ax[1].plot(r0.t, thc, "k:", lw=0.8, label="command")
+    if xlim:
+        ax[0].set_xlim(*xlim)
+    for k, ovs in (overlays or {}).items():
+        notes: list[str] = []
+        for ov in ovs:
+            pub.draw(ax[k], ov, notes)
+        pub.write_notes(ax[k], notes)
+    if xlim:
+        ax[0].set_xlim(*xlim)
     ax[0].set_ylabel("motor speed (rad/s)")
     ax[1].set_ylabel("swashplate (deg)")
     ax[2].set_ylabel("pump pressure (MPa)")
     ax[3].set_ylabel("bypass flow (l/min)")
     ax[3].set_xlabel("time (s)")
-    ax[0].legend(loc="lower right", fontsize=8)
+    ax[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
     sc = r0.scenario
-    fig.suptitle(title or f"{sc.name} ({sc.params.name})", fontsize=10)
-    fig.tight_layout()
+    from .plots import save, wrap_title
+
+    fig.suptitle(wrap_title(title or f"{sc.name} ({sc.params.name})", 70), fontsize=10)
     if path is not None:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png")
-        plt.close(fig)
+        save(fig, path, caption=caption)
     return fig

@@ -1,19 +1,25 @@
-"""The reproduction report as one self-contained HTML file (figures embedded as base64 PNG,
-styles inline, no external resource)."""
+"""The reproduction report as one self-contained HTML file (figures embedded as base64 palette
+PNG, styles and script inline, no external resource), rendered from the Jinja2 template
+``templates/report.html.j2``.
+
+This module gathers what the page shows (:func:`report_context`); the template lays it out.
+"""
 
 from __future__ import annotations
 
 import base64
 import datetime as _dt
-import html
 import math
+import os
+import re
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 from ..io import atomic_path
 from .claims import RULE_TEXT
 
-__all__ = ["write_report", "CHAPTERS"]
+__all__ = ["write_report", "render_report", "report_context", "CHAPTERS", "provenance", "published_html",
+           "simulated_html", "figure_label"]
 
 #: report sections, in the thesis's order
 CHAPTERS = (
@@ -25,51 +31,90 @@ CHAPTERS = (
 
 EXPERIMENT_OF_CLAIM = {"model": "model-constants"}
 
-CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:0 auto;max-width:1200px;padding:1em 2em;color:#222;line-height:1.4}
-h1{font-size:1.6em;margin-bottom:.2em} h2{border-bottom:2px solid #1f4e9c;padding-bottom:.2em;margin-top:2em}
-h3{margin-top:1.6em;color:#1f4e9c} table{border-collapse:collapse;margin:.6em 0;font-size:.86em;width:100%}
-th,td{border:1px solid #ccc;padding:.25em .45em;vertical-align:top;text-align:left} th{background:#eef2f8}
-td.num{text-align:right;white-space:nowrap} .v{font-weight:600;padding:.05em .45em;border-radius:.3em;white-space:nowrap}
-.v-yes{background:#d4edda;color:#155724}.v-partly{background:#fff3cd;color:#856404}.v-no{background:#f8d7da;color:#721c24}
-.note{color:#555;font-size:.92em} figure{display:inline-block;margin:.4em;vertical-align:top;max-width:48%}
-figure img{max-width:100%;border:1px solid #ddd} figcaption{font-size:.8em;color:#555}
-.proc{background:#f7f7f7;border-left:4px solid #1f4e9c;padding:.4em .8em;font-size:.92em}
-.warn{background:#fff3cd;border:1px solid #e0c060;padding:.5em 1em} code{font-size:.92em}
-ul.rule li{margin:.2em 0}
-"""
+#: library versions printed in the provenance block
+LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "matplotlib", "pint", "pyarrow", "pillow", "jinja2", "typer",
+             "control", "rich")
 
-SCRIPT = """<script>
-window.addEventListener('load', function () {
-  var imgs = Array.prototype.slice.call(document.images);
-  var broken = imgs.filter(function (i) { return !i.complete || i.naturalWidth === 0; }).length;
-  document.body.setAttribute('data-images', String(imgs.length));
-  document.body.setAttribute('data-broken-images', String(broken));
-});
-</script>"""
+_NUMERIC = re.compile(r"^[-+]?(\d+(\.\d*)?|\.\d+)(e[-+]?\d+)?( to [-+]?(\d+(\.\d*)?|\.\d+)(e[-+]?\d+)?)?$", re.I)
 
 
-def _e(x) -> str:
-    return html.escape(str(x), quote=True)
+# --------------------------------------------------------------------------- cell texts
+def _unit(u: str) -> str:
+    return "" if u in ("", "-") else u
 
 
-def _badge(v: str) -> str:
-    return f'<span class="v v-{_e(v)}">{_e(v)}</span>'
+def published_html(claim: dict) -> str:
+    """The published value as the table shows it (plain text; the template escapes it):
+    ranges low to high ('28.8 to 29.8 Hz', '> 30 %', '100 +/- 1 rad/s (99 to 101)'), values
+    with their unit, statements as written."""
+    unit = _unit(claim.get("unit", ""))
+    sfx = f" {unit}" if unit else ""
+    p = claim.get("published", "")
+    if claim.get("kind") == "range":
+        lo, hi = claim.get("low") or "", claim.get("high") or ""
+        if lo and hi:
+            span = f"{_g(lo)} to {_g(hi)}"
+            return f"{p}{sfx} ({span})" if "+/-" in p else f"{span}{sfx}"
+        if lo:
+            return f"> {_g(lo)}{sfx}"
+        if hi:
+            return f"< {_g(hi)}{sfx}"
+    if claim.get("kind") == "value":
+        return f"{p}{sfx}"
+    return p
 
 
-def _img(path: Path) -> str:
+def _g(s: str) -> str:
+    try:
+        return f"{float(s):g}"
+    except ValueError:
+        return s
+
+
+def simulated_html(row: dict) -> str:
+    """The simulated value with its unit ('16.2 ms', '5.64 to 30.9 ms'); words ('limit cycle',
+    'not settled', 'no peak', '3 of 8 points') as they are."""
+    sim = str(row.get("simulated", ""))
+    unit = _unit(row.get("unit", ""))
+    if unit and _NUMERIC.match(sim.strip()):
+        return f"{sim} {unit}"
+    return sim
+
+
+def figure_label(stem: str) -> str:
+    """'figure-3-7_6.9MPa' -> 'Figure 3.7 (6.9 MPa)'; other stems: words."""
+    m = re.match(r"figure-(\d+)-(\d+)(?:_(.*))?$", stem)
+    if not m:
+        return stem.replace("-", " ").replace("_", " ").capitalize()
+    lab = f"Figure {m.group(1)}.{m.group(2)}"
+    if m.group(3):
+        if m.group(3) == "responses":
+            lab += " (time histories)"
+        else:
+            lab += " (" + re.sub(r"(\d)([A-Za-z])", r"\1 \2", m.group(3)) + ")"
+    return lab
+
+
+def _figure_sort_key(stem: str):
+    m = re.match(r"figure-(\d+)-(\d+)(?:_(.*))?$", stem)
+    if not m:
+        return (99, 99, stem)
+    tail = m.group(3) or ""
+    num = re.match(r"([\d.]+)", tail)
+    return (int(m.group(1)), int(m.group(2)), 0 if not tail else 1, float(num.group(1)) if num else 0.0, tail)
+
+
+def _data_uri(path: Path) -> str:
     data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-    return f'<img alt="{_e(Path(path).stem)}" src="data:image/png;base64,{data}">'
+    return f"data:image/png;base64,{data}"
 
 
-def _published(r: dict) -> str:
-    p = r["published"]
-    if r["kind"] == "range" and (r.get("low") or r.get("high")):
-        return f"{_e(p)} <span class='note'>[{_e(r.get('low') or '-')}, {_e(r.get('high') or '-')}]</span>"
-    return _e(p)
+def _rel(path: Path, base: Path) -> str:
+    return Path(os.path.relpath(Path(path).resolve(), Path(base).resolve())).as_posix()
 
 
-def _rule_html() -> str:
+# --------------------------------------------------------------------------- summary pieces
+def _rule_items() -> list[str]:
     items, cur = [], []
     for line in RULE_TEXT.splitlines():
         s = line.strip()
@@ -81,31 +126,26 @@ def _rule_html() -> str:
             cur.append(s)
     if cur:
         items.append(" ".join(cur))
-    return "<ul class='rule'>" + "".join(f"<li>{_e(i)}</li>" for i in items) + "</ul>"
+    return items
 
 
-def _summary(res, rows) -> str:
-    out = ["<table><tr><th>parameter set</th><th>claims</th><th>yes</th><th>partly</th><th>no</th>"
-           "<th>yes, predictions</th><th>yes, derived</th><th>experiments failed</th><th>time (s)</th></tr>"]
+def _summary(res, rows) -> list[dict]:
+    out = []
     for s in res.sets:
         rs = [r for r in rows if r["params"] == s]
         n = len(rs)
         c = {v: sum(r["verdict"] == v for r in rs) for v in ("yes", "partly", "no")}
         pred = [r for r in rs if r["basis"] == "prediction"]
         der = [r for r in rs if r["basis"] == "derived"]
-        yp = sum(r["verdict"] == "yes" for r in pred)
-        yd = sum(r["verdict"] == "yes" for r in der)
-        fails = res.failures.get(s, {})
-        out.append(f"<tr><td><b>{_e(s)}</b></td><td class='num'>{n}</td>"
-                   + "".join(f"<td class='num'>{c[v]} ({100 * c[v] / max(n, 1):.0f} %)</td>" for v in ("yes", "partly", "no"))
-                   + f"<td class='num'>{yp} of {len(pred)} ({100 * yp / max(len(pred), 1):.0f} %)</td>"
-                   f"<td class='num'>{yd} of {len(der)}</td><td>{_e(', '.join(fails) or 'none')}</td>"
-                   f"<td class='num'>{res.per_set_s.get(s, math.nan):.1f}</td></tr>")
-    out.append("</table>")
-    return "".join(out)
+        out.append({"set": s, "n": n, "counts": c, "pct": {v: 100 * c[v] / max(n, 1) for v in c},
+                    "pred_yes": sum(r["verdict"] == "yes" for r in pred), "pred_n": len(pred),
+                    "der_yes": sum(r["verdict"] == "yes" for r in der), "der_n": len(der),
+                    "failed": ", ".join(res.failures.get(s, {})) or "none",
+                    "time_s": res.per_set_s.get(s, math.nan)})
+    return out
 
 
-def _largest(rows, s, n=5) -> str:
+def _largest(rows, s, n=5) -> dict:
     """The claims of set ``s`` that limit cycles leave unjudged, then the ``n`` largest value
     disagreements among the rest (relative error), each with its reason."""
     mine = [r for r in rows if r["params"] == s]
@@ -122,155 +162,254 @@ def _largest(rows, s, n=5) -> str:
         if r["kind"] == "value" and v is not None and math.isfinite(v) and math.isfinite(pub) and pub != 0:
             cand.append((abs(v - pub) / abs(pub), r))
     cand.sort(key=lambda t: -t[0])
-    txt = ""
-    if lc:
-        txt += (f"<p><b>{len(lc)} claim(s) are 'no' because every run they rest on limit-cycles</b> (the metric of a "
-                f"response that never settles is not judged): {_e(', '.join(r['claim_id'] for r in lc))}.</p>")
-    items = [f"<li><b>{_e(r['claim_id'])}</b> ({_e(r['thesis_ref'])}, {_e(r['quantity'])}): published {_e(r['published'])} "
-             f"{_e(r['unit'])}, simulated {_e(r['simulated'])} ({100 * e:.0f} % off). <span class='note'>{_e(r['note'])}</span></li>"
-             for e, r in cand[:n]]
-    txt += (f"<p>The {len(items)} largest disagreements of a settled value:</p><ol>" + "".join(items) + "</ol>") if items else \
-        "<p>No settled value disagrees.</p>"
-    other = [r for r in mine if r["verdict"] == "no" and r not in lc and r.get("_value") is None]
-    if other:
-        txt += ("<p class='note'>Other 'no' without a comparable number: "
-                + "; ".join(f"{_e(r['claim_id'])} ({_e(r['simulated'])})" for r in other) + ".</p>")
-    return txt
+    items = [{"id": r["claim_id"], "ref": r["thesis_ref"], "quantity": r["quantity"], "published": published_html(r),
+              "simulated": simulated_html(r), "off": 100 * e, "note": r["note"]} for e, r in cand[:n]]
+    other = [{"id": r["claim_id"], "simulated": simulated_html(r)} for r in mine
+             if r["verdict"] == "no" and r not in lc and r.get("_value") is None]
+    return {"set": s, "lc": [r["claim_id"] for r in lc], "worst": items, "other": other}
 
 
-def _claims_table(rows_by_set: dict, claims: list[dict], sets: Sequence[str]) -> str:
-    head = "<tr><th>claim</th><th>thesis</th><th>quantity (condition)</th><th>kind / basis</th><th>published</th>"
-    for s in sets:
-        head += f"<th>simulated: {_e(s)}</th><th>verdict</th><th>why</th>"
-    out = ["<table>", head + "</tr>"]
-    for cl in claims:
-        cid = cl["claim_id"]
-        out.append(f"<tr id='claim-{_e(cid)}'><td><b>{_e(cid)}</b></td><td>{_e(cl['thesis_ref'])}</td>"
-                   f"<td>{_e(cl['quantity'])} <span class='note'>({_e(cl['condition'])})</span></td>"
-                   f"<td>{_e(cl['kind'])} / {_e(cl['basis'])}</td><td class='num'>{_published(cl)} {_e(cl['unit'])}</td>")
-        for s in sets:
-            r = rows_by_set.get(s, {}).get(cid)
-            if r is None:
-                out.append("<td>-</td><td>-</td><td></td>")
+def _targets(res, rows) -> list[dict]:
+    from .targets import judge_targets
+
+    return [{"set": s, "targets": judge_targets({r["claim_id"]: r for r in rows if r["params"] == s},
+                                                res.outcomes.get(s, {}))} for s in res.sets]
+
+
+# --------------------------------------------------------------------------- experiments
+def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
+    from .plots import read_meta
+
+    cl = [c for c in claims if EXPERIMENT_OF_CLAIM.get(c.get("experiment", ""), c.get("experiment", "")) == n]
+    claim_rows = []
+    for c in cl:
+        per = []
+        for s in res.sets:
+            r = rows_by_set.get(s, {}).get(c["claim_id"])
+            per.append({"set": s, "simulated": simulated_html(r) if r else "-", "verdict": r["verdict"] if r else "",
+                        "note": r["note"] if r else "not run"})
+        claim_rows.append({"id": c["claim_id"], "ref": c["thesis_ref"], "quantity": c["quantity"],
+                           "condition": c.get("condition", ""), "kind": c["kind"], "basis": c["basis"],
+                           "published": published_html(c), "sets": per})
+    runs, files = [], []
+    figs: dict[str, dict] = {}
+    for s in res.sets:
+        o = res.outcomes.get(s, {}).get(n)
+        if o is None:
+            runs.append({"set": s, "failed": res.failures.get(s, {}).get(n, "not run")})
+            continue
+        bits = [f"{o.runs} runs, {o.elapsed_s:.2f} s"]
+        if o.failed_runs:
+            bits.append(f"{o.failed_runs} left the physical domain")
+        runs.append({"set": s, "failed": "", "info": ", ".join(bits), "notes": list(o.notes),
+                     "error": o.errors[0][:300] if o.errors else ""})
+        f = {"set": s}
+        if o.metrics_csv is not None and Path(o.metrics_csv).exists():
+            f["metrics"] = _rel(o.metrics_csv, report_dir)
+        if o.data_files:
+            d = Path(o.data_files[0]).parent
+            if d.exists():
+                f["data"] = _rel(d, report_dir) + "/"
+                f["n_data"] = len(o.data_files)
+        files.append(f)
+        for p in o.figures:
+            p = Path(p)
+            if not p.exists():
                 continue
-            out.append(f"<td class='num'>{_e(r['simulated'])}</td><td>{_badge(r['verdict'])}</td>"
-                       f"<td class='note'>{_e(r['note'])}</td>")
-        out.append("</tr>")
-    out.append("</table>")
-    return "".join(out)
+            meta = read_meta(p)
+            row = figs.setdefault(p.stem, {"key": p.stem, "label": figure_label(p.stem), "cells": {}, "published": []})
+            row["cells"][s] = {"src": _data_uri(p), "title": meta["title"], "description": meta["description"],
+                               "file": _rel(p, report_dir), "id": f"fig-{s}-{n}-{p.stem}"}
+            for cid, what in meta["published"]:
+                if (cid, what) not in row["published"]:
+                    row["published"].append((cid, what))
+    fig_rows = []
+    for key in sorted(figs, key=_figure_sort_key):
+        row = figs[key]
+        cells = [row["cells"].get(s) for s in res.sets]
+        desc = next((c["description"] for c in cells if c and c["description"]), "")
+        # the claims drawn, grouped by what is drawn: 'thesis: 15-35 ms (F38-range)'
+        grouped: dict[str, list[str]] = {}
+        for cid, what in row["published"]:
+            grouped.setdefault(what, []).append(cid)
+        fig_rows.append({"key": key, "label": row["label"], "description": desc,
+                         "cells": [dict(c, set=s) if c else {"set": s, "missing": True} for s, c in zip(res.sets, cells)],
+                         "published": [{"what": w, "ids": ids} for w, ids in grouped.items()]})
+    return {"name": n, "title": e.title, "thesis": e.thesis, "description": e.description, "claims": claim_rows,
+            "runs": runs, "figures": fig_rows, "files": files, "seeds": list(e.seeds)}
 
 
-def _deviations_html(res) -> str:
-    """For every set but the literal one: what it changes from Appendix C (the literal set) and why."""
+# --------------------------------------------------------------------------- parameter sets
+def _parameter_tables(res) -> dict:
+    from ..params import SPECS
     from ..params import load as load_params
 
+    psets = [res.psets.get(s) or load_params(s) for s in res.sets]
+    rows = []
+    for key, sp in SPECS.items():
+        vals = [p.display(key) if key in p.values else "-" for p in psets]
+        srcs = [p.sources.get(key, "") for p in psets]
+        if len(set(srcs)) == 1:
+            src = [{"set": "", "text": srcs[0]}]
+        else:
+            src = [{"set": p.name, "text": t} for p, t in zip(psets, srcs)]
+        rows.append({"key": key, "symbol": sp.symbol, "meaning": sp.meaning, "unit": sp.display_unit,
+                     "vals": vals, "differs": len(set(vals)) > 1, "sources": src})
+    sets = [{"name": p.name, "description": p.description, "origin": p.origin} for p in psets]
     try:
         literal = load_params("thesis")
     except Exception:  # pragma: no cover - the literal set ships with hydrorig
-        return ""
-    parts = []
-    for s in res.sets:
-        ps = res.psets.get(s) or load_params(s)
-        if ps.name == literal.name:
+        literal = None
+    devs = []
+    for p in psets:
+        if literal is None or p.name == literal.name:
             continue
-        dev = ps.differences(literal)
-        if not dev:
-            continue
-        parts.append(f"<h3>{_e(ps.name)}: {len(dev)} value(s) that differ from <code>thesis</code> (Appendix C)</h3>"
-                     "<p class='note'>Each is a deviation from the published parameters, made to match the published "
-                     "results (fitted by <code>hydrorig calibrate</code>, held, or recalibrated), with its bound and "
-                     "justification as the set file gives it.</p>"
-                     "<table><tr><th>key</th><th>thesis</th><th>this set</th><th>source and justification</th></tr>"
-                     + "".join(f"<tr><td><code>{_e(k)}</code></td><td class='num'>{_e(a)}</td><td class='num'>{_e(b)}</td>"
-                               f"<td class='note'>{_e(src)}</td></tr>" for k, a, b, src in dev)
-                     + "</table>")
-    return "".join(parts)
+        d = p.differences(literal)
+        if d:
+            devs.append({"set": p.name, "rows": [{"key": k, "base": a, "here": b, "source": src} for k, a, b, src in d]})
+    return {"sets": sets, "rows": rows, "deviations": devs}
 
 
-def write_report(path: str | Path, res, claims: list[dict]) -> Path:
-    """Render ``report.html`` for a :class:`~hydrorig.report.reproduce.ReproduceResult`."""
+# --------------------------------------------------------------------------- provenance
+def _git(root: Path) -> dict:
+    """Commit and dirtiness of the checkout hydrorig runs from (a plain install has none)."""
+    import subprocess
+
+    def git(*args):
+        return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10)
+
+    try:
+        top = git("rev-parse", "--show-toplevel")
+        if top.returncode != 0 or not (root / "pyproject.toml").exists():
+            return {"commit": "", "text": "not a git checkout (an installed package)"}
+        head = git("rev-parse", "HEAD").stdout.strip()
+        desc = git("log", "-1", "--format=%cd %s", "--date=short").stdout.strip()
+        st = git("status", "--porcelain", "--untracked-files=no")
+        dirty = bool(st.stdout.strip()) if st.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": "", "text": "git is not available"}
+    state = "dirty (uncommitted changes)" if dirty else "clean" if dirty is False else "state unknown"
+    return {"commit": head, "dirty": dirty, "text": f"{head[:12]} ({state}; {desc})"}
+
+
+def provenance(res) -> dict:
+    """What produced the report: hydrorig's version and commit, the libraries, the solver
+    settings, the seeds and the parameter sets (their files)."""
+    import platform
+    import sys
+    from importlib import metadata
+
     from .. import __version__
-    from ..experiments import load_experiment, shipped_experiments
+
+    libs = []
+    for name in LIBRARIES:
+        try:
+            libs.append((name, metadata.version(name)))
+        except metadata.PackageNotFoundError:
+            libs.append((name, "not installed"))
+    root = Path(__file__).resolve().parents[3]
+    solver = _solver_settings(res)
+    return {"version": __version__, "git": _git(root), "python": platform.python_version(),
+            "platform": f"{platform.system()} {platform.release()} ({platform.machine()})",
+            "executable": sys.executable, "libraries": libs, "solver": solver,
+            "when": _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z"), "wall_s": res.wall_s,
+            "jobs": getattr(res, "jobs", None)}
+
+
+def _solver_settings(res) -> list[dict]:
+    """The solver settings of each experiment's runs (from its base scenario), grouped."""
+    from ..experiments import load_experiment
+
+    groups: dict[tuple, list[str]] = {}
+    for n in _experiment_names(res):
+        try:
+            o = next((res.outcomes[s][n] for s in res.sets if n in res.outcomes.get(s, {})), None)
+            e = o.experiment if o is not None else load_experiment(n)
+            sc = _base_scenario(e, res)
+        except Exception:  # an experiment whose base scenario cannot be built: say so below
+            sc = None
+        if sc is None:
+            key = ("(no engine run)", "", "", "", "")
+        else:
+            key = (f"{sc.control_rate:g} Hz", f"{1e3 / (sc.control_rate * sc.substeps):g} ms ({sc.substeps} per sample)",
+                   str(sc.delay_samples), sc.friction + (f" ({sc.friction_smoothing:g} rad/s)" if sc.friction == "tanh" else ""),
+                   "on" if sc.ripple else "off")
+        groups.setdefault(key, []).append(n)
+    return [{"control_rate": k[0], "plant_step": k[1], "delay": k[2], "friction": k[3], "ripple": k[4],
+             "experiments": v} for k, v in groups.items()]
+
+
+def _base_scenario(e, res):
     from ..params import load as load_params
+    from ..scenarios import make_scenario
+
+    if not e.rig:
+        return None
+    ps = next(iter(res.psets.values()), None) or load_params("thesis")
+    flat = dict(e.rig)
+    if e.points_key and e.points_raw:
+        flat[e.points_key] = e.points_raw[0]
+    flat.setdefault("scenario.name", e.name)
+    return make_scenario(params=ps, **flat)
+
+
+def _experiment_names(res) -> list[str]:
+    from ..experiments import shipped_experiments
+
+    names = list(shipped_experiments())
+    names += sorted({n for s in res.outcomes.values() for n in s} - set(names))
+    return names
+
+
+# --------------------------------------------------------------------------- the page
+def report_context(res, claims: list[dict], report_dir: Path) -> dict:
+    """Everything the template shows, as plain data."""
+    from ..experiments import load_experiment
 
     rows = res.rows
     rows_by_set = {s: {r["claim_id"]: r for r in rows if r["params"] == s} for s in res.sets}
-    names = [n for n in shipped_experiments()]
-    extra = sorted({n for s in res.outcomes.values() for n in s} - set(names))
-    names += extra
+    names = _experiment_names(res)
     exps = {}
     for n in names:
         o = next((res.outcomes[s][n] for s in res.sets if n in res.outcomes.get(s, {})), None)
         exps[n] = o.experiment if o is not None else load_experiment(n)
-    P = []
-    P.append("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
-             f"<title>hydrorig reproduction report</title><style>{CSS}</style></head><body>")
-    when = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
-    P.append("<h1>hydrorig reproduction report</h1>")
-    P.append(f"<p class='note'>The thesis's test campaign (Chapters 3-5) run on the virtual rig, every published result "
-             f"beside the simulated one. hydrorig {_e(__version__)}, {when}; parameter sets: {_e(', '.join(res.sets))}; "
-             f"{sum(len(v) for v in res.outcomes.values())} experiments run in {res.wall_s:.1f} s. "
-             f"Reproduce with <code>hydrorig reproduce --out DIR</code>.</p>")
-    if res.quick:
-        P.append("<p class='warn'><b>Quick run</b> (<code>--quick</code>): shortened experiments (fewer operating points "
-                 "and repeats). Claims at points that were not run are 'no' (not measured). This is not a reproduction.</p>")
-    P.append("<nav><b>Contents:</b> <a href='#summary'>Summary</a> &middot; <a href='#rule'>Verdict rule</a> &middot; "
-             + " &middot; ".join(f"<a href='#{cid}'>{_e(title.split(':')[0])}</a>" for _, cid, title in CHAPTERS)
-             + " &middot; <a href='#sets'>Parameter sets</a></nav>")
-    P.append("<h2 id='summary'>Summary</h2>")
-    P.append(_summary(res, rows))
-    P.append("<p class='note'>Targets (SPEC): with the calibrated set at least 70 % of all claims and 60 % of the "
-             "predictions 'yes', every trend right, no limit cycle in the constant-load campaign. 'derived' claims are "
-             "inputs, calibration points or arithmetic of published values.</p>")
-    for s in res.sets:
-        P.append(f"<h3>Largest disagreements: {_e(s)}</h3>")
-        P.append(_largest(rows, s))
-    P.append("<h2 id='rule'>Verdict rule</h2>")
-    P.append("<p>Every claim of <code>data/claims.csv</code> gets a simulated value and a verdict by this rule "
-             "(hydrorig.report.claims):</p>" + _rule_html())
+    chapters = []
     for chap, cid, title in CHAPTERS:
-        P.append(f"<section id='{cid}'><h2>{_e(title)}</h2>")
-        for n in names:
-            e = exps[n]
-            if e.chapter != chap:
-                continue
-            P.append(f"<h3 id='exp-{_e(n)}'>{_e(e.title)}</h3>")
-            P.append(f"<p class='note'>Experiment <code>{_e(n)}</code> &middot; thesis {_e(e.thesis)} &middot; "
-                     f"<code>hydrorig experiment run {_e(n)} --out DIR</code></p>")
-            P.append(f"<div class='proc'><b>Procedure.</b> {_e(e.description)}</div>")
-            cl = [c for c in claims if EXPERIMENT_OF_CLAIM.get(c.get("experiment", ""), c.get("experiment", "")) == n]
-            if cl:
-                P.append(_claims_table(rows_by_set, cl, res.sets))
-            for s in res.sets:
-                o = res.outcomes.get(s, {}).get(n)
-                if o is None:
-                    why = res.failures.get(s, {}).get(n, "not run")
-                    P.append(f"<p class='warn'>{_e(s)}: the experiment did not complete: {_e(why)}</p>")
-                    continue
-                bits = [f"{o.runs} runs, {o.elapsed_s:.2f} s"]
-                if o.failed_runs:
-                    bits.append(f"{o.failed_runs} left the physical domain")
-                P.append(f"<p><b>{_e(s)}</b> <span class='note'>({_e(', '.join(bits))})</span></p>")
-                if o.notes:
-                    P.append("<ul class='note'>" + "".join(f"<li>{_e(t)}</li>" for t in o.notes) + "</ul>")
-                if o.errors:
-                    P.append(f"<p class='note'>First run error: {_e(o.errors[0][:300])}</p>")
-                figs = [f for f in o.figures if Path(f).exists()]
-                if figs:
-                    P.append("<div>" + "".join(f"<figure>{_img(f)}<figcaption>{_e(s)} / {_e(Path(f).name)}</figcaption></figure>"
-                                               for f in figs) + "</div>")
-        P.append("</section>")
-    P.append("<h2 id='sets'>Parameter sets</h2><table><tr><th>set</th><th>description</th><th>file</th></tr>")
-    for s in res.sets:
-        ps = res.psets.get(s) or load_params(s)
-        P.append(f"<tr><td><b>{_e(ps.name)}</b></td><td>{_e(ps.description)}</td><td><code>{_e(ps.origin)}</code></td></tr>")
-    P.append("</table>")
-    P.append(_deviations_html(res))
-    P.append("<p class='note'>Data: <code>claims.csv</code> beside this file; each experiment's <code>metrics.csv</code>, "
-             "figures and time series under <code>&lt;set&gt;/&lt;experiment&gt;/</code>.</p>")
-    P.append(SCRIPT + "</body></html>")
-    text = "\n".join(P)
+        items = [_experiment(n, exps[n], res, claims, rows_by_set, report_dir) for n in names if exps[n].chapter == chap]
+        chapters.append({"id": cid, "title": title, "short": title.split(":")[0], "experiments": items})
+    claims_csv = Path(res.claims_csv) if getattr(res, "claims_csv", None) else report_dir / "claims.csv"
+    return {
+        "sets": list(res.sets), "quick": res.quick, "n_claims": len(claims),
+        "n_runs": sum(len(v) for v in res.outcomes.values()), "wall_s": res.wall_s,
+        "summary": _summary(res, rows), "targets": _targets(res, rows),
+        "largest": [_largest(rows, s) for s in res.sets], "rule": _rule_items(), "chapters": chapters,
+        "params": _parameter_tables(res), "provenance": provenance(res),
+        "claims_csv": _rel(claims_csv, report_dir),
+        "n_figures": sum(len(r["cells"]) for ch in chapters for e in ch["experiments"] for r in e["figures"]),
+    }
+
+
+def _environment():
+    from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
+
+    env = Environment(loader=PackageLoader("hydrorig.report", "templates"), autoescape=select_autoescape(["html", "j2"]),
+                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env.filters["pct"] = lambda v: f"{v:.0f} %"
+    env.filters["f1"] = lambda v: "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.1f}"
+    env.filters["slug"] = lambda s: re.sub(r"[^A-Za-z0-9_.-]+", "-", str(s))
+    return env
+
+
+def render_report(res, claims: list[dict], report_dir: Path) -> str:
+    """The page's HTML text."""
+    ctx = report_context(res, claims, report_dir)
+    return _environment().get_template("report.html.j2").render(**ctx)
+
+
+def write_report(path: str | Path, res, claims: list[dict]) -> Path:
+    """Render ``report.html`` for a :class:`~hydrorig.report.reproduce.ReproduceResult`."""
+    path = Path(path)
+    text = render_report(res, claims, path.parent)
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
-    return Path(path)
+    return path

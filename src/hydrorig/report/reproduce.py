@@ -3,7 +3,7 @@ self-contained report.
 
 Layout of ``out``::
 
-    report.html                  the report (figures embedded, no external files)
+    report.html                  the report (figures embedded, no external files; report/templates/report.html.j2)
     claims.csv                   one row per claim and parameter set (CLAIM_COLUMNS)
     <set>/<experiment>/          metrics.csv, the figures (PNG), data/ (the runs' time series)
 """
@@ -37,6 +37,7 @@ class ReproduceResult:
     psets: dict = field(default_factory=dict)                   # set name -> ParameterSet
     report: Path | None = None
     claims_csv: Path | None = None
+    jobs: int = 1
 
     def counts(self, params: str) -> dict[str, int]:
         return verdict_counts([r for r in self.rows if r["params"] == params])
@@ -102,7 +103,8 @@ def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments
 
     for n in names:
         load_experiment(n)  # a bad experiment file fails here too
-    res = ReproduceResult(out, [set_name[s] for s in sets], quick=quick, psets={set_name[s]: loaded[s] for s in sets})
+    res = ReproduceResult(out, [set_name[s] for s in sets], quick=quick, psets={set_name[s]: loaded[s] for s in sets},
+                          jobs=max(1, int(jobs)))
     steps = {n: plan_steps(n, quick) for n in names}
     if on_start:
         on_start(sum(steps.values()) * len(sets))

@@ -8,7 +8,7 @@
 - gain schedules in the form of Eqs 3.2-3.4 (:func:`fit_schedule`, ``Schedule.overrides()``);
 - T_e(P) identification from critical gains (:func:`identify_te`) and Eq 3.1 (:func:`fit_eq31`);
 - the bypass loop of Section 4.3.1 (:func:`bypass_critical_gain_linear`);
-- the amplifier gain calibration (:func:`calibrate_amplifier_gain`, SPEC Conventions).
+- the amplifier gain calibration (:func:`calibrate_amplifier_gain`, docs/conventions.md, timing).
 
 Gains: SI inside (V/rad, V/(rad/s)); ``CriticalGain.kcr_deg`` and the ZN/schedule helpers in
 the thesis's V/deg where stated.  See docs/tuning.md.

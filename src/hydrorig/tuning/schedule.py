@@ -64,7 +64,7 @@ class Schedule:
 
     def overrides(self) -> dict[str, str]:
         """Parameter-set overrides that hand this schedule to the swashplate controller, every
-        coefficient with its unit (SPEC Conventions: a bare number is rejected)."""
+        coefficient with its unit (docs/conventions.md, units: a bare number is rejected)."""
         return {
             "swash_controller.kind": "scheduled",
             "swash_controller.kp_a": f"{self.kp_a:.6g} V/deg",

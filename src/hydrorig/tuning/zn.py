@@ -13,7 +13,7 @@ PID    0.6 K_cr     1.2 K_cr/P_cr    0.075 K_cr P_cr     (Eqs 2.7-2.9)
 
 Units follow K_cr's: V/deg in gives V/deg, V/(deg s), V s/deg; SI in gives SI.
 
-Table 3.3 erratum (SPEC): its "Period Time" column is 1/omega_cr (s/rad), so
+Table 3.3 erratum (docs/conventions.md, errata): its "Period Time" column is 1/omega_cr (s/rad), so
 P_cr = 2 pi x the listed value (:func:`pcr_from_table_3_3`).  Table 4.1 erratum: K_cr = 0.021
 V/(rad/s), P_cr = 0.035 s.
 """
@@ -72,7 +72,7 @@ def zn_all(kcr: float, pcr: float, pressure: float = math.nan) -> list[Design]:
 
 
 def pcr_from_table_3_3(period_listed: float) -> float:
-    """P_cr [s] from Table 3.3's "Period Time" column (SPEC erratum: listed value = 1/omega_cr)."""
+    """P_cr [s] from Table 3.3's "Period Time" column (docs/conventions.md, errata: listed value = 1/omega_cr)."""
     return 2.0 * math.pi * period_listed
 
 
@@ -90,7 +90,7 @@ def table_3_3_designs() -> list[tuple[dict, Design]]:
     return out
 
 
-#: Table 4.1 corrected (SPEC errata)
+#: Table 4.1 corrected (docs/conventions.md, errata)
 TABLE_4_1_KCR = 0.021   # V/(rad/s)
 TABLE_4_1_PCR = 0.035   # s
 

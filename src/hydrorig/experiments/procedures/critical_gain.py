@@ -3,7 +3,7 @@
 At each pressure the swashplate's critical proportional gain and the frequency of the
 sustained oscillation it starts, two ways (hydrorig.tuning): the linearised 1 kHz
 sample-and-hold loop (the thesis's Section 3.2 step 1, and the way the amplifier gain was
-calibrated on Table 3.1 at 0 MPa, SPEC Conventions) and the simulated rig (raise K_p until a
+calibrated on Table 3.1 at 0 MPa, docs/conventions.md, timing) and the simulated rig (raise K_p until a
 sustained limit cycle; bisection; friction on).  Then Ziegler-Nichols designs at the Table 3.3
 pressures (P_cr = 1 / f_cr), the Eqs 3.2-3.4 schedule fitted through the designs, and the
 Table 3.2 procedure: T_e identified at each pressure from the published Table 3.1 gain.
@@ -182,43 +182,88 @@ def _run(ctx) -> None:
     _figures(ctx, x, res, te_set)
 
 
+def _table_claims(prefix: str, pressures) -> list[str]:
+    """The claim ids of a published table's rows (T31-k0 ... at the table's pressures)."""
+    from ...report import published as P
+
+    out = []
+    for k, p in enumerate(pressures):
+        cid = f"{prefix}{k}"
+        try:
+            P.claim(cid)
+        except KeyError:
+            continue
+        if P.condition_x(cid) is not None and abs(P.condition_x(cid) - p) < 0.05:
+            out.append(cid)
+    return out
+
+
 def _figures(ctx, x, res, te_set) -> None:
     if not ctx.draw:
         return
+    from ...params import load as load_params
     from ...params import thesis_table
+    from ...report import published as P
     from ...report.plots import metric_panels
+    from ... import tuning as T
 
     t1, t2 = thesis_table("3.1"), thesis_table("3.2")
     s = ctx.outcome.series
+    p1 = list(t1["pressure_MPa"])
+    t32 = [c for c in ("T32-te0", "T32-te2", "T32-te4", "T32-te6", "T32-te8")]
     metric_panels(ctx.figure_path("figure-3-2"), x, [
-        {"ylabel": "critical gain (V/deg)", "curves": [
-            {"label": "Table 3.1 (measured)", "y": np.interp(x, t1["pressure_MPa"], t1["critical_gain_V_per_deg"]), "color": "k", "marker": "D", "ls": ":"},
-            {"label": "model, linearised 1 kHz loop", "y": res["linearize"][0]},
-            {"label": "model, simulated rig (friction)", "y": res["simulate"][0], "marker": "s", "ls": "--"}]},
-        {"ylabel": "oscillation frequency (Hz)", "curves": [
-            {"label": "Table 3.1 (measured)", "y": np.interp(x, t1["pressure_MPa"], t1["frequency_Hz"]), "color": "k", "marker": "D", "ls": ":"},
-            {"label": "model, linearised", "y": res["linearize"][1]},
-            {"label": "model, simulated rig", "y": res["simulate"][1], "marker": "s", "ls": "--"}]},
-        {"ylabel": "T_e (ms)", "curves": [
-            {"label": "Table 3.2", "y": 1e3 * np.interp(x, t2["pressure_MPa"], t2["te_s"]), "color": "k", "marker": "D", "ls": ":"},
-            {"label": "this set's T_e(P)", "y": 1e3 * te_set}]
+        {"ylabel": "critical gain (V/deg)", "legend_loc": "outside",
+         "overlays": [P.points(_table_claims("T31-k", p1) or ["T31-k0"], t1["pressure_MPa"], t1["critical_gain_V_per_deg"],
+                               label="Table 3.1 (measured)")],
+         "curves": [{"label": "model, linearised 1 kHz loop", "y": res["linearize"][0]},
+                    {"label": "model, simulated rig (friction)", "y": res["simulate"][0], "marker": "s", "ls": "--"}]},
+        {"ylabel": "oscillation frequency (Hz)", "legend_loc": "outside",
+         "overlays": [P.points(_table_claims("T31-f", p1) or ["T31-f0"], t1["pressure_MPa"], t1["frequency_Hz"],
+                               label="Table 3.1 (measured)")],
+         "curves": [{"label": "model, linearised", "y": res["linearize"][1]},
+                    {"label": "model, simulated rig", "y": res["simulate"][1], "marker": "s", "ls": "--"}]},
+        {"ylabel": "T_e (ms)", "legend_loc": "outside",
+         "overlays": [P.points(t32, [P.condition_x(c) for c in t32], [1e3 * P.value(c) for c in t32],
+                               label="Table 3.2 (published)")],
+         "curves": [{"label": "this set's T_e(P)", "y": 1e3 * te_set}]
             + ([{"label": "identified from Table 3.1 gains", "y": 1e3 * np.interp(x, s["te:identified"].x, s["te:identified"].y),
                  "marker": "^", "ls": "none"}] if "te:identified" in s and s["te:identified"].x.size else [])},
-    ], xlabel="pressure (MPa)", title=f"Figure 3.2 / Table 3.1: critical gain, frequency and T_e ({ctx.pset.name})")
+    ], xlabel="pressure (MPa)", title=f"Figure 3.2 / Table 3.1: critical gain, frequency and T_e ({ctx.pset.name})",
+        caption="The pump's P loop at each relief pressure: the critical gain and the frequency of the oscillation it "
+                "starts, by linearisation and on the simulated rig, against Table 3.1; the amplifier's electrical time "
+                "constant T_e of this set and the one identified from Table 3.1's gains, against Table 3.2.")
     sched = ctx.outcome.scalars.get("schedule_model")
     eq = ctx.outcome.scalars.get("schedule_set")
+    try:
+        printed = T.schedule_from_pset(load_params("thesis"))        # Eqs 3.2-3.4 as printed
+    except Exception:  # pragma: no cover - the literal set ships with hydrorig
+        printed = None
     xx = np.linspace(0, max(13.8, float(x.max()) if x.size else 13.8), 60)
     t3 = thesis_table("3.3")
+    p3 = list(t3["pressure_MPa"])
+    same = printed is not None and eq is not None and all(
+        np.allclose(getattr(eq, k)(xx), getattr(printed, k)(xx), rtol=1e-9) for k in ("kp", "ki", "kd"))
     panels = []
-    for key, lab, col in (("kp", "K_p (V/deg)", "kp_V_per_deg"), ("ki", "K_i (V/(deg s))", "ki_V_per_deg_s"), ("kd", "K_d (V s/deg)", "kd_V_s_per_deg")):
-        curves = [{"label": "Table 3.3", "y": np.interp(xx, t3["pressure_MPa"], t3[col]), "color": "k", "ls": ":"}]
-        if eq is not None:
-            curves.append({"label": "this set's schedule", "y": getattr(eq, key)(xx), "color": "0.4", "ls": "-"})
+    for key, lab, col, eqc in (("kp", "K_p (V/deg)", "kp_V_per_deg", ("E32-a", "E32-b")),
+                               ("ki", "K_i (V/(deg s))", "ki_V_per_deg_s", ("E33-a", "E33-b")),
+                               ("kd", "K_d (V s/deg)", "kd_V_s_per_deg", ())):
+        ovs = [P.points(_table_claims(f"T33-{key}", p3) or [f"T33-{key}0"], t3["pressure_MPa"], t3[col],
+                        label="Table 3.3 (the thesis's ZN designs)")]
+        if printed is not None:
+            lab_eq = "Eqs 3.2-3.4 (the thesis's fit" + (", used by this set)" if same else ")")
+            ovs.append(P.curve(eqc or ovs[0].claims, xx, getattr(printed, key)(xx), label=lab_eq))
+        curves = []
+        if eq is not None and not same:
+            curves.append({"label": "this set's schedule", "y": getattr(eq, key)(xx), "color": "0.2", "ls": "-", "marker": None})
         if sched is not None:
-            curves.append({"label": "fit through this model's ZN designs", "y": getattr(sched, key)(xx), "ls": "--"})
-        panels.append({"ylabel": lab, "curves": curves})
+            curves.append({"label": "fit through this model's ZN designs", "y": getattr(sched, key)(xx), "ls": "--",
+                           "marker": None})
+        panels.append({"ylabel": lab, "curves": curves, "overlays": ovs, "legend_loc": "outside"})
     metric_panels(ctx.figure_path("figure-3-4"), xx, panels, xlabel="pressure (MPa)",
-                  title=f"Figure 3.4: nonlinear DC motor PID gains, Eqs 3.2-3.4 ({ctx.pset.name})")
+                  title=f"Figure 3.4: nonlinear DC motor PID gains, Eqs 3.2-3.4 ({ctx.pset.name})",
+                  caption="The swashplate PID's gains against pressure: Table 3.3's five Ziegler-Nichols designs, the "
+                          "thesis's exponential and quadratic fit through them (Eqs 3.2-3.4), and the same fit through "
+                          "this model's own designs.")
 
 
 PROCEDURE = Procedure("critical-gain", FIELDS, _run, _plan, _validate, __doc__ or "")

@@ -140,9 +140,25 @@ def _critical(ctx) -> None:
              "thesis's simulation did.")
 
 
+def _published(fig: str, ref: float) -> list:
+    """The published speeds of Figures 4.6 and 4.10 on the speed axis (percent of ``ref``)."""
+    from ...report import published as P
+
+    pc = ref / 100.0
+    none = [P.hline("F46-none-os", offset=ref, scale=pc, label=f"thesis, no bypass: +{P.published_text('F46-none-os')}"),
+            P.hline("F46-none-us", offset=ref, scale=-pc, label=f"thesis, no bypass: -{P.published_text('F46-none-us')}")]
+    if fig == "4.6":
+        return none + [P.hline("F46-P", offset=ref, scale=pc, label=f"thesis, P: +{P.published_text('F46-P')}"),
+                       P.band("F46-PIPID", offset=ref, scale=pc, label=f"thesis, PI and PID: +{P.published_text('F46-PIPID')}")]
+    if fig == "4.10":
+        return none + [P.note("F410-best", "the resettable PID overshoots least (lower than the resettable PI and the P)")]
+    return []
+
+
 def _figures(ctx, store, ref) -> None:
     if not ctx.draw or not store:
         return
+    from ...report import published as P
     from ...report.plots import COLORS, time_panels
 
     exp = ctx.exp
@@ -153,29 +169,47 @@ def _figures(ctx, store, ref) -> None:
             fig, names = g.split(":", 1)
         else:
             fig, names = "", g
+        fig = fig.strip()
         names = [n.strip() for n in names.split(",") if n.strip() in store]
         lines = [{"t": store[n].t, "y": store[n][exp.get("measure.signal")], "label": n, "color": color[n],
                   "ls": "-" if n != "none" else "--"} for n in names]
         lines.append({"t": np.array(w), "y": np.array([ref, ref]), "label": "desired", "color": "k", "ls": ":"})
         vl = [{"t": store[n].t, "y": store[n]["bypass_flow_m3_s"] / LPM, "label": n, "color": color[n]}
               for n in names if n != "none"]
-        p = ctx.figure_path(f"figure-{fig.strip().replace('.', '-')}" if fig else tag(exp.name, *names))
-        time_panels(p, [{"ylabel": "motor speed (rad/s)", "xlim": w, "lines": lines},
-                        {"ylabel": "bypass flow (l/min)", "xlim": w, "lines": vl}],
-                    title=f"Figure {fig.strip()}: bypass controllers, 100 rad/s + 10 rad/s sine + 2 rad/s bias, 4 MPa ({ctx.pset.name})")
+        p = ctx.figure_path(f"figure-{fig.replace('.', '-')}" if fig else tag(exp.name, *names))
+        time_panels(p, [{"ylabel": "motor speed (rad/s)", "xlim": w, "lines": lines, "legend_loc": "outside",
+                         "overlays": _published(fig, ref), "notes_loc": "lower left"},
+                        {"ylabel": "bypass flow (l/min)", "xlim": w, "lines": vl, "legend_loc": "outside"}],
+                    title=f"Figure {fig}: bypass controllers ({', '.join(n for n in names)}), 100 rad/s with a 10 rad/s "
+                          f"sine and a 2 rad/s bias, 4 MPa ({ctx.pset.name})", width=8.5, height=2.6,
+                    caption=f"Motor speed and bypass flow with the pump's flow swinging about 100 rad/s (5 Hz sine), "
+                            f"controllers {', '.join(names)}; the overshoot and undershoot are read against 100 rad/s.")
     iv = exp.get("figures.integrator_variant")
     if iv and iv in store:
         r = store[iv]
         sc = r.scenario
         kp = sc.params["bypass_controller.kp"]
         e = r[exp.get("measure.signal")] - ref
+        import re
+
+        m = re.search(r"at ([0-9.]+) s", P.claim("F48-delay")["quantity"])
+        events = [P.vline("F48-delay", label=f"thesis: the plain PI opens the valve at {P.published_text('F48-delay')}")]
+        if m:
+            events.insert(0, P.vline("F48-delay", float(m.group(1)), label=f"thesis: the overshoot begins at {m.group(1)} s"))
+        for ev, ls in zip(events, ("--", ":")):
+            ev.style = {"ls": ls}
         time_panels(ctx.figure_path("figure-4-8"), [
-            {"ylabel": "motor speed (rad/s)", "xlim": w, "lines": [{"t": r.t, "y": r["motor_speed_rad_s"], "label": iv},
-                                                                    {"t": np.array(w), "y": np.array([ref, ref]), "color": "k", "ls": ":", "label": "desired"}]},
-            {"ylabel": "P output (V)", "xlim": w, "lines": [{"t": r.t, "y": kp * e}]},
-            {"ylabel": "I output (V)", "xlim": w, "lines": [{"t": r.t, "y": r["bypass_integrator_V"]}]},
-            {"ylabel": "valve command (V)", "xlim": w, "lines": [{"t": r.t, "y": r["valve_cmd"]}]},
-        ], title=f"Figure 4.8: the plain PI's integrator winds up during the undershoot ({ctx.pset.name})", height=1.7)
+            {"ylabel": "motor speed (rad/s)", "xlim": w, "legend_loc": "outside", "overlays": events,
+             "lines": [{"t": r.t, "y": r["motor_speed_rad_s"], "label": iv},
+                       {"t": np.array(w), "y": np.array([ref, ref]), "color": "k", "ls": ":", "label": "desired"}]},
+            {"ylabel": "P output (V)", "xlim": w, "lines": [{"t": r.t, "y": kp * e}], "overlays": events, "legend": False},
+            {"ylabel": "I output (V)", "xlim": w, "lines": [{"t": r.t, "y": r["bypass_integrator_V"]}], "overlays": events,
+             "legend": False},
+            {"ylabel": "valve command (V)", "xlim": w, "lines": [{"t": r.t, "y": r["valve_cmd"]}], "overlays": events,
+             "legend": False},
+        ], title=f"Figure 4.8: the plain PI's integrator winds up during the undershoot ({ctx.pset.name})", height=1.8,
+            width=8.5, caption="Motor speed and the plain PI's proportional and integral outputs and valve command "
+                               "(conditioned, one-sided) through the first undershoot and overshoot.")
 
 
 PROCEDURE = Procedure("disturbance-rejection", FIELDS, _run, _plan, _validate, __doc__ or "")

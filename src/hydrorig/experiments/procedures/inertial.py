@@ -152,6 +152,7 @@ def _run(ctx) -> None:
 def _figures(ctx, store, x) -> None:
     if not ctx.draw:
         return
+    from ...report import published as P
     from ...report.plots import time_panels
 
     exp = ctx.exp
@@ -164,9 +165,22 @@ def _figures(ctx, store, x) -> None:
             lines = [{"t": store[(i, n)].t, "y": store[(i, n)]["motor_speed_rad_s"], "label": n.replace("original-", ""),
                       "ls": "--" if "no-" in n else "-"} for n in ("original-no-bypass", "original-bypass") if (i, n) in store]
             if lines:
-                time_panels(ctx.figure_path(f"figure-5-11_{tag(label)}"), [{"ylabel": "motor speed (rad/s)", "xlim": xl, "lines": lines}],
-                            title=f"Figure 5.11: flywheel, original controller, backpressure {label} ({ctx.pset.name})", height=3.0)
+                time_panels(ctx.figure_path(f"figure-5-11_{tag(label)}"), [
+                    {"ylabel": "motor speed (rad/s)", "xlim": xl, "lines": lines, "legend_loc": "outside",
+                     "overlays": [P.note("F511-lc", "without the bypass a limit cycle"),
+                                  P.note("F511-by", "with the bypass it settles (long settling, large undershoot)")]}],
+                    title=f"Figure 5.11: flywheel, original controller, backpressure {label} ({ctx.pset.name})", height=3.0,
+                    width=8.5, caption=f"Motor speed after the step with the flywheel at {label}, the original swashplate "
+                                       f"controller, with and without the bypass.")
         if label in want_r:
+            fig = "5-12" if label in (exp.get("figures.original_at") or ()) else "5-13"
+            notes = {"probe-p": [P.note(("F512-swash", "F512-motor"),
+                                        f"at the critical gain the swashplate oscillates at {P.published_text('F512-swash')}, "
+                                        f"the motor speed's second mode at {P.published_text('F512-motor')}")],
+                     "design-swash-mode": [P.note("F512-30", "the design on the 30 Hz mode oscillates at 11 Hz")],
+                     "design-motor-mode": [P.note("F512-11", "the design on the 11 Hz mode settles")]} if fig == "5-12" else {
+                     "design-motor-mode": [P.vline("F513-settle", offset=ts, scale=1e-3,
+                                                   label=f"thesis: steady about {P.published_text('F513-settle')} after the step")]}
             panels = []
             for n, ttl in (("probe-p", "(a) P gain at the probe's critical gain"), ("original-no-bypass", "original controller"),
                            ("design-swash-mode", "(b) ZN PID on the swashplate mode"),
@@ -174,16 +188,19 @@ def _figures(ctx, store, x) -> None:
                 r = store.get((i, n))
                 if r is None:
                     continue
-                panels.append({"ylabel": "motor speed (rad/s)", "xlim": xl, "title": ttl, "lines": [
-                    {"t": r.t, "y": r["motor_speed_rad_s"], "label": "motor speed"},
-                    {"t": r.t, "y": r["speed_cmd_rad_s"], "label": "command", "color": "k", "ls": ":"}]})
+                panels.append({"ylabel": "motor speed (rad/s)", "xlim": xl, "title": ttl, "overlays": notes.get(n, []),
+                               "legend_loc": "lower right", "notes_loc": "upper right", "lines": [
+                                   {"t": r.t, "y": r["motor_speed_rad_s"], "label": "motor speed"},
+                                   {"t": r.t, "y": r["speed_cmd_rad_s"], "label": "command", "color": "k", "ls": ":"}]})
                 panels.append({"ylabel": "swashplate (deg)", "xlim": xl, "title": ttl, "lines": [
                     {"t": r.t, "y": r["swash_deg"], "label": "angle"}], "legend": False})
             if panels:
-                fig = "5-12" if label in (exp.get("figures.original_at") or ()) else "5-13"
                 time_panels(ctx.figure_path(f"figure-{fig}_{tag(label)}"), panels, ncols=2, sharex=False,
                             title=f"Figure {fig.replace('-', '.')}: redesign of the DC motor controller with the flywheel, "
-                                  f"{label} ({ctx.pset.name})", height=2.0)
+                                  f"{label} ({ctx.pset.name})", height=2.1,
+                            caption=f"Motor speed and swashplate angle after the step with the flywheel at {label}: the "
+                                    f"probe's P gain, the original controller and the two Ziegler-Nichols redesigns, all "
+                                    f"without the bypass.")
 
 
 PROCEDURE = Procedure("inertial-redesign", FIELDS, _run, _plan, _validate, __doc__ or "")

@@ -36,11 +36,11 @@ def _run(ctx) -> None:
     ctx.row(quantity="damping ratio", value=zeta, unit="-")
     ctx.row(quantity="pump displacement at full stroke", value=dp, unit="m^3/rad")
     ctx.row(quantity="pump flow at full stroke", value=q / LPM, unit="l/min")
-    ctx.note(f"Eq B.6 from this set's voltage-mode DC motor values (R, L, K_t, K_b, J_d, B_d; SPEC Conventions: B.6 is the "
+    ctx.note(f"Eq B.6 from this set's voltage-mode DC motor values (R, L, K_t, K_b, J_d, B_d; docs/conventions.md, parameter sets: B.6 is the "
              f"voltage-mode motor alone): {num:.4g} / (s (s^2 + {a1:.4g} s + {a0:.4g})), w_n = {wn:.4g} rad/s, "
              f"zeta = {zeta:.3g}. Pump at {th / DEG:g} deg: D_p = {dp:.4g} m^3/rad, {q / LPM:.1f} l/min at "
              f"{g('pump.speed'):g} rad/s (the thesis states 19 l/min as the pump's maximum, Sections 2.3.3, 4.2.1; the "
-             "model keeps Appendix C's values, SPEC errata).")
+             "model keeps Appendix C's values, docs/conventions.md, errata).")
     ctx.advance()
 
 

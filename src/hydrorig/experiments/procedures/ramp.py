@@ -65,6 +65,7 @@ def _run(ctx) -> None:
     ctx.note(f"Tracking judged while the command is above {cmin:g} deg, {t0:g}-{t1:g} s; a difference is taken as visible "
              f"on the thesis's 0-20 deg plot when it exceeds {vis:g} deg (a modelling of 'no visual difference').")
     if ctx.draw:
+        from ...report import published as P
         from ...report.plots import time_panels
 
         names = exp.get("figures.response_at") or ()
@@ -72,18 +73,26 @@ def _run(ctx) -> None:
             if names and exp.points_raw[i] not in names:
                 continue
             net = (r["pump_flow_m3_s"] - r["leak_flow_m3_s"]) / LPM
+            tl = "time (s)"
             time_panels(ctx.figure_path(f"figure-3-6_{tag(exp.points_raw[i])}"), [
-                {"ylabel": "swashplate angle (deg)", "lines": [
+                {"ylabel": "swashplate angle (deg)", "xlabel": tl, "legend_loc": "upper right", "lines": [
                     {"t": r.t, "y": r["swash_cmd_deg"], "label": "input", "color": "k", "ls": ":"},
-                    {"t": r.t, "y": r["swash_deg"], "label": "measured (simulated)"}]},
-                {"ylabel": "error (deg)", "lines": [{"t": r.t, "y": r["swash_deg"] - r["swash_cmd_deg"]}],
-                 "ylim": (-1, 1)},
-                {"ylabel": "pressure (MPa)", "lines": [{"t": r.t, "y": r["pump_pressure_Pa"] / MPA}]},
-                {"ylabel": "flow (l/min)", "lines": [{"t": r.t, "y": net, "label": "pump flow less leakage"}]},
+                    {"t": r.t, "y": r["swash_deg"], "label": "simulated angle"}]},
+                {"ylabel": "error (deg)", "xlabel": tl, "lines": [{"t": r.t, "y": r["swash_deg"] - r["swash_cmd_deg"],
+                                                                   "label": "angle - input"}],
+                 "ylim": (-1, 1), "legend_loc": "lower right",
+                 "overlays": [P.band("F36-track", -vis, vis, label=f"thesis: no visible difference "
+                                                                  f"(here |error| < {vis:g} deg)")]},
+                {"ylabel": "pressure (MPa)", "xlabel": tl, "lines": [{"t": r.t, "y": r["pump_pressure_Pa"] / MPA}],
+                 "legend": False},
+                {"ylabel": "flow (l/min)", "xlabel": tl, "lines": [{"t": r.t, "y": net, "label": "pump flow less leakage"}]},
                 {"ylabel": "flow (l/min)", "xlabel": "swashplate angle (deg)", "lines": [{"t": r["swash_deg"], "y": net}],
-                 "title": "flow against angle"},
-            ], sharex=False, height=1.8,
-                title=f"Figure 3.6: steady-state test, 19.7 deg then -1 deg/s, relief {exp.points_raw[i]} ({ctx.pset.name})")
+                 "title": "flow against angle", "legend": False},
+            ], sharex=False, height=1.9,
+                title=f"Figure 3.6: steady-state test, 19.7 deg then -1 deg/s, relief {exp.points_raw[i]} ({ctx.pset.name})",
+                caption=f"The swashplate held at 19.7 deg, then ramped down at 1 deg/s, relief setting "
+                        f"{exp.points_raw[i]}: the angle and its input, the tracking error, the pressure, the pump's net "
+                        f"flow, and that flow against the angle.")
 
 
 PROCEDURE = Procedure("ramp-tracking", FIELDS, _run, _plan, None, __doc__ or "")

@@ -117,7 +117,7 @@ def _run(ctx) -> None:
             unit = "Hz" if key.endswith("_Hz") else ("dB/Hz" if key.endswith("_dB") else "rad/s")
             ctx.series(f"{vname}:{key}", x, aggregate(vals[vname][key]), unit, lc=lc, per_repeat=vals[vname][key])
         ctx.series(f"{vname}:limit_cycle", x, lc.astype(float), "", lc=lc)
-    ctx.note(f"PSD (Eq E.3, SPEC Conventions): {exp.get('spectrum.signal')} unfiltered (as the thesis), mean removed, "
+    ctx.note(f"PSD (Eq E.3, docs/conventions.md, PSD): {exp.get('spectrum.signal')} unfiltered (as the thesis), mean removed, "
              f"N = L = {exp.get('spectrum.n')} samples after {exp.get('spectrum.settle'):g} s, two-sided, dB/Hz; peaks "
              f"by prominence >= {exp.get('spectrum.min_prominence_db'):g} dB, attributed to a source within "
              f"{exp.get('spectrum.tol_hz'):g} Hz + {100 * exp.get('spectrum.rel_tol'):g} % of its expected frequency "
@@ -126,43 +126,76 @@ def _run(ctx) -> None:
     _figures(ctx, spectra, vals, x)
 
 
+PEAK_CLAIMS = {"motor shaft": "F59-f1", "pump shaft": "F59-f2", "motor 2nd harmonic": "F59-f3",
+               "motor 4th harmonic": "F59-f4", "piston passing": "F59-f5", "tachometer commutator": "F59-f6"}
+
+
+def _label_positions(freqs, f_max: float, min_gap: float) -> list[float]:
+    """x positions of peak labels, in frequency order, pushed apart to at least ``min_gap``
+    (so neighbouring peaks such as 29 and 32 Hz get labels that do not overlap)."""
+    pos: list[float] = []
+    for f in freqs:
+        pos.append(max(f, pos[-1] + min_gap) if pos else f)
+    over = pos[-1] - 0.97 * f_max if pos else 0.0
+    if over > 0:                                   # shift back from the right edge, keeping the gaps
+        pos = [p - over for p in pos]
+        for k in range(len(pos) - 2, -1, -1):
+            pos[k] = min(pos[k], pos[k + 1] - min_gap)
+    return pos
+
+
 def _figures(ctx, spectra, vals, x) -> None:
     if not ctx.draw:
         return
     from ...analysis import SOURCES
+    from ...report import published as P
     from ...report.figures import _mpl
-    from ...report.plots import COLORS, metric_panels, save
+    from ...report.plots import COLORS, metric_panels, place_legend, save, wrap_title
 
     exp = ctx.exp
     names = list(vals)
     want = exp.get("figures.spectrum_at") or ()
     plt = _mpl()
+    f_max = exp.get("spectrum.f_max")
     for (i, vname), (r, (f, pdb, fpk, attr)) in spectra.items():
         if vname != names[0] or (want and exp.points_raw[i] not in want):
             continue
-        fig, ax = plt.subplots(2, 1, figsize=(6.5, 5.6))
+        fig, ax = plt.subplots(2, 1, figsize=(7.5, 6.4), layout="constrained", height_ratios=(1, 1.5))
         n0 = int(round(exp.get("spectrum.settle") * r.scenario.control_rate))
         sig = r[exp.get("spectrum.signal")]
         ax[0].plot(r.t[n0:n0 + 1000], sig[n0:n0 + 1000], lw=0.7)
         ax[0].set_xlabel("time (s)")
         ax[0].set_ylabel("motor speed (rad/s)")
         ax[0].set_title("(a) measured (tachometer) speed, 1 s of the steady record", fontsize=9)
-        ax[1].plot(f, pdb, lw=0.6, color=COLORS[0])
-        band = pdb[(f > 1.0) & (f <= exp.get("spectrum.f_max"))]
-        lo, hi = float(np.percentile(band, 0.5)) - 5.0, float(np.max(band)) + 12.0
+        ax[1].plot(f, pdb, lw=0.6, color=COLORS[0], label="PSD (simulated)")
+        band = pdb[(f > 1.0) & (f <= f_max)]
+        lo, hi = float(np.percentile(band, 0.5)) - 5.0, float(np.max(band)) + 42.0
         ax[1].set_ylim(lo, hi)
+        ax[1].set_xlim(0, f_max)
         named = sorted((a for a in attr if a.source != "unattributed"), key=lambda a: a.frequency)
-        for k, a in enumerate(named):
+        top = float(np.max(band))
+        xs = _label_positions([a.frequency for a in named], f_max, 0.045 * f_max)
+        for a, xl in zip(named, xs):
             j = int(np.argmin(np.abs(f - a.frequency)))
-            ax[1].annotate(f"{a.frequency:.0f} Hz {SHORT[a.source]}", (f[j], pdb[j]), fontsize=6, ha="left",
-                           rotation=60, xytext=(2, 4 + 10 * (k % 2)), textcoords="offset points")
-        ax[1].set_xlim(0, exp.get("spectrum.f_max"))
+            j = max(0, j - 3) + int(np.argmax(pdb[max(0, j - 3):j + 4]))      # the peak's own bin
+            ax[1].annotate(f"{a.frequency:.0f} Hz {SHORT[a.source]}", xy=(f[j], pdb[j]), xytext=(xl, top + 5.0),
+                           textcoords="data", fontsize=6.5, rotation=90, ha="center", va="bottom",
+                           arrowprops=dict(arrowstyle="-", color="0.55", lw=0.6, shrinkA=0, shrinkB=2))
+        cids = [PEAK_CLAIMS[s] for s in SOURCES]
+        P.draw(ax[1], P.vticks(cids, [P.value(c) for c in cids],
+                               label="thesis peaks: " + ", ".join(f"{P.value(c):g}" for c in cids) + " Hz"))
+        lo_p, hi_p = P.span("F510-pump")
+        P.draw(ax[1], P.xspan("F510-pump", lo_p, hi_p, label=f"thesis pump shaft: {P.published_text('F510-pump')} (0-12.1 MPa)"))
+        place_legend(ax[1], "lower right")
         ax[1].set_xlabel("frequency (Hz)")
         ax[1].set_ylabel("PSD (dB/Hz)")
-        ax[1].set_title(f"(b) PSD, Eq E.3, N = {exp.get('spectrum.n')}", fontsize=9)
-        fig.suptitle(f"Figure 5.9: steady 100 rad/s at {exp.points_raw[i]}, {vname} ({ctx.pset.name})", fontsize=10)
-        fig.tight_layout()
-        save(fig, ctx.figure_path(f"figure-5-9_{tag(exp.points_raw[i])}"))
+        ax[1].set_title(f"(b) PSD, Eq E.3, N = {exp.get('spectrum.n')}; peaks attributed to their sources", fontsize=9)
+        fig.suptitle(wrap_title(f"Figure 5.9: steady 100 rad/s at {exp.points_raw[i]}, {vname} ({ctx.pset.name})", 70),
+                     fontsize=10)
+        save(fig, ctx.figure_path(f"figure-5-9_{tag(exp.points_raw[i])}"),
+             caption=f"One second of the unfiltered tachometer speed at a steady 100 rad/s, backpressure "
+                     f"{exp.points_raw[i]} ({vname}), and the PSD of 4096 samples (docs/conventions.md, PSD) with the "
+                     f"peaks the attribution names.")
     panels = []
     for s in SOURCES:
         key = f"psd_{SHORT[s]}_dB"
@@ -171,9 +204,16 @@ def _figures(ctx, spectra, vals, x) -> None:
             lc = np.nan_to_num(vals[vn]["limit_cycle"]).max(axis=1) > 0
             curves.append({"label": vn, "per_repeat": vals[vn][key], "lc": lc, "ls": "-" if j == 0 else "--",
                            "marker": "o" if j == 0 else "s"})
-        panels.append({"ylabel": "PSD (dB/Hz)", "title": s, "curves": curves, "legend": s == SOURCES[0]})
+        ovs = []
+        if s == SOURCES[0]:
+            ovs = [P.note("F510-trend", "PSD magnitudes increase with pressure at most frequencies"),
+                   P.note("F510-bypass", "larger with the bypass than without at most pressures")]
+        panels.append({"ylabel": "PSD (dB/Hz)", "title": s, "curves": curves, "legend": s == SOURCES[0], "overlays": ovs,
+                       "notes_loc": "upper left"})
     metric_panels(ctx.figure_path("figure-5-10"), x, panels, ncols=2, xlabel=f"backpressure ({exp.points_unit})",
-                  title=f"Figure 5.10: PSD at the six ripple frequencies against pressure ({ctx.pset.name})")
+                  title=f"Figure 5.10: PSD at the six ripple frequencies against pressure ({ctx.pset.name})",
+                  caption="The PSD at each source's frequency (largest value within the attribution tolerance) against "
+                          "the backpressure, with and without the bypass.")
 
 
 PROCEDURE = Procedure("ripple-spectrum", FIELDS, _run, _plan, None, __doc__ or "")

@@ -290,7 +290,7 @@ def _efficiency(ctx, store, variants, x, vals) -> None:
     lc = (np.nan_to_num(vals[a]["limit_cycle"]).max(axis=1) > 0) | (np.nan_to_num(vals[b]["limit_cycle"]).max(axis=1) > 0)
     for key, v in res.items():
         ctx.series(f"efficiency:{key}", x, aggregate(100 * v), "%", lc=lc, per_repeat=100 * v)
-    ctx.note(f"Relative efficiency (Section 5.2.2, SPEC Conventions): runs paired by seed, the mean over samples of "
+    ctx.note(f"Relative efficiency (Section 5.2.2, docs/conventions.md, efficiency): runs paired by seed, the mean over samples of "
              f"{col} with {a!r} over {b!r} (low-passed at {fhz:g} Hz as the thesis filtered), Eq 2.5 over "
              f"{nrep} repeat(s); windows: transient {wins['transient'][0]:g}-{wins['transient'][1]:g} s, steady "
              f"{wins['steady'][0]:g}-{wins['steady'][1]:g} s, whole {wins['whole'][0]:g}-{wins['whole'][1]:g} s. "
@@ -369,7 +369,9 @@ def _ripple_check(ctx, x) -> None:
                 {"label": "ripple sources on", "per_repeat": 100 * eff, "lc": lcs},
                 {"label": "ripple sources off", "y": 100 * eff0, "ls": "--", "marker": "s"}]}],
                 xlabel=f"backpressure ({exp.points_unit})",
-                title=f"Why the bypass costs efficiency: ripple read as overshoot ({ctx.pset.name})")
+                title=f"Why the bypass costs efficiency: ripple read as overshoot ({ctx.pset.name})",
+                caption="Steady relative efficiency with the pump as a prescribed steady flow (no swashplate loop), the "
+                        "ripple sources on and off: what the bypass loses by answering ripple as if it were overshoot.")
 
 
 # --------------------------------------------------------------------------- figures
@@ -386,6 +388,7 @@ def _lc_of(vals, v):
 
 
 def _fig_pump(ctx, store, vals, x) -> None:
+    from ...report import published as P
     from ...report.plots import metric_panels, time_panels
 
     exp = ctx.exp
@@ -397,26 +400,42 @@ def _fig_pump(ctx, store, vals, x) -> None:
         if r is None:
             continue
         p = ctx.figure_path(f"figure-3-7_{tag(exp.points_raw[i])}")
+        ovs = []
+        if P.condition_x("F37-6.9") is not None and abs(P.condition_x("F37-6.9") - x[i]) < 0.05:
+            ovs.append(P.vline("F37-6.9", offset=ts, scale=1e-3,
+                               label=f"thesis: rise time {P.published_text('F37-6.9')} (first crossing of 14 deg)"))
         time_panels(p, [
-            {"ylabel": "swashplate angle (deg)", "xlim": zoom, "lines": [
+            {"ylabel": "swashplate angle (deg)", "xlim": zoom, "overlays": ovs, "legend_loc": "lower right", "lines": [
                 {"t": r.t, "y": r["swash_cmd_deg"], "label": "desired", "color": "k", "ls": ":"},
-                {"t": r.t, "y": r["swash_deg"], "label": "measured (simulated)"}]},
+                {"t": r.t, "y": r["swash_deg"], "label": "simulated angle"}]},
             {"ylabel": "pump pressure (MPa)", "xlim": zoom, "lines": [{"t": r.t, "y": r["pump_pressure_Pa"] / MPA}]},
-        ], title=f"Figure 3.7: swashplate step 2 -> 14 deg at {exp.points_raw[i]} ({ctx.pset.name})")
+        ], title=f"Figure 3.7: swashplate step 2 -> 14 deg at {exp.points_raw[i]} ({ctx.pset.name})",
+            caption=f"The swashplate angle and the pump pressure after the 2 -> 14 deg step at a relief setting of "
+                    f"{exp.points_raw[i]} (first repeat), with the desired angle.")
     lc = _lc_of(vals, v)
     xl = f"pressure ({exp.points_unit})"
     metric_panels(ctx.figure_path("figure-3-8"), x, [
-        {"ylabel": "rise time (ms)", "published": (15.0, 35.0), "published_label": "thesis: 15-35 ms",
+        {"ylabel": "rise time (ms)", "overlays": [
+            P.band("F38-range"), P.hline("F38-hiP", x=(6.9, None), label=f"thesis above 6.9 MPa: {P.published_text('F38-hiP')}"),
+            P.note("F38-trend", "rise time decreasing with pressure up to 6.9 MPa")],
          "curves": [{"label": "simulated tests and average", "per_repeat": vals[v]["rise_time_ms"], "lc": lc}]}],
-        xlabel=xl, title=f"Figure 3.8: rise time of the swashplate angle ({ctx.pset.name})")
+        xlabel=xl, title=f"Figure 3.8: rise time of the swashplate angle ({ctx.pset.name})",
+        caption="Rise time (first crossing of the final angle) of the 2 -> 14 deg step against the relief pressure: "
+                "each repeated test a marker, their mean a line.")
     metric_panels(ctx.figure_path("figure-3-9"), x, [
-        {"ylabel": "percent (%)", "published": (30.0, 50.0), "published_label": "thesis overshoot: 30-50 %",
+        {"ylabel": "percent (%)", "overlays": [
+            P.band("F39-range", label=f"thesis overshoot: {P.published_text('F39-range')}"),
+            P.note("F39-trend", "overshoot increasing with pressure"),
+            P.note("F39-under", "undershoot small (some zero)")], "notes_loc": "upper left", "legend_loc": "center right",
          "curves": [{"label": "overshoot", "per_repeat": vals[v]["percent_overshoot"], "lc": lc},
                     {"label": "undershoot", "per_repeat": vals[v]["undershoot_percent"], "lc": lc, "marker": "s"}]}],
-        xlabel=xl, title=f"Figure 3.9: overshoot and undershoot of the swashplate angle ({ctx.pset.name})")
+        xlabel=xl, title=f"Figure 3.9: overshoot and undershoot of the swashplate angle ({ctx.pset.name})",
+        caption="Percent overshoot and undershoot (docs/conventions.md, undershoot) of the swashplate angle against "
+                "the relief pressure: each repeated test a marker, their mean a line.")
 
 
 def _fig_valve(ctx, store, vals, x) -> None:
+    from ...report import published as P
     from ...report.plots import metric_panels, time_panels
 
     exp = ctx.exp
@@ -434,31 +453,49 @@ def _fig_valve(ctx, store, vals, x) -> None:
             lines.append({"t": (r.t - ts) * 1e3, "y": r["bypass_flow_m3_s"] / LPM, "label": exp.points_raw[i],
                           "color": to_hex(cmap(0.92 * i / npt)), "lw": 0.9})
     time_panels(ctx.figure_path("figure-4-3_responses"), [
-        {"ylabel": "valve flow (l/min)", "xlim": (-10, 150), "lines": lines + [
+        {"ylabel": "valve flow (l/min)", "xlim": (-10, 150), "legend_loc": "outside", "lines": lines + [
             {"t": np.array([-10, 0, 0, 150]), "y": np.array([0, 0, 15.1, 15.1]), "label": "command 15.1 l/min",
-             "color": "k", "ls": ":"}], "legend_loc": "lower right"}],
+             "color": "k", "ls": ":"}],
+         "overlays": [P.vline("F43-3.45", label=f"thesis: rise {P.published_text('F43-3.45')} at 3.45 MPa"),
+                      P.vline("F43-hi", label=f"thesis: rise about {P.published_text('F43-hi')} above 6 MPa"),
+                      P.note("F43-fail", "below 2 MPa the flow never reaches the command")]}],
         title=f"Figure 4.3: servo valve flow step at supply pressures ({ctx.pset.name})",
-        xlabel="time after the step (ms)", height=3.2)
+        xlabel="time after the step (ms)", height=3.4, width=8.5,
+        caption="The valve's flow after the 0 -> 15.1 l/min step, one curve per supply pressure (first repeat), "
+                "the valve in its closed flow loop.")
     lc = _lc_of(vals, v)
     reached = np.nan_to_num(vals[v]["reached"], nan=0).min(axis=1) > 0
+    fail = P.xspan("F43-fail", None, 2.0, label="thesis: fails below 2 MPa")
     metric_panels(ctx.figure_path("figure-4-3"), x, [
-        {"ylabel": "rise time (ms)", "curves": [{"label": "rise time (nan: flow not reached)", "per_repeat": vals[v]["rise_time_ms"], "lc": lc}]},
-        {"ylabel": "overshoot (%)", "curves": [{"label": "overshoot", "per_repeat": vals[v]["percent_overshoot"], "lc": lc}]},
-        {"ylabel": "reached 98 % of 15.1 l/min", "curves": [{"label": "reached (1) or not (0)", "y": reached.astype(float), "marker": "s"}],
-         "ylim": (-0.1, 1.1)}],
-        xlabel=f"supply pressure ({exp.points_unit})", title=f"Figure 4.3: pressure influence on the servo valve ({ctx.pset.name})")
+        {"ylabel": "rise time (ms)", "legend_loc": "outside",
+         "overlays": [fail, P.point("F43-3.45"), P.hline("F43-hi", x=(6.0, None), label=f"thesis above 6 MPa: about {P.published_text('F43-hi')}")],
+         "curves": [{"label": "rise time (none where the flow is not reached)", "per_repeat": vals[v]["rise_time_ms"], "lc": lc}]},
+        {"ylabel": "overshoot (%)", "legend_loc": "outside", "overlays": [fail, P.note("F43-flat", "no appreciable change from 6.9 to 7.6 MPa")],
+         "notes_loc": "lower right",
+         "curves": [{"label": "overshoot", "per_repeat": vals[v]["percent_overshoot"], "lc": lc}]},
+        {"ylabel": "reached 98 % of 15.1 l/min", "legend_loc": "outside", "overlays": [fail],
+         "curves": [{"label": "reached (1) or not (0)", "y": reached.astype(float), "marker": "s"}], "ylim": (-0.1, 1.1)}],
+        xlabel=f"supply pressure ({exp.points_unit})", title=f"Figure 4.3: pressure influence on the servo valve ({ctx.pset.name})",
+        caption="Rise time, overshoot and whether the flow reaches 98 % of the 15.1 l/min command, against the supply "
+                "pressure (each repeat a marker, the mean a line).")
 
 
 def _fig_poc(ctx, store, vals, x) -> None:
+    from ...report import published as P
     from ...report.figures import plot_run
 
     runs = [(vn, store[(0, vn, 0)]) for vn in vals if (0, vn, 0) in store]
     if runs:
         p = ctx.figure_path("figure-4-11")
-        plot_run(runs, p, title=f"Figure 4.11: proof of concept, step 30 -> 100 rad/s at 0.2 s, 4 MPa ({ctx.pset.name})")
+        plot_run(runs, p, title=f"Figure 4.11: proof of concept, step 30 -> 100 rad/s at 0.2 s, 4 MPa ({ctx.pset.name})",
+                 overlays={0: [P.note("F411-rise", "the same rise time with and without the bypass"),
+                               P.note("F411-os", "with the bypass the overshoot is lower and shorter")]},
+                 caption="Motor speed, swashplate angle, pump pressure and bypass flow after the 30 -> 100 rad/s step, "
+                         "with and without the bypass (first repeat).")
 
 
 def _fig_constant(ctx, store, vals, x) -> None:
+    from ...report import published as P
     from ...report.figures import plot_run
     from ...report.plots import metric_panels, time_panels
 
@@ -468,52 +505,93 @@ def _fig_constant(ctx, store, vals, x) -> None:
     b = exp.get("efficiency.without") or names[0]
     col, fhz = exp["measure.signal"], exp.get("measure.filter", 0.0)
     idx = _point_indices(exp, "figures.response_at")
+    ts = exp["measure.step_at"]
     if idx:
         i = idx[0]
         runs = [(f"{vn}", store[(i, vn, 0)]) for vn in (b, a) if (i, vn, 0) in store]
         if runs:
-            plot_run(runs, ctx.figure_path("figure-5-2"),
-                     title=f"Figure 5.2: step 40 -> 100 rad/s at 2 s, backpressure {exp.points_raw[i]} ({ctx.pset.name})")
+            ovs = []
+            if P.condition_x("F52-rise") is not None and abs(P.condition_x("F52-rise") - x[i]) < 0.05:
+                ovs.append(P.vline("F52-rise", offset=ts, scale=1e-3,
+                                   label=f"thesis: rise time about {P.published_text('F52-rise')} at {P.condition_x('F52-rise'):g} MPa"))
+            plot_run(runs, ctx.figure_path("figure-5-2"), overlays={0: ovs}, xlim=(ts - 0.2, ts + 1.0),
+                     title=f"Figure 5.2: step 40 -> 100 rad/s at 2 s, backpressure {exp.points_raw[i]} ({ctx.pset.name})",
+                     caption=f"Motor speed, swashplate angle, pump pressure and bypass flow from 0.2 s before the step to "
+                             f"1 s after it, backpressure {exp.points_raw[i]}, with and without the bypass (first repeat).")
     panels = []
-    ts = exp["measure.step_at"]
-    for i in idx[:4]:
+    order = sorted(idx[:4], key=lambda j: x[j])            # in pressure order
+    settle = P.vline("F54-settle", offset=ts, scale=1e-3, label=f"thesis: steady about {P.published_text('F54-settle')} after the step")
+    for k, i in enumerate(order):
         lines = []
         for vn, ls in ((b, "--"), (a, "-")):
             r = store.get((i, vn, 0))
             if r is not None:
                 lines.append({"t": r.t, "y": signal(r, col, "", fhz), "label": vn, "ls": ls})
-        panels.append({"ylabel": "motor speed (rad/s)", "xlim": (ts - 0.1, ts + 0.5), "lines": lines,
-                       "title": f"backpressure {exp.points_raw[i]}"})
+        ovs = [settle]
+        if k == len(order) - 1:
+            ovs.append(P.note("F53-trend", "overshoot increasing with backpressure"))
+        panels.append({"ylabel": "motor speed (rad/s)", "xlim": (ts - 0.1, ts + 0.5), "lines": lines, "overlays": ovs,
+                       "title": f"backpressure {exp.points_raw[i]}", "legend": k == 0, "legend_loc": "lower right"})
     if panels:
-        time_panels(ctx.figure_path("figure-5-3"), panels, ncols=2, sharex=False,
-                    title=f"Figure 5.3: motor speed at four backpressures, {fhz:g} Hz low-pass ({ctx.pset.name})")
+        time_panels(ctx.figure_path("figure-5-3"), panels, ncols=2, sharex=True, sharey=True,
+                    title=f"Figure 5.3: motor speed at four backpressures, {fhz:g} Hz low-pass ({ctx.pset.name})",
+                    caption=f"The motor speed ({fhz:g} Hz zero-phase low-pass, as the thesis filtered) around the "
+                            f"40 -> 100 rad/s step at four backpressures in rising order, one y scale, with and without "
+                            f"the bypass (first repeat).")
     lca, lcb = _lc_of(vals, a), _lc_of(vals, b)
     xl = f"backpressure ({exp.points_unit})"
 
-    def two(metric, ylabel, pub=None, plabel="thesis"):
-        return {"ylabel": ylabel, "published": pub, "published_label": plabel, "curves": [
+    def two(metric, ylabel, overlays=(), **kw):
+        return {"ylabel": ylabel, "overlays": list(overlays), "curves": [
             {"label": f"{b}", "per_repeat": vals[b][metric], "lc": lcb, "ls": "-"},
-            {"label": f"{a}", "per_repeat": vals[a][metric], "lc": lca, "ls": "--", "marker": "s"}]}
+            {"label": f"{a}", "per_repeat": vals[a][metric], "lc": lca, "ls": "--", "marker": "s"}], **kw}
 
-    metric_panels(ctx.figure_path("figure-5-4"), x, [two("percent_overshoot", "percent overshoot (%)")],
-                  xlabel=xl, title=f"Figure 5.4: overshoot with and without bypass ({ctx.pset.name})")
-    metric_panels(ctx.figure_path("figure-5-5"), x, [two("rise_time_ms", "rise time (ms)", (20.0, 45.0), "thesis: 20-45 ms")],
-                  xlabel=xl, title=f"Figure 5.5: rise time of the motor speed ({ctx.pset.name})")
-    metric_panels(ctx.figure_path("figure-5-6"), x, [two("rms_ripple", "RMS ripple (rad/s)")],
-                  xlabel=xl, title=f"Figure 5.6: RMS ripple of the motor speed ({ctx.pset.name})")
-    metric_panels(ctx.figure_path("figure-5-7"), x, [two("steady_mean", "steady speed (rad/s)", (99.0, 101.0), "thesis below 6.9 MPa: 100 +/- 1")],
-                  xlabel=xl, title=f"Figure 5.7: steady-state motor speed ({ctx.pset.name})")
+    from ._common import aggregate
+
+    mean_b = {m: aggregate(vals[b][m]) for m in ("percent_overshoot", "rms_ripple")}
+    mean_b = {m: np.where(lcb, np.nan, y) for m, y in mean_b.items()}
+    metric_panels(ctx.figure_path("figure-5-4"), x, [two("percent_overshoot", "percent overshoot (%)", [
+        P.band("F54-none", label=f"thesis without bypass: {P.published_text('F54-none')}"),
+        P.curve("F54-half", x, P.value("F54-half") * mean_b["percent_overshoot"],
+                label=f"thesis: with bypass {P.published_text('F54-half')} x the overshoot without")], legend_loc="outside")],
+        xlabel=xl, title=f"Figure 5.4: overshoot with and without bypass ({ctx.pset.name})",
+        caption="Percent overshoot of the motor speed after the 40 -> 100 rad/s step against the backpressure, with and "
+                "without the bypass: each repeated test a marker, their mean a line.")
+    metric_panels(ctx.figure_path("figure-5-5"), x, [two("rise_time_ms", "rise time (ms)", [
+        P.band("F55-range"), P.note("F55-trend", "rise time decreasing with backpressure"),
+        P.note("F55-same", "the same with and without the bypass")], legend_loc="outside")],
+        xlabel=xl, title=f"Figure 5.5: rise time of the motor speed ({ctx.pset.name})",
+        caption="Rise time (first crossing of the final speed) against the backpressure, with and without the bypass.")
+    metric_panels(ctx.figure_path("figure-5-6"), x, [two("rms_ripple", "RMS ripple (rad/s)", [
+        P.curve("F56-ratio", x, P.value("F56-ratio") * mean_b["rms_ripple"],
+                label=f"thesis: with bypass {P.published_text('F56-ratio')} x the ripple without"),
+        P.note("F56-trend", "ripple increasing with backpressure (sharply above 5.2 MPa)")],
+        legend_loc="outside", notes_loc="upper left")],
+        xlabel=xl, title=f"Figure 5.6: RMS ripple of the motor speed ({ctx.pset.name})",
+        caption="RMS ripple (Eq 2.2) of the steady motor speed against the backpressure, with and without the bypass.")
+    metric_panels(ctx.figure_path("figure-5-7"), x, [two("steady_mean", "steady speed (rad/s)", [
+        P.band("F57-ss", x=(None, 6.9), label=f"thesis below 6.9 MPa: {P.claim('F57-ss')['published']} rad/s"),
+        P.note("F57-hi", "above 6.9 MPa lower with the bypass than without")], legend_loc="outside")],
+        xlabel=xl, title=f"Figure 5.7: steady-state motor speed ({ctx.pset.name})",
+        caption="Steady-state mean (Eq 2.1) of the motor speed against the backpressure, with and without the bypass.")
     s = ctx.outcome.series
     if "efficiency:pointwise:transient" in s:
         pan = []
-        for w, ttl, pub in (("transient", "(a) transient (200 ms)", (95.0, 97.0)), ("steady", "(b) steady (1800 ms)", None),
-                            ("whole", "(c) whole (2-4 s)", None)):
+        for w, ttl, ovs in (
+                ("transient", "(a) transient (200 ms)", [P.band("F58-tr")]),
+                ("steady", "(b) steady (1800 ms)", [P.points(("F58-ss-lo", "F58-ss-mid", "F58-ss-hi"),
+                                                             [P.condition_x(c) for c in ("F58-ss-lo", "F58-ss-mid", "F58-ss-hi")],
+                                                             [P.value(c) for c in ("F58-ss-lo", "F58-ss-mid", "F58-ss-hi")],
+                                                             label="thesis: 100, 99, 95 % at 0, 8.6, 12 MPa")]),
+                ("whole", "(c) whole (2-4 s)", [P.hline("F58-all", x=(None, 6.9), label=f"thesis below 6.9 MPa: {P.published_text('F58-all')}")])):
             ser = s[f"efficiency:pointwise:{w}"]
-            pan.append({"ylabel": "relative efficiency (%)", "title": ttl, "published": pub, "published_label": "thesis 96 +/- 1 %",
-                        "fallback_ylim": (0.0, 110.0),
+            pan.append({"ylabel": "relative efficiency (%)", "title": ttl, "overlays": ovs, "fallback_ylim": (0.0, 110.0),
+                        "legend_loc": "outside",
                         "curves": [{"label": "tests and average", "per_repeat": ser.per_repeat, "lc": ser.lc}]})
         metric_panels(ctx.figure_path("figure-5-8"), x, pan, xlabel=xl,
-                      title=f"Figure 5.8: relative efficiency of the bypass flow control ({ctx.pset.name})")
+                      title=f"Figure 5.8: relative efficiency of the bypass flow control ({ctx.pset.name})",
+                      caption="Relative efficiency (docs/conventions.md, efficiency) of the bypass flow control against "
+                              "the backpressure over the 200 ms transient, the 1.8 s steady window and the whole 2 s.")
 
 
 PROCEDURE = Procedure("step-response", FIELDS, _run, _plan, _validate, __doc__ or "")
