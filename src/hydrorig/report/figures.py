@@ -17,7 +17,7 @@ def _mpl():
     import matplotlib.pyplot as plt
 
     plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 1.1,
-                         "savefig.dpi": 125, "figure.dpi": 100})
+                         "savefig.dpi": 120, "figure.dpi": 100})
     return plt
 
 

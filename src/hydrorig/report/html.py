@@ -284,6 +284,8 @@ def _git(root: Path) -> dict:
             return {"commit": "", "text": "not a git checkout (an installed package)"}
         head = git("rev-parse", "HEAD").stdout.strip()
         desc = git("log", "-1", "--format=%cd %s", "--date=short").stdout.strip()
+        if len(desc) > 90:
+            desc = desc[:87].rstrip() + "..."
         st = git("status", "--porcelain", "--untracked-files=no")
         dirty = bool(st.stdout.strip()) if st.returncode == 0 else None
     except (OSError, subprocess.SubprocessError):
@@ -329,14 +331,16 @@ def _solver_settings(res) -> list[dict]:
         except Exception:  # an experiment whose base scenario cannot be built: say so below
             sc = None
         if sc is None:
-            key = ("(no engine run)", "", "", "", "")
+            key = ("-", "-", "-", "-", "-")
         else:
             key = (f"{sc.control_rate:g} Hz", f"{1e3 / (sc.control_rate * sc.substeps):g} ms ({sc.substeps} per sample)",
                    str(sc.delay_samples), sc.friction + (f" ({sc.friction_smoothing:g} rad/s)" if sc.friction == "tanh" else ""),
                    "on" if sc.ripple else "off")
         groups.setdefault(key, []).append(n)
     return [{"control_rate": k[0], "plant_step": k[1], "delay": k[2], "friction": k[3], "ripple": k[4],
-             "experiments": v} for k, v in groups.items()]
+             "experiments": v, "note": "no scenario of its own (computed from the parameters, or runs made by "
+                                       "hydrorig.tuning with the default solver settings)" if k[0] == "-" else ""}
+            for k, v in groups.items()]
 
 
 def _base_scenario(e, res):
