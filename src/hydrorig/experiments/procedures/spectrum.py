@@ -169,7 +169,7 @@ def _figures(ctx, spectra, vals, x) -> None:
         ax[0].set_title("(a) measured (tachometer) speed, 1 s of the steady record", fontsize=9)
         ax[1].plot(f, pdb, lw=0.6, color=COLORS[0], label="PSD (simulated)")
         band = pdb[(f > 1.0) & (f <= f_max)]
-        lo, hi = float(np.percentile(band, 0.5)) - 5.0, float(np.max(band)) + 42.0
+        lo, hi = float(np.percentile(band, 0.5)) - 5.0, float(np.max(band)) + 52.0
         ax[1].set_ylim(lo, hi)
         ax[1].set_xlim(0, f_max)
         named = sorted((a for a in attr if a.source != "unattributed"), key=lambda a: a.frequency)
