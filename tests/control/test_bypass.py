@@ -5,8 +5,7 @@ import pytest
 
 import hydrorig as hr
 from hydrorig.components.servo_valve import bypass_flow
-from hydrorig.control import layout as C
-from hydrorig.control.dispatch import resettable_pid_step
+from hydrorig.control.bypass import resettable_step
 
 
 def test_valve_flow_is_never_negative():
@@ -34,12 +33,11 @@ def test_resettable_integrator_is_zero_when_speed_at_or_below_command():
 
 
 def test_resettable_step_unit():
-    cp = np.zeros(C.N_BY)
-    cp[C.BY_KP], cp[C.BY_KI], cp[C.BY_KD], cp[C.BY_TF], cp[C.BY_UMAX] = 0.013, 0.72, 0.0, 1e-3, 10.0
-    cs = np.zeros(C.N_CS)
-    for _ in range(50):                       # overshoot: integrator winds up, valve opens
-        u = resettable_pid_step(cp, cs, 2.0, 1e-3)
-    assert cs[C.S_I] == pytest.approx(0.72 * 2.0 * 50e-3)
-    assert u == pytest.approx(0.013 * 2.0 + cs[C.S_I])
-    u = resettable_pid_step(cp, cs, -1.0, 1e-3)   # undershoot: reset, valve closed
-    assert cs[C.S_I] == 0.0 and u == 0.0
+    kp, ki, kd, tf, umax = 0.013, 0.72, 0.0, 1e-3, 10.0
+    i = e_prev = d = started = 0.0
+    for _ in range(50):                       # overshoot (2 rad/s above the command): integrator winds up
+        u, i, e_prev, d, started = resettable_step(100.0, 102.0, kp, ki, kd, tf, umax, 1e-3, i, e_prev, d, started)
+    assert i == pytest.approx(0.72 * 2.0 * 50e-3)
+    assert u == pytest.approx(0.013 * 2.0 + i)
+    u, i, e_prev, d, started = resettable_step(100.0, 99.0, kp, ki, kd, tf, umax, 1e-3, i, e_prev, d, started)
+    assert i == 0.0 and u == 0.0              # undershoot: reset, valve closed

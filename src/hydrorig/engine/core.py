@@ -33,11 +33,15 @@ RIPPLE_SLOTS = ("on", "a1_0", "a1_1", "a9_0", "a9_1", "m1_0", "m1_1", "m2_0", "m
                 "phm2c", "phm2s", "phm4c", "phm4s", "phcomm", "dm")
 #: slots of the command-extras array: the sine, the bypass set-point, the feedforward's constants
 COMMAND_SLOTS = ("sine_amp", "sine_freq", "sine_t0", "bypass_setpoint", "ff_kq", "ff_ct", "ff_dm", "ff_th_lo",
-                 "ff_th_hi")
+                 "ff_th_hi", "ff_pnom")
 #: columns the engine itself records (the circuit's [record] table gives the rest)
 ENGINE_COLUMNS = {"t_s": "t", "swash_cmd_deg": "th_cmd * (180.0 / math.pi)", "speed_cmd_rad_s": "w_cmd",
                   "cavitation_flow_m3_s": "book_period / dt_c", "valve_cmd": "u_v", "dc_cmd_V": "u_dc",
-                  "bypass_integrator_V": "cs_by[S_I]", "motor_speed_meas_rad_s": "w_meas"}
+                  "bypass_integrator_V": "by_integrator", "motor_speed_meas_rad_s": "w_meas"}
+#: what the loop hands each controller for the signals of its role (control/declare.SIGNALS)
+SIGNAL_VARS = {"th_cmd": "th_cmd", "th_meas": "s_angle", "p_meas": "s_pressure", "w_cmd": "w_cmd",
+               "w_meas": "w_meas", "q_cmd": "q_cmd", "q_meas": "s_valve_flow", "dt": "dt_c"}
+PREFIX = {"swash": "sw", "bypass": "by"}
 
 
 def _r(name: str) -> str:
@@ -48,8 +52,26 @@ def _x(name: str) -> str:
     return f"cmdx[{COMMAND_SLOTS.index(name)}]"
 
 
-def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...]) -> str:
-    """Python source of ``run(...)`` for circuit ``c`` under ``proto``, recording ``columns``."""
+def _controller_lines(b, indent: str) -> tuple[list[str], list[str], str, set[str]]:
+    """(prologue lines, call lines, the output variable, modules) for a bound controller."""
+    pre = PREFIX[b.role]
+    ctrl = b.ctrl
+    pro = [f"    {pre}_{n} = k_{pre}[{i}]  # {ctrl.role} controller {ctrl.kind!r}: {n}" for i, n in enumerate(b.names)]
+    pro += [f"    {pre}_{s} = {'u0_dc' if s == ctrl.hold else '0.0'}" for s in ctrl.states]
+    args = [SIGNAL_VARS[a] if a in SIGNAL_VARS else f"{pre}_{a}" for a in ctrl.args]
+    f = getattr(ctrl.step, "py_func", ctrl.step)
+    mod = f.__module__
+    call = [f"{indent}out_{pre} = {mod.rsplit('.', 1)[-1]}_.{f.__name__}({', '.join(args)})"]
+    call += [f"{indent}{pre}_{s} = out_{pre}[{i + 1}]" for i, s in enumerate(ctrl.states)]
+    return pro, call, f"out_{pre}[0]", {mod}
+
+
+def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controllers: dict | None = None,
+                ff_nominal: bool = False) -> str:
+    """Python source of ``run(...)`` for circuit ``c`` under ``proto`` with the bound
+    ``controllers`` (role -> control.loops.BoundController), recording ``columns``."""
+    controllers = controllers or {}
+    cmods: set[str] = set()
     k = c.kernel
     st = [s.replace(".", "_", 1) for s in k.STATES]
     tabs = [t.replace(".", "_", 1) for t in k.TABLES]
@@ -62,7 +84,7 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...]) -> str:
     live = [s for s, inst in zip(st, (x.split(".")[0] for x in k.STATES)) if inst not in c.frozen]
     L: list[str] = []
     a = L.append
-    a(f"def run(p{T}, y0, cp_sw, cs_sw, cp_by, cs_by, ref_t, ref_v, ref_linear, dt_c, n_samples, n_sub, delay,")
+    a(f"def run(p{T}, y0, k_sw, k_by, ref_t, ref_v, ref_linear, dt_c, n_samples, n_sub, delay,")
     a("        u0_dc, rip, meas_noise, cmdx, rec, vol, err):")
     a('    """Run n_samples control periods; fill rec (n_samples+1, columns) and vol; 0, or -1 after a')
     a('    non-finite or unphysical state (err = [sample, states...])."""')
@@ -83,6 +105,12 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...]) -> str:
     for b in books:
         a(f"    book_{b} = 0.0")
     a("    u_dc = u0_dc")
+    for b in controllers.values():
+        pro, _, _, m = _controller_lines(b, "")
+        L.extend(pro)
+        cmods |= m
+    byc = controllers.get("bypass")
+    rec_state = byc.ctrl.records.get("bypass_integrator_V") if byc is not None else None
     a("    u_v = 0.0")
     a("    u_s = 0.0")
     a("    w_meas = 0.0")
@@ -129,17 +157,17 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...]) -> str:
     if proto.setpoint:
         a(f"        w_cmd = {_x('bypass_setpoint')}")
     if proto.feedforward:
-        a("        p_ff = cp_sw[SW_PNOM] if cp_sw[SW_FFNOM] != 0.0 else s_pressure")
+        a(f"        p_ff = {_x('ff_pnom')}" if ff_nominal else "        p_ff = s_pressure")
         a(f"        th_cmd = angle_for_speed_c(w_cmd, p_ff, {_x('ff_kq')}, {_x('ff_ct')}, {_x('ff_dm')}, "
           f"{_x('ff_th_lo')}, {_x('ff_th_hi')})")
-    if proto.swash and "dc" in d.actuators:
-        a("        u_new = swash_step(cp_sw, cs_sw, th_cmd, s_angle, s_pressure, dt_c)")
-    else:
-        a("        u_new = 0.0")
-    if "valve" in d.actuators:
-        a("        v_new = bypass_step(cp_by, cs_by, w_cmd, w_meas, q_cmd, s_valve_flow, dt_c)")
-    else:
-        a("        v_new = 0.0")
+    for role, var in (("swash", "u_new"), ("bypass", "v_new")):
+        if role in controllers:
+            _, call, out, _ = _controller_lines(controllers[role], "        ")
+            L.extend(call)
+            a(f"        {var} = {out}")
+        else:
+            a(f"        {var} = 0.0")
+    a(f"        by_integrator = {'by_' + rec_state if rec_state else '0.0'}")
     a("        if delay > 0:")
     a("            for dd in range(delay):")
     a("                buf_dc[dd] = buf_dc[dd + 1]")
@@ -243,9 +271,9 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...]) -> str:
     a("    return 0")
     head = ["import math", "", "import numpy as np", "from numba import njit", "",
             "from hydrorig.components import ripple",
-            "from hydrorig.control.dispatch import bypass_step, swash_step",
             "from hydrorig.control.feedforward import angle_for_speed_c",
-            "from hydrorig.control.layout import S_I, SW_FFNOM, SW_PNOM",
+            *[(f"from {m.rsplit('.', 1)[0]} import {m.rsplit('.', 1)[1]} as {m.rsplit('.', 1)[1]}_" if "." in m
+               else f"import {m} as {m}_") for m in sorted(cmods)],
             f"from {k.__name__} import after, held, observe, rhs", "",
             f"P_LIMIT = {P_LIMIT!r}", "", ""]
     doc = (f'"""Generated by hydrorig.engine.core: the run loop of circuit {c.name!r} under protocol '
@@ -256,11 +284,14 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...]) -> str:
 _LOOPS: dict[tuple, Any] = {}
 
 
-def compile_loop(c: Circuit, proto: Protocol, columns: tuple[str, ...]) -> Any:
+def compile_loop(c: Circuit, proto: Protocol, columns: tuple[str, ...], controllers: dict | None = None,
+                 ff_nominal: bool = False) -> Any:
     """The compiled ``run`` for ``c`` under ``proto`` (cached on disk by its source)."""
-    key = (c.kernel.__name__, proto.name, columns)
+    controllers = controllers or {}
+    key = (c.kernel.__name__, proto.name, columns, tuple((r, b.kind, b.names) for r, b in sorted(controllers.items())),
+           ff_nominal)
     if key not in _LOOPS:
-        src = loop_source(c, proto, columns)
+        src = loop_source(c, proto, columns, controllers, ff_nominal)
         _LOOPS[key] = load_module(src, f"{c.name}_{proto.name}_loop").run
     return _LOOPS[key]
 

@@ -20,9 +20,7 @@ from .columns import columns_for
 from .core import ENGINE_COLUMNS, volume_names
 from .protocols import protocol_for
 from .result import Result
-from .simulate import build_for, controller_arrays, initial_state
-from ..control import layout as C
-from ..control.dispatch import bypass_step, swash_step
+from .simulate import build_for, command_extras, controllers_for, feedforward_nominal, initial_state
 from ..control.feedforward import angle_for_speed_c
 
 
@@ -57,10 +55,9 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
     n = int(round(sc.duration * sc.control_rate))
     cols = columns_for(c.definition.record)
     rec = np.zeros((n + 1, len(cols)))
-    cp_sw, cp_by, cmdx = controller_arrays(c, sc, proto)
-    cs_sw = np.zeros(C.N_CS)
-    cs_sw[C.S_I] = ss.u_dc
-    cs_by = np.zeros(C.N_CS)
+    ctrls = controllers_for(c, sc, proto)
+    cmdx = command_extras(c, sc, proto)
+    states = {role: b.initial_state(ss.u_dc) for role, b in ctrls.items()}
     vnames = volume_names(c)
     vol = np.zeros(len(vnames))
     ns = len(c.state_names)
@@ -94,12 +91,16 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
             th_cmd = angle_for_speed_c(w_cmd, s_pressure, cmdx[4], cmdx[5], cmdx[6], th_lo, th_hi)
         else:
             w_cmd, th_cmd = math.nan, r
-        u_dc = swash_step(cp_sw, cs_sw, th_cmd, s_angle, s_pressure, dt_c)
-        u_v = bypass_step(cp_by, cs_by, w_cmd, s_speed, 0.0, s_valve_flow, dt_c) if "valve" in c.actuators else 0.0
+        sig = {"th_cmd": th_cmd, "th_meas": s_angle, "p_meas": s_pressure, "w_cmd": w_cmd, "w_meas": s_speed,
+               "q_cmd": 0.0, "q_meas": s_valve_flow}
+        u_dc = ctrls["swash"].step(sig, dt_c, states["swash"]) if "swash" in ctrls else 0.0
+        u_v = ctrls["bypass"].step(sig, dt_c, states["bypass"]) if "bypass" in ctrls else 0.0
+        integ = states.get("bypass", {}).get(ctrls["bypass"].ctrl.records.get("bypass_integrator_V", ""), 0.0) \
+            if "bypass" in ctrls else 0.0
         h = k.held(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0)
         out = k.rhs(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0, *h[:len(k.HELD)])
         row = {"t_s": t, "swash_cmd_deg": math.degrees(th_cmd), "speed_cmd_rad_s": w_cmd, "valve_cmd": u_v,
-               "dc_cmd_V": u_dc, "bypass_integrator_V": cs_by[C.S_I], "motor_speed_meas_rad_s": s_speed}
+               "dc_cmd_V": u_dc, "bypass_integrator_V": integ, "motor_speed_meas_rad_s": s_speed}
         for ci, col in enumerate(cols):
             if col in row:
                 rec[kk, ci] = row[col]

@@ -9,8 +9,7 @@ import numpy as np
 
 from ..circuit.build import Circuit, build
 from ..circuit.steady_state import SteadyState, node_pressure, steady_state_fixed_angle, steady_state_full, steady_state_pump
-from ..control import layout as C
-from ..control.build import bypass_controller_params, flow_controller_params, swash_controller_params
+from ..control.loops import BoundController, bind, bypass_kind, swash_kind
 from ..params import ParameterSet
 from ..scenarios import Scenario, load_scenario
 from ..components import ripple as ripple_model
@@ -98,16 +97,22 @@ def ripple_arrays(sc: Scenario, n: int, dt_c: float, dt: float) -> tuple[np.ndar
     return rip, noise
 
 
-def controller_arrays(c: Circuit, sc: Scenario, proto: Protocol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(swashplate controller, bypass controller, command extras) for the loop."""
+def controllers_for(c: Circuit, sc: Scenario, proto: Protocol) -> dict[str, BoundController]:
+    """The controller closing each loop the protocol runs: the swashplate's by the set's
+    ``swash_controller.kind``, the valve's by ``bypass.controller`` (default: the set's kind),
+    the valve bench's flow PID."""
+    out = {}
+    if proto.swash and "dc" in c.actuators:
+        out["swash"] = bind("swash", swash_kind(sc.params), sc.params, sc)
+    if "valve" in c.actuators:
+        kind = "flow-pid" if proto.name == "valve-flow" else bypass_kind(sc.params, sc)
+        out["bypass"] = bind("bypass", kind, sc.params, sc)
+    return out
+
+
+def command_extras(c: Circuit, sc: Scenario, proto: Protocol) -> np.ndarray:
+    """The command extras (engine.core.COMMAND_SLOTS): sine, bypass set-point, feedforward constants."""
     pset = sc.params
-    cp_sw = swash_controller_params(pset)
-    if proto.name == "valve-flow":
-        cp_by = flow_controller_params(pset, sc.flow_gains, sc.flow_filter)
-    else:
-        cp_by = bypass_controller_params(pset, sc.bypass and c.has("bypass"), sc.bypass_controller)
-    if proto.feedforward:
-        cp_sw[C.SW_PNOM] = steady_state_full(c, sc.command_values[-1]).pressure
     X = {k: i for i, k in enumerate(COMMAND_SLOTS)}
     cmdx = np.zeros(len(COMMAND_SLOTS))
     cmdx[X["sine_amp"]], cmdx[X["sine_freq"]], cmdx[X["sine_t0"]] = sc.sine
@@ -118,7 +123,13 @@ def controller_arrays(c: Circuit, sc: Scenario, proto: Protocol) -> tuple[np.nda
         cmdx[X["ff_dm"]] = c.value("motor.dm")
     if c.has("plate"):
         cmdx[X["ff_th_lo"]], cmdx[X["ff_th_hi"]] = c.value("plate.th_min"), c.value("plate.th_max")
-    return cp_sw, cp_by, cmdx
+    if proto.feedforward:
+        cmdx[X["ff_pnom"]] = steady_state_full(c, sc.command_values[-1]).pressure
+    return cmdx
+
+
+def feedforward_nominal(sc: Scenario) -> bool:
+    return sc.params["swash_controller.feedforward_pressure"] == "nominal"
 
 
 def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,
@@ -153,7 +164,8 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     c = build_for(sc, proto)
     ss = initial or initial_state(c, sc, proto)
     y0 = ss.vector(c)
-    cp_sw, cp_by, cmdx = controller_arrays(c, sc, proto)
+    ctrls = controllers_for(c, sc, proto)
+    cmdx = command_extras(c, sc, proto)
     n_sub = substeps_for(c, sc, substeps)
     dt_c = 1.0 / sc.control_rate
     n = int(round(sc.duration * sc.control_rate))
@@ -162,12 +174,12 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     vnames = volume_names(c)
     vol = np.zeros(len(vnames))
     err = np.zeros(len(c.state_names) + 1)
-    cs_sw = np.zeros(C.N_CS)
-    cs_sw[C.S_I] = ss.u_dc
-    cs_by = np.zeros(C.N_CS)
     rip, noise = ripple_arrays(sc, n + 1, dt_c, dt_c / n_sub)
-    run = compile_loop(c, proto, cols)
-    status = run(c.p, *c.table_arrays(), y0, cp_sw, cs_sw, cp_by, cs_by,
+    run = compile_loop(c, proto, cols, ctrls, feedforward_nominal(sc))
+    empty = np.zeros(0)
+    k_sw = ctrls["swash"].vector if "swash" in ctrls else empty
+    k_by = ctrls["bypass"].vector if "bypass" in ctrls else empty
+    status = run(c.p, *c.table_arrays(), y0, k_sw, k_by,
                  np.asarray(sc.command_times, float), np.asarray(sc.command_values, float),
                  sc.interpolation == "linear", dt_c, n, n_sub, sc.delay_samples, ss.u_dc,
                  rip, noise, cmdx, rec, vol, err)

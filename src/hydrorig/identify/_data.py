@@ -12,10 +12,22 @@ from ..io import DataError, DataLog, read_log, write_log_csv
 from ..params import ParameterSet
 from ..params import load as load_params
 
-#: the preliminary controller of Appendix B.3 (Ziegler-Nichols at 0 MPa; Table 3.3 PID 1), with
-#: which the thesis ran the swashplate during the identification tests
-B3_CONTROLLER = {"swash_controller.kind": "pid", "swash_controller.kp": "0.085 V/deg",
-                 "swash_controller.ki": "1.83 V/(deg*s)", "swash_controller.kd": "0.00098 V*s/deg"}
+
+
+def _b3_controller() -> dict[str, str]:
+    """The preliminary controller of Appendix B.3 (identify/data/appendix-b3-controller.toml), with
+    which the thesis ran the swashplate during the identification tests, as set overrides."""
+    from importlib import resources
+
+    from ..params.loader import read_toml
+
+    res = resources.files("hydrorig.identify").joinpath("data", "appendix-b3-controller.toml")
+    with resources.as_file(res) as f:
+        raw = read_toml(f, "controller file", "a TOML file of value tables")
+    return {f"{sec}.{k}": v["value"] for sec, tab in raw.items() for k, v in tab.items()}
+
+
+B3_CONTROLLER = _b3_controller()
 
 
 def as_pset(params: ParameterSet | str | Path | None, overrides: Mapping | None = None) -> ParameterSet:

@@ -1,0 +1,118 @@
+"""How a controller declares itself: its parameters, states, the signals it reads, its step.
+
+A controller module exposes ``CONTROLLERS = {(role, kind): declare}``; ``declare(options)``
+returns a :class:`Controller`.  The engine generates the call of its step once per control
+sample, from the declaration alone:
+
+- ``role``: which loop it closes: ``"swash"`` (swashplate angle; output the DC motor command
+  [V]) or ``"bypass"`` (the valve; output the valve command [V]);
+- ``params``: constants read from the parameter set by key (or the scenario's keys), SI;
+  ``fixed``: constants of the kind (a P controller's K_i = K_d = 0); ``derive``: constants
+  computed from the read values;
+- ``states``: scalar states, zero at the start except ``hold`` (started at the command that
+  holds the initial steady state, so the loop starts settled);
+- ``step``: a compiled scalar function whose arguments are named after the signals the engine
+  offers for the role (:data:`SIGNALS`), the controller's parameters and states, and ``dt``
+  [s]; it returns the output, then the new value of each state, in declaration order.
+- ``records``: result columns that show a state (the bypass integrator).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import pkgutil
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+from ..components.declare import Equation, Param
+
+#: the signals the engine offers each role's controller, SI (angles in rad)
+SIGNALS = {
+    "swash": ("th_cmd", "th_meas", "p_meas"),
+    "bypass": ("w_cmd", "w_meas", "q_cmd", "q_meas"),
+}
+ROLES = tuple(SIGNALS)
+
+
+@dataclass(frozen=True)
+class Controller:
+    role: str
+    kind: str
+    doc: str
+    params: tuple[Param, ...]
+    states: tuple[str, ...]
+    step: Callable
+    fixed: Mapping[str, float] = field(default_factory=dict)
+    derive: Callable[[Mapping[str, float], Any], Mapping[str, float]] | None = None
+    derived: tuple[Param, ...] = ()
+    hold: str | None = None
+    records: Mapping[str, str] = field(default_factory=dict)
+
+    @property
+    def constant_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.params) + tuple(p.name for p in self.derived) + tuple(self.fixed)
+
+    @property
+    def args(self) -> tuple[str, ...]:
+        return Equation(self.step, ()).args
+
+
+@dataclass(frozen=True)
+class ControllerOptions:
+    params: Any = None
+    scenario: Any = None
+
+
+@functools.lru_cache(maxsize=1)
+def controller_types() -> dict[tuple[str, str], Callable[[ControllerOptions], Controller]]:
+    """Every controller: ``CONTROLLERS`` of each module of ``hydrorig.control``, and those
+    registered with :func:`register`."""
+    from .. import control
+
+    out: dict[tuple[str, str], Callable] = {}
+    for m in sorted(pkgutil.iter_modules(control.__path__), key=lambda m: m.name):
+        mod = importlib.import_module(f"{control.__name__}.{m.name}")
+        out.update(getattr(mod, "CONTROLLERS", {}))
+    out.update(_REGISTERED)
+    return out
+
+
+_REGISTERED: dict[tuple[str, str], Callable] = {}
+
+
+def register(role: str, kind: str, declare: Callable[[ControllerOptions], Controller]) -> None:
+    """Add a controller kind defined outside the package (a user's module)."""
+    if role not in SIGNALS:
+        raise ValueError(f"unknown controller role {role!r} (roles: {', '.join(ROLES)})")
+    _REGISTERED[(role, kind)] = declare
+    controller_types.cache_clear()
+
+
+def kinds(role: str) -> tuple[str, ...]:
+    return tuple(sorted(k for r, k in controller_types() if r == role))
+
+
+def declare_controller(role: str, kind: str, opts: ControllerOptions) -> Controller:
+    types = controller_types()
+    if (role, kind) not in types:
+        raise ValueError(f"no {role} controller of kind {kind!r} (kinds: {', '.join(kinds(role))})")
+    c = types[(role, kind)](opts)
+    bad = [a for a in c.args if a not in SIGNALS[role] and a not in c.constant_names and a not in c.states
+           and a != "dt"]
+    if bad:
+        raise ValueError(f"{role} controller {kind!r}: step arguments {bad} are not signals "
+                         f"({', '.join(SIGNALS[role])}), parameters, states or dt")
+    return c
+
+
+def read_constants(c: Controller, opts: ControllerOptions) -> dict[str, float]:
+    """The controller's constants [SI]: read by key, fixed, derived."""
+    v: dict[str, float] = {}
+    for p in c.params:
+        keys = p.key if isinstance(p.key, tuple) else (p.key,)
+        v[p.name] = sum(float(opts.params[k]) for k in keys)
+    v.update({k: float(x) for k, x in c.fixed.items()})
+    if c.derive is not None:
+        v.update(c.derive(v, opts))
+    return v
