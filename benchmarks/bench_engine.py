@@ -1,6 +1,13 @@
 """Engine benchmark for the standard test.
 
-Prints, all measured in this one process:
+Prints, all measured on this machine:
+  0. the accuracy-cost table: plant steps per control period against the Section 2.5 metrics'
+     largest error (against 40 steps) at 0, 5.18 and 12.11 MPa and the time per run, with the
+     events located inside the steps and without;
+     the cold start (a fresh process with empty numba and kernel caches) of `hydrorig simulate`;
+     the by-name call `hr.simulate("standard-step", params="thesis")` against a prebuilt scenario;
+     with --baseline TREE, the same standard run of another checkout (e.g. the previous commit,
+     `git worktree add /tmp/prev HEAD~1`), timed in a subprocess one after the other;
   1. median wall time of one 4 s standard-step run on the default model (exact friction);
   2. the same engine on the model with friction regularised as tanh(omega / 0.01 rad/s);
   3. the plain approach on that regularised model: scipy solve_ivp (RK45) restarted at every
@@ -45,6 +52,64 @@ def scipy_baseline_run(bypass: bool = True, duration: float = 4.0):
     return simulate_reference(sc, method="RK45", rtol=1e-6)
 
 
+KEYS = ("rise_time", "percent_overshoot", "undershoot_percent", "settling_time", "final")
+
+
+def accuracy_table(repeats: int) -> None:
+    from hydrorig.analysis.metrics import step_metrics
+
+    print("accuracy-cost (thesis-calibrated standard step; error = largest relative error of rise time,")
+    print("overshoot, undershoot, settling time and final value against 40 plant steps per control period)")
+    print(f"  {'steps/ms':>8} {'events':>8} " + " ".join(f"{bp:>16}" for bp in ("0 MPa", "5.18 MPa", "12.11 MPa"))
+          + f" {'ms/run':>8}")
+    scs = [hr.load_scenario("standard-step", params="thesis-calibrated", overrides={"load.backpressure": bp})
+           for bp in ("0 MPa", "5.18 MPa", "12.11 MPa")]
+    refs = []
+    for sc in scs:
+        m = step_metrics(*(lambda r: (r.t, r["motor_speed_rad_s"]))(hr.simulate(sc, substeps=40)), 2.0)
+        refs.append(m)
+    for n in (3, 4, 5, 10, 20):
+        for loc in (True, False):
+            errs = []
+            for sc, ref in zip(scs, refs):
+                r = hr.simulate(sc, substeps=n, locate_events=loc)
+                m = step_metrics(r.t, r["motor_speed_rad_s"], 2.0)
+                errs.append(max(abs(getattr(m, k) - getattr(ref, k)) / abs(getattr(ref, k)) for k in KEYS))
+            t = median_time(lambda: hr.simulate(scs[1], substeps=n, locate_events=loc), repeats)
+            print(f"  {n:>8} {'located' if loc else 'at ends':>8} " + " ".join(f"{100 * e:15.3f}%" for e in errs)
+                  + f" {t * 1e3:8.2f}")
+
+
+def cold_start() -> float:
+    """Seconds for `hydrorig simulate standard-step` in a fresh process with empty caches."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(d, "numba"), HYDRORIG_CACHE_DIR=os.path.join(d, "k"))
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "hydrorig.cli.main", "simulate", "standard-step", "--out",
+                        os.path.join(d, "out")], env=env, check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
+def baseline_run(tree: str, repeats: int) -> float:
+    """Median seconds of the standard run in the checkout ``tree`` (a subprocess)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import time, statistics, hydrorig as hr\n"
+            "sc = hr.load_scenario('standard-step', params='thesis-calibrated'); hr.simulate(sc)\n"
+            f"ts = []\nfor _ in range({repeats}):\n    t0 = time.perf_counter(); hr.simulate(sc); ts.append(time.perf_counter() - t0)\n"
+            "print(statistics.median(ts))\n")
+    env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
+    out = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=21)
@@ -52,7 +117,28 @@ def main() -> None:
     ap.add_argument("--plain-duration", type=float, default=0.5,
                     help="simulated seconds for the plain scipy run (it takes ~25 s per simulated second); "
                          "its time is scaled linearly to 4 s and the engine is timed on the same short run")
+    ap.add_argument("--baseline", default="", help="another checkout to time the same run in, one after the other")
+    ap.add_argument("--skip-cold", action="store_true", help="do not measure the cold start")
     a = ap.parse_args()
+    accuracy_table(max(5, a.repeats // 3))
+    if not a.skip_cold:
+        print(f"cold start, `hydrorig simulate standard-step` with empty numba and kernel caches: {cold_start():.1f} s"
+              "  (target <= 10 s)")
+    sc_cal = hr.load_scenario("standard-step", params="thesis")
+    hr.simulate(sc_cal)
+    t_pre = median_time(lambda: hr.simulate(sc_cal), a.repeats)
+    t_name = median_time(lambda: hr.simulate("standard-step", params="thesis"), a.repeats)
+    print(f"by-name call hr.simulate('standard-step', params='thesis'): {t_name * 1e3:.2f} ms against "
+          f"{t_pre * 1e3:.2f} ms with a prebuilt scenario (+{(t_name - t_pre) * 1e3:.2f} ms; target within 1 ms)")
+    if a.baseline:
+        sc_b = hr.load_scenario("standard-step", params="thesis-calibrated")
+        hr.simulate(sc_b)
+        t_here = median_time(lambda: hr.simulate(sc_b), a.repeats)
+        t_base = baseline_run(a.baseline, a.repeats)
+        t_here2 = median_time(lambda: hr.simulate(sc_b), a.repeats)
+        here = 0.5 * (t_here + t_here2)
+        print(f"standard run (thesis-calibrated): this tree {here * 1e3:.2f} ms, baseline {a.baseline} "
+              f"{t_base * 1e3:.2f} ms, ratio baseline/this {t_base / here:.2f}")
     sc_def, sc_tanh = standard(True), standard(True, "tanh")
     hr.simulate(sc_def), hr.simulate(sc_tanh)   # warm-up: compile / load the numba cache
     t_def = median_time(lambda: hr.simulate(sc_def), a.repeats)
@@ -69,7 +155,7 @@ def main() -> None:
     t_plain_short = median_time(lambda: scipy_baseline_run(True, d), a.plain_repeats)
     t_plain = t_plain_short * 4.0 / d
     print("hydrorig engine benchmark: standard test (40 -> 100 rad/s at 2 s, 5.18 MPa, 4 s simulated)")
-    print(f"  engine, default model (exact friction, 10 kHz RK4), bypass on : {t_def * 1e3:8.2f} ms  (median of {a.repeats})")
+    print(f"  engine, default model (exact friction, {hr.simulate(sc_def).substeps} plant steps/ms), bypass on : {t_def * 1e3:8.2f} ms  (median of {a.repeats}; target <= 3.5 ms)")
     print(f"  engine, default model, bypass off                          : {t_nob * 1e3:8.2f} ms")
     print(f"  engine, default model, bypass on, ripple sources on         : {t_rip * 1e3:8.2f} ms")
     print(f"  engine, tanh-regularised friction ({n_sub_tanh} substeps/ms, stiff)  : {t_tanh * 1e3:8.2f} ms")

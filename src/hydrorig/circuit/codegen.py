@@ -10,7 +10,9 @@ The generated module (one per circuit structure, cached on disk by the hash of i
   the volumes they book (``BOOKS``);
 - ``observe(p, <tables>, <states>)`` -> the sensors (``SENSORS``: angle, pressure, speed,
   valve flow; 0 where the circuit has none);
-- ``init(p, <tables>, <states>)`` -> the states that start in equilibrium (``INIT``).
+- ``init(p, <tables>, <states>)`` -> the states that start in equilibrium (``INIT``);
+- ``events(p, <tables>, <states>, <inputs>, <held>)`` -> margins that stay positive until an
+  event (``EVENTS``): the engine splits a plant step where one crosses zero.
 
 Each line is a call of a component's own function with arguments named
 ``<instance>_<name>``; parameters are read from the packed vector ``p`` by slots the builder
@@ -267,6 +269,22 @@ def circuit_source(c: "Circuit") -> str:
         ib.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
         init_states += [f"{i}_{o}" for o in eq.outputs]
 
+    # ---- events: margins that stay positive until an event inside a plant step
+    eb: list[str] = []
+    edone: set[str] = set()
+    margins: list[str] = []
+    for i, comp in comps.items():
+        if comp.events is None or i in c.frozen:
+            continue
+        eq = comp.events
+        args = [gen.arg(i, a, held_vars) for a in eq.args]
+        gen.emit_closure(args, held_vars, eb, edone)
+        mod, fn_ = _fname(eq)
+        gen.modules.add(mod)
+        outs = [f"{i}_{o}" for o in eq.outputs]
+        eb.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn_}({', '.join(args)})")
+        margins += outs
+
     # ---- parameters: one slot each, read at the top of every function that uses them
     def loads(lines: list[str]) -> list[str]:
         text = "\n".join(lines)
@@ -297,6 +315,7 @@ def circuit_source(c: "Circuit") -> str:
         "BOOKS": tuple(b.replace("_", ".", 1) for b in books), "OBSERVED": tuple(o.replace("_", ".", 1) for o in observed),
         "SENSORS": SENSORS, "INIT": tuple(s.replace("_", ".", 1) for s in init_states),
         "TABLES": tuple(c.tables), "PARAMS": c.param_names,
+        "EVENTS": tuple(m.replace("_", ".", 1) for m in margins),
     }
     head += [f"{k} = {v!r}" for k, v in meta.items()] + ["", ""]
     parts = [
@@ -309,6 +328,8 @@ def circuit_source(c: "Circuit") -> str:
         fn("observe", ["p"] + tables + states, ob, sens, "The sensors (SENSORS order; 0 where absent)."),
         fn("init", ["p"] + tables + states, ib, [f"{s}_0" for s in init_states],
            "The states that start in equilibrium with their inputs (INIT order)."),
+        fn("events", ["p"] + tables + states + inputs + list(held_vars), eb, margins,
+           "Event margins (EVENTS order): positive until the event."),
     ]
     return "\n".join(head) + "\n\n".join(parts)
 

@@ -58,6 +58,12 @@ def equilibrium(p: float, p_0: float, v_0: float, n: float) -> float:
     return v_0 * (1.0 - (p_0 / p) ** (1.0 / n))
 
 
+@jit
+def event_margin(v_f: float) -> float:
+    """The stored volume [m^3]: empty at zero."""
+    return v_f
+
+
 def _derive(v, o):
     area = 0.25 * math.pi * v["port_diameter"] ** 2
     return {"k_or": v["discharge_coefficient"] * area * math.sqrt(2.0 / v["density"])}
@@ -86,7 +92,8 @@ def declare(opts: Options) -> Component:
                      Equation(empty_floor, ("v_f", "v_clip")), books=("v_clip",),
                      records=(Record("q", "m^3/s"), Record("v_f", "m^3"), Record("p_gas", "Pa")),
                      derive=_derive, derived=(Param("k_or", None, "m^3/(s*Pa^0.5)"),),
-                     initial=Equation(equilibrium, ("v_f",)), stiffness=_stiffness)
+                     initial=Equation(equilibrium, ("v_f",)), stiffness=_stiffness,
+                     events=Equation(event_margin, ("m_empty",)))
 
 
 def parameter_specs():

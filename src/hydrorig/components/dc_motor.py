@@ -189,16 +189,18 @@ def declare(opts: Options) -> Component:
     held: tuple[Equation, ...] = ()
     if current and limited:
         rate = Equation(current_rate_amplified_limited, ("d_i",))
-        held = (Equation(inverse_time_constant, ("inv_te",)),)
     elif current:
         rate = Equation(current_rate_amplified, ("d_i",))
-        held = (Equation(inverse_time_constant, ("inv_te",)),)
     elif limited:
         rate = Equation(current_rate_voltage_amplifier_limited, ("d_i",))
     else:
         rate = Equation(current_rate_voltage_amplifier, ("d_i",))
+    eqs = (Equation(drive_torque, ("torque",)), rate)
+    if current:
+        # T_e(P) at the pressure of each evaluation (a smooth function of the state)
+        eqs += (Equation(inverse_time_constant, ("inv_te",)),)
     return Component("dc_motor", __doc__, params, (State("i", "A"),), ports,
-                     (Equation(drive_torque, ("torque",)), rate), held, None,
+                     eqs, held, None,
                      records=(Record("i", "A"),), tables=("te_grid",) if current else (),
                      derive=lambda v, o: {"inv_l": 1.0 / v["l"]}, derived=(Param("inv_l", None, "1/H"),),
                      make_tables=lambda o: {"te_grid": te_grid(o.params)})

@@ -20,7 +20,11 @@ own functions:
   ``held``: equations evaluated once at the start of each plant step and held over it
   (friction modes, T_e(P)); ``after``: an equation that returns new values of some states at
   the end of a step (hard stops, the end of a slide, the cavitation floor), with optional extra
-  outputs booked by the engine (``books``: e.g. the cavitation volume).
+  outputs booked by the engine (``books``: e.g. the cavitation volume); ``events``: an equation
+  returning margins whose sign change marks an event (a slide reaching rest, a stop reached, a
+  break-away, the cavitation floor) or a kink of the right-hand side (a limit reached, a valve
+  cracking); the engine splits a plant step where a margin crosses zero (linear interpolation,
+  at most a few times per step), so events fall at their time, not at the end of the step.
 - ``records``: signals the part offers for the result table, with units.
 
 The equations are numba-compiled scalar functions (``components._jit``) written in the small
@@ -109,6 +113,7 @@ class Component:
     initial: Equation | None = None             # states in equilibrium with the inputs at t = 0
     stiffness: Callable[[Mapping[str, float], Any], Sequence[float]] | None = None
     idle: Callable[[Mapping[str, float]], bool] | None = None   # True: its states are inert (the linearisation drops them)
+    events: Equation | None = None              # margins > 0 until an event; a step is split where one reaches 0
 
     def port(self, name: str) -> Port | None:
         for p in self.ports:

@@ -74,6 +74,15 @@ def end_of_step_exact(omega: float, mode: float) -> float:
     return omega
 
 
+@jit
+def event_margins(omega: float, p_in: float, p_hold: float, mode: float, dm: float, t_s: float) -> tuple[float, float]:
+    """(slide, break-away) margins: the speed in the slide's direction; T_sm minus the torque of
+    the pressure difference on a motor at rest."""
+    slide = omega * mode if mode != 0.0 else 1.0
+    stick = t_s - (p_in - p_hold) * dm if mode == 0.0 else 1.0
+    return slide, stick
+
+
 def _derive(v, opts):
     jm = v["j_motor"] + (v["j_flywheel"] if opts.scenario is not None and opts.scenario.flywheel else 0.0)
     return {"inv_j": 1.0 / jm, "t_s": max(v["t_static"], v["t_fm"]), "j": jm}
@@ -125,7 +134,8 @@ def declare(opts: Options) -> Component:
     return Component("hydraulic_motor", __doc__, params, (State("omega", "rad/s"), State("angle", "rad")), ports,
                      tuple(eqs), held, after, records=(Record("omega", "rad/s"), Record("angle", "rad"),
                                                        Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
-                     derive=_derive, derived=derived, stiffness=_stiffness)
+                     derive=_derive, derived=derived, stiffness=_stiffness,
+                     events=Equation(event_margins, ("m_slide", "m_stick")) if opts.friction != "tanh" else None)
 
 
 COMPONENTS = {"hydraulic_motor": declare}

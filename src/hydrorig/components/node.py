@@ -38,6 +38,12 @@ def cavitation_floor(pressure: float, cap: float) -> tuple[float, float]:
     return pressure, 0.0
 
 
+@jit
+def event_margin(pressure: float) -> float:
+    """The pressure [Pa]: the cavitation floor is reached at zero."""
+    return pressure
+
+
 def declare(opts: Options) -> Component:
     """A pressure node: one pressure over a volume of oil (the circuit names the volumes)."""
     params = (Param("volume", None, "m^3", "the volumes lumped on the node (the circuit names their keys)"),
@@ -50,7 +56,8 @@ def declare(opts: Options) -> Component:
                      Equation(cavitation_floor, ("pressure", "v_cav")), books=("v_cav",),
                      records=(Record("pressure", "Pa"),),
                      derive=lambda v, o: {"gain": v["beta"] / v["volume"], "cap": v["volume"] / v["beta"]},
-                     derived=(Param("gain", None, "Pa/m^3"), Param("cap", None, "m^3/Pa")))
+                     derived=(Param("gain", None, "Pa/m^3"), Param("cap", None, "m^3/Pa")),
+                     events=Equation(event_margin, ("m_floor",)))
 
 
 COMPONENTS = {"node": declare}

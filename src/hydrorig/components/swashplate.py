@@ -107,6 +107,20 @@ def end_of_step_stops(theta: float, omega: float, th_min: float, th_max: float) 
     return theta, omega
 
 
+@jit
+def event_margins(theta: float, omega: float, torque: float, p: float, mode: float, s1: float, s2: float,
+                  kp1: float, kp2: float, b: float, t_fc: float, th_min: float,
+                  th_max: float) -> tuple[float, float, float, float]:
+    """(slide, upper stop, lower stop, break-away) margins: the slide's speed in its direction,
+    the distances to the stops, and how far the torque on a stuck yoke is from T_fc."""
+    slide = omega * mode if mode != 0.0 else 1.0
+    stick = 1.0
+    if mode == 0.0 and th_min < theta < th_max:
+        t = torque + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2) - b * omega
+        stick = t_fc - abs(t)
+    return slide, th_max - theta, theta - th_min, stick
+
+
 def _derive(v, opts):
     return {"inv_j": 1.0 / v["j"], "kp1": v["kp1_table"] * v["pressure_torque_scale"],
             "kp2": v["kp2_table"] * v["pressure_torque_scale"]}
@@ -150,7 +164,9 @@ def declare(opts: Options) -> Component:
         after = Equation(end_of_step_exact, ("theta", "omega"))
     return Component("swashplate", __doc__, params, (State("theta", "rad"), State("omega", "rad/s")), ports,
                      eqs, held, after, records=(Record("theta", "rad"), Record("omega", "rad/s")),
-                     derive=_derive, derived=derived, stiffness=_stiffness)
+                     derive=_derive, derived=derived, stiffness=_stiffness,
+                     events=Equation(event_margins, ("m_slide", "m_upper", "m_lower", "m_stick"))
+                     if opts.friction != "tanh" else None)
 
 
 COMPONENTS = {"swashplate": declare}

@@ -66,8 +66,48 @@ def _controller_lines(b, indent: str) -> tuple[list[str], list[str], str, set[st
     return pro, call, f"out_{pre}[0]", {mod}
 
 
+MAX_SPLITS = 3  # event locations per plant step
+
+
+def rk4_source(c: Circuit) -> str:
+    """``rk4(p, <tables>, <states>, <inputs>, <held>, h)``: one classical RK4 step of size h ->
+    (new states, then the flows of the circuit's [volumes] integrated over the step)."""
+    k = c.kernel
+    st = [s.replace(".", "_", 1) for s in k.STATES]
+    tabs = "".join(f", {t.replace('.', '_', 1)}" for t in k.TABLES)
+    held = [h.replace(".", "_", 1) for h in k.HELD]
+    H = "".join(f", {h}" for h in held)
+    nst = len(st)
+    inputs = "u_dc, u_v, u_s, q_mult, t_rip"
+    live = [s for s, inst in zip(st, (x.split(".")[0] for x in k.STATES)) if inst not in c.frozen]
+    obs = [o.replace(".", "_", 1) for o in k.OBSERVED]
+    d = c.definition
+    L = [f"@njit(cache=True, nogil=True, inline='always')",
+         f"def rk4(p{tabs}, {', '.join(st)}, {inputs}{H}, h):",
+         '    """One RK4 step of size h: new states, then the integrated [volumes] flows."""',
+         "    h2 = 0.5 * h",
+         "    h6 = h / 6.0",
+         f"    a = rhs(p{tabs}, {', '.join(st)}, {inputs}{H})"]
+    for stage, prev, step in (("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
+        args = ", ".join(f"{s} + {step} * {prev}[{i}]" if s in live else s for i, s in enumerate(st))
+        L.append(f"    {stage} = rhs(p{tabs}, {args}, {inputs}{H})")
+    out = [f"{s} + h6 * (a[{i}] + 2.0 * (b[{i}] + c[{i}]) + d[{i}])" if s in live else s for i, s in enumerate(st)]
+    for v, refs in d.volumes.items():
+        idx = []
+        for r in refs:
+            inst, name = r.split(".")
+            if inst in c.comps:
+                idx.append(nst + obs.index(f"{inst}_{name}"))
+        if not idx:
+            continue
+        g = {x: " + ".join(f"{x}[{i}]" for i in idx) for x in "abcd"}
+        out.append(f"h6 * (({g['a']}) + 2.0 * (({g['b']}) + ({g['c']})) + ({g['d']}))")
+    L.append(f"    return ({', '.join(out)},)")
+    return "\n".join(L) + "\n"
+
+
 def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controllers: dict | None = None,
-                ff_nominal: bool = False) -> str:
+                ff_nominal: bool = False, locate_events: bool = True) -> str:
     """Python source of ``run(...)`` for circuit ``c`` under ``proto`` with the bound
     ``controllers`` (role -> control.loops.BoundController), recording ``columns``."""
     controllers = controllers or {}
@@ -235,27 +275,56 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
         a(f"                cr, sr = ripple.small_rotation({shaft_speed} * dt)")
         a("                zc, zs = ripple.rotate(zc, zs, cr, sr)")
     H = "".join(f", {h}" for h in held)
-    a(f"            a = rhs(p{T}, {S}, {inputs}{H})")
-    for stage, prev, step in (("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "dt")):
-        args = ", ".join(f"{s} + {step} * {prev}[{i}]" if s in live else s for i, s in enumerate(st))
-        a(f"            {stage} = rhs(p{T}, {args}, {inputs}{H})")
-    for i, s in enumerate(st):
-        if s in live:
-            a(f"            {s} += h6 * (a[{i}] + 2.0 * (b[{i}] + c[{i}]) + d[{i}])")
-    for v in vols:
-        refs = d.volumes[v]
-        if not any(r.split(".")[0] in c.comps for r in refs):
-            continue
-        ex = {g: sig(refs, g) for g in "abcd"}
-        a(f"            vol_{v} += h6 * (({ex['a']}) + 2.0 * (({ex['b']}) + ({ex['c']})) + ({ex['d']}))")
-    if k.AFTER or k.BOOKS:
-        a(f"            ev = after(p, {S}{H})")
-        for i, s in enumerate(k.AFTER):
-            a(f"            {s.replace('.', '_', 1)} = ev[{i}]")
-        for i, b in enumerate(books):
-            a(f"            book_{b} += ev[{len(k.AFTER) + i}]")
-            if b.endswith("v_cav"):
-                a(f"            book_period += ev[{len(k.AFTER) + i}]")
+    live_vols = [v for v in vols if any(r.split(".")[0] in c.comps for r in d.volumes[v])]
+    nev = len(k.EVENTS)
+
+    def take_step(ind: str, hexpr: str, reuse: bool = False) -> None:
+        """One RK4 step of size ``hexpr`` from the current states (``reuse``: the step ``o`` already
+        taken), then the end-of-step events."""
+        if not reuse:
+            a(f"{ind}o = rk4(p{T}, {S}, {inputs}{H}, {hexpr})")
+        for i, s_ in enumerate(st):
+            if s_ in live:
+                a(f"{ind}{s_} = o[{i}]")
+        for j, v in enumerate(live_vols):
+            a(f"{ind}vol_{v} += o[{nst + j}]")
+        if k.AFTER or k.BOOKS:
+            a(f"{ind}ev = after(p, {S}{H})")
+            for i, s_ in enumerate(k.AFTER):
+                a(f"{ind}{s_.replace('.', '_', 1)} = ev[{i}]")
+            for i, b in enumerate(books):
+                a(f"{ind}book_{b} += ev[{len(k.AFTER) + i}]")
+                if b.endswith("v_cav"):
+                    a(f"{ind}book_period += ev[{len(k.AFTER) + i}]")
+
+    if locate_events and nev:
+        # split the step where an event margin crosses zero (linear interpolation), at most
+        # MAX_SPLITS times, recomputing the held values (friction modes) after each event
+        a("            rem = dt")
+        a(f"            for _e in range({MAX_SPLITS + 1}):")
+        a("                tau = 1.0")
+        a(f"                o = rk4(p{T}, {S}, {inputs}{H}, rem)")
+        a(f"                if _e < {MAX_SPLITS}:")
+        a(f"                    g0 = events(p{T}, {S}, {inputs}{H})")
+        a(f"                    g1 = events(p{T}, {', '.join(f'o[{i}]' for i in range(nst))}, {inputs}{H})")
+        a(f"                    for ie in range({nev}):")
+        a("                        if (g0[ie] > 0.0 and g1[ie] <= 0.0) or (g0[ie] < 0.0 and g1[ie] >= 0.0):")
+        a("                            te = g0[ie] / (g0[ie] - g1[ie])")
+        a("                            if te < tau:")
+        a("                                tau = te")
+        a("                if tau < 1.0:")
+        a(f"                    o = rk4(p{T}, {S}, {inputs}{H}, tau * rem)")
+        take_step("                ", "", reuse=True)
+        a("                if tau >= 1.0:")
+        a("                    break")
+        a("                rem = rem * (1.0 - tau)")
+        a(f"                hs = held(p{T}, {S}, {inputs})")
+        for i, h in enumerate(held):
+            a(f"                {h} = hs[{i}]")
+        for i, rs in enumerate(k.RESETS):
+            a(f"                {rs.replace('.', '_', 1)} = hs[{nh + i}]")
+    else:
+        take_step("            ", "dt")
     fin = " and ".join(f"math.isfinite({s})" for s in st)
     press = [s for s, inst in zip(st, (x.split(".")[0] for x in k.STATES)) if c.comps[inst].type == "node"]
     lim = "".join(f" or {s} > P_LIMIT" for s in press)
@@ -274,24 +343,24 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
             "from hydrorig.control.feedforward import angle_for_speed_c",
             *[(f"from {m.rsplit('.', 1)[0]} import {m.rsplit('.', 1)[1]} as {m.rsplit('.', 1)[1]}_" if "." in m
                else f"import {m} as {m}_") for m in sorted(cmods)],
-            f"from {k.__name__} import after, held, observe, rhs", "",
+            f"from {k.__name__} import after, events, held, observe, rhs", "",
             f"P_LIMIT = {P_LIMIT!r}", "", ""]
     doc = (f'"""Generated by hydrorig.engine.core: the run loop of circuit {c.name!r} under protocol '
            f'{proto.name!r}.  Do not edit."""\n\n')
-    return doc + "\n".join(head) + "@njit(cache=True, nogil=True)\n" + "\n".join(L) + "\n"
+    return doc + "\n".join(head) + rk4_source(c) + "\n\n@njit(cache=True, nogil=True)\n" + "\n".join(L) + "\n"
 
 
 _LOOPS: dict[tuple, Any] = {}
 
 
 def compile_loop(c: Circuit, proto: Protocol, columns: tuple[str, ...], controllers: dict | None = None,
-                 ff_nominal: bool = False) -> Any:
+                 ff_nominal: bool = False, locate_events: bool = True) -> Any:
     """The compiled ``run`` for ``c`` under ``proto`` (cached on disk by its source)."""
     controllers = controllers or {}
     key = (c.kernel.__name__, proto.name, columns, tuple((r, b.kind, b.names) for r, b in sorted(controllers.items())),
-           ff_nominal)
+           ff_nominal, locate_events)
     if key not in _LOOPS:
-        src = loop_source(c, proto, columns, controllers, ff_nominal)
+        src = loop_source(c, proto, columns, controllers, ff_nominal, locate_events)
         _LOOPS[key] = load_module(src, f"{c.name}_{proto.name}_loop").run
     return _LOOPS[key]
 

@@ -28,7 +28,7 @@ class Result:
     data: np.ndarray
     volumes: dict[str, float]
     initial: Any = None
-    substeps: int = 10
+    substeps: int = 3
     circuit: Any = field(default=None, repr=False)
     names: tuple[str, ...] = COLUMNS          # the columns of ``data``: the standard ones, then the circuit's own
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -132,9 +133,44 @@ def feedforward_nominal(sc: Scenario) -> bool:
     return sc.params["swash_controller.feedforward_pressure"] == "nominal"
 
 
+def _stamp(*paths: Path) -> tuple:
+    """(path, mtime, size) of every TOML file in the given folders or beside the given files."""
+    out = []
+    for p in paths:
+        folder = p if p.is_dir() else p.parent
+        try:
+            for f in sorted(folder.glob("*.toml")):
+                st = f.stat()
+                out.append((str(f), st.st_mtime_ns, st.st_size))
+        except OSError:
+            pass
+    return tuple(out)
+
+
+_SCENARIOS: dict[tuple, tuple[tuple, Scenario]] = {}
+
+
+def _load_cached(name: str, params: str | None) -> Scenario:
+    """``load_scenario(name, params=params)``, parsed once while its files are unchanged on disk
+    (scenarios and parameter sets are immutable once loaded)."""
+    from importlib import resources
+
+    data = [Path(str(resources.files("hydrorig.scenarios").joinpath("data"))),
+            Path(str(resources.files("hydrorig.params").joinpath("data")))]
+    extra = [Path(x) for x in (name, params) if x is not None and Path(x).exists()]
+    stamp = _stamp(*data, *extra)
+    key = (name, params, tuple(str(Path(x).resolve()) for x in extra))
+    hit = _SCENARIOS.get(key)
+    if hit is not None and hit[0] == stamp:
+        return hit[1]
+    sc = load_scenario(name, None, params=params)
+    _SCENARIOS[key] = (stamp, sc)
+    return sc
+
+
 def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,
              overrides: Mapping[str, Any] | None = None, substeps: int | None = None,
-             initial: SteadyState | None = None) -> Result:
+             initial: SteadyState | None = None, locate_events: bool = True) -> Result:
     """Run one scenario with the compiled engine.
 
     Parameters
@@ -149,9 +185,13 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
         Plant steps per control period (default: the scenario's, raised for stiffness).
     initial : SteadyState, optional
         Initial condition (default: the steady state at the first command).
+    locate_events : bool
+        Split a plant step where a friction, stop or floor event falls inside it (default);
+        ``False``: events at the end of the step, as a plain fixed-step integrator.
     """
     if isinstance(scenario, str):
-        sc = load_scenario(scenario, overrides, params=params)
+        sc = _load_cached(scenario, params) if not overrides and (params is None or isinstance(params, str)) \
+            else load_scenario(scenario, overrides, params=params)
     else:
         sc = scenario
         if params is not None:
@@ -175,7 +215,7 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     vol = np.zeros(len(vnames))
     err = np.zeros(len(c.state_names) + 1)
     rip, noise = ripple_arrays(sc, n + 1, dt_c, dt_c / n_sub)
-    run = compile_loop(c, proto, cols, ctrls, feedforward_nominal(sc))
+    run = compile_loop(c, proto, cols, ctrls, feedforward_nominal(sc), locate_events)
     empty = np.zeros(0)
     k_sw = ctrls["swash"].vector if "swash" in ctrls else empty
     k_by = ctrls["bypass"].vector if "bypass" in ctrls else empty

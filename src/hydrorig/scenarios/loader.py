@@ -85,7 +85,7 @@ _DEFAULTS: dict[str, Any] = {
     "bench.relief_setting": 0.0, "bench.supply_pressure": 13.8e6,
     "bench.flow_kp": 0.0, "bench.flow_ki": 0.0, "bench.flow_kd": 0.0,
     "bench.flow_derivative_filter": math.nan,   # nan: the set's bypass_controller.derivative_filter
-    "solver.control_rate": 1000.0, "solver.substeps": 10, "solver.delay_samples": 0,
+    "solver.control_rate": 1000.0, "solver.substeps": 3, "solver.delay_samples": 0,
     "solver.friction": "exact", "solver.friction_smoothing": 0.01,
 }
 
@@ -118,7 +118,7 @@ class Scenario:
     flow_gains: tuple[float, float, float] = (0.0, 0.0, 0.0)
     flow_filter: float = math.nan
     control_rate: float = 1000.0
-    substeps: int = 10
+    substeps: int = 3
     delay_samples: int = 0
     friction: str = "exact"
     friction_smoothing: float = 0.01
