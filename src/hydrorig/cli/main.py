@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 from . import experiment as experiment_cli
+from . import export as export_cli
 from .analyze import analyze_cmd
 from . import identify as identify_cli
 from .calibrate import calibrate_cmd
@@ -25,6 +26,7 @@ app.add_typer(tune_cli.app, name="tune")
 app.add_typer(identify_cli.app, name="identify")
 app.command("calibrate")(calibrate_cmd)
 app.add_typer(experiment_cli.app, name="experiment")
+app.add_typer(export_cli.app, name="export")
 app.command("reproduce")(reproduce_cmd)
 app.command("analyze")(analyze_cmd)
 

@@ -1,0 +1,15 @@
+"""FMI 2.0 co-simulation export: the circuit, its controllers and the 1 kHz loop as an FMU.
+
+``hydrorig export fmu`` (:func:`hydrorig.fmu.export.export_fmu`) writes an FMU whose C code is
+generated from the same declarations the engine runs (see ``docs/fmu.md``).
+"""
+
+from .generate import ExportError
+
+__all__ = ["ExportError", "export_fmu"]
+
+
+def export_fmu(*args, **kwargs):
+    from .export import export_fmu as _export
+
+    return _export(*args, **kwargs)
