@@ -598,8 +598,9 @@ def make_model(sc, controllers: str = "thesis") -> Model:
     structural.update({"circuit": c.name, "friction": c.friction, "solver.control_rate": f"{sc.control_rate:g} Hz",
                        "solver.delay_samples": str(delay), "bypass.enabled": str(bool(getattr(sc, "bypass", False))),
                        "load.flywheel": str(bool(sc.flywheel))})
-    if frozen:
-        notes.append("fixed at export (they only set a table): " + ", ".join(sorted(frozen)))
+    numeric_frozen = sorted(k_ for k_, v in frozen.items() if not isinstance(v, str))
+    if numeric_frozen:
+        notes.append("fixed at export (they only set a table): " + ", ".join(numeric_frozen))
     return Model(c, sc, controllers, proto, ctrls, variables, source, mod, entries, errors, sizes,
                  {t.replace(".", "_", 1): c.tables[t] for t in k.TABLES}, tuple(cs_names),
                  tuple(input_keys.values()), frozen, structural, cols, n_sub, notes)
