@@ -10,3 +10,7 @@ from numba import njit
 
 jit = njit(cache=True, nogil=True)
 jit_inline = njit(cache=True, nogil=True, inline="always")
+#: scalar-only functions (the components' equations): compiled once each and inlined by LLVM,
+#: not by numba's IR inliner, which re-types a callee at every call site (measured: the cold
+#: compile of a circuit's loop 15.6 s -> see docs/circuits.md)
+jit_scalar = njit(cache=True, nogil=True)

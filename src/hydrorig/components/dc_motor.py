@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from ._jit import jit_inline as jit
+from ._jit import jit_inline
+from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
 # Eq 3.1 coefficients, P in MPa, highest power first.
@@ -34,7 +35,7 @@ def transfer_function_b6(resistance: float, inductance: float, kt: float, kb: fl
     return (1.0 / kb) / d, (tm + te * gamma) / d, (gamma + 1.0) / d
 
 
-@jit
+@jit_inline
 def te_table(p: float, te_p: np.ndarray, te_log: np.ndarray) -> float:
     """T_e(P) [s] from Table 3.2, log-linear between rows, constant outside; P [Pa]."""
     n = te_p.shape[0]
@@ -88,7 +89,7 @@ def drive_torque(i: float, kt: float) -> float:
     return kt * i
 
 
-@jit
+@jit_inline
 def inverse_time_constant(te_grid: np.ndarray, p: float) -> float:
     """1/T_e(P) [1/s] from the set's T_e grid (0.05 MPa spacing from 0), linear between points."""
     x = max(p, 0.0) * (1.0 / 0.05e6)

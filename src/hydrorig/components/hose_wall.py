@@ -12,7 +12,8 @@ hydraulic mode.  At t = 0 the wall is in equilibrium with the pressure, V_w = C_
 
 from __future__ import annotations
 
-from ._jit import jit_inline as jit
+from ._jit import jit_inline
+from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline as jit
+from ._jit import jit_inline
+from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
 

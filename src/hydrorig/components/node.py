@@ -7,7 +7,8 @@ at zero and books the missing volume as cavitation flow.
 
 from __future__ import annotations
 
-from ._jit import jit_inline as jit
+from ._jit import jit_inline
+from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
 

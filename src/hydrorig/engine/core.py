@@ -255,11 +255,13 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
     a("            break")
     a("        book_period = 0.0")
     a("        for _s in range(n_sub):")
-    a(f"            hs = held(p{T}, {S}, {inputs})")
-    for i, h in enumerate(held):
-        a(f"            {h} = hs[{i}]")
-    for i, rs in enumerate(k.RESETS):
-        a(f"            {rs.replace('.', '_', 1)} = hs[{nh + i}]")
+    nev_ = len(k.EVENTS)
+    if not (locate_events and nev_):
+        a(f"            hs = held(p{T}, {S}, {inputs})")
+        for i, h in enumerate(held):
+            a(f"            {h} = hs[{i}]")
+        for i, rs in enumerate(k.RESETS):
+            a(f"            {rs.replace('.', '_', 1)} = hs[{nh + i}]")
     if rip_p:
         a("            if r_on:")
         a(f"                pc_ = max({rip_p}, 0.0)")
@@ -301,11 +303,21 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
         # split the step where an event margin crosses zero (linear interpolation), at most
         # MAX_SPLITS times, recomputing the held values (friction modes) after each event
         a("            rem = dt")
-        a(f"            for _e in range({MAX_SPLITS + 1}):")
-        a("                tau = 1.0")
-        a(f"                o = rk4(p{T}, {S}, {inputs}{H}, rem)")
-        a(f"                if _e < {MAX_SPLITS}:")
+        a("            hh = dt")
+        a("            splits = 0")
+        a("            need_g0 = True")
+        a("            while True:")
+        a("                if need_g0:")
+        a(f"                    hs = held(p{T}, {S}, {inputs})")
+        for i, h in enumerate(held):
+            a(f"                    {h} = hs[{i}]")
+        for i, rs in enumerate(k.RESETS):
+            a(f"                    {rs.replace('.', '_', 1)} = hs[{nh + i}]")
         a(f"                    g0 = events(p{T}, {S}, {inputs}{H})")
+        a("                    need_g0 = False")
+        a(f"                o = rk4(p{T}, {S}, {inputs}{H}, hh)")
+        a("                tau = 1.0")
+        a(f"                if splits < {MAX_SPLITS} and hh == rem:")
         a(f"                    g1 = events(p{T}, {', '.join(f'o[{i}]' for i in range(nst))}, {inputs}{H})")
         a(f"                    for ie in range({nev}):")
         a("                        if (g0[ie] > 0.0 and g1[ie] <= 0.0) or (g0[ie] < 0.0 and g1[ie] >= 0.0):")
@@ -313,16 +325,15 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
         a("                            if te < tau:")
         a("                                tau = te")
         a("                if tau < 1.0:")
-        a(f"                    o = rk4(p{T}, {S}, {inputs}{H}, tau * rem)")
+        a("                    hh = tau * rem")
+        a("                    splits += 1")
+        a("                    continue")
         take_step("                ", "", reuse=True)
-        a("                if tau >= 1.0:")
+        a("                if hh >= rem:")
         a("                    break")
-        a("                rem = rem * (1.0 - tau)")
-        a(f"                hs = held(p{T}, {S}, {inputs})")
-        for i, h in enumerate(held):
-            a(f"                {h} = hs[{i}]")
-        for i, rs in enumerate(k.RESETS):
-            a(f"                {rs.replace('.', '_', 1)} = hs[{nh + i}]")
+        a("                rem = rem - hh")
+        a("                hh = rem")
+        a("                need_g0 = True")
     else:
         take_step("            ", "dt")
     fin = " and ".join(f"math.isfinite({s})" for s in st)
