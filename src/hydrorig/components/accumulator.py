@@ -97,18 +97,23 @@ def declare(opts: Options) -> Component:
                      events=Equation(event_margin, ("m_empty",)))
 
 
-def parameter_specs():
-    """The parameter-set keys this component adds (unit, symbol, meaning, bounds)."""
-    from ..params.schema import Spec
-
+def parameter_specs() -> list[dict]:
+    """The parameter-set keys this component adds: key, SI unit, symbol, meaning, bounds, the
+    unit shown to users."""
     return [
-        Spec("accumulator.precharge_pressure", "Pa", "p_0", "gas precharge pressure", lo=1e5, hi=50e6, edge_unit="MPa"),
-        Spec("accumulator.volume", "m^3", "V_0", "shell (gas) volume", lo=1e-6, hi=1.0, edge_unit="l"),
-        Spec("accumulator.polytropic_index", "", "n", "polytropic index of the gas", lo=1.0, hi=1.67),
-        Spec("accumulator.discharge_coefficient", "", "C_d", "port orifice discharge coefficient", lo=0.1, hi=1.0),
-        Spec("accumulator.port_diameter", "m", "d", "port orifice diameter", lo=1e-4, hi=0.1, edge_unit="mm"),
-        Spec("accumulator.laminar_drop", "Pa", "dp_lam", "port laminar below this drop", lo=1.0, hi=5e6, edge_unit="MPa"),
-        Spec("fluid.density", "kg/m^3", "rho", "oil density", lo=500.0, hi=1500.0),
+        dict(key="accumulator.precharge_pressure", unit="Pa", symbol="p_0", meaning="gas precharge pressure",
+             lo=1e5, hi=50e6, edge_unit="MPa"),
+        dict(key="accumulator.volume", unit="m^3", symbol="V_0", meaning="shell (gas) volume", lo=1e-6, hi=1.0,
+             edge_unit="l"),
+        dict(key="accumulator.polytropic_index", unit="", symbol="n", meaning="polytropic index of the gas",
+             lo=1.0, hi=1.67),
+        dict(key="accumulator.discharge_coefficient", unit="", symbol="C_d",
+             meaning="port orifice discharge coefficient", lo=0.1, hi=1.0),
+        dict(key="accumulator.port_diameter", unit="m", symbol="d", meaning="port orifice diameter", lo=1e-4,
+             hi=0.1, edge_unit="mm"),
+        dict(key="accumulator.laminar_drop", unit="Pa", symbol="dp_lam", meaning="port laminar below this drop",
+             lo=1.0, hi=5e6, edge_unit="MPa"),
+        dict(key="fluid.density", unit="kg/m^3", symbol="rho", meaning="oil density", lo=500.0, hi=1500.0),
     ]
 
 

@@ -154,8 +154,9 @@ _SPECS: list[Spec] = [
 
 
 def _component_specs() -> list[Spec]:
-    """Keys that component modules add themselves (``parameter_specs()`` in their module), so a
-    new component declares its parameters in one place."""
+    """Keys that component modules add themselves (``parameter_specs()`` in their module returns
+    the fields of a :class:`Spec` as dicts, so components import nothing from here), so a new
+    component declares its parameters in one place."""
     import importlib
     import pkgutil
 
@@ -166,7 +167,7 @@ def _component_specs() -> list[Spec]:
         mod = importlib.import_module(f"{components.__name__}.{m.name}")
         f = getattr(mod, "parameter_specs", None)
         if f is not None:
-            out.extend(f())
+            out.extend(x if isinstance(x, Spec) else Spec(**x) for x in f())
     return out
 
 
