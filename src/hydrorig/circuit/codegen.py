@@ -12,7 +12,9 @@ The generated module (one per circuit structure, cached on disk by the hash of i
   valve flow; 0 where the circuit has none);
 - ``init(p, <tables>, <states>)`` -> the states that start in equilibrium (``INIT``);
 - ``events(p, <tables>, <states>, <inputs>, <held>)`` -> margins that stay positive until an
-  event (``EVENTS``): the engine splits a plant step where one crosses zero.
+  event (``EVENTS``): the engine splits a plant step where one crosses zero;
+- ``stored(p, <tables>, <states>)`` -> the energies stored in the states (``STORED``); the
+  power terms of the energy account (``POWERS``) are among the OBSERVED signals.
 
 Each line is a call of a component's own function with arguments named
 ``<instance>_<name>``; parameters are read from the packed vector ``p`` by slots the builder
@@ -64,7 +66,7 @@ class _Gen:
         # the equation producing each signal variable (rhs context)
         self.producer: dict[str, tuple[str, Equation]] = {}
         for inst, comp in c.comps.items():
-            for eq in comp.equations:
+            for eq in comp.equations + ((comp.powers,) if comp.powers is not None else ()):
                 for o in eq.outputs:
                     self.producer[f"{inst}_{o}"] = (inst, eq)
 
@@ -186,8 +188,34 @@ def circuit_source(c: "Circuit") -> str:
         for v in vs:
             if v not in observed and v not in states:
                 observed.append(v)
+    # the energy account's power terms of the parts that are not held (components/declare.py)
+    powers = [f"{i}_{o}" for i, comp in comps.items() if comp.powers is not None and i not in c.frozen
+              for o in comp.powers.outputs]
+    observed += [p_ for p_ in powers if p_ not in observed]
     gen.emit_closure(observed, held_vars, body, done)
     rhs_src = body
+
+    # ---- stored energies (functions of states and parameters)
+    def stored_call(i: str, comp, new: set[str]) -> tuple[str, list[str]]:
+        eq = comp.stored
+        args = []
+        for a in eq.args:
+            v = gen.arg(i, a, ())
+            if a not in comp.state_names and a not in comp.param_names:
+                raise ValueError(f"{comp.type} {i!r}: a stored energy may depend on states and parameters only, not {a!r}")
+            args.append(f"{v}_new" if v in new else v)
+        mod, fn_ = _fname(eq)
+        gen.modules.add(mod)
+        return f"{fn_}({', '.join(args)})", [f"{i}_{o}" for o in eq.outputs]
+
+    sb: list[str] = []
+    stored_names: list[str] = []
+    for i, comp in comps.items():
+        if comp.stored is None or i in c.frozen:
+            continue
+        call, outs = stored_call(i, comp, set())
+        sb.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {call}")
+        stored_names += outs
 
     # ---- held
     hb: list[str] = []
@@ -235,6 +263,19 @@ def circuit_source(c: "Circuit") -> str:
                 outs.append(f"{i}_{o}")
                 books.append(f"{i}_{o}")
         ab.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
+        if comp.stored is not None:
+            # the stored energy the event removes is this part's loss_event (the energy account)
+            new = {f"{i}_{o}" for o in eq.outputs if o in comp.state_names}
+            before, outs_b = stored_call(i, comp, set())
+            after_c, _ = stored_call(i, comp, new)
+            n = len(outs_b)
+            ab.append(f"    eb_{i} = {before}")
+            ab.append(f"    ea_{i} = {after_c}")
+            if n == 1:
+                ab.append(f"    {i}_loss_event = eb_{i} - ea_{i}")
+            else:
+                ab.append(f"    {i}_loss_event = " + " + ".join(f"(eb_{i}[{m}] - ea_{i}[{m}])" for m in range(n)))
+            books.append(f"{i}_loss_event")
     after_ret = [f"{v}_new" for v in after_states] + books
 
     # ---- observe (sensors)
@@ -316,6 +357,8 @@ def circuit_source(c: "Circuit") -> str:
         "SENSORS": SENSORS, "INIT": tuple(s.replace("_", ".", 1) for s in init_states),
         "TABLES": tuple(c.tables), "PARAMS": c.param_names,
         "EVENTS": tuple(m.replace("_", ".", 1) for m in margins),
+        "POWERS": tuple(p_.replace("_", ".", 1) for p_ in powers),
+        "STORED": tuple(s_.replace("_", ".", 1) for s_ in stored_names),
     }
     head += [f"{k} = {v!r}" for k, v in meta.items()] + ["", ""]
     parts = [
@@ -330,6 +373,7 @@ def circuit_source(c: "Circuit") -> str:
            "The states that start in equilibrium with their inputs (INIT order)."),
         fn("events", ["p"] + tables + states + inputs + list(held_vars), eb, margins,
            "Event margins (EVENTS order): positive until the event."),
+        fn("stored", ["p"] + tables + states, sb, stored_names, "Stored energies (STORED order) [J]."),
     ]
     return "\n".join(head) + "\n\n".join(parts)
 

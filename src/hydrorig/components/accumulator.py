@@ -65,6 +65,21 @@ def event_margin(v_f: float) -> float:
     return v_f
 
 
+@jit
+def orifice_loss(p: float, p_gas: float, q: float) -> float:
+    """Power dropped across the port's restriction, (P - p_g) Q [W]."""
+    return (p - p_gas) * q
+
+
+@jit
+def gas_energy(v_f: float, p_0: float, v_0: float, n: float) -> float:
+    """Energy stored in the gas by the oil volume V_f [J]: the polytropic work
+    p_0 V_0^n ((V_0 - V_f)^(1-n) - V_0^(1-n)) / (n - 1), or p_0 V_0 ln(V_0/(V_0 - V_f)) for n = 1."""
+    if n == 1.0:
+        return p_0 * v_0 * math.log(v_0 / (v_0 - v_f))
+    return p_0 * v_0 ** n * ((v_0 - v_f) ** (1.0 - n) - v_0 ** (1.0 - n)) / (n - 1.0)
+
+
 def _derive(v, o):
     area = 0.25 * math.pi * v["port_diameter"] ** 2
     return {"k_or": v["discharge_coefficient"] * area * math.sqrt(2.0 / v["density"])}
@@ -94,7 +109,8 @@ def declare(opts: Options) -> Component:
                      records=(Record("q", "m^3/s"), Record("v_f", "m^3"), Record("p_gas", "Pa")),
                      derive=_derive, derived=(Param("k_or", None, "m^3/(s*Pa^0.5)"),),
                      initial=Equation(equilibrium, ("v_f",)), stiffness=_stiffness,
-                     events=Equation(event_margin, ("m_empty",)))
+                     events=Equation(event_margin, ("m_empty",)), powers=Equation(orifice_loss, ("loss_orifice",)),
+                     stored=Equation(gas_energy, ("e_gas",)))
 
 
 def parameter_specs() -> list[dict]:

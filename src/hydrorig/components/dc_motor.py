@@ -135,6 +135,21 @@ def current_rate_voltage_amplifier_limited(u: float, i: float, omega: float, kv:
     return min(max(didt, (e - v_max) * inv_l), (e + v_max) * inv_l)
 
 
+@jit
+def power_terms(i: float, d_i: float, omega: float, r: float, l: float, kb: float, kt: float) -> tuple[float, float, float]:
+    """(electrical input V i, winding loss R i^2, conversion loss (K_b - K_t) i omega) [W]; the
+    winding voltage V = R i + L di/dt + K_b omega (Eq B.1).  The amplifier's own losses are not
+    modelled (no data): the account starts at its output."""
+    v = r * i + l * d_i + kb * omega
+    return v * i, r * i * i, (kb - kt) * i * omega
+
+
+@jit
+def stored_energy(i: float, l: float) -> float:
+    """Magnetic energy L i^2 / 2 [J]."""
+    return 0.5 * l * i * i
+
+
 def te_grid(pset) -> np.ndarray:
     """T_e(P) [s] on a uniform 0.05 MPa grid over 0-13.8 MPa, by the set's model, times te_scale.
 
@@ -201,7 +216,8 @@ def declare(opts: Options) -> Component:
         # T_e(P) at the pressure of each evaluation (a smooth function of the state)
         eqs += (Equation(inverse_time_constant, ("inv_te",)),)
     return Component("dc_motor", __doc__, params, (State("i", "A"),), ports,
-                     eqs, held, None,
+                     eqs, held, None, powers=Equation(power_terms, ("in_electric", "loss_winding", "loss_conversion")),
+                     stored=Equation(stored_energy, ("e_magnetic",)),
                      records=(Record("i", "A"),), tables=("te_grid",) if current else (),
                      derive=lambda v, o: {"inv_l": 1.0 / v["l"]}, derived=(Param("inv_l", None, "1/H"),),
                      make_tables=lambda o: {"te_grid": te_grid(o.params)})

@@ -26,6 +26,15 @@ own functions:
   cracking); the engine splits a plant step where a margin crosses zero (linear interpolation,
   at most a few times per step), so events fall at their time, not at the end of the step.
 - ``records``: signals the part offers for the result table, with units.
+- The energy account: ``powers`` returns the part's terms [W], each named ``in_*`` (power
+  entering the circuit there: the prime mover's shaft, the drive's electrical input),
+  ``out_*`` (useful power delivered: the load) or ``loss_*`` (dissipated: friction, leakage,
+  valve drops, winding, hysteresis); ``stored`` returns the energies held in its states [J]
+  (kinetic, magnetic, compression, elastic, gas).  Power that one part hands another through a
+  port (the node's p q to the motor) is not a term: it cancels.  The engine integrates the terms
+  with the states' RK4 weights and books the stored energy an end-of-step event removes (a
+  stop, the cavitation floor) as that part's ``loss_event``, so that
+  in = out + losses + change of stored energy, with the residual reported, never used.
 
 The equations are numba-compiled scalar functions (``components._jit``) written in the small
 Python subset that ``circuit.cprint`` prints as C, so one source serves the compiled engine, the
@@ -114,6 +123,8 @@ class Component:
     stiffness: Callable[[Mapping[str, float], Any], Sequence[float]] | None = None
     idle: Callable[[Mapping[str, float]], bool] | None = None   # True: its states are inert (the linearisation drops them)
     events: Equation | None = None              # margins > 0 until an event; a step is split where one reaches 0
+    powers: Equation | None = None              # power terms [W] of the energy account: in_*, out_*, loss_*
+    stored: Equation | None = None              # energies stored in the part's states [J]: e_*
 
     def port(self, name: str) -> Port | None:
         for p in self.ports:

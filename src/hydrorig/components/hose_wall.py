@@ -30,6 +30,22 @@ def equilibrium(p: float, c_w: float) -> float:
     return c_w * p
 
 
+@jit
+def hysteresis_loss(q: float, c_w: float, tau: float) -> float:
+    """Power the creeping wall dissipates, (tau_w / C_w) (dV_w/dt)^2 [W] (0 for a rigid wall)."""
+    if c_w == 0.0:
+        return 0.0
+    return tau / c_w * q * q
+
+
+@jit
+def stored_energy(v: float, c_w: float) -> float:
+    """Elastic energy V_w^2 / (2 C_w) [J] (0 for a rigid wall)."""
+    if c_w == 0.0:
+        return 0.0
+    return 0.5 * v * v / c_w
+
+
 def _stiffness(v, ctx):
     if v["c_w"] > 0.0:
         # node + wall: the fast eigenvalue is -(1 + C_w beta/V)/tau_w
@@ -47,7 +63,8 @@ def declare(opts: Options) -> Component:
                      (Equation(creep, ("d_v", "q")),), records=(Record("q", "m^3/s"), Record("v", "m^3")),
                      derive=lambda v, o: {"inv_tau": 1.0 / v["tau"]}, derived=(Param("inv_tau", None, "1/s"),),
                      initial=Equation(equilibrium, ("v",)), stiffness=_stiffness,
-                     idle=lambda v: v["c_w"] == 0.0)
+                     idle=lambda v: v["c_w"] == 0.0, powers=Equation(hysteresis_loss, ("loss_hysteresis",)),
+                     stored=Equation(stored_energy, ("e_elastic",)))
 
 
 COMPONENTS = {"hose_wall": declare}

@@ -84,6 +84,27 @@ def event_margins(omega: float, p_in: float, p_hold: float, mode: float, dm: flo
     return slide, stick
 
 
+@jit
+def power_terms_exact(omega: float, p_in: float, t_rip: float, mode: float, bm: float, t_fm: float,
+                      c_m: float) -> tuple[float, float, float, float]:
+    """(ripple torque's power, viscous loss B_m omega^2, Coulomb loss T_fm |omega|, leakage loss
+    C_m P^2) [W] (Eqs D.6, D.7)."""
+    return t_rip * omega, bm * omega * omega, mode * t_fm * omega, c_m * p_in * p_in
+
+
+@jit
+def power_terms_tanh(omega: float, p_in: float, t_rip: float, bm: float, t_fm: float, c_m: float,
+                     eps: float) -> tuple[float, float, float, float]:
+    """As power_terms_exact with the regularised Coulomb friction."""
+    return t_rip * omega, bm * omega * omega, t_fm * math.tanh(omega / eps) * omega, c_m * p_in * p_in
+
+
+@jit
+def stored_energy(omega: float, j: float) -> float:
+    """Kinetic energy J omega^2 / 2 [J] (flywheel included)."""
+    return 0.5 * j * omega * omega
+
+
 def _derive(v, opts):
     jm = v["j_motor"] + (v["j_flywheel"] if opts.scenario is not None and opts.scenario.flywheel else 0.0)
     return {"inv_j": 1.0 / jm, "t_s": max(v["t_static"], v["t_fm"]), "j": jm}
@@ -136,7 +157,10 @@ def declare(opts: Options) -> Component:
                      tuple(eqs), held, after, records=(Record("omega", "rad/s"), Record("angle", "rad"),
                                                        Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
                      derive=_derive, derived=derived, stiffness=_stiffness,
-                     events=Equation(event_margins, ("m_slide", "m_stick")) if opts.friction != "tanh" else None)
+                     events=Equation(event_margins, ("m_slide", "m_stick")) if opts.friction != "tanh" else None,
+                     powers=Equation(power_terms_tanh if opts.friction == "tanh" else power_terms_exact,
+                                     ("in_ripple_torque", "loss_viscous", "loss_coulomb", "loss_leakage")),
+                     stored=Equation(stored_energy, ("e_kinetic",)))
 
 
 COMPONENTS = {"hydraulic_motor": declare}

@@ -45,6 +45,12 @@ def event_margin(pressure: float) -> float:
     return pressure
 
 
+@jit
+def stored_energy(pressure: float, cap: float) -> float:
+    """Compression energy (V/beta) P^2 / 2 [J]."""
+    return 0.5 * cap * pressure * pressure
+
+
 def declare(opts: Options) -> Component:
     """A pressure node: one pressure over a volume of oil (the circuit names the volumes)."""
     params = (Param("volume", None, "m^3", "the volumes lumped on the node (the circuit names their keys)"),
@@ -58,7 +64,7 @@ def declare(opts: Options) -> Component:
                      records=(Record("pressure", "Pa"),),
                      derive=lambda v, o: {"gain": v["beta"] / v["volume"], "cap": v["volume"] / v["beta"]},
                      derived=(Param("gain", None, "Pa/m^3"), Param("cap", None, "m^3/Pa")),
-                     events=Equation(event_margin, ("m_floor",)))
+                     events=Equation(event_margin, ("m_floor",)), stored=Equation(stored_energy, ("e_compression",)))
 
 
 COMPONENTS = {"node": declare}

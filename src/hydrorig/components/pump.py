@@ -37,6 +37,13 @@ def delivered_flow(theta: float, kq: float, q_mult: float) -> float:
     return ideal_flow(theta, kq) * q_mult
 
 
+@jit
+def power_terms(p: float, q: float, q_leak: float) -> tuple[float, float]:
+    """(shaft power p D_p omega_p = p Q, leakage loss p Q_leak) [W].  The PVB5's mechanical losses
+    are not in Appendix C and are not modelled: the shaft power is the displacement power."""
+    return p * q, p * q_leak
+
+
 def declare(opts: Options) -> Component:
     """The pump's flow into its node at the yoke's angle, and its leakage (Eqs B.13, B.15)."""
     params = (
@@ -54,7 +61,8 @@ def declare(opts: Options) -> Component:
                      records=(Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
                      derive=lambda v, o: {"kq": flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"],
                                                                  v["pitch_radius"])},
-                     derived=(Param("kq", None, "m^3/s", "K_p (Eq B.13)"),))
+                     derived=(Param("kq", None, "m^3/s", "K_p (Eq B.13)"),),
+                     powers=Equation(power_terms, ("in_shaft", "loss_leakage")))
 
 
 COMPONENTS = {"pump": declare}

@@ -51,6 +51,18 @@ def held_pressure(setting: float) -> float:
     return setting
 
 
+@jit
+def valve_loss(p: float, q: float) -> float:
+    """Power dropped across the valve to tank, P Q [W]."""
+    return p * q
+
+
+@jit
+def load_power(p: float, q: float) -> float:
+    """Power delivered to the load: RV2's pressure times the motor's flow [W] (= load torque x speed)."""
+    return p * q
+
+
 _COMMON = (
     Param("override", "relief.override", "1", "3 % override at 5 GPM (Section 5.2)"),
     Param("rated_flow", "relief.rated_flow", "m^3/s", "flow of the quoted override"),
@@ -76,7 +88,7 @@ def declare(opts: Options) -> Component:
                      (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
                      (Equation(flow, ("q",)),), records=(Record("q", "m^3/s"),), derive=_derive_k,
                      derived=(Param("k", None, "m^3/(s*Pa)"), Param("resistance", None, "Pa*s/m^3")),
-                     stiffness=_stiffness_node)
+                     stiffness=_stiffness_node, powers=Equation(valve_loss, ("loss_relief",)))
 
 
 def declare_load(opts: Options) -> Component:
@@ -101,7 +113,8 @@ def declare_load(opts: Options) -> Component:
     return Component("load_relief", declare_load.__doc__, params, (),
                      (Port("q", "flow", "in", "m^3/s"), Port("p", "pressure", "out", "Pa"),
                       Port("p_hold", "pressure", "out", "Pa")),
-                     (eq, Equation(held_pressure, ("p_hold",))), derive=derive, derived=derived)
+                     (eq, Equation(held_pressure, ("p_hold",))), derive=derive, derived=derived,
+                     powers=Equation(load_power, ("out_load",)))
 
 
 @jit

@@ -75,6 +75,12 @@ def flow(spool: float, p: float, inv_sqrt_rated: float, dp_lam: float) -> float:
     return bypass_flow(spool, p, inv_sqrt_rated, dp_lam)
 
 
+@jit
+def bypass_loss(p: float, q: float) -> float:
+    """Power dumped through the bypass to tank, P Q_v [W]."""
+    return p * q
+
+
 def declare(opts: Options) -> Component:
     """The servo valve as a one-sided bypass from its node to tank (Appendix D.1, Section 4.2)."""
     params = (
@@ -97,7 +103,7 @@ def declare(opts: Options) -> Component:
                      records=(Record("q", "m^3/s"), Record("spool", "m^3/s")),
                      derive=lambda v, o: {"inv_sqrt_rated": 1.0 / math.sqrt(v["rated_drop"]),
                                           "inv_span": 1.0 / (v["p_full"] - v["p_min"])},
-                     derived=derived)
+                     derived=derived, powers=Equation(bypass_loss, ("loss_bypass",)))
 
 
 COMPONENTS = {"servo_valve": declare}

@@ -32,6 +32,18 @@ def prescribed_flow(u: float, p: float, c_tp: float, c_m: float, q_mult: float) 
     return (u + (c_tp + c_m) * p) * q_mult
 
 
+@jit
+def needle_powers(p: float, q: float, p_supply: float) -> tuple[float, float]:
+    """(supply power P_s Q, needle drop loss (P_s - P) Q) [W]."""
+    return p_supply * q, (p_supply - p) * q
+
+
+@jit
+def source_powers(p: float, q: float, q_leak: float) -> tuple[float, float]:
+    """(source power P Q, leakage loss P Q_leak) [W]."""
+    return p * q, p * q_leak
+
+
 def _needle_derive(v, o):
     qmax = flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"], v["pitch_radius"]) * math.tan(v["th_max"])
     return {"q_max": qmax, "c_n": qmax / math.sqrt(max(0.1 * v["p_supply"], 1e5))}
@@ -50,7 +62,8 @@ def declare_needle(opts: Options) -> Component:
                      (Port("u", "command", "in", "1", doc="opening 0-1"), Port("p", "pressure", "in", "Pa"),
                       Port("q", "flow", "out", "m^3/s")),
                      (Equation(needle_flow, ("q",)),), records=(Record("q", "m^3/s"),),
-                     derive=_needle_derive, derived=(Param("q_max", None, "m^3/s"), Param("c_n", None, "m^3/(s*Pa^0.5)")))
+                     derive=_needle_derive, derived=(Param("q_max", None, "m^3/s"), Param("c_n", None, "m^3/(s*Pa^0.5)")),
+                     powers=Equation(needle_powers, ("in_supply", "loss_needle")))
 
 
 def declare_prescribed(opts: Options) -> Component:
@@ -69,7 +82,8 @@ def declare_prescribed(opts: Options) -> Component:
                      records=(Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
                      derive=lambda v, o: {"kq": flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"],
                                                                  v["pitch_radius"])},
-                     derived=(Param("kq", None, "m^3/s", "K_p of the replaced pump (the held yoke's flow)"),))
+                     derived=(Param("kq", None, "m^3/s", "K_p of the replaced pump (the held yoke's flow)"),),
+                     powers=Equation(source_powers, ("in_source", "loss_leakage")))
 
 
 COMPONENTS = {"needle_valve": declare_needle, "flow_source": declare_prescribed}

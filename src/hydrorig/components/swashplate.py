@@ -122,6 +122,28 @@ def event_margins(theta: float, omega: float, torque: float, p: float, mode: flo
     return slide, th_max - theta, theta - th_min, stick
 
 
+@jit
+def power_terms_exact(theta: float, omega: float, p: float, mode: float, kp1: float, kp2: float, b: float,
+                      t_fc: float) -> tuple[float, float, float]:
+    """(pressure torque's power T_p omega, viscous loss B omega^2, Coulomb loss T_fc |omega|) [W]:
+    the pressure torque of Eq B.10 acts on the yoke without a counterpart in the pump's flow
+    equation, so its work enters the account as an input."""
+    return pressure_torque(p, theta, kp1, kp2) * omega, b * omega * omega, mode * t_fc * omega
+
+
+@jit
+def power_terms_tanh(theta: float, omega: float, p: float, kp1: float, kp2: float, b: float, t_fc: float,
+                     eps: float) -> tuple[float, float, float]:
+    """As power_terms_exact with the regularised Coulomb friction."""
+    return pressure_torque(p, theta, kp1, kp2) * omega, b * omega * omega, t_fc * math.tanh(omega / eps) * omega
+
+
+@jit
+def stored_energy(theta: float, omega: float, j: float, s1: float, s2: float) -> tuple[float, float]:
+    """(kinetic J omega^2/2, rotation-torque potential S_1 theta + S_2 theta^2/2) [J] (Eq B.11)."""
+    return 0.5 * j * omega * omega, s1 * theta + 0.5 * s2 * theta * theta
+
+
 def _derive(v, opts):
     return {"inv_j": 1.0 / v["j"], "kp1": v["kp1_table"] * v["pressure_torque_scale"],
             "kp2": v["kp2_table"] * v["pressure_torque_scale"]}
@@ -167,7 +189,10 @@ def declare(opts: Options) -> Component:
                      eqs, held, after, records=(Record("theta", "rad"), Record("omega", "rad/s")),
                      derive=_derive, derived=derived, stiffness=_stiffness,
                      events=Equation(event_margins, ("m_slide", "m_upper", "m_lower", "m_stick"))
-                     if opts.friction != "tanh" else None)
+                     if opts.friction != "tanh" else None,
+                     powers=Equation(power_terms_tanh if opts.friction == "tanh" else power_terms_exact,
+                                     ("in_pressure_torque", "loss_viscous", "loss_coulomb")),
+                     stored=Equation(stored_energy, ("e_kinetic", "e_rotation_torque")))
 
 
 COMPONENTS = {"swashplate": declare}

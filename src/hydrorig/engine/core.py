@@ -102,6 +102,9 @@ def rk4_source(c: Circuit) -> str:
             continue
         g = {x: " + ".join(f"{x}[{i}]" for i in idx) for x in "abcd"}
         out.append(f"h6 * (({g['a']}) + 2.0 * (({g['b']}) + ({g['c']})) + ({g['d']}))")
+    for pw in k.POWERS:                     # the energy account's terms, with the same weights
+        j = nst + obs.index(pw.replace(".", "_", 1))
+        out.append(f"h6 * (a[{j}] + 2.0 * (b[{j}] + c[{j}]) + d[{j}])")
     L.append(f"    return ({', '.join(out)},)")
     return "\n".join(L) + "\n"
 
@@ -142,6 +145,9 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
     books = [b.replace(".", "_", 1) for b in k.BOOKS]
     for v in vols:
         a(f"    vol_{v} = 0.0")
+    pws = [pw.replace(".", "_", 1) for pw in k.POWERS]
+    for pw in pws:
+        a(f"    en_{pw} = 0.0")
     for b in books:
         a(f"    book_{b} = 0.0")
     a("    u_dc = u0_dc")
@@ -290,6 +296,8 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
                 a(f"{ind}{s_} = o[{i}]")
         for j, v in enumerate(live_vols):
             a(f"{ind}vol_{v} += o[{nst + j}]")
+        for j, pw in enumerate(pws):
+            a(f"{ind}en_{pw} += o[{nst + len(live_vols) + j}]")
         if k.AFTER or k.BOOKS:
             a(f"{ind}ev = after(p, {S}{H})")
             for i, s_ in enumerate(k.AFTER):
@@ -348,6 +356,10 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
         a(f"    vol[{i}] = vol_{v}")
     for i, b in enumerate(books):
         a(f"    vol[{len(vols) + i}] = book_{b}")
+    for i, pw in enumerate(pws):
+        a(f"    vol[{len(vols) + len(books) + i}] = en_{pw}")
+    for i, s_ in enumerate(st):                 # the final state (for the energy account)
+        a(f"    err[{i + 1}] = {s_}")
     a("    return 0")
     head = ["import math", "", "import numpy as np", "from numba import njit", "",
             "from hydrorig.components import ripple",
@@ -377,8 +389,9 @@ def compile_loop(c: Circuit, proto: Protocol, columns: tuple[str, ...], controll
 
 
 def volume_names(c: Circuit) -> tuple[str, ...]:
-    """Names of ``vol`` entries: the circuit's [volumes], then the volumes its events book."""
+    """Names of ``vol`` entries: the circuit's [volumes], then what its events book (volumes, and
+    the stored energy they remove, ``instance.loss_event``), then the energy account's terms."""
     names = list(c.definition.volumes)
     for b in c.kernel.BOOKS:
         names.append("cavitation" if b.endswith("v_cav") else b)
-    return tuple(names)
+    return tuple(names) + tuple(c.kernel.POWERS)

@@ -31,6 +31,7 @@ class Result:
     substeps: int = 3
     circuit: Any = field(default=None, repr=False)
     names: tuple[str, ...] = COLUMNS          # the columns of ``data``: the standard ones, then the circuit's own
+    energy: dict = field(default_factory=dict)  # the energy account [J] (engine.simulate.energy_account)
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:

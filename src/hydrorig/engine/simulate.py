@@ -168,6 +168,26 @@ def _load_cached(name: str, params: str | None) -> Scenario:
     return sc
 
 
+def final_state(c: Circuit, sc: Scenario, rec: np.ndarray, cols, err) -> np.ndarray:
+    """The state vector at the end of the run (the loop leaves it in ``err[1:]``)."""
+    return np.array(err[1:], float)
+
+
+def energy_account(c: Circuit, terms: Mapping[str, float], x0: np.ndarray, x1: np.ndarray) -> dict:
+    """The run's energy account [J]: every term by ``instance.term``, the stored energies at the
+    start and the end, the totals in / out / lost, and the residual (never used as a term)."""
+    k = c.kernel
+    tabs = c.table_arrays()
+    e0 = dict(zip(k.STORED, map(float, k.stored(c.p, *tabs, *map(float, x0))))) if k.STORED else {}
+    e1 = dict(zip(k.STORED, map(float, k.stored(c.p, *tabs, *map(float, x1))))) if k.STORED else {}
+    tin = sum(v for n, v in terms.items() if n.split(".")[-1].startswith("in_"))
+    tout = sum(v for n, v in terms.items() if n.split(".")[-1].startswith("out_"))
+    tloss = sum(v for n, v in terms.items() if n.split(".")[-1].startswith("loss_"))
+    dstore = sum(e1.values()) - sum(e0.values())
+    return {"terms": dict(terms), "stored_start": e0, "stored_end": e1, "in": tin, "out": tout, "lost": tloss,
+            "stored_change": dstore, "residual": tin - tout - tloss - dstore}
+
+
 def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,
              overrides: Mapping[str, Any] | None = None, substeps: int | None = None,
              initial: SteadyState | None = None, locate_events: bool = True) -> Result:
@@ -227,5 +247,9 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
         state = dict(zip(c.state_names, err[1:]))
         raise SimulationError(err[0] * dt_c, state, sc.name)
     volumes = {k: 0.0 for k in ("pump", "motor", "bypass", "leak", "relief", "cavitation")}
-    volumes.update(dict(zip(vnames, map(float, vol))))
-    return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=n_sub, circuit=c, names=cols)
+    allv = dict(zip(vnames, map(float, vol)))
+    energy = {k: v for k, v in allv.items() if k.split(".")[-1].startswith(("in_", "out_", "loss_"))}
+    volumes.update({k: v for k, v in allv.items() if k not in energy})
+    acct = energy_account(c, energy, y0, final_state(c, sc, rec, cols, err))
+    return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=n_sub, circuit=c, names=cols,
+                  energy=acct)
