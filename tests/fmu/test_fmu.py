@@ -257,6 +257,12 @@ def test_a_parameter_out_of_range_is_an_fmi_error_naming_it(fmus, capsys):
         _run(fmus["thesis-calibrated", "thesis"], start_values={"relief.override": 0.9})
     msgs = _errors(capsys)
     assert any("relief.override" in m and "out of range" in m for m in msgs), msgs
+    # each in range, together against the set's rules (traced from the parameter loader)
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        _run(fmus["thesis-calibrated", "thesis"], start_values={"swashplate.min_angle": np.radians(5.0),
+                                                                "swashplate.max_angle": np.radians(5.0)})
+    msgs = _errors(capsys)
+    assert any("swashplate.max_angle" in m and "minimum stop" in m for m in msgs), msgs
 
 
 def test_a_run_that_leaves_the_physical_domain_is_an_fmi_error_with_time_and_state(fmus, capsys):
@@ -322,3 +328,27 @@ def test_source_only_export_and_cli(tmp_path):
     src_only = export_fmu("standard-step", tmp_path / "s.fmu", compile=False)
     with zipfile.ZipFile(src_only) as zf:
         assert not any(n.startswith("binaries/") for n in zf.namelist())
+
+
+@pytest.mark.parametrize("overrides", [{"bypass.enabled": False}, {"scenario.circuit": "full-accumulator"},
+                                       {"solver.delay_samples": 2}, {"load.flywheel": True}],
+                         ids=["no-bypass", "accumulator", "delay", "flywheel"])
+def test_scenario_options_are_exported_as_the_engine_runs_them(overrides, tmp_path):
+    sc = hr.load_scenario("standard-step", overrides)
+    r = hr.simulate(sc)
+    path = export_fmu(sc, tmp_path / "v.fmu", controllers="thesis")
+    assert validate_fmu(str(path)) == []
+    sig = np.array(list(zip(r.t, r["speed_cmd_rad_s"])), dtype=[("time", float), ("command.speed", float)])
+    res = simulate_fmu(str(path), stop_time=4.0, step_size=1e-3, output_interval=1e-3, input=sig)
+    for s in SIGNALS:
+        assert _diff(r[s], res[s]) < TOL, s
+
+
+def test_what_the_fmu_cannot_do_is_refused_at_export(tmp_path):
+    from hydrorig.fmu import ExportError
+
+    with pytest.raises(ExportError, match="ripple"):
+        export_fmu("standard-step", tmp_path / "r.fmu", overrides={"ripple.enabled": True})
+    with pytest.raises(ExportError, match="nominal"):
+        export_fmu("standard-step", tmp_path / "n.fmu",
+                   overrides={"swash_controller.feedforward_pressure": "nominal"})

@@ -17,7 +17,7 @@ Subset (anything else raises ``CPrintError`` naming the function, the line and t
 - locals: ``long long`` when every assignment gives an integer (numba's unification), else
   ``double``; all declared at the top.
 - statements: assignment (chained, ``a, b = x, y`` through temporaries, ``a, b = f(...)``,
-  ``a[i] = x``), augmented assignment, ``if/elif/else``, ``for i in range(...)``, ``while``,
+  ``e = f(...)`` of a tuple-returning ``f``, then read by constant index ``e[0]``, ``a[i] = x``), augmented assignment, ``if/elif/else``, ``for i in range(...)``, ``while``,
   ``break``, ``continue``, ``pass``, ``return``, call statements.
 - expressions: int/float/bool constants, numeric globals and global-tuple items (frozen, as in
   numba), ``+ - * /`` (true division), ``//`` and ``%`` with Python's floor semantics, ``**``,
@@ -437,6 +437,7 @@ class _FunctionPrinter:
         self.array_len: set[str] = set()
         self.array_write: set[str] = set()
         self._scan(fn)
+        self.tuple_locals = self._tuple_locals(fn)
         # names
         reserved = _C_KEYWORDS | _MATH_H_NAMES | set(_HELPERS) | self.unit.names
         self.used: set[str] = set()
@@ -471,7 +472,9 @@ class _FunctionPrinter:
         lines: list[str] = []
         locals_ = [n for n in self.local_names if n not in self.param_names]
         for n in locals_:
-            if self.types[n] == "double":
+            if n in self.tuple_locals:
+                lines.append(f"    double {self.cnames[n]}[{self.tuple_locals[n]}];")
+            elif self.types[n] == "double":
                 lines.append(f"    double {self.cnames[n]} = 0.0;")
             else:
                 lines.append(f"    long long {self.cnames[n]} = 0;")
@@ -630,6 +633,38 @@ class _FunctionPrinter:
             return not any(isinstance(n, ast.Break) for n in ast.walk(last))
         return False
 
+    def _tuple_locals(self, fn: ast.FunctionDef) -> dict[str, int]:
+        """Locals assigned the result of a tuple-returning call (``e = f(...)`` then ``e[0]``):
+        a ``double e[n]`` array, read only by constant indices."""
+        out: dict[str, int] = {}
+        plain: set[str] = set()
+        for node in ast.walk(fn):
+            if isinstance(node, (ast.Assign, ast.AnnAssign)):
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                value = node.value
+                n_out = 0
+                if isinstance(value, ast.Call):
+                    pf = _py_function(self._call_target(value))
+                    if pf is not None:
+                        n_out = self.unit.funcs[id(pf)].n_out
+                for t in targets:
+                    if isinstance(t, ast.Name):
+                        if n_out:
+                            if out.get(t.id, n_out) != n_out:
+                                raise self.err(node, f"unsupported construct: {t.id} holds tuples of different "
+                                                     "lengths", "tuple local")
+                            out[t.id] = n_out
+                        else:
+                            plain.add(t.id)
+            elif isinstance(node, (ast.AugAssign, ast.For)) and isinstance(getattr(node, "target", None), ast.Name):
+                plain.add(node.target.id)
+        both = (set(out) & plain) | (set(out) & set(self.param_names))
+        if both:
+            name = sorted(both)[0]
+            raise self.err(self._first_store(name), f"unsupported construct: {name} holds a tuple and a number",
+                           "tuple local")
+        return out
+
     def _infer_types(self, fn: ast.FunctionDef) -> dict[str, str]:
         """Locals are integer unless some assignment gives them a float (numba unifies to float64)."""
         self.types = {n: "int" for n in self.local_names if n not in self.param_names}
@@ -654,6 +689,8 @@ class _FunctionPrinter:
             if node.value is None:
                 return out
             for t in targets:
+                if isinstance(t, ast.Name) and t.id in self.tuple_locals:
+                    continue
                 if isinstance(t, ast.Name):
                     out.append((t.id, self.expr(node.value)[1]))
                 elif isinstance(t, ast.Tuple):
@@ -746,6 +783,11 @@ class _FunctionPrinter:
         first, rest = targets[0], targets[1:]
         if isinstance(first, ast.Tuple):
             out += self.unpack(first, value, s)
+        elif isinstance(first, ast.Name) and first.id in self.tuple_locals:
+            if rest:
+                raise self.unsupported(rest[0], "chained tuple assignment")
+            pf = _py_function(self._call_target(value))
+            return [f"{self.call_user(value, pf, extra=self.cnames[first.id])};"]
         else:
             out.append(self.store(first, self.expr(value)[0]) + ";")
         for t in rest:   # a = b = x: assign left to right from the first target
@@ -862,6 +904,9 @@ class _FunctionPrinter:
             if self.is_local(node.id):
                 if node.id in self.arrays:
                     raise self.err(node, "unsupported construct: array used as a value", "array value")
+                if node.id in self.tuple_locals:
+                    raise self.err(node, "unsupported construct: tuple used as a value (index it with a "
+                                         "constant)", "tuple value")
                 return self.cnames[node.id], self.types.get(node.id, "double")
             return self.global_value(node)
         if isinstance(node, ast.Attribute):
@@ -920,6 +965,13 @@ class _FunctionPrinter:
 
     def subscript(self, node: ast.Subscript) -> tuple[str, str]:
         v = node.value
+        if isinstance(v, ast.Name) and v.id in getattr(self, "tuple_locals", {}) and self.is_local(v.id):
+            n = self.tuple_locals[v.id]
+            c = _const_int(node.slice)
+            if c is None or not -n <= c < n:
+                raise self.err(node, "unsupported construct: tuple indexed by something other than a constant "
+                                     "in range", "subscript")
+            return f"{self.cnames[v.id]}[{c % n}]", "double"
         if isinstance(v, ast.Attribute) and self.array_name(v.value) and v.attr == "shape":
             if _const_int(node.slice) not in (0, -1):
                 raise self.err(node, "unsupported construct: shape of a dimension other than the first", "shape")

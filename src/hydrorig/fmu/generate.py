@@ -273,7 +273,7 @@ def make_model(sc, controllers: str = "thesis") -> Model:
     if controllers not in CONTROLLER_MODES:
         raise ExportError(f"--controllers {controllers!r}: allowed is one of {', '.join(CONTROLLER_MODES)}")
     if sc.ripple:
-        raise ExportError("the FMU has no ripple model: export with scenario.ripple off")
+        raise ExportError("the FMU has no ripple model: export with ripple.enabled = false")
     proto = protocol_for(sc)
     c = sim.build_for(sc, proto)
     k = c.kernel
@@ -486,6 +486,14 @@ def make_model(sc, controllers: str = "thesis") -> Model:
     _check_value("n_sub", _main_path([p_ for p_ in paths if p_.error is None], "the substeps").result, n_sub)
     sub_on_input = follows_inputs(_depends_all(paths, lambda r: r))
 
+    # ---- the loop's own state: commands, controller states, delay buffers (engine.core's order)
+    cs_names = list(CS_SLOTS)
+    for role, b in ctrls.items():
+        cs_names += [f"{core.PREFIX[role]}_{s}" for s in b.ctrl.states]
+    delay = int(sc.delay_samples)
+    if delay > 0:
+        cs_names += [f"buf_dc_{i}" for i in range(delay + 1)] + [f"buf_v_{i}" for i in range(delay + 1)]
+
     # ---- initial steady state
     T.fresh_session()
     if controllers == "thesis":
@@ -507,6 +515,8 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         out = _store("x", vec) + [(f"cs[{CS_SLOTS.index('u_dc')}]", u0)]
         if hold is not None:
             out.append((f"cs[{hold}]", u0))
+        # the delay line starts full of the holding command (engine.core: buf_dc = u0_dc)
+        out += [(f"cs[{i}]", u0) for i, n in enumerate(cs_names) if n.startswith("buf_dc_")]
         return out
 
     paths = add("hr_initial", run_init, init_stores, "The initial steady state and the command that holds it.")
@@ -531,12 +541,6 @@ def make_model(sc, controllers: str = "thesis") -> Model:
 
     # ---- the loop
     cols = columns_for(c.definition.record)
-    cs_names = list(CS_SLOTS)
-    for role, b in ctrls.items():
-        cs_names += [f"{core.PREFIX[role]}_{s}" for s in b.ctrl.states]
-    delay = int(sc.delay_samples)
-    if delay > 0:
-        cs_names += [f"buf_dc_{i}" for i in range(delay + 1)] + [f"buf_v_{i}" for i in range(delay + 1)]
     loop_src, loop_mods = _loop_source(c, proto, ctrls, cols, cs_names, controllers, delay, args,
                                        1.0 / float(sc.control_rate))
     funcs += loop_src

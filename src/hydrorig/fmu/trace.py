@@ -23,6 +23,7 @@ import builtins
 import math
 import operator
 import types
+import weakref
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Sequence
 
@@ -280,7 +281,8 @@ _SYM_BUILTINS = {
 }
 _MATH_PROXY = _SymMath()
 _NP_PROXY = _NumpyProxy()
-_TRACED: dict[int, types.FunctionType] = {}
+#: original -> patched clone (weak keys: a freed function's id may be reused by another)
+_TRACED: "weakref.WeakKeyDictionary[types.FunctionType, types.FunctionType]" = weakref.WeakKeyDictionary()
 
 
 def _code_names(code: types.CodeType) -> set[str]:
@@ -299,12 +301,13 @@ def traced(fn: Any) -> Any:
         return types.MethodType(traced(fn.__func__), fn.__self__)
     if not isinstance(fn, types.FunctionType):
         return fn
-    if id(fn) in _TRACED:
-        return _TRACED[id(fn)]
+    hit = _TRACED.get(fn)
+    if hit is not None:
+        return hit
     g = dict(fn.__globals__)
     new = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
     new.__kwdefaults__ = fn.__kwdefaults__
-    _TRACED[id(fn)] = new
+    _TRACED[fn] = new
     for n in _code_names(fn.__code__):
         if n in g:
             g[n] = _patch(g[n])
@@ -321,7 +324,7 @@ def traced(fn: Any) -> Any:
             cells.append(types.CellType(_patch(val)))
         new = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, tuple(cells))
         new.__kwdefaults__ = fn.__kwdefaults__
-        _TRACED[id(fn)] = new
+        _TRACED[fn] = new
     return new
 
 
