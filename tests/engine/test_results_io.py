@@ -43,5 +43,6 @@ def test_unphysical_run_stops_with_time_and_state():
 
 def test_too_stiff_plant_is_refused():
     with pytest.raises(hr.SimulationError) as e:
-        hr.simulate("standard-step", overrides={"fluid.bulk_modulus": "1e15 Pa"})
+        # physical values (a bulk modulus of 1e15 Pa is refused by its range): tiny volumes
+        hr.simulate("standard-step", overrides={"pump.volume": "1e-12 m^3", "hydraulic_motor.volume": "1e-12 m^3"})
     assert "too stiff" in str(e.value)

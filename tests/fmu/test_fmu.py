@@ -268,9 +268,10 @@ def test_a_parameter_out_of_range_is_an_fmi_error_naming_it(fmus, capsys):
 def test_a_run_that_leaves_the_physical_domain_is_an_fmi_error_with_time_and_state(fmus, capsys):
     t = np.arange(4001) * 1e-3
     bp = np.where(t < 1.0, 5.18e6, 150e6)          # a backpressure no relief valve limits
+    # RV1 at its key's physical maximum, 70 MPa (docs/keys.md, ranges): the pressure still passes 60 MPa
     with pytest.raises(Exception, match="fmi2DoStep"):
         _run(fmus["thesis-calibrated", "thesis"], {"command.speed": np.full(t.size, 40.0), "load.backpressure": bp},
-             t, start_values={"relief.rv1_setting": 300e6})
+             t, start_values={"relief.rv1_setting": 70e6})
     err = _errors(capsys)
     assert "simulation stopped at t = " in err[-1] and "line.pressure = " in err[-1], err
     t_stop = float(err[-1].split("t = ")[1].split(" s")[0])

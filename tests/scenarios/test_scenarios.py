@@ -7,7 +7,10 @@ import hydrorig as hr
 
 @pytest.mark.parametrize("name", hr.shipped_scenarios())
 def test_shipped_scenarios_load_and_run(name):
-    sc = hr.load_scenario(name, {"scenario.duration": "0.2 s"})
+    # a short run needs its command inside it (a step after the end is refused at load)
+    n = len(hr.load_scenario(name).command_times)
+    times = [f"{0.1 * i / max(n - 1, 1):g} s" for i in range(n)]
+    sc = hr.load_scenario(name, {"scenario.duration": "0.2 s", "command.times": times})
     r = hr.simulate(sc)
     assert len(r.t) == 201
 
@@ -18,7 +21,8 @@ def test_overrides_keep_the_given_parameter_set(thesis):
     sc2 = sc.set({"load.backpressure": "6.9 MPa"})
     assert sc2.params["fluid.bulk_modulus"] == pytest.approx(1.0e9)
     assert sc2.backpressure == pytest.approx(6.9e6)
-    r = hr.simulate(sc, overrides={"hydraulic_motor.coulomb": "2.0 N*m", "scenario.duration": "0.1 s"})
+    r = hr.simulate(sc, overrides={"hydraulic_motor.coulomb": "2.0 N*m", "scenario.duration": "0.1 s",
+                                    "command.times": ["0 s", "0.05 s"]})
     assert r.scenario.params["fluid.bulk_modulus"] == pytest.approx(1.0e9)
     assert r.scenario.params["hydraulic_motor.coulomb"] == pytest.approx(2.0)
 

@@ -37,5 +37,6 @@ def test_model_kcr_against_table_4_1(pset):
 
 
 def test_not_enough_pump_flow_is_an_error(pset):
-    with pytest.raises(ValueError, match="nothing left for the bypass"):
+    # refused when the scenario is built: the speed is above what the pump delivers (docs/keys.md, relations)
+    with pytest.raises(ValueError, match="pump can deliver|nothing left for the bypass"):
         bypass_operating_point(pset, 4e6, 170.0)

@@ -15,8 +15,15 @@ console = Console(stderr=False)
 err_console = Console(stderr=True)
 
 
+#: what ``--set`` accepts, for the options' help
+SET_HELP = ('override a key, units allowed: --set load.backpressure="6.9 MPa"; a list comma-separated: '
+            '--set command.values="40 rad/s,100 rad/s" (or a TOML list); booleans true/false, yes/no, on/off; '
+            'a bare number is SI (docs/keys.md)')
+
+
 def parse_sets(items: list[str] | None) -> dict[str, str]:
-    """``["load.backpressure=6.9 MPa", ...]`` -> dict; values stay strings (units allowed)."""
+    """``["load.backpressure=6.9 MPa", ...]`` -> dict; values stay strings (units allowed; a list
+    comma-separated or as a TOML list, read by the key's converter)."""
     out: dict[str, str] = {}
     for item in items or []:
         if "=" not in item:
@@ -40,13 +47,35 @@ def parse_formats(option: str, text: str, allowed: tuple[str, ...], none: bool =
 
 
 @contextmanager
+def one_line_warnings() -> Iterator[None]:
+    """Show hydrorig's input warnings (a bare number read as SI) as one yellow line each."""
+    import warnings
+
+    from ..schema import BareNumberWarning
+
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, BareNumberWarning):
+                err_console.print(f"[yellow]warning:[/] {escape(str(message))}", soft_wrap=True)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
+@contextmanager
 def user_errors() -> Iterator[None]:
-    """Turn hydrorig's input errors into one clear line and exit code 2."""
+    """Turn hydrorig's input errors into one clear line and exit code 2 (and its input warnings
+    into one line each)."""
     from ..engine import SimulationError
     from ..params import ParameterError
 
     try:
-        yield
+        with one_line_warnings():
+            yield
     except ParameterError as exc:
         err_console.print(f"[bold red]error:[/] {escape(str(exc))}", soft_wrap=True)
         raise typer.Exit(2)

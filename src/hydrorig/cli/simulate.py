@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .common import console, parse_formats, parse_sets, user_errors
+from .common import SET_HELP, console, parse_formats, parse_sets, user_errors
 
 FORMATS = ("csv", "parquet", "mat")
 
@@ -15,7 +15,7 @@ FORMATS = ("csv", "parquet", "mat")
 def simulate_cmd(
     scenario: str = typer.Argument(..., help="shipped scenario name (see `hydrorig scenarios`) or a TOML file"),
     out: Path = typer.Option(Path("out"), "--out", "-o", help="output folder"),
-    set_: Optional[list[str]] = typer.Option(None, "--set", help='override a field, units allowed: --set load.backpressure="6.9 MPa"'),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
     params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the scenario's; "
                                          "the shipped scenarios use thesis-calibrated; --params thesis for Appendix C literally)"),
     plot: bool = typer.Option(True, help="write a PNG plot"),

@@ -22,8 +22,11 @@ def user_errors() -> Iterator[None]:
 
     from ..params import ParameterError
 
+    from .common import one_line_warnings
+
     try:
-        yield
+        with one_line_warnings():
+            yield
     except ParameterError as exc:
         err_console.print(f"[bold red]error:[/] {escape(str(exc))}")
         raise typer.Exit(2)
@@ -42,7 +45,8 @@ def sweep_cmd(
     series_format: Optional[str] = typer.Option(None, "--series-format",
                                                 help="files of the kept series, comma-separated: parquet (default), csv, "
                                                      "mat (MATLAB: one variable per column, a units struct)"),
-    dry_run: bool = typer.Option(False, "--dry-run", help="validate the file and list the runs, run nothing"),
+    dry_run: bool = typer.Option(False, "--dry-run", help="validate the file and every run (each key's range, the "
+                                 "relations between keys: the errors the real run would record), list the runs, run nothing"),
     list_: bool = typer.Option(False, "--list", help="list the shipped sweep files"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
 ) -> None:
@@ -71,6 +75,20 @@ def sweep_cmd(
             console.print(f"  {r.index:5d} {r.run_id}  " + ", ".join(f"{k} = {v}" for k, v in r.written.items()))
         if len(runs) > 10:
             console.print(f"  ... and {len(runs) - 10} more")
+        from rich.markup import escape
+
+        from ..sweep.keys import check_runs
+
+        with user_errors():
+            bad = check_runs(sp)
+        for r, text in bad[:10]:
+            err_console.print(f"  [red]invalid[/] run {r.index} {r.run_id}: {escape(text)}", soft_wrap=True)
+        if len(bad) > 10:
+            err_console.print(f"  ... and {len(bad) - 10} more invalid runs")
+        if bad:
+            err_console.print(f"[bold red]error:[/] {len(bad)} of {len(runs)} runs are invalid (the real run records "
+                              f"them as failed); first: {escape(bad[0][1])}", soft_wrap=True)
+            raise typer.Exit(2)
         return
     if out is None:
         raise typer.BadParameter("give the result folder", param_hint="--out")

@@ -41,7 +41,6 @@ allowed, before anything runs or is written.
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -53,7 +52,9 @@ from ..params.loader import flatten, read_toml
 
 from ..params import ParameterError
 from ..params import SPECS as PARAM_SPECS
-from ..units import UnitError, to_si
+from ..schema import Key, lookup, suggest, to_si
+from ..units import UnitError
+from ..units import to_si as _unit_factor_si
 
 __all__ = ["ExperimentError", "Field", "Experiment", "COMMON_FIELDS", "load_experiment",
            "shipped_experiments", "experiment_path"]
@@ -67,7 +68,7 @@ class ExperimentError(ParameterError):
 
 @dataclass(frozen=True)
 class Field:
-    """One key of an experiment file.
+    """One key of an experiment file (read by the one converter, :func:`hydrorig.schema.to_si`).
 
     kind: ``text``, ``texts`` (list of text), ``int``, ``ints``, ``float``, ``bool``,
     ``choice``, ``quantity`` (a number with a unit, converted to SI ``unit``),
@@ -85,20 +86,18 @@ class Field:
     require_unit: bool = False
     doc: str = ""
 
+    def key(self, name: str = "") -> Key:
+        """This field as a :class:`hydrorig.schema.Key` named ``name``."""
+        k = self.kind
+        many = k in ("texts", "ints", "quantities", "window")
+        return Key(name, self.unit if k in ("quantity", "quantities", "window") else "", meaning=self.doc,
+                   lo=self.lo, hi=self.hi, choices=tuple(self.choices) if k == "choice" else (),
+                   require_unit=self.require_unit, integer=k in ("int", "ints"), boolean=k == "bool",
+                   text=k in ("text", "texts"), is_list=many, min_items=1 if k in ("quantities", "window") else 0,
+                   example="2.2 s, 4 s" if k == "window" else "")
+
     def allowed(self) -> str:
-        if self.kind == "choice":
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.kind in ("quantity", "quantities", "window"):
-            u = self.unit or "a plain number"
-            rng = f" in [{self.lo:g}, {self.hi:g}] {self.unit}" if (math.isfinite(self.lo) or math.isfinite(self.hi)) else ""
-            return f"{'a list of ' if self.kind != 'quantity' else ''}quantities convertible to {u}{rng}"
-        if self.kind in ("int", "ints", "float"):
-            return f"{'a list of ' if self.kind == 'ints' else ''}{'integers' if 'int' in self.kind else 'numbers'} in [{self.lo:g}, {self.hi:g}]"
-        if self.kind == "bool":
-            return "true or false"
-        if self.kind == "texts":
-            return "a list of text"
-        return "text"
+        return self.key().allowed()
 
 
 #: Keys every experiment file may have (procedure modules add their own).
@@ -121,65 +120,20 @@ COMMON_FIELDS: dict[str, Field] = {
 
 
 def _convert(where: str, key: str, f: Field, raw: Any) -> Any:
-    def bad(problem: str) -> ExperimentError:
-        return ExperimentError(where, key, problem, f.allowed())
-
-    if f.kind == "text":
-        if not isinstance(raw, str):
-            raise bad(f"expected text, got {raw!r}")
-        return raw
-    if f.kind == "texts":
+    if f.kind == "texts":      # a single text, and numbers written for labels, are texts
         if isinstance(raw, str):
             raw = [raw]
-        if not isinstance(raw, list) or not all(isinstance(x, (str, int, float)) and not isinstance(x, bool) for x in raw):
-            raise bad(f"expected a list, got {raw!r}")
-        return tuple(x if isinstance(x, str) else repr(x) for x in raw)
-    if f.kind == "choice":
-        if raw not in f.choices:
-            raise bad(f"value {raw!r} is not a valid choice")
-        return raw
-    if f.kind == "bool":
-        if not isinstance(raw, bool):
-            raise bad(f"expected true or false, got {raw!r}")
-        return raw
-    if f.kind in ("int", "ints"):
-        items = raw if f.kind == "ints" else [raw]
-        if not isinstance(items, list):
-            raise bad(f"expected a list of integers, got {raw!r}")
-        out = []
-        for x in items:
-            if isinstance(x, bool) or not isinstance(x, int):
-                raise bad(f"expected a whole number, got {x!r}")
-            if x < f.lo or x > f.hi:
-                raise bad(f"value {x} is out of range")
-            out.append(int(x))
-        return tuple(out) if f.kind == "ints" else out[0]
+        elif isinstance(raw, list):
+            raw = [x if isinstance(x, (str, bool)) or not isinstance(x, (int, float)) else repr(x) for x in raw]
+    out = to_si(raw, f.key(key), where, error=ExperimentError)
+    if f.kind == "window":
+        if len(out) != 2 or not out[0] < out[1]:
+            raise ExperimentError(where, key, f"expected two times [t0, t1] with t0 < t1, got {raw!r}",
+                                  'e.g. ["2.2 s", "4 s"]')
+        return (out[0], out[1])
     if f.kind == "float":
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
-            raise bad(f"expected a finite number, got {raw!r}")
-        if raw < f.lo or raw > f.hi:
-            raise bad(f"value {raw!r} is out of range")
-        return float(raw)
-    if f.kind in ("quantity", "quantities", "window"):
-        items = [raw] if f.kind == "quantity" else raw
-        if not isinstance(items, list) or not items:
-            raise bad(f"expected a non-empty list, got {raw!r}")
-        out = []
-        for x in items:
-            try:
-                v = to_si(x, f.unit or "dimensionless", require_unit=f.require_unit)
-            except UnitError as exc:
-                raise bad(str(exc)) from None
-            if not math.isfinite(v) or v < f.lo or v > f.hi:
-                raise bad(f"value {x!r} is out of range or not finite")
-            out.append(v)
-        if f.kind == "window":
-            if len(out) != 2 or not out[0] < out[1]:
-                raise ExperimentError(where, key, f"expected two times [t0, t1] with t0 < t1, got {raw!r}",
-                                      'e.g. ["2.2 s", "4 s"]')
-            return (out[0], out[1])
-        return out[0] if f.kind == "quantity" else tuple(out)
-    raise AssertionError(f.kind)  # pragma: no cover
+        return float(out)
+    return out
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -221,14 +175,10 @@ def check_scenario_keys(where: str, section: str, keys: Mapping[str, Any], base:
 
 def point_unit(key: str) -> str:
     """The SI unit of an operating-point key (a scenario or parameter key)."""
-    from ..scenarios.loader import _KEYS
+    import hydrorig.scenarios  # noqa: F401 - registers the scenario keys
 
-    if key in _KEYS:
-        u = _KEYS[key][1]
-        return u if isinstance(u, str) else ""
-    if key in PARAM_SPECS:
-        return PARAM_SPECS[key].unit
-    return ""
+    k = lookup(key)
+    return k.unit if k is not None else ""
 
 
 @dataclass(frozen=True)
@@ -347,13 +297,8 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
     for key, raw in flat.items():
         f = fields.get(key)
         if f is None:
-            close = difflib.get_close_matches(key, list(fields), n=3, cutoff=0.6)
-            section = key.split(".")[0]
-            same = sorted(k for k in fields if k.split(".")[0] == section)
-            allowed = ("did you mean " + " or ".join(map(repr, close)) + "?") if close else (
-                ("keys of [" + section + "]: " + ", ".join(same)) if same else
-                "sections: " + ", ".join(sorted({k.split('.')[0] for k in fields} | {"rig", "variants"})))
-            raise ExperimentError(label, key, "unknown key", allowed)
+            raise ExperimentError(label, key, "unknown key", suggest(key, sorted(fields), fallback="sections: " + ", ".join(
+                sorted({k.split('.')[0] for k in fields} | {"rig", "variants"}))))
         values[key] = _convert(label, key, f, raw)
     for key, f in fields.items():
         if key not in values:
@@ -372,12 +317,12 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
         raise ExperimentError(label, missing, "missing key", "operating_points needs both key and values")
     points: tuple[float, ...] = ()
     if pkey is not None:
-        from ..scenarios.loader import _KEYS
+        from ..scenarios.loader import SCENARIO_KEYS
 
-        if pkey not in _KEYS and pkey not in PARAM_SPECS:
-            close = difflib.get_close_matches(pkey, list(_KEYS) + list(PARAM_SPECS), n=3, cutoff=0.6)
+        if pkey not in SCENARIO_KEYS and pkey not in PARAM_SPECS:
             raise ExperimentError(label, "operating_points.key", f"{pkey!r} is not a scenario or parameter key",
-                                  ("did you mean " + " or ".join(map(repr, close)) + "?") if close else "a scenario key, e.g. 'load.backpressure'")
+                                  suggest(pkey, list(SCENARIO_KEYS) + list(PARAM_SPECS),
+                                          fallback="a scenario key, e.g. 'load.backpressure'"))
         f = Field("quantities", point_unit(pkey))
         points = _convert(label, "operating_points.values", f, list(praw))
         for raw_v in praw:
@@ -393,7 +338,7 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
         unit = values.get("operating_points.unit") or ""
         if unit:
             try:
-                to_si(f"1 {unit}", point_unit(pkey) or "dimensionless")
+                _unit_factor_si(f"1 {unit}", point_unit(pkey) or "dimensionless")
             except UnitError as exc:
                 raise ExperimentError(label, "operating_points.unit", str(exc), f"a unit convertible to {point_unit(pkey)}") from None
     count = values["repeats.count"]

@@ -72,6 +72,8 @@ import numpy as np
 
 from ..params import SPECS, ParameterError, ParameterSet
 from ..params import load as load_params
+from ..schema import suggest
+from ..schema import to_si as schema_to_si
 from ..units import UnitError, from_si, to_si
 
 __all__ = ["FreeParameter", "MetricTarget", "TargetSpec", "Evaluation", "CalibrationResult", "load_targets",
@@ -124,19 +126,14 @@ class FreeParameter:
 
 
 def _si(where: str, key: str, raw: Any) -> float:
+    """A bound of a free parameter, read by the one converter (unit, range: as in a parameter file)."""
     sp = SPECS.get(key)
     if sp is None:
-        import difflib
-
-        close = difflib.get_close_matches(key, SPECS, n=3, cutoff=0.6)
-        raise CalibrationError(where, key, "not a parameter-set key", ("did you mean " + " or ".join(close) + "?") if close
-                               else "a dotted key of hydrorig.params.SPECS, e.g. fluid.bulk_modulus")
-    if sp.choices:
+        raise CalibrationError(where, key, "not a parameter-set key",
+                               suggest(key, SPECS, fallback="a dotted key of a parameter set, e.g. fluid.bulk_modulus"))
+    if not sp.numeric:
         raise CalibrationError(where, key, "a text-valued key cannot be fitted", "a numeric key")
-    try:
-        return to_si(raw, sp.unit or "dimensionless") if isinstance(raw, str) else float(raw)
-    except (UnitError, ValueError) as exc:
-        raise CalibrationError(where, key, str(exc), f"a quantity convertible to {sp.unit or 'a plain number'}") from None
+    return float(schema_to_si(raw, sp, where, error=CalibrationError))
 
 
 def parse_free(text: str, where: str = "--free", why: str = "") -> FreeParameter:
@@ -158,11 +155,8 @@ def parse_free(text: str, where: str = "--free", why: str = "") -> FreeParameter
 
 def _free(where: str, key: str, lo_raw: Any, hi_raw: Any, why: str, log: bool) -> FreeParameter:
     lo, hi = _si(where, key, lo_raw), _si(where, key, hi_raw)
-    sp = SPECS[key]
-    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+    if not lo < hi:
         raise CalibrationError(where, key, f"bounds {lo_raw!r}:{hi_raw!r} must satisfy lo < hi", "finite lo < hi")
-    if lo < sp.lo or hi > sp.hi or (sp.lo_open and lo <= sp.lo):
-        raise CalibrationError(where, key, f"bounds {lo_raw!r}:{hi_raw!r} leave the key's allowed range", sp.allowed())
     if log and lo <= 0:
         raise CalibrationError(where, key, "a log scale needs lo > 0", "lo > 0")
     return FreeParameter(key, lo, hi, why, log)

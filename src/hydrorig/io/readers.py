@@ -38,7 +38,6 @@ column, and what the file has instead.  Nothing is written.
 from __future__ import annotations
 
 import csv
-import difflib
 import math
 import re
 from dataclasses import dataclass, field
@@ -48,6 +47,7 @@ from typing import Iterable, Mapping, Protocol, Sequence, runtime_checkable
 import numpy as np
 
 from ..params import ParameterError
+from ..schema import suggest
 from ..units import UnitError, si_unit_for, to_si
 
 __all__ = ["DataError", "ColumnSpec", "DataLog", "SensorConversion", "parse_mapping", "read_log", "read_columns",
@@ -441,8 +441,8 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
     options = dict(options or {})
 
     def missing(name: str, col: str) -> DataError:
-        close = difflib.get_close_matches(col, sorted(set(cols)), n=3, cutoff=0.5)
-        hint = ("did you mean " + " or ".join(map(repr, close)) + "? " if close else "") + \
+        close = suggest(col, sorted(set(cols)), n=3, cutoff=0.5, sections=False, fallback="")
+        hint = (close + " " if close else "") + \
             "columns in the file: " + ", ".join(available[:20]) + (" ..." if len(available) > 20 else "")
         if name in options:
             how = f"given with {options[name]}" if name in spec else f"give it with {options[name]} COLUMN"

@@ -11,27 +11,20 @@ is allowed.
 
 from __future__ import annotations
 
-import difflib
 import math
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..units import UnitError, from_si, to_si
+from ..schema import PARAMETER_RELATIONS, ParameterError, check_relations, flatten_keys, suggest
+from ..schema import read_toml as _schema_read_toml
+from ..schema import to_si
+from ..units import from_si
 from .schema import SPECS, Spec
 
-
-class ParameterError(ValueError):
-    """A parameter file or override that cannot be used, with file, key and what is allowed."""
-
-    def __init__(self, source: str, key: str, problem: str, allowed: str = ""):
-        self.source, self.key, self.problem, self.allowed = source, key, problem, allowed
-        msg = f"{source}: key '{key}': {problem}"
-        if allowed:
-            msg += f" (allowed: {allowed})"
-        super().__init__(msg)
+__all__ = ["DEFAULT_SET", "LITERAL_SET", "ParameterError", "ParameterSet", "convert_value", "flatten", "load",
+           "read_toml", "shipped_sets"]
 
 
 #: the set every simulation runs with unless told otherwise (``simulate``, ``standard-test``,
@@ -66,39 +59,14 @@ _flatten = flatten
 
 
 def _suggest(key: str) -> str:
-    close = difflib.get_close_matches(key, SPECS.keys(), n=3, cutoff=0.6)
-    if close:
-        return "did you mean " + " or ".join(repr(c) for c in close) + "?"
-    section = key.split(".")[0]
-    same = [k for k in SPECS if k.startswith(section + ".")]
-    if same:
-        return "keys of [" + section + "]: " + ", ".join(same)
-    return "sections: " + ", ".join(sorted({k.split('.')[0] for k in SPECS}))
+    return suggest(key, SPECS)
 
 
 def convert_value(sp: Spec, raw: Any, where: str) -> float | str:
-    """Convert one raw value (file or ``--set``) for ``sp`` to SI and check its range."""
-    if sp.choices:
-        if isinstance(raw, bool):
-            raw = "yes" if raw else "no"
-        if not isinstance(raw, str) or raw not in sp.choices:
-            raise ParameterError(where, sp.key, f"value {raw!r} is not a valid choice", sp.allowed())
-        return raw
-    try:
-        if sp.unit == "" or sp.unit == "V/V":
-            v = to_si(raw, sp.unit or "dimensionless") if isinstance(raw, str) else float(raw) if not isinstance(raw, bool) else math.nan
-        else:
-            v = to_si(raw, sp.unit, require_unit=sp.require_unit)
-    except UnitError as exc:
-        raise ParameterError(where, sp.key, str(exc), f"a quantity convertible to {sp.unit}" + (" written with its unit" if sp.require_unit else "")) from None
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(where, sp.key, f"cannot read {raw!r}: {exc}", sp.allowed()) from None
-    if not math.isfinite(v):
-        raise ParameterError(where, sp.key, f"value {raw!r} is not finite", sp.allowed())
-    if v < sp.lo or v > sp.hi or (sp.lo_open and v <= sp.lo):
-        shown = f"{raw!r}" + (f" = {v:g} {sp.unit}" if isinstance(raw, str) else "")
-        raise ParameterError(where, sp.key, f"value {shown} is out of range", sp.allowed())
-    return v
+    """Convert one raw value (file or ``--set``) for ``sp`` to SI and check its range
+    (the one converter, :func:`hydrorig.schema.to_si`); numbers are stored as float."""
+    v = to_si(raw, sp, where)
+    return float(v) if isinstance(v, int) and not isinstance(v, bool) else v
 
 
 @dataclass(frozen=True)
@@ -125,7 +93,8 @@ class ParameterSet:
         """A new set with ``overrides`` (dotted keys; numbers SI or strings with units)."""
         vals = dict(self.values)
         srcs = dict(self.sources)
-        for key, raw in (overrides or {}).items():
+        overrides = dict(overrides or {})
+        for key, raw in overrides.items():
             sp = SPECS.get(key)
             if sp is None:
                 raise ParameterError(where, key, "unknown key", _suggest(key))
@@ -135,7 +104,7 @@ class ParameterSet:
                 raw = raw.get("value")
             vals[key] = convert_value(sp, raw, where)
             srcs[key] = src
-        _check_consistency(vals, where)
+        _check_consistency(vals, where, given=overrides)
         return ParameterSet(name or self.name, vals, srcs, self.origin, self.description)
 
     def differences(self, base: "ParameterSet") -> list[tuple[str, str, str, str]]:
@@ -184,32 +153,29 @@ def _q(s: Any) -> str:
     return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _check_consistency(vals: Mapping[str, Any], where: str) -> None:
-    if vals.get("swashplate.min_angle", 0.0) >= vals.get("swashplate.max_angle", 1.0):
-        raise ParameterError(where, "swashplate.max_angle", "the maximum stop must exceed the minimum stop",
-                             "max_angle > min_angle")
-    if vals.get("servo_valve.pilot_min_pressure", 0.0) >= vals.get("servo_valve.pilot_full_pressure", 1.0):
-        raise ParameterError(where, "servo_valve.pilot_full_pressure", "must exceed pilot_min_pressure",
-                             "pilot_full_pressure > pilot_min_pressure")
+def _check_consistency(vals: Mapping[str, Any], where: str, given: Iterable[str] = ()) -> None:
+    check_relations(vals, where, PARAMETER_RELATIONS, given=given)
 
 
 def read_toml(path: str | Path, label: str, allowed: str, error: type[ParameterError] = ParameterError) -> dict[str, Any]:
-    """Parse a TOML file; a missing or malformed file raises ONE ``error`` naming ``label``.
+    """Parse a TOML file; a missing, unreadable, binary or malformed file (or a folder) raises
+    ONE ``error`` naming ``label``.
 
     ``allowed`` says what the caller accepts instead (e.g. the shipped names).  Shared by the
     parameter, scenario, experiment, calibration-target and fragment loaders.
     """
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise error(label, "-", "file not found", allowed) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise error(label, "-", f"not valid TOML: {exc}") from None
+    return _schema_read_toml(path, label, allowed, error)
 
 
-def _read_toml(path: Path, label: str) -> dict[str, Any]:
-    return read_toml(path, label, "a shipped set name (" + ", ".join(shipped_sets()) + ") or a TOML file path")
+def _allowed_sets() -> str:
+    return "a shipped set name (" + ", ".join(shipped_sets()) + ") or a TOML file path"
+
+
+def _resolve(name_or_path: str | Path) -> tuple[Path, str]:
+    text = str(name_or_path)
+    if text in shipped_sets():
+        return Path(str(resources.files("hydrorig.params") / "data" / f"{text}.toml")), f"{text}.toml"
+    return Path(text), text
 
 
 def load(name_or_path: str | Path = "thesis", overrides: Mapping[str, Any] | None = None) -> ParameterSet:
@@ -219,44 +185,60 @@ def load(name_or_path: str | Path = "thesis", overrides: Mapping[str, Any] | Non
     ------
     ParameterError
         Naming the file, the key and what is allowed, for an unknown or missing
-        key, an unparseable or wrong unit, or a non-physical / non-finite value.
+        key, an unparseable or wrong unit, or a non-physical / non-finite value; a file that
+        is not found, a folder, binary or not TOML; a base that is missing or a cycle of bases.
     """
-    text = str(name_or_path)
-    if text in shipped_sets():
-        path = Path(str(resources.files("hydrorig.params") / "data" / f"{text}.toml"))
-        label = f"{text}.toml"
-    else:
-        path = Path(text)
-        label = str(path)
-    data = _read_toml(path, label)
-    meta = data.pop("meta", {})
-    flat = _flatten(data)
-    base_name = meta.get("base")
-    if base_name:
-        if base_name == text or Path(str(base_name)).resolve() == path.resolve():
-            raise ParameterError(label, "meta.base", "a set cannot be its own base")
-        base = load(base_name if base_name in shipped_sets() else str((path.parent / base_name)) if not Path(base_name).is_absolute() else base_name)
-        pset = base.derive(flat, name=meta.get("name", path.stem), source=f"{label}", where=label)
-        pset = ParameterSet(pset.name, pset.values, pset.sources, label, meta.get("description", base.description))
-    else:
-        vals: dict[str, Any] = {}
-        srcs: dict[str, str] = {}
-        for key, raw in flat.items():
-            sp = SPECS.get(key)
-            if sp is None:
-                raise ParameterError(label, key, "unknown key", _suggest(key))
-            if isinstance(raw, Mapping):
-                srcs[key] = str(raw.get("source", ""))
-                if "value" not in raw:
-                    raise ParameterError(label, key, "inline table without 'value'")
-                raw = raw["value"]
-            vals[key] = convert_value(sp, raw, label)
-        missing = [k for k in SPECS if k not in vals]
-        if missing:
-            raise ParameterError(label, missing[0], "missing key" + (f" (and {len(missing) - 1} more: {', '.join(missing[1:4])}...)" if len(missing) > 1 else ""),
-                                 "a complete set, or '[meta] base = \"thesis\"' to derive from a shipped set")
-        _check_consistency(vals, label)
-        pset = ParameterSet(meta.get("name", path.stem), vals, srcs, label, meta.get("description", ""))
+    pset = _load(name_or_path, ())
     if overrides:
         pset = pset.derive(overrides, where="override")
     return pset
+
+
+def _load(name_or_path: str | Path, chain: tuple[tuple[Path, str], ...]) -> ParameterSet:
+    path, label = _resolve(name_or_path)
+    data = read_toml(path, label, _allowed_sets())
+    meta = data.pop("meta", {})
+    if not isinstance(meta, Mapping):
+        raise ParameterError(label, "meta", f"expected a table, got {meta!r}", '[meta] name = "...", base = "thesis"')
+    flat = flatten_keys(data, label)
+    base_name = meta.get("base")
+    if base_name is not None and base_name != "":
+        if not isinstance(base_name, str):
+            raise ParameterError(label, "meta.base", f"expected text, got {base_name!r}", _allowed_sets())
+        if base_name in shipped_sets():
+            base_path, base_ref = _resolve(base_name)[0], base_name
+        else:
+            base_path = Path(base_name) if Path(base_name).is_absolute() else path.parent / base_name
+            base_ref = str(base_path)
+            if not base_path.exists():
+                raise ParameterError(label, "meta.base", f"base {base_name!r} not found" + (
+                    f" (looked for {base_path})" if str(base_path) != base_name else ""),
+                    "a shipped set name (" + ", ".join(shipped_sets()) + ") or a parameter file, relative to "
+                    + label)
+        here = (path.resolve(), label)
+        seen = chain + (here,)
+        if any(p == base_path.resolve() for p, _ in seen):
+            names = [lb for _, lb in seen] + [next(lb for p, lb in seen if p == base_path.resolve())]
+            if len(names) == 2:
+                raise ParameterError(label, "meta.base", "a set cannot be its own base", _allowed_sets())
+            raise ParameterError(label, "meta.base", "a cycle of bases: " + " -> ".join(names),
+                                 "a chain of bases that ends in a set without a base (e.g. base = \"thesis\")")
+        base = _load(base_ref, seen)
+        pset = base.derive(flat, name=meta.get("name", path.stem), source=f"{label}", where=label)
+        return ParameterSet(pset.name, pset.values, pset.sources, label, meta.get("description", base.description))
+    vals: dict[str, Any] = {}
+    srcs: dict[str, str] = {}
+    for key, raw in flat.items():
+        sp = SPECS.get(key)
+        if sp is None:
+            raise ParameterError(label, key, "unknown key", _suggest(key))
+        if isinstance(raw, Mapping):
+            srcs[key] = str(raw.get("source", ""))
+            raw = raw["value"]
+        vals[key] = convert_value(sp, raw, label)
+    missing = [k for k in SPECS if k not in vals]
+    if missing:
+        raise ParameterError(label, missing[0], "missing key" + (f" (and {len(missing) - 1} more: {', '.join(missing[1:4])}...)" if len(missing) > 1 else ""),
+                             "a complete set, or '[meta] base = \"thesis\"' to derive from a shipped set")
+    _check_consistency(vals, label)
+    return ParameterSet(meta.get("name", path.stem), vals, srcs, label, meta.get("description", ""))

@@ -26,12 +26,12 @@ import math
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 from ..params import DEFAULT_SET, ParameterError, ParameterSet, SPECS as PARAM_SPECS
 from ..params import load as load_params
-from ..params.loader import flatten, read_toml
-from ..units import UnitError, to_si
+from ..params.loader import read_toml
+from ..schema import SCENARIO_RELATIONS, Key, check_relations, flatten_keys, register, suggest, to_si
 
 #: the shipped circuit definitions (data files in hydrorig/circuit/data); the bench circuits take
 #: their own commands, every other circuit (full, full-accumulator, ...) the full circuit's
@@ -43,39 +43,66 @@ COMMAND_MEANING = {"full": "motor speed command", "pump-relief": "swashplate ang
                    "valve-bench": "valve flow command", "motor-needle": "needle valve opening (0-1)"}
 BYPASS_KINDS = ("default", "resettable-pid", "resettable-pi", "pid", "pi", "p")
 
-# key: (kind, unit or choices, lo, hi)   kind in {"text", "num", "int", "bool", "choice", "list"}
-_KEYS: dict[str, tuple[str, Any, float, float]] = {
-    "scenario.name": ("text", None, 0, 0),
-    "scenario.description": ("text", None, 0, 0),
-    "scenario.params": ("text", None, 0, 0),
-    "scenario.circuit": ("choice", CIRCUITS, 0, 0),
-    "scenario.duration": ("num", "s", 1e-3, 600.0),
-    "scenario.seed": ("int", None, 0, 2**31),
-    "load.backpressure": ("num", "Pa", 0.0, 20.7e6),
-    "load.flywheel": ("bool", None, 0, 0),
-    "command.times": ("list", "s", 0.0, 600.0),
-    "command.values": ("list", None, -math.inf, math.inf),
-    "command.interpolation": ("choice", ("step", "linear"), 0, 0),
-    "command.kind": ("choice", ("default", "speed", "angle", "fixed-angle", "source-speed"), 0, 0),
-    "command.sine_amplitude": ("num", None, -math.inf, math.inf),
-    "command.sine_frequency": ("num", "Hz", 0.0, 500.0),
-    "command.sine_start": ("num", "s", 0.0, 600.0),
-    "bypass.setpoint": ("num", "rad/s", 0.0, 1000.0),
-    "ripple.enabled": ("bool", None, 0, 0),
-    "bypass.enabled": ("bool", None, 0, 0),
-    "bypass.controller": ("choice", BYPASS_KINDS, 0, 0),
-    "bench.relief_setting": ("num", "Pa", 0.0, 20.7e6),
-    "bench.supply_pressure": ("num", "Pa", 0.0, 20.7e6),
-    "bench.flow_kp": ("num", "V/(m^3/s)", 0.0, math.inf),
-    "bench.flow_ki": ("num", "V/m^3", 0.0, math.inf),
-    "bench.flow_kd": ("num", "V*s^2/m^3", 0.0, math.inf),
-    "bench.flow_derivative_filter": ("num", "s", 0.0, 1.0),
-    "solver.control_rate": ("num", "Hz", 10.0, 1e5),
-    "solver.substeps": ("int", None, 1, 10000),
-    "solver.delay_samples": ("int", None, 0, 100),
-    "solver.friction": ("choice", ("exact", "tanh"), 0, 0),
-    "solver.friction_smoothing": ("num", "rad/s", 1e-6, 10.0),
+_INF = math.inf
+_IN_MPA = dict(edge_unit="MPa")
+
+#: the scenario keys (the one key type, :class:`hydrorig.schema.Key`); ``command.values`` and
+#: ``command.sine_amplitude`` take the unit of the circuit's command (:func:`command_key`)
+_KEYS: dict[str, Key] = {k.key: k for k in (
+    Key("scenario.name", text=True, meaning="the scenario's name (output files are named after it)"),
+    Key("scenario.description", text=True, meaning="what the scenario is"),
+    Key("scenario.params", text=True, meaning="the parameter set: a shipped name or a TOML file"),
+    Key("scenario.circuit", choices=CIRCUITS, meaning="the circuit definition (hydrorig/circuit/data)"),
+    Key("scenario.duration", "s", lo=1e-3, hi=600.0, meaning="length of the run"),
+    Key("scenario.seed", integer=True, lo=0, hi=2**31, meaning="seed of the noise sources"),
+    Key("load.backpressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="RV2 load pressure on the motor outlet"),
+    Key("load.flywheel", boolean=True, meaning="the flywheel on the motor shaft (Section 5.3)"),
+    Key("command.times", "s", lo=0.0, hi=600.0, is_list=True, example="0 s, 2 s",
+        meaning="times of the command profile's points"),
+    Key("command.values", is_list=True, meaning="the command at those times (the circuit's unit)"),
+    Key("command.interpolation", choices=("step", "linear"), meaning="between the points: held or ramped"),
+    Key("command.kind", choices=("default", "speed", "angle", "fixed-angle", "source-speed"),
+        meaning="what the full circuit's command drives"),
+    Key("command.sine_amplitude", meaning="amplitude of a sine added to the command (the command's unit)"),
+    Key("command.sine_frequency", "Hz", lo=0.0, hi=500.0, meaning="frequency of that sine"),
+    Key("command.sine_start", "s", lo=0.0, hi=600.0, meaning="when the sine starts"),
+    Key("bypass.setpoint", "rad/s", lo=0.0, hi=1000.0, meaning="speed above which the bypass opens"),
+    Key("ripple.enabled", boolean=True, meaning="pump, motor and tachometer ripple sources"),
+    Key("bypass.enabled", boolean=True, meaning="the bypass servo valve and its controller"),
+    Key("bypass.controller", choices=BYPASS_KINDS, meaning="the bypass controller ('default': the set's)"),
+    Key("bench.relief_setting", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the bench relief valve's setting"),
+    Key("bench.supply_pressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the valve bench's supply pressure"),
+    Key("bench.flow_kp", "V/(m^3/s)", lo=0.0, meaning="valve-bench flow loop proportional gain"),
+    Key("bench.flow_ki", "V/m^3", lo=0.0, meaning="valve-bench flow loop integral gain"),
+    Key("bench.flow_kd", "V*s^2/m^3", lo=0.0, meaning="valve-bench flow loop derivative gain"),
+    Key("bench.flow_derivative_filter", "s", lo=0.0, hi=1.0, meaning="its derivative filter (absent: the set's)"),
+    Key("solver.control_rate", "Hz", lo=10.0, hi=1e5, meaning="the controllers' rate"),
+    Key("solver.substeps", integer=True, lo=1, hi=10000, meaning="plant steps per control period"),
+    Key("solver.delay_samples", integer=True, lo=0, hi=100, meaning="extra delay of the controller output"),
+    Key("solver.friction", choices=("exact", "tanh"), meaning="friction model of the reference integrator"),
+    Key("solver.friction_smoothing", "rad/s", lo=1e-6, hi=10.0, meaning="tanh friction's speed scale"),
+)}
+register(_KEYS.values(), "scenario")
+
+_COMMAND = {  # unit_key -> (unit, display unit, lo, hi, example)
+    "rad/s": ("rad/s", "rad/s", 0.0, _INF, "40 rad/s, 100 rad/s"),
+    "rad": ("rad", "deg", -_INF, _INF, "2 deg, 14 deg"),
+    "m^3/s": ("m^3/s", "l/min", -_INF, _INF, "5 l/min, 10 l/min"),
+    "": ("", "", 0.0, 1.0, "0.2, 0.8"),
 }
+
+
+def command_key(name: str, unit_key: str) -> Key:
+    """The :class:`Key` of ``command.values`` or ``command.sine_amplitude`` for a circuit
+    (``unit_key``: the circuit, or ``"pump-relief"`` for the full circuit's angle commands)."""
+    unit, edge, lo, hi, ex = _COMMAND[COMMAND_UNIT.get(unit_key, "rad/s")]
+    base = _KEYS[name]
+    meaning = COMMAND_MEANING.get(unit_key, "motor speed command")
+    if name == "command.sine_amplitude":
+        return replace(base, unit=unit, edge_unit=edge, meaning=f"sine amplitude ({meaning})")
+    return replace(base, unit=unit, edge_unit=edge, lo=lo, hi=hi, example=ex, meaning=meaning)
+
+
 _DEFAULTS: dict[str, Any] = {
     "scenario.description": "", "scenario.params": DEFAULT_SET, "scenario.circuit": "full",
     "scenario.duration": 4.0, "scenario.seed": 0, "load.backpressure": 0.0, "load.flywheel": False,
@@ -138,7 +165,7 @@ class Scenario:
         # keep this scenario's parameter set (re-applying its own overrides is idempotent)
         # unless the overrides name another set
         base = None if "scenario.params" in overrides else self.params
-        return _build(raw, f"{self.origin or self.name} (with overrides)", base_params=base)
+        return _build(raw, f"{self.origin or self.name} (with overrides)", base_params=base, given=overrides)
 
     def command_at(self, t: float) -> float:
         """The command value at time t (step or linear interpolation)."""
@@ -166,73 +193,24 @@ def _err(where: str, key: str, problem: str, allowed: str = "") -> ScenarioError
     return ScenarioError(where, key, problem, allowed)
 
 
-def _conv(where: str, key: str, raw: Any, circuit: str) -> Any:
-    kind, unit, lo, hi = _KEYS[key]
-    if kind == "text":
-        if not isinstance(raw, str):
-            raise _err(where, key, f"expected text, got {raw!r}")
-        return raw
-    if kind == "choice":
-        if raw not in unit:
-            raise _err(where, key, f"value {raw!r} is not a valid choice", "one of " + ", ".join(map(repr, unit)))
-        return raw
-    if kind == "bool":
-        if isinstance(raw, str) and raw.lower() in ("true", "yes", "on", "1", "false", "no", "off", "0"):
-            return raw.lower() in ("true", "yes", "on", "1")
-        if not isinstance(raw, bool):
-            raise _err(where, key, f"expected true or false, got {raw!r}", "true, false")
-        return raw
-    if kind == "int":
-        try:
-            v = int(str(raw))
-        except ValueError:
-            raise _err(where, key, f"expected a whole number, got {raw!r}") from None
-        if v < lo or v > hi:
-            raise _err(where, key, f"value {v} is out of range", f"an integer in [{lo:g}, {hi:g}]")
-        return v
-    if kind == "list":
-        if isinstance(raw, str):
-            raw = [s for s in raw.replace(";", ",").split(",") if s.strip()]
-        if not isinstance(raw, (list, tuple)) or len(raw) == 0:
-            raise _err(where, key, "expected a non-empty list", "e.g. [\"0 s\", \"2 s\"]")
-        u = unit if unit is not None else COMMAND_UNIT[circuit]
-        out = []
-        for item in raw:
-            try:
-                v = to_si(item, u or "dimensionless") if isinstance(item, str) else float(item)
-            except UnitError as exc:
-                raise _err(where, key, f"{exc}", f"quantities convertible to {u or 'a plain number'} ({COMMAND_MEANING.get(circuit, '')})" if unit is None else f"quantities in {u}") from None
-            if not math.isfinite(v) or v < lo or v > hi:
-                raise _err(where, key, f"value {item!r} is out of range or not finite", f"finite values in [{lo:g}, {hi:g}] {u}")
-            out.append(v)
-        return tuple(out)
-    if unit is None:
-        unit = COMMAND_UNIT[circuit] or "dimensionless"
-    try:
-        v = to_si(raw, unit)
-    except UnitError as exc:
-        raise _err(where, key, str(exc), f"a quantity convertible to {unit}") from None
-    if not math.isfinite(v) or v < lo or v > hi:
-        raise _err(where, key, f"value {raw!r} is out of range or not finite", f"a finite value in [{lo:g}, {hi:g}] {unit}")
-    return v
+def _conv(where: str, key: str, raw: Any, unit_key: str) -> Any:
+    k = command_key(key, unit_key) if key in ("command.values", "command.sine_amplitude") else _KEYS[key]
+    return to_si(raw, k, where, error=ScenarioError)
 
 
-def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None, base_dir: Path | None = None) -> Scenario:
+def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None, base_dir: Path | None = None,
+           given: Iterable[str] = ()) -> Scenario:
     flat = dict(raw)
+    given = tuple(given)
     param_over: dict[str, Any] = {}
     for key in list(flat):
         if key in PARAM_SPECS:
             param_over[key] = flat.pop(key)
         elif key not in _KEYS:
-            import difflib
-
-            close = difflib.get_close_matches(key, list(_KEYS) + list(PARAM_SPECS), n=3, cutoff=0.6)
-            raise _err(where, key, "unknown key", ("did you mean " + " or ".join(map(repr, close)) + "?") if close
-                       else "scenario keys: " + ", ".join(_KEYS))
-    circuit = flat.get("scenario.circuit", _DEFAULTS["scenario.circuit"])
-    if circuit not in CIRCUITS:
-        raise _err(where, "scenario.circuit", f"value {circuit!r} is not a valid choice", "one of " + ", ".join(map(repr, CIRCUITS)))
+            raise _err(where, key, "unknown key", suggest(key, list(_KEYS) + list(PARAM_SPECS),
+                                                          fallback="scenario keys: " + ", ".join(_KEYS)))
     v: dict[str, Any] = dict(_DEFAULTS)
+    circuit = _conv(where, "scenario.circuit", flat.get("scenario.circuit", _DEFAULTS["scenario.circuit"]), "full")
     kind = _conv(where, "command.kind", flat.get("command.kind", "default"), circuit)
     unit_key = "pump-relief" if kind in ("angle", "fixed-angle") else circuit
     if kind != "default" and circuit in _BENCH_UNIT:
@@ -258,20 +236,15 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
                 raise _err(where, "scenario.params", f"{exc.source}: {exc.problem}", exc.allowed) from None
             raise
     pset = base_params.derive(param_over, where=where, source=f"scenario {where}") if param_over else base_params
-    if unit_key == "pump-relief":
-        lo, hi = pset["swashplate.min_angle"], pset["swashplate.max_angle"]
-        for x in vs:
-            if x < lo - 1e-12 or x > hi + 1e-12:
-                raise _err(where, "command.values", f"angle {math.degrees(x):.3g} deg is outside the stops",
-                           f"angles in [{math.degrees(lo):g}, {math.degrees(hi):g}] deg")
-    if unit_key == "full" and any(x < 0 for x in vs):
-        raise _err(where, "command.values", "negative speed command", "speeds >= 0 rad/s (the circuit is one-directional)")
-    if circuit == "motor-needle" and any(x < 0 or x > 1 for x in vs):
-        raise _err(where, "command.values", "needle opening outside 0-1", "fractions in [0, 1]")
+    command_kind = ("speed" if circuit not in _BENCH_UNIT else "source") if kind == "default" else kind
+    # the whole scenario with its set: relations between keys (docs/keys.md, relations)
+    quantity = "angle" if unit_key == "pump-relief" else "speed" if command_kind == "speed" else command_kind
+    check_relations({**pset.values, **v, "command.kind": command_kind, "command.quantity": quantity}, where,
+                    SCENARIO_RELATIONS, given=given, error=ScenarioError)
     return Scenario(
         name=v["scenario.name"], params=pset, circuit=circuit, duration=v["scenario.duration"],
         command_times=ts, command_values=vs, interpolation=v["command.interpolation"],
-        command_kind=("speed" if circuit not in _BENCH_UNIT else "source") if kind == "default" else kind,
+        command_kind=command_kind,
         sine=(v["command.sine_amplitude"], v["command.sine_frequency"], v["command.sine_start"]),
         bypass_setpoint=v["bypass.setpoint"], ripple=v["ripple.enabled"],
         backpressure=v["load.backpressure"], flywheel=v["load.flywheel"], bypass=v["bypass.enabled"],
@@ -310,12 +283,12 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
         path, label = Path(text), text
     data = read_toml(path, label, "a shipped scenario (" + ", ".join(shipped_scenarios()) + ") or a TOML file",
                      ScenarioError)
-    raw = flatten(data, unwrap=True)
+    raw = flatten_keys(data, label, error=ScenarioError, unwrap=True)
     if overrides:
         raw.update(overrides)
     where = label if not overrides else f"{label} (with --set)"
     pset = load_params(params) if isinstance(params, (str, Path)) else params
-    return _build(raw, where, pset, base_dir=path.parent)
+    return _build(raw, where, pset, base_dir=path.parent, given=overrides or ())
 
 
 def make_scenario(**fields: Any) -> Scenario:

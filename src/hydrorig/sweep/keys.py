@@ -1,31 +1,32 @@
 """The dotted keys a sweep may vary: scenario keys (``load.backpressure``) and parameter-set
 keys (``fluid.bulk_modulus``), one syntax, with their kind, SI unit and allowed choices.
 
-Values are converted to SI when the sweep file is read (unit and choice errors are errors of
-the file); range and combination checks happen when a run is built, so an out-of-range
-value is a failed run that is recorded, not a failed sweep.
+Values are converted to SI when the sweep file is read, by the one converter
+(:func:`hydrorig.schema.to_si`: unit and choice errors are errors of the file); range and
+combination checks happen when a run is built, so an out-of-range value is a failed run that is
+recorded, not a failed sweep.  :func:`check_runs` (``hydrorig sweep --dry-run``) builds every
+run without running it and gives the same errors.
 """
 
 from __future__ import annotations
 
-import difflib
-import math
 from dataclasses import dataclass
 from typing import Any
 
 from ..params import SPECS
 from ..scenarios.loader import COMMAND_UNIT, Scenario
 from ..scenarios.loader import SCENARIO_KEYS as _KEYS
-from ..units import UnitError, to_si
+from ..scenarios.loader import command_key
+from ..schema import Key
+from ..schema import suggest as _suggest
+from ..schema import to_si
 from .errors import SweepError
-
-_TRUE = ("true", "yes", "on", "1")
-_FALSE = ("false", "no", "off", "0")
 
 
 @dataclass(frozen=True)
 class KeyInfo:
-    """What a dotted key holds.
+    """What a dotted key holds: its :class:`hydrorig.schema.Key` (``spec``) and, for the sweep's
+    tables, its kind and SI unit.
 
     kind: ``num`` (float, SI ``unit``), ``int``, ``bool``, ``choice`` (one of ``choices``),
     ``text`` or ``list`` (a list of floats in ``unit``, e.g. ``command.times``).
@@ -37,20 +38,19 @@ class KeyInfo:
     choices: tuple[str, ...] = ()
     require_unit: bool = False
     is_param: bool = False
+    spec: Key | None = None
+
+    @property
+    def schema_key(self) -> Key:
+        """The key the one converter reads values with (built from kind and unit if not given)."""
+        if self.spec is not None:
+            return self.spec
+        return Key(self.key, self.unit, require_unit=self.require_unit, choices=self.choices,
+                   integer=self.kind == "int", boolean=self.kind == "bool", text=self.kind == "text",
+                   is_list=self.kind == "list")
 
     def allowed(self) -> str:
-        if self.kind == "choice":
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        if self.kind == "bool":
-            return "true or false"
-        if self.kind == "int":
-            return "whole numbers"
-        if self.kind == "text":
-            return "text"
-        if self.kind == "list":
-            return f"lists of quantities in {self.unit or 'plain numbers'}"
-        return f"quantities convertible to {self.unit or 'a plain number'}" + (
-            " written with their unit" if self.require_unit else "")
+        return self.schema_key.allowed()
 
 
 def command_unit(base: Scenario) -> str:
@@ -59,49 +59,28 @@ def command_unit(base: Scenario) -> str:
     return COMMAND_UNIT.get(base.circuit, "")
 
 
+def _info(key: str, spec: Key, is_param: bool) -> KeyInfo:
+    kind = "list" if spec.is_list else spec.kind
+    return KeyInfo(key, kind, spec.unit if spec.numeric else "", tuple(spec.choices), spec.require_unit, is_param, spec)
+
+
 def suggest(key: str) -> str:
-    names = list(_KEYS) + list(SPECS)
-    close = difflib.get_close_matches(key, names, n=3, cutoff=0.6)
-    if close:
-        return "did you mean " + " or ".join(repr(c) for c in close) + "? (any scenario key or parameter-set key)"
-    section = key.split(".")[0]
-    same = [k for k in names if k.startswith(section + ".")]
-    if same:
-        return f"keys of [{section}]: " + ", ".join(same)
-    return "scenario keys (" + ", ".join(sorted({k.split('.')[0] for k in _KEYS})) + ") or parameter keys (" + \
-        ", ".join(sorted({k.split('.')[0] for k in SPECS})) + "), dotted, e.g. 'load.backpressure'"
+    return _suggest(key, list(_KEYS) + list(SPECS), fallback="scenario keys (" + ", ".join(sorted({k.split('.')[0] for k in _KEYS}))
+                    + ") or parameter keys (" + ", ".join(sorted({k.split('.')[0] for k in SPECS}))
+                    + "), dotted, e.g. 'load.backpressure'")
 
 
 def key_info(where: str, key: str, base: Scenario, label: str | None = None) -> KeyInfo:
     """The :class:`KeyInfo` of ``key``; a :class:`SweepError` for an unknown key."""
     if key in SPECS:
-        sp = SPECS[key]
-        if sp.choices:
-            return KeyInfo(key, "choice", "", tuple(sp.choices), is_param=True)
-        return KeyInfo(key, "num", sp.unit, require_unit=sp.require_unit, is_param=True)
+        return _info(key, SPECS[key], True)
     if key in _KEYS:
-        kind, unit, _lo, _hi = _KEYS[key]
-        if kind == "choice":
-            return KeyInfo(key, "choice", "", tuple(unit))
-        if kind == "list":
-            return KeyInfo(key, "list", unit if unit is not None else command_unit(base))
-        if kind == "num":
-            return KeyInfo(key, "num", unit)
-        return KeyInfo(key, kind)
+        spec = _KEYS[key]
+        if key in ("command.values", "command.sine_amplitude"):
+            unit_key = "pump-relief" if command_unit(base) == "rad" else base.circuit
+            spec = command_key(key, unit_key)
+        return _info(key, spec, False)
     raise SweepError(where, label or key, "unknown key", suggest(key))
-
-
-def _num(where: str, label: str, info: KeyInfo, raw: Any, unit: str | None = None) -> float:
-    u = unit if unit is not None else info.unit
-    if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
-        raise SweepError(where, label, f"expected a number or a quantity, got {raw!r}", info.allowed())
-    try:
-        v = to_si(raw, u or "dimensionless", require_unit=info.require_unit)
-    except UnitError as exc:
-        raise SweepError(where, label, f"value {raw!r}: {exc}", info.allowed()) from None
-    if not math.isfinite(v):
-        raise SweepError(where, label, f"value {raw!r} is not finite", info.allowed())
-    return float(v)
 
 
 def written(raw: Any) -> str:
@@ -114,41 +93,24 @@ def written(raw: Any) -> str:
 
 
 def convert(where: str, label: str, info: KeyInfo, raw: Any) -> Any:
-    """``raw`` (as written) -> the SI value stored in the table (float, int, bool, str, tuple)."""
-    if info.kind == "num":
-        return _num(where, label, info, raw)
-    if info.kind == "int":
-        if isinstance(raw, bool):
-            raise SweepError(where, label, f"expected a whole number, got {raw!r}", info.allowed())
+    """``raw`` (as written) -> the SI value stored in the table (float, int, bool, str, tuple):
+    the one converter, without the range check (a value out of range is a failed run)."""
+    return to_si(raw, info.schema_key, where, error=SweepError, name=label, check_range=False)
+
+
+def check_runs(spec) -> list[tuple[Any, str]]:
+    """Build every run's scenario as a worker would (ranges, relations between keys), running
+    nothing: ``(run, error text)`` of each run the real sweep would record as failed."""
+    from .worker import _error_text, build_scenario
+
+    ctx = spec.context()
+    bad = []
+    for r in spec.runs():
         try:
-            f = float(raw)
-            if not f.is_integer():
-                raise ValueError
-            return int(f)
-        except (TypeError, ValueError):
-            raise SweepError(where, label, f"expected a whole number, got {raw!r}", info.allowed()) from None
-    if info.kind == "bool":
-        if isinstance(raw, bool):
-            return raw
-        if isinstance(raw, str) and raw.lower() in _TRUE + _FALSE:
-            return raw.lower() in _TRUE
-        raise SweepError(where, label, f"expected true or false, got {raw!r}", info.allowed())
-    if info.kind == "choice":
-        if isinstance(raw, bool) and info.is_param and set(info.choices) >= {"yes", "no"}:
-            raw = "yes" if raw else "no"
-        if not isinstance(raw, str) or raw not in info.choices:
-            raise SweepError(where, label, f"value {raw!r} is not a valid choice", info.allowed())
-        return raw
-    if info.kind == "text":
-        if not isinstance(raw, str):
-            raise SweepError(where, label, f"expected text, got {raw!r}", "text")
-        return raw
-    if info.kind == "list":
-        if not isinstance(raw, (list, tuple)) or len(raw) == 0:
-            raise SweepError(where, label, f"expected a non-empty list, got {raw!r}",
-                             'a list such as ["0 s", "2 s"] for each axis value')
-        return tuple(_num(where, label, KeyInfo(info.key, "num", info.unit), x) for x in raw)
-    raise AssertionError(info.kind)
+            build_scenario(ctx, r.overrides, f"run {r.run_id}")
+        except Exception as exc:  # noqa: BLE001 - reported as the real run records it
+            bad.append((r, _error_text(exc)))
+    return bad
 
 
 def for_worker(info: KeyInfo, si: Any) -> Any:

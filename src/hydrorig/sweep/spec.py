@@ -40,7 +40,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
@@ -293,15 +292,10 @@ def load_sweep(path_or_data: str | Path | Mapping[str, Any], *, params: str | No
         else:
             path, label = Path(s), s
         label = where or label
-        try:
-            text = path.read_text()
-        except (FileNotFoundError, IsADirectoryError):
-            raise SweepError(label, "-", "file not found", "a sweep TOML file or a shipped sweep (" +
-                             ", ".join(shipped_sweeps()) + ")") from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise SweepError(label, "-", f"not valid TOML: {exc}") from None
+        from ..schema import read_toml
+
+        data, text = read_toml(path, label, "a sweep TOML file or a shipped sweep (" + ", ".join(shipped_sweeps()) + ")",
+                               SweepError, text=True)
         bdir = Path(base_dir) if base_dir else path.parent
     if params is not None:
         if not isinstance(data.get("sweep"), Mapping):
@@ -328,11 +322,10 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
         raise SweepError(where, "sweep", "missing [sweep] table", "a [sweep] table with at least scenario = \"...\"")
     for k in sw:
         if k not in _SWEEP_KEYS:
-            import difflib
+            from ..schema import suggest
 
-            close = difflib.get_close_matches(k, _SWEEP_KEYS, n=2, cutoff=0.6)
-            raise SweepError(where, f"sweep.{k}", "unknown key", ("did you mean " + " or ".join(map(repr, close)) + "? ")
-                             if close else "keys of [sweep]: " + ", ".join(_SWEEP_KEYS))
+            raise SweepError(where, f"sweep.{k}", "unknown key",
+                             suggest(k, _SWEEP_KEYS, n=2, fallback="keys of [sweep]: " + ", ".join(_SWEEP_KEYS)))
     if "scenario" not in sw or not isinstance(sw["scenario"], str):
         raise SweepError(where, "sweep.scenario", "missing or not text", "a shipped scenario (" +
                          ", ".join(shipped_scenarios()) + ") or a scenario TOML file")

@@ -135,7 +135,7 @@ def warm_up() -> float:
     from ..engine import simulate
 
     try:
-        simulate("standard-step", overrides={"scenario.duration": "0.01 s"})
+        simulate("standard-step", overrides={"scenario.duration": "0.01 s", "command.times": ["0 s", "0.005 s"]})
     except Exception:  # noqa: BLE001 - warm-up is best effort
         pass
     return time.perf_counter() - t0
