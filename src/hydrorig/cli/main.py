@@ -9,6 +9,7 @@ from . import export as export_cli
 from .analyze import analyze_cmd
 from . import identify as identify_cli
 from .calibrate import calibrate_cmd
+from .dashboard import dashboard_cmd
 from . import params as params_cli
 from . import tune as tune_cli
 from .reproduce import reproduce_cmd
@@ -29,6 +30,7 @@ app.add_typer(experiment_cli.app, name="experiment")
 app.add_typer(export_cli.app, name="export")
 app.command("reproduce")(reproduce_cmd)
 app.command("analyze")(analyze_cmd)
+app.command("dashboard")(dashboard_cmd)
 
 
 @app.command("scenarios")

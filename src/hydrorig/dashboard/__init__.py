@@ -1,0 +1,18 @@
+"""``hydrorig dashboard``: a live virtual rig in the browser (Panel and Bokeh).
+
+:mod:`.model` turns the page's fields into a scenario and runs it, :mod:`.schematic` draws the
+circuit, :mod:`.export` writes the run's data, figure and TOML files, :mod:`.app` is the page.
+Only :mod:`.app` needs the web library (the ``dashboard`` extra).
+"""
+
+from __future__ import annotations
+
+
+def serve(port: int = 5006, params: str | None = None, open_browser: bool = True, **kwargs) -> None:
+    """Serve the dashboard on 127.0.0.1:``port`` (see :func:`hydrorig.dashboard.app.serve`)."""
+    from .app import serve as _serve
+
+    _serve(port=port, params=params, open_browser=open_browser, **kwargs)
+
+
+__all__ = ["serve"]
