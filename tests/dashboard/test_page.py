@@ -196,9 +196,10 @@ def test_bad_input_gives_one_message_keeps_the_run_and_the_server(dash):
         parse_sets(["fluid.bulk_modulus"])
     assert dash.error("overrides", "expected KEY=VALUE") == exc.value.message
     dash.type("overrides", "fluid.bulk_modulu=1 GPa", tag="textarea")
-    msg = dash.error("overrides", "did you mean")
-    assert msg == ("standard-step.toml (with --set): key 'fluid.bulk_modulu': unknown key "
-                   "(allowed: did you mean 'fluid.bulk_modulus'?)")
+    msg = dash.error("overrides", "fluid.bulk_modulu'")
+    with pytest.raises(hr.ParameterError) as exc:              # what --set says about the same line
+        hr.load_scenario("standard-step", {"fluid.bulk_modulu": "1 GPa"})
+    assert msg == str(exc.value)
     dash.type("overrides", "", tag="textarea")
     assert dash.wait_run(n) > n
     assert dash.errors_shown() == []
