@@ -5,7 +5,7 @@ import math
 import pytest
 
 import hydrorig as hr
-from hydrorig.identify.calibrate import (CalibrationError, FreeParameter, MetricTarget, TargetSpec, calibrate,
+from hydrorig.identify.calibrate import (CalibrationError, FreeParameter, MetricTarget, Problem, TargetSpec, calibrate,
                                          load_targets, metric_of, parse_free)
 
 TRUE = {"amplifier.gain": 2.5, "swashplate.viscous": 0.30}
@@ -23,6 +23,12 @@ def _targets():
     return out
 
 
+def _truth_problem(spec, free):
+    """The problem, and the unit vector of the truth (where the targets were made)."""
+    pb = Problem(spec, free)
+    return pb, pb.unit_of(hr.load_params("thesis").derive(TRUE))
+
+
 def test_synthetic_two_parameter_problem_is_recovered():
     spec = TargetSpec(metrics=_targets(), maxiter=6, popsize=6, seed=3)
     free = [parse_free("amplifier.gain[1.5 A/V:4 A/V]", why="test"), parse_free("swashplate.viscous[0.1:0.6]", why="test")]
@@ -31,18 +37,36 @@ def test_synthetic_two_parameter_problem_is_recovered():
     assert v["amplifier.gain"] == pytest.approx(TRUE["amplifier.gain"], rel=0.05)
     assert v["swashplate.viscous"] == pytest.approx(TRUE["swashplate.viscous"], rel=0.05)
     assert res.after.misfit < 0.05 * res.before.misfit
+    # the known optimum: zero misfit at the truth (the targets were made there), and the fit
+    # closer to it than a 5 % miss of either parameter
+    pb, u_true = _truth_problem(spec, free)
+    assert pb.evaluate(u_true).misfit == pytest.approx(0.0, abs=1e-12)
+    for f in free:
+        for k in (0.95, 1.05):
+            miss = pb.unit_of(hr.load_params("thesis").derive({**TRUE, f.key: TRUE[f.key] * k}))
+            assert res.after.misfit < pb.evaluate(miss).misfit, (f.key, k)
     assert [s.key for s in res.sensitivities] == ["amplifier.gain", "swashplate.viscous"]
     text = res.to_toml("synthetic")
     assert 'base = "thesis"' in text and "bound [1.5 A/V, 4 A/V]" in text and "Why: test" in text
     assert res.evaluations > 20 and {s["stage"] for s in res.stages} == {"global", "local"}
 
 
-def test_one_parameter_in_process():
-    spec = TargetSpec(metrics=[t for t in _targets() if "6.9" in t.name], maxiter=4, popsize=5, seed=1)
-    res = calibrate(spec, [FreeParameter("swashplate.viscous", 0.1, 0.6, "test")], workers=1, start=hr.load_params("thesis"))
-    # amplifier gain held at the thesis value: the viscous fit compensates but stays inside its bounds
-    assert 0.1 <= res.values()["swashplate.viscous"] <= 0.6
-    assert res.after.misfit <= res.before.misfit
+def test_one_parameter_known_optimum_in_process():
+    """The amplifier gain held at the truth ([fixed]), the viscous friction alone free and
+    started far from the truth (0.55 against 0.30): the fit lands on the truth."""
+    spec = TargetSpec(metrics=[t for t in _targets() if "6.9" in t.name], maxiter=4, popsize=5, seed=1,
+                      fixed={"amplifier.gain": {"value": TRUE["amplifier.gain"], "why": "test"}})
+    free = [FreeParameter("swashplate.viscous", 0.1, 0.6, "test")]
+    res = calibrate(spec, free, workers=1, start=hr.load_params("thesis").derive({"swashplate.viscous": 0.55}))
+    assert res.values()["swashplate.viscous"] == pytest.approx(TRUE["swashplate.viscous"], rel=0.01)
+    assert res.pset["amplifier.gain"] == pytest.approx(TRUE["amplifier.gain"])       # held, not fitted
+    pb, u_true = _truth_problem(spec, free)
+    assert pb.evaluate(u_true).misfit == pytest.approx(0.0, abs=1e-12)
+    # the targets pin the parameter: 10 % off the truth costs a misfit of order one or more
+    for k in (0.9, 1.1):
+        off = pb.unit_of(hr.load_params("thesis").derive({"swashplate.viscous": TRUE["swashplate.viscous"] * k}))
+        assert pb.evaluate(off).misfit > 1.0
+    assert res.before.misfit > 1.0 and res.after.misfit < 1e-2
 
 
 def test_parse_free_and_bad_targets(tmp_path):

@@ -42,7 +42,7 @@ def test_recipes_match_the_toolkit():
         "qb": {"recipe": "volume", "which": "bypass"},
         "eta_self": {"recipe": "relative_efficiency", "method": "ratio_of_means",
                      "reference": {"load.backpressure": "4 MPa"}},
-        "lc": "limit_cycle", "bad": {"recipe": "mean", "window": ["5 s", "6 s"]},
+        "bad": {"recipe": "mean", "window": ["5 s", "6 s"]},
     })[0]
     m = step_metrics(r.t, w, 0.2)
     assert res["status"] == "ok"
@@ -55,9 +55,34 @@ def test_recipes_match_the_toolkit():
     assert res["last"] == pytest.approx(r["swash_deg"][-1])
     assert res["qb"] == pytest.approx(r.volumes["bypass"])
     assert res["eta_self"] == pytest.approx(1.0)
-    assert res["lc"] in (0.0, 1.0)
     # a metric that cannot be computed is NaN with a note; the run stays ok
     assert math.isnan(res["bad"]) and "bad:" in res["warning"] and "outside the data" in res["warning"]
+
+
+def _zero_crossing_hz(t, x):
+    """Upward zero crossings of x minus its mean, per second (computed here, not by hydrorig)."""
+    x = x - x.mean()
+    up = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
+    return (up.size - 1) / (t[up[-1]] - t[up[0]])
+
+
+def test_limit_cycle_recipe_on_a_run_with_and_one_without():
+    """The literal set limit-cycles after the Chapter 5 step, the calibrated set settles: the
+    recipe says 1 and 0, and its frequency is the one counted here from the zero crossings."""
+    metrics = {"lc": "limit_cycle", "lcf": "limit_cycle_frequency", "lca": "limit_cycle_amplitude"}
+    lit = evaluate("standard-step", [{}], metrics, params="thesis")[0]
+    cal = evaluate("standard-step", [{}], metrics, params="thesis-calibrated")[0]
+    assert lit["status"] == cal["status"] == "ok"
+    assert lit["lc"] == 1.0 and cal["lc"] == 0.0
+    r_lit = hr.simulate("standard-step", params="thesis")
+    r_cal = hr.simulate("standard-step", params="thesis-calibrated")
+    late = r_lit.t >= 3.0                                   # the last second, 1 s after the step
+    ptp_lit = np.ptp(r_lit["motor_speed_rad_s"][late])
+    ptp_cal = np.ptp(r_cal["motor_speed_rad_s"][late])
+    assert ptp_lit > 10.0 and ptp_cal < 0.1                 # rad/s: a cycle, and a settled speed
+    assert lit["lcf"] == pytest.approx(_zero_crossing_hz(r_lit.t[late], r_lit["motor_speed_rad_s"][late]), rel=0.03)
+    assert math.isnan(cal["lcf"])
+    assert 0.25 * ptp_lit < lit["lca"] <= 0.5 * ptp_lit and cal["lca"] < 1e-3 * lit["lca"]
 
 
 def test_every_recipe_is_documented():

@@ -21,7 +21,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from .common import console, err_console, user_errors
+from .common import cli_command, console, err_console, user_errors
 
 #: the keys of ``--json`` (SI; ``percent_overshoot`` in percent; null where undefined)
 JSON_KEYS = ("steady_value", "rms_ripple", "rise_time_s", "overshoot", "percent_overshoot", "undershoot",
@@ -83,6 +83,7 @@ def read_signal(file: Path, signal: str, time: str | None = None, units: str | N
     return log, spec
 
 
+@cli_command({"out": "dir"})
 def analyze_cmd(
     file: Path = typer.Argument(..., help="log to analyse: CSV (header row; units in brackets allowed, "
                                 "'speed \\[rpm]') or NI TDMS"),
@@ -97,7 +98,7 @@ def analyze_cmd(
                                         "header's or the channel's unit_string, else SI"),
     json_: bool = typer.Option(False, "--json", help="print one JSON object (SI; percent_overshoot in percent; null "
                                "where undefined) instead of the table"),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for the PSD and step-response figures (PNG)"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for the PSD and step-response figures (two PNG files; created if missing; an existing file is refused)"),
     lowpass_hz: Optional[float] = typer.Option(None, "--lowpass", help="zero-phase low-pass the signal at this cut-off "
                                                "(Hz) before the metrics (4th-order Butterworth, forward and backward; "
                                                "the thesis filtered the speed at 250 Hz, Section 5.2.1); the last "

@@ -17,14 +17,17 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .common import console, user_errors
+from .common import cli_command, console, user_errors
 
 
+@cli_command({"out": "file", "report": "file"}, examples={"out": "calibrated.toml", "report": "summary.json"},
+             interrupted="the calibration stopped; {out} was not written; rerun the same command (a smaller --maxiter or "
+                         "--popsize runs shorter)")
 def calibrate_cmd(
     targets: Path = typer.Option(..., "--targets", "-t", help="targets file (TOML, docs/identify.md)"),
     free: Optional[list[str]] = typer.Option(None, "--free", help="KEY\\[lo:hi] free parameter, repeatable, e.g. "
                                              "'fluid.bulk_modulus\\[0.5 GPa:1.45 GPa]' (log scale: 'KEY\\[log:lo:hi]')"),
-    out: Path = typer.Option(..., "--out", "-o", help="write the calibrated set here"),
+    out: Path = typer.Option(..., "--out", "-o", help="parameter-set TOML file to write (one file; an existing folder is refused)"),
     name: str = typer.Option("", help="\\[meta] name of the set (default: the file's stem)"),
     workers: int = typer.Option(0, "--workers", "-j", help="worker processes (0: the cores, at most 2)"),
     maxiter: Optional[int] = typer.Option(None, help="generations of the global stage (default: the targets file's)"),
@@ -32,7 +35,7 @@ def calibrate_cmd(
     seed: Optional[int] = typer.Option(None, help="seed of the global stage"),
     no_local: bool = typer.Option(False, "--no-local", help="skip the local (least-squares) stage"),
     start: Optional[str] = typer.Option(None, help="start from this set's values of the free parameters"),
-    report: Optional[Path] = typer.Option(None, "--report", help="also write a JSON summary here"),
+    report: Optional[Path] = typer.Option(None, "--report", help="also write a JSON summary to this file (one file; an existing folder is refused)"),
 ) -> None:
     """Fit free parameters to targets (global then local stage, parallel evaluations); write the set."""
     from ..identify.calibrate import load_targets, parse_free

@@ -6,7 +6,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from .common import console, progress, user_errors
+from .common import check_output, cli_command, console, progress, user_errors
 
 app = typer.Typer(help="The thesis's test campaign, one experiment at a time (Chapters 3-5).", no_args_is_help=True)
 
@@ -43,12 +43,15 @@ def _summary(o) -> Table:
     return t
 
 
+@cli_command({"out": "dir"}, interrupted="stopped; its partial output in {out} was removed; rerun the same command "
+             "(--quick for the shortened version)")
 def run_cmd(
     name: str = typer.Argument(..., help="shipped experiment (see `hydrorig experiment list`) or an experiment TOML file"),
     params: str = typer.Option("thesis-calibrated", "--params",
                                help="parameter set name or TOML file (thesis: Appendix C literally, which limit-cycles "
                                     "after the Chapter 5 step)"),
-    out: Path = typer.Option(Path("out/experiments"), "--out", "-o", help="output folder (a subfolder NAME is created)"),
+    out: Path = typer.Option(Path("out/experiments"), "--out", "-o", help="folder to write into: a subfolder NAME with several files "
+                                                                                  "(created if missing; an existing file is refused)"),
     quick: bool = typer.Option(False, "--quick", help="the file's shortened [quick] version"),
     data: str = typer.Option("parquet", "--data", help="time series of every run: parquet, csv, mat (MATLAB), "
                              "several comma-separated (csv,mat) or none"),
@@ -67,6 +70,7 @@ def run_cmd(
         exp = load_experiment(name)
         pset = load_params(params)
         dest = out / exp.name
+        check_output(dest, "dir", "--out")
         with progress() as bar:
             task = bar.add_task(f"{exp.name} ({pset.name})", total=plan_steps(exp, quick))
             o = run_experiment(exp, pset, dest, quick=quick, data=data, figures=figures,

@@ -7,14 +7,17 @@ from typing import Optional
 
 import typer
 
-from .common import console, err_console, parse_sets, user_errors
+from .common import cli_command, console, err_console, parse_sets, user_errors
 
 app = typer.Typer(help="Export the model for other tools.", no_args_is_help=True)
 
 
 @app.command("fmu")
+@cli_command({"out": "file"}, examples={"out": "standard.fmu"},
+             interrupted="stopped; {out} was not written; rerun the same command")
 def fmu_cmd(
-    out: Path = typer.Option(..., "--out", "-o", help="the FMU file to write (FILE.fmu)"),
+    out: Path = typer.Option(..., "--out", "-o", help="the FMU file to write (FILE.fmu; one file; an existing folder "
+                             "is refused)"),
     circuit: Optional[str] = typer.Option(None, "--circuit", help="circuit (default: the scenario's, 'full'); "
                                           "the FMU is made of the full circuits: full, full-accumulator"),
     params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file "

@@ -19,7 +19,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .common import console, parse_sets, progress, user_errors
+from .common import cli_command, console, parse_sets, progress, user_errors
 
 app = typer.Typer(help="Identify model parameters from test data: swashplate friction, pressure torques, "
                        "motor friction, sensor calibrations.", no_args_is_help=True)
@@ -29,15 +29,30 @@ MAP = typer.Option(None, "--map", "-m", help="FIELD=COLUMN\\[unit]*factor or FIE
                                              "calibration of KIND), repeatable (e.g. angle=RVIT\\[deg], angle=RVIT\\[V]@angle)")
 SENSORS = typer.Option(None, "--sensors", help="\\[sensors.KIND] fragment of 'hydrorig identify sensor' for the @KIND "
                                                "items of --map, repeatable")
-OUT = typer.Option(None, "--out", "-o", help="write the TOML fragment here")
-FIG = typer.Option(None, "--figure", help="fit-versus-data PNG (default: beside --out)")
+OUT = typer.Option(None, "--out", "-o", help="TOML fragment file to write (one file; an existing folder is refused)")
+FIG = typer.Option(None, "--figure", help="fit-versus-data PNG file (default: beside --out, with .png; one file; "
+                                          "an existing folder is refused)")
 SIM = typer.Option(False, "--simulate", help="make the test data on the virtual rig first")
 PARAMS = typer.Option("thesis", "--params", help="set the virtual rig runs with (--simulate)")
 SETS = typer.Option(None, "--set", help="KEY=VALUE overrides of that set (--simulate), e.g. swashplate.coulomb=\"0.4 N*m\"")
-DATA_OUT = typer.Option(None, "--data-out", help="folder for the simulated logs (CSV)")
+DATA_OUT = typer.Option(None, "--data-out", help="folder for the simulated logs (several CSV files; created if missing; "
+                                                  "an existing file is refused)")
 SEED = typer.Option(0, "--seed", help="seed of the simulated sensor noise")
 NOISE = typer.Option(1.0, "--noise", help="sensor scatter relative to Appendix A (0: ideal sensors)")
 BASE = typer.Option("thesis", "--base", help="\\[meta] base of the fragment ('' for none)")
+
+
+def _default_figure(kw: dict) -> list:
+    """The figure path derived from --out (checked like the given ones)."""
+    if kw.get("figure") is None and kw.get("out") is not None:
+        return [(Path(kw["out"]).with_suffix(".png"), "file", "--figure")]
+    return []
+
+
+#: the output rule of every identify command
+OUTPUTS = cli_command({"out": "file", "figure": "file", "data_out": "dir"}, extra=_default_figure,
+                      examples={"out": "fragment.toml", "figure": "fit.png"},
+                      interrupted="stopped; nothing was written; rerun the same command")
 
 
 def _figure(fig: Optional[Path], out: Optional[Path], stem: str) -> Optional[Path]:
@@ -100,6 +115,7 @@ def _need(files, simulate: bool) -> None:
 
 
 @app.command("swashplate-friction")
+@OUTPUTS
 def friction_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
                  out: Optional[Path] = OUT,
                  figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
@@ -120,6 +136,7 @@ def friction_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] =
 
 
 @app.command("pressure-torque")
+@OUTPUTS
 def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
                  out: Optional[Path] = OUT,
                  figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
@@ -145,6 +162,7 @@ def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] =
 
 
 @app.command("motor-friction")
+@OUTPUTS
 def motor_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
               out: Optional[Path] = OUT,
               figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
@@ -163,6 +181,7 @@ def motor_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MA
 
 
 @app.command("sensor")
+@OUTPUTS
 def sensor_cmd(kind: str = typer.Argument(..., help="daq-input, daq-output, angle, pressure, tachometer, flowmeter, current, torque-constant"),
                files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP,
                sensors: Optional[list[Path]] = SENSORS, out: Optional[Path] = OUT,

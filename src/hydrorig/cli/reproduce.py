@@ -8,11 +8,14 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .common import console, progress, user_errors
+from .common import cli_command, console, progress, user_errors
 
 
+@cli_command({"out": "dir"}, interrupted="the queued experiments were cancelled and no report was written to {out}; "
+             "rerun the same command to start again (--experiment NAME runs only some)")
 def reproduce_cmd(
-    out: Path = typer.Option(Path("out/report"), "--out", "-o", help="output folder (report.html, claims.csv, data)"),
+    out: Path = typer.Option(Path("out/report"), "--out", "-o", help="folder to write report.html, claims.csv "
+                                       "and the data into (several files; created if missing; an existing file is refused)"),
     params: Optional[list[str]] = typer.Option(None, "--params", help="parameter set(s) (repeat the option; default: all shipped)"),
     experiment: Optional[list[str]] = typer.Option(None, "--experiment", help="only these experiments (repeatable; default: all)"),
     quick: bool = typer.Option(False, "--quick", help="shortened experiments (a smoke test, not a reproduction)"),

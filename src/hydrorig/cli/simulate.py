@@ -7,14 +7,16 @@ from typing import Optional
 
 import typer
 
-from .common import SET_HELP, console, parse_formats, parse_sets, user_errors
+from .common import SET_HELP, cli_command, console, parse_formats, parse_sets, user_errors
 
 FORMATS = ("csv", "parquet", "mat")
 
 
+@cli_command({"out": "dir"}, interrupted="stopped; its partial output in {out} was removed; rerun the same command")
 def simulate_cmd(
     scenario: str = typer.Argument(..., help="shipped scenario name (see `hydrorig scenarios`) or a TOML file"),
-    out: Path = typer.Option(Path("out"), "--out", "-o", help="output folder"),
+    out: Path = typer.Option(Path("out"), "--out", "-o", help="folder to write the data and plot into "
+                                                                  "(several files; created if missing; an existing file is refused)"),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
     params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the scenario's; "
                                          "the shipped scenarios use thesis-calibrated; --params thesis for Appendix C literally)"),

@@ -9,7 +9,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .common import console, progress, user_errors
+from .common import cli_command, console, progress, user_errors
 
 
 def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa") -> list[dict]:
@@ -64,8 +64,10 @@ def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa"
     return rows
 
 
+@cli_command({"out": "dir"}, interrupted="stopped; its partial output in {out} was removed; rerun the same command")
 def standard_cmd(
-    out: Path = typer.Option(Path("out/standard-test"), "--out", "-o", help="output folder"),
+    out: Path = typer.Option(Path("out/standard-test"), "--out", "-o", help="folder to write the data, plots and "
+                                                                                 "metrics into (several files; created if missing; an existing file is refused)"),
     params: Optional[list[str]] = typer.Option(None, "--params", help="parameter set(s), repeat the option "
                                                "(default: thesis-calibrated; --params thesis for Appendix C literally, "
                                                "--params thesis --params thesis-calibrated for both)"),

@@ -8,7 +8,7 @@ from typing import Iterator, Optional
 
 import typer
 
-from .common import console, err_console
+from .common import cli_command, console, err_console
 
 
 @contextmanager
@@ -32,9 +32,16 @@ def user_errors() -> Iterator[None]:
         raise typer.Exit(2)
 
 
+def _nothing_finished(out: Path) -> bool:
+    """A failed sweep leaves nothing behind unless it finished runs (kept to resume)."""
+    return not any((out / "runs").glob("part-*.parquet"))
+
+
+@cli_command({"out": "dir"}, cleanup=_nothing_finished)
 def sweep_cmd(
     spec: Optional[str] = typer.Argument(None, help="sweep TOML file or a shipped sweep (see --list)"),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result folder; rerun into it to resume"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result folder (several files; created if missing, an existing "
+                                     "file is refused); rerun into it to resume"),
     workers: Optional[int] = typer.Option(None, "--workers", "-w", help="local worker processes (default: all cores; 0: this process)"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786"),
     params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the sweep's; "
@@ -49,6 +56,8 @@ def sweep_cmd(
                                  "relations between keys: the errors the real run would record), list the runs, run nothing"),
     list_: bool = typer.Option(False, "--list", help="list the shipped sweep files"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
+    force: bool = typer.Option(False, "--force", help="run into a folder that holds another sweep's results "
+                               "(its results.parquet is replaced)"),
 ) -> None:
     """Run the sweep SPEC into OUT: one row per run in OUT/results.parquet (inputs, metrics,
     status, error). Finished runs are kept as they finish (OUT/runs/); rerunning the same
@@ -92,6 +101,16 @@ def sweep_cmd(
         return
     if out is None:
         raise typer.BadParameter("give the result folder", param_hint="--out")
+    from ..sweep.store import recorded_sweep
+
+    other = recorded_sweep(out)
+    if other is not None and other != sp.name and not force:
+        from rich.markup import escape
+
+        err_console.print(f"[bold red]error:[/] --out {escape(str(out))}: holds the results of sweep {escape(repr(other))}, "
+                          f"not {escape(repr(sp.name))}; give another folder, or --force to replace its results.parquet",
+                          soft_wrap=True)
+        raise typer.Exit(2)
     try:
         with user_errors():
             res = execute_sweep(sp, out, workers, scheduler, batch=batch, retry_failed=retry_failed,

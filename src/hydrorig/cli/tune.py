@@ -17,7 +17,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .common import console, parse_sets, progress, user_errors
+from .common import cli_command, console, parse_sets, progress, user_errors
 
 app = typer.Typer(help="Controller design: critical gain, Ziegler-Nichols, gain schedules, Te(P), bypass.",
                   no_args_is_help=True)
@@ -28,6 +28,9 @@ DESIGN_COLUMNS = ["pressure_MPa", "kp", "ki", "kd", "controller", "source", "kcr
                   "kp_thesis", "ki_thesis", "kd_thesis", "gain_units"]
 SWASH_UNITS = "V/deg, V/(deg*s), V*s/deg"
 BYPASS_UNITS = "V/(rad/s), V/rad, V*s^2/rad"
+#: the output rule in the options' help, and the Ctrl-C message
+ONE_FILE = "one file; an existing folder is refused"
+NOT_WRITTEN = "stopped; {out} was not written; rerun the same command"
 
 
 # --------------------------------------------------------------------------- helpers
@@ -132,6 +135,7 @@ def _critical_table(rows: list[dict], title: str) -> Table:
 
 # --------------------------------------------------------------------------- critical-gain
 @app.command("critical-gain")
+@cli_command({"out": "file"}, interrupted=NOT_WRITTEN, examples={"out": "critical-gain.csv"})
 def critical_gain_cmd(
     pressures: str = typer.Option("0:13.8:1.725", "--pressures", help="MPa: start:stop:step or a comma list"),
     method: str = typer.Option("both", "--method",
@@ -142,7 +146,8 @@ def critical_gain_cmd(
     angle: str = typer.Option("8 deg", "--angle", help="operating angle (the step is centred on it)"),
     step: float = typer.Option(4.0, "--step-deg", help="simulated command step [deg]"),
     rtol: float = typer.Option(0.01, "--rtol", help="bisection tolerance on the gain (relative)"),
-    out: Path = typer.Option(Path("out/tune/critical-gain.csv"), "--out", "-o", help="CSV to write"),
+    out: Path = typer.Option(Path("out/tune/critical-gain.csv"), "--out", "-o",
+                             help="CSV file to write (" + ONE_FILE + ")"),
 ) -> None:
     """Critical gain and frequency of the swashplate P loop vs pressure (Section 3.1.2, Table 3.1)."""
     methods = {"both": ["linearize", "simulate"], "all": ["linearize", "continuous", "simulate"]}.get(method, [method])
@@ -166,6 +171,7 @@ def critical_gain_cmd(
 
 # --------------------------------------------------------------------------- zn
 @app.command("zn")
+@cli_command({"out": "file"}, interrupted=NOT_WRITTEN, examples={"out": "zn.csv"})
 def zn_cmd(
     kcr: Optional[float] = typer.Option(None, "--kcr", help="critical gain (thesis units)"),
     pcr: Optional[float] = typer.Option(None, "--pcr", help="critical period [s]"),
@@ -174,7 +180,7 @@ def zn_cmd(
     method: str = typer.Option("linearize", "--method", help="simulate | linearize | continuous (with --pressures)"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
-    out: Path = typer.Option(Path("out/tune/zn.csv"), "--out", "-o"),
+    out: Path = typer.Option(Path("out/tune/zn.csv"), "--out", "-o", help="CSV file to write (" + ONE_FILE + ")"),
 ) -> None:
     """Ziegler-Nichols designs (Eqs 2.7-2.9; P and PI of Table 4.1).
 
@@ -199,6 +205,7 @@ def zn_cmd(
 
     nan3 = (math.nan, math.nan, math.nan)
     with user_errors():
+        pset = _pset(params, set_)      # checked even where unused: a bad --params or --set is an error, not ignored
         if kcr is not None or pcr is not None:
             if kcr is None or pcr is None:
                 raise typer.BadParameter("give both --kcr and --pcr")
@@ -208,7 +215,6 @@ def zn_cmd(
             except ValueError as exc:
                 raise typer.BadParameter(str(exc)) from None
         elif pressures:
-            pset = _pset(params, set_)
             ps = _pressures(pressures)
             with progress() as bar:
                 task = bar.add_task("critical gain", total=len(ps))
@@ -236,14 +242,17 @@ def zn_cmd(
 
 # --------------------------------------------------------------------------- schedule
 @app.command("schedule")
+@cli_command({"out": "file", "toml_out": "file"}, interrupted=NOT_WRITTEN,
+             examples={"out": "schedule.csv", "toml_out": "schedule.toml"})
 def schedule_cmd(
     source: str = typer.Option("table-3.3", "--from",
                                help="table-3.3 (fit the thesis's designs) | linearize | continuous | simulate"),
     pressures: str = typer.Option("0:13.8:3.45", "--pressures", help="design pressures, MPa (model sources)"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
-    out: Path = typer.Option(Path("out/tune/schedule.csv"), "--out", "-o", help="designs CSV"),
-    toml_out: Optional[Path] = typer.Option(None, "--toml", help="also write the [swash_controller] table here"),
+    out: Path = typer.Option(Path("out/tune/schedule.csv"), "--out", "-o", help="designs CSV file (" + ONE_FILE + ")"),
+    toml_out: Optional[Path] = typer.Option(None, "--toml", help="also write the \\[swash_controller] table to this TOML "
+                                            "file (one file; an existing folder is refused)"),
 ) -> None:
     """Fit Eqs 3.2-3.4 to PID designs over pressure and hand the schedule to the swashplate
     controller (prints the parameter-set overrides; --toml writes them)."""
@@ -254,6 +263,7 @@ def schedule_cmd(
 
     rows: list[dict] = []
     with user_errors():
+        pset = _pset(params, set_)      # checked even where unused (--from table-3.3)
         if source == "table-3.3":
             tb = thesis_table("3.3")
             x = list(tb["pressure_MPa"])
@@ -263,7 +273,6 @@ def schedule_cmd(
                              "kd": tb["kd_V_s_per_deg"][i], "controller": tb["controller"][i], "source": "Table 3.3",
                              "gain_units": SWASH_UNITS})
         elif source in ("linearize", "continuous", "simulate"):
-            pset = _pset(params, set_)
             x = _pressures(pressures)
             with progress() as bar:
                 task = bar.add_task("designs", total=len(x))
@@ -307,6 +316,7 @@ def schedule_cmd(
 
 # --------------------------------------------------------------------------- te
 @app.command("te")
+@cli_command({"out": "file"}, interrupted=NOT_WRITTEN, examples={"out": "te.csv"})
 def te_cmd(
     data: Optional[Path] = typer.Option(None, "--data", help="CSV with pressure_MPa, kcr [V/deg], freq_Hz "
                                                              "(default: Table 3.1)"),
@@ -314,7 +324,7 @@ def te_cmd(
     calibrate: bool = typer.Option(False, "--calibrate", help="first recalibrate amplifier.gain on the first point"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
-    out: Path = typer.Option(Path("out/tune/te.csv"), "--out", "-o"),
+    out: Path = typer.Option(Path("out/tune/te.csv"), "--out", "-o", help="CSV file to write (" + ONE_FILE + ")"),
 ) -> None:
     """Identify T_e(P) from critical gains (Section 3.1.3), fit Eq 3.1, compare with Table 3.2."""
     from ..params import thesis_table
@@ -405,6 +415,9 @@ def _read_critical_csv(path: Path) -> tuple[list[float], list[float], list[float
 
 # --------------------------------------------------------------------------- bypass
 @app.command("bypass")
+@cli_command({"out": "file", "designs_out": "file"},
+             interrupted="stopped; {out} and {designs_out} were not written; rerun the same command",
+             examples={"out": "bypass.csv", "designs_out": "bypass-designs.csv"})
 def bypass_cmd(
     backpressure: str = typer.Option("4 MPa", "--backpressure", help="RV2 setting (Section 4.3.1: 4 MPa)"),
     speed: str = typer.Option("100 rad/s", "--speed", help="motor speed at the operating point"),
@@ -412,8 +425,10 @@ def bypass_cmd(
     method: str = typer.Option("both", "--method", help="linearize | simulate | continuous | both"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
-    out: Path = typer.Option(Path("out/tune/bypass.csv"), "--out", "-o", help="critical-gain CSV"),
-    designs_out: Path = typer.Option(Path("out/tune/bypass-designs.csv"), "--designs-out"),
+    out: Path = typer.Option(Path("out/tune/bypass.csv"), "--out", "-o",
+                             help="critical-gain CSV file (" + ONE_FILE + ")"),
+    designs_out: Path = typer.Option(Path("out/tune/bypass-designs.csv"), "--designs-out",
+                                     help="designs CSV file (" + ONE_FILE + ")"),
 ) -> None:
     """Bypass valve loop (Section 4.3.1): Kcr, Pcr at 4 MPa, pump at full stroke; P, PI, PID vs Table 4.1."""
     from ..tuning import bypass_critical_gain_linear, bypass_critical_gain_simulated, bypass_designs, zn_all
@@ -483,11 +498,13 @@ def bypass_cmd(
 
 # --------------------------------------------------------------------------- inertial
 @app.command("inertial")
+@cli_command({"out": "file"}, interrupted=NOT_WRITTEN, examples={"out": "inertial.csv"})
 def inertial_cmd(
     pressures: str = typer.Option("0,3.45,6.9", "--pressures", help="backpressures, MPa (Section 5.3: 0, 3.45, 6.9)"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
-    out: Path = typer.Option(Path("out/tune/inertial.csv"), "--out", "-o", help="designs and checks CSV"),
+    out: Path = typer.Option(Path("out/tune/inertial.csv"), "--out", "-o",
+                             help="designs and checks CSV file (" + ONE_FILE + ")"),
 ) -> None:
     """Inertial-load redesign (Section 5.3): limit-cycle modes with the flywheel, ZN on each mode,
     each design checked on the Chapter 5 step (thesis: 30 Hz design failed, 11 Hz worked)."""

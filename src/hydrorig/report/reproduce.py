@@ -11,6 +11,7 @@ Layout of ``out``::
 from __future__ import annotations
 
 import csv
+import errno
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -60,6 +61,10 @@ def write_claims_csv(path: Path, rows: Sequence[dict]) -> Path:
     return Path(path)
 
 
+#: errors of the output place, not of an experiment: they stop the campaign
+_WRITE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM)
+
+
 def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, advance=None):
     """Run one experiment (in a worker process or inline); returns (Outcome or None, error, seconds)."""
     from ..experiments import run_experiment
@@ -68,8 +73,32 @@ def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, adva
     try:
         o = run_experiment(name, pset, out, quick=quick, data=data, figures=figures, advance=advance)
         return o, "", time.perf_counter() - t0
+    except OSError as exc:
+        if exc.errno in _WRITE_ERRORS:      # a full disk or a folder that cannot be written stops the campaign
+            raise
+        return None, f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}", time.perf_counter() - t0
     except Exception as exc:  # an experiment that breaks must not take the report down
         return None, f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}", time.perf_counter() - t0
+
+
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which cancels the batch (no traceback per worker)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop(ex: ProcessPoolExecutor) -> None:
+    """Cancel the queued work and end the worker processes now (not after their experiments)."""
+    procs = list(getattr(ex, "_processes", {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.join(2.0)
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
 
 
 def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments: Sequence[str] | None = None,
@@ -123,10 +152,15 @@ def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments
             advance(steps[name])
 
     if jobs > 1 and len(jobs_list) > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as ex:
+        ex = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint)
+        try:
             futs = {ex.submit(_one, n, s, out / set_name[s] / n, quick, data, figures): (n, s) for n, s in jobs_list}
             for f in as_completed(futs):
                 record(*futs[f], *f.result())
+        except BaseException:       # Ctrl-C: cancel the queued experiments, stop the running ones
+            _stop(ex)
+            raise
+        ex.shutdown()
     else:
         for n, s in jobs_list:
             if describe:

@@ -86,6 +86,23 @@ def table(spec: SweepSpec, runs: list[Run], outcomes: Mapping[str, Mapping[str, 
     return pa.Table.from_pylist(rows(spec, runs, outcomes), schema=schema(spec))
 
 
+def recorded_sweep(out_dir: str | Path) -> str | None:
+    """The name of the sweep whose results ``out_dir`` holds (its results.parquet, else its
+    summary.json), or None for a folder without sweep results."""
+    root = Path(out_dir)
+    try:
+        meta = pq.read_schema(root / "results.parquet").metadata or {}
+        if b"sweep" in meta:
+            return meta[b"sweep"].decode()
+    except (OSError, pa.ArrowException):
+        pass
+    try:
+        name = json.loads((root / "summary.json").read_text()).get("name")
+        return str(name) if name else None
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
 def outcome_dict(o: Outcome) -> dict[str, Any]:
     return {"status": o.status, "error": o.error, "warning": o.warning, "metrics": dict(o.metrics)}
 
