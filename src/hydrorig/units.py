@@ -14,7 +14,7 @@ from typing import Any
 
 import pint
 
-_UREG = pint.UnitRegistry()
+_UREG: pint.UnitRegistry[Any] = pint.UnitRegistry()
 _UREG.define("gpm = gallon / minute")
 _UREG.define("lpm = liter / minute")
 
@@ -82,14 +82,18 @@ def to_si(value: Any, si_unit: str, *, require_unit: bool = False) -> float:
         raise UnitError(f"expected a number or a quantity string, got {value!r}")
     if isinstance(value, (int, float)):
         if require_unit:
-            raise UnitError(f"a bare number ({value!r}) is not allowed here: write it with its unit, e.g. \"{value} {_edge_hint(si_unit)}\"")
+            raise UnitError(
+                f'a bare number ({value!r}) is not allowed here: write it with its unit, e.g. "{value} {_edge_hint(si_unit)}"'
+            )
         return float(value)
     if not isinstance(value, str):
         raise UnitError(f"expected a number or a quantity string, got {type(value).__name__}")
     num, unit = parse_quantity(value)
     if not unit:
         if require_unit:
-            raise UnitError(f"a bare number ({value!r}) is not allowed here: write it with its unit, e.g. \"{num} {_edge_hint(si_unit)}\"")
+            raise UnitError(
+                f'a bare number ({value!r}) is not allowed here: write it with its unit, e.g. "{num} {_edge_hint(si_unit)}"'
+            )
         return num
     return num * _factor(unit, si_unit)
 
@@ -104,8 +108,27 @@ def _edge_hint(si_unit: str) -> str:
 
 
 # SI units hydrorig names quantities in, tried in this order by :func:`si_unit_for`
-_SI_NAMES = ("rad/s", "rad", "Pa", "m^3/s", "N*m", "A", "V", "s", "Hz", "m", "m/s", "m^2", "m^3", "N", "W", "kg",
-             "kg*m^2", "N*m*s/rad", "K")
+_SI_NAMES = (
+    "rad/s",
+    "rad",
+    "Pa",
+    "m^3/s",
+    "N*m",
+    "A",
+    "V",
+    "s",
+    "Hz",
+    "m",
+    "m/s",
+    "m^2",
+    "m^3",
+    "N",
+    "W",
+    "kg",
+    "kg*m^2",
+    "N*m*s/rad",
+    "K",
+)
 
 
 @lru_cache(maxsize=512)

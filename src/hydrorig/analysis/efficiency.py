@@ -65,7 +65,8 @@ def relative_efficiency_ratio_of_means(t, w_bypass, w_none, t0: float, t1: float
 def relative_efficiency_flow(t, q_motor, q_pump, t0: float, t1: float) -> float:
     """Eq 2.3: ``eta = mean(Q_m) / mean(Q_p)`` over ``t0 <= t < t1``.
 
-    Flows in m^3/s (any common unit); returns a fraction.
+    ``q_motor``, ``q_pump``: the motor's and the pump's flows in m^3/s (any common unit) at
+    the times ``t`` [s]; returns a fraction.
     """
     _, a, b = _pair(t, "q_motor", q_motor, "q_pump", q_pump, t0, t1)
     if b.mean() == 0:
@@ -74,7 +75,7 @@ def relative_efficiency_flow(t, q_motor, q_pump, t0: float, t1: float) -> float:
 
 
 def average_over_repeats(values) -> float:
-    """Eq 2.5: ``(eta_1 + ... + eta_n) / n`` over repeated tests."""
+    """Eq 2.5: ``(eta_1 + ... + eta_n) / n`` over repeated tests (``values``: the fractions)."""
     return float(np.mean(as_1d("values", values)))
 
 
@@ -84,6 +85,7 @@ def efficiency_windows(t_step: float, transient: float = 0.2,
 
     ``transient``: (t_step, t_step + 0.2); ``steady``: (t_step + 0.2, t_step + 2.0);
     ``whole``: (t_step, t_step + 2.0) (the thesis: step at 2000 ms, 2000-4000 ms).
+    ``transient`` and ``total`` [s] are the lengths of the first window and of the whole.
     """
     if not 0 < transient < total:
         raise ValueError(f"need 0 < transient ({transient} s) < total ({total} s)")

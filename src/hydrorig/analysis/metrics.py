@@ -124,6 +124,9 @@ def rise_time(t, x, t_step: float, final=None, initial=None, method: str = "firs
         ``"first-crossing"``: the thesis's definition, time from the step to the
         first crossing of the final value. ``"10-90"``: time from 10 % to 90 % of
         the increment (first crossings of each level).
+    final_window, initial_window : (float, float), optional
+        Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
+        not given (module docstring).
 
     Returns
     -------
@@ -152,6 +155,18 @@ def overshoot(t, x, t_step: float, final=None, initial=None, final_window=None,
     The peak is the extreme after the step in the step's direction, so the
     result has the sign of the increment; 0 if the response never passes the
     final value.
+
+    Parameters
+    ----------
+    t, x : array_like
+        Time (s) and response (signal units).
+    t_step : float
+        Time of the step input (s).
+    final, initial : float, optional
+        Final (steady) and initial values (signal units); defaults in the module docstring.
+    final_window, initial_window : (float, float), optional
+        Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
+        not given (module docstring).
     """
     t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
                                               final_window, initial_window)
@@ -163,6 +178,18 @@ def percent_overshoot(t, x, t_step: float, final=None, initial=None, final_windo
     """Percent overshoot (%): overshoot over the increment final - initial (Section 2.5).
 
     Positive for an increasing and for a decreasing step; 0 without overshoot.
+
+    Parameters
+    ----------
+    t, x : array_like
+        Time (s) and response (signal units).
+    t_step : float
+        Time of the step input (s).
+    final, initial : float, optional
+        Final (steady) and initial values (signal units); defaults in the module docstring.
+    final_window, initial_window : (float, float), optional
+        Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
+        not given (module docstring).
     """
     t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
                                               final_window, initial_window)
@@ -189,6 +216,18 @@ def undershoot(t, x, t_step: float, final=None, initial=None, final_window=None,
     (from the first crossing until the response comes back). Mirrored for a
     decreasing step. 0 if the response does not come back below the final
     value; NaN if it never reaches it.
+
+    Parameters
+    ----------
+    t, x : array_like
+        Time (s) and response (signal units).
+    t_step : float
+        Time of the step input (s).
+    final, initial : float, optional
+        Final (steady) and initial values (signal units); defaults in the module docstring.
+    final_window, initial_window : (float, float), optional
+        Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
+        not given (module docstring).
     """
     t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
                                               final_window, initial_window)
@@ -202,6 +241,20 @@ def settling_time(t, x, t_step: float, final=None, initial=None, band: float = 0
     Measured from the step; interpolated at the last entry into the band. 0 if
     never outside; NaN if still outside at the end of the record. On measured
     data whose ripple exceeds the band, widen `band` or `lowpass` first.
+
+    Parameters
+    ----------
+    t, x : array_like
+        Time (s) and response (signal units).
+    t_step : float
+        Time of the step input (s).
+    final, initial : float, optional
+        Final (steady) and initial values (signal units); defaults in the module docstring.
+    final_window, initial_window : (float, float), optional
+        Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
+        not given (module docstring).
+    band : float
+        Settling band as a fraction of the increment (default 2 %).
     """
     if not 0 < band < 1:
         raise ValueError(f"band={band}; allowed is a fraction 0 < band < 1 (e.g. 0.02)")
@@ -275,6 +328,9 @@ def step_metrics(t, x, t_step: float, final=None, initial=None, band: float = 0.
         Defaults in the module docstring (Eq 2.1 means of the record's ends).
     band : float
         Settling band as a fraction of |increment| (default 2 %).
+    final_window, initial_window : (float, float), optional
+        Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
+        not given (module docstring).
 
     Returns
     -------
@@ -316,7 +372,8 @@ def zero_crossing_frequency(t, x, hysteresis: float = 0.5) -> float:
     ``+h``, ``h = hysteresis * std(x)`` (0.35 A for a sine of amplitude A), so
     noise near zero adds no crossings.
     The frequency is (number of upward crossings - 1) over the time between
-    the first and the last one; NaN with fewer than two.
+    the first and the last one; NaN with fewer than two.  ``t`` in s, ``x`` in any unit,
+    ``hysteresis`` a fraction of the standard deviation.
     """
     t, x = time_series(t, "x", x)
     y = x - x.mean()

@@ -63,7 +63,8 @@ def psd_e3(x, fs: float = 1000.0, n: int = 4096, db: bool = False):
 
 
 def one_sided_view(f, P):
-    """The first N/2 bins (0 .. fs/2 - fs/N), as the Appendix E listing plots them.
+    """The first N/2 bins (0 .. fs/2 - fs/N) of the frequencies ``f`` [Hz] and the PSD ``P``,
+    as the Appendix E listing plots them.
 
     A view, not a one-sided density: values are not doubled, so Parseval holds
     only for the full two-sided spectrum.
@@ -79,7 +80,8 @@ def psd_welch(x, fs: float = 1000.0, nperseg: int = 1024, db: bool = False, **kw
     """Welch PSD (option to Eq E.3): ``scipy.signal.welch``, Hann window, mean removed.
 
     One-sided density ((signal unit)^2/Hz, doubled except DC/Nyquist), so
-    ``sum(P) * df`` is the mean square. Extra keyword arguments go to welch.
+    ``sum(P) * df`` is the mean square. ``x``: the samples (any unit); ``fs``: the sample
+    rate [Hz]; ``nperseg``: samples per segment. Extra keyword arguments go to welch.
 
     Returns
     -------

@@ -10,6 +10,8 @@ __all__ = ["ExportError", "export_fmu"]
 
 
 def export_fmu(*args, **kwargs):
+    """Write an FMI 2.0 co-simulation FMU: see :func:`hydrorig.fmu.export.export_fmu` for the
+    parameters (imported on first use, so that ``import hydrorig.fmu`` stays light)."""
     from .export import export_fmu as _export
 
     return _export(*args, **kwargs)

@@ -101,7 +101,9 @@ class SensorConversion(Protocol):
     input_unit: str
     output_unit: str
 
-    def convert(self, values: np.ndarray) -> np.ndarray: ...
+    def convert(self, values: np.ndarray) -> np.ndarray:
+        """``values`` [``output_unit``] -> the measured quantity [``input_unit``]."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -116,6 +118,7 @@ class ColumnSpec:
     sensor: str = ""
 
     def describe(self) -> str:
+        """The spec as a mapping writes it: ``COLUMN[unit]@KIND*factor[unit]``."""
         s = self.column + (f"[{self.unit}]" if self.unit else "") + (f"@{self.sensor}" if self.sensor else "")
         return s + (f"*{self.scale:g}" if self.scale != 1.0 or self.scale_unit else "") + (f"[{self.scale_unit}]" if self.scale_unit else "")
 
@@ -128,7 +131,7 @@ class ColumnSpec:
 
 
 def parse_mapping(items: Iterable[str] | Mapping[str, str] | None) -> dict[str, ColumnSpec]:
-    """``["angle=RVIT[deg]", "t=Time"]`` or ``{"angle": "RVIT[deg]"}`` -> {field: ColumnSpec}.
+    """``items``: ``["angle=RVIT[deg]", "t=Time"]`` or ``{"angle": "RVIT[deg]"}`` -> {field: ColumnSpec}.
 
     Items may also be comma-separated in one string (``"angle=RVIT[deg],t=Time"``).  In a dict,
     a value may also be a :class:`ColumnSpec` (taken as it is: a column name with any characters).
@@ -199,10 +202,12 @@ class DataLog:
         return name in self.signals
 
     def get(self, name: str, default=None):
+        """The signal ``name`` (SI, see ``units``), or ``default`` if the log has none."""
         return self.signals.get(name, default)
 
     @property
     def n(self) -> int:
+        """The number of samples (rows)."""
         return len(next(iter(self.signals.values()))) if self.signals else 0
 
     def error(self, column: str, problem: str, allowed: str = "") -> DataError:
@@ -212,7 +217,7 @@ class DataLog:
 
 # ----------------------------------------------------------------------------- raw tables
 def read_columns(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str], dict[str, np.ndarray]]:
-    """All columns of a CSV or TDMS file: (columns, header units, time tracks).
+    """All columns of the CSV or TDMS file at ``path``: (columns, header units, time tracks [s]).
 
     CSV: first non-comment line is the header; ``,``, ``;`` or tab separated; units in
     brackets after a name are split off (the column is then available under both names).
@@ -522,7 +527,9 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
 
 def write_log_csv(path: str | Path, signals: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None,
                   header_comment: str = "") -> Path:
-    """Write signals as a CSV with ``name [unit]`` headers (atomic), e.g. a virtual-rig log."""
+    """Write ``signals`` (name -> array) to ``path`` as a CSV with ``name [unit]`` headers (atomic),
+    e.g. a virtual-rig log; ``units``: name -> unit of the header; ``header_comment``: lines
+    written first, each as a ``#`` comment line."""
     from .atomic import atomic_path
 
     names = list(signals)

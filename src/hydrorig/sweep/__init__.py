@@ -22,7 +22,8 @@ __all__ = ["SweepError", "SweepSpec", "Run", "load_sweep", "run_sweep", "execute
 
 
 def read_results(out_dir):
-    """The consolidated table of a sweep folder (``OUT/results.parquet``) as a pyarrow Table."""
+    """The consolidated table of the sweep folder ``out_dir`` (``out_dir/results.parquet``) as a
+    pyarrow Table: one row per run, the varied keys in SI (their unit in the field metadata)."""
     from pathlib import Path
 
     import pyarrow.parquet as pq

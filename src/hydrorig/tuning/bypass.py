@@ -46,7 +46,12 @@ def bypass_critical_gain_linear(pset: ParameterSet, backpressure: float = 4e6, s
                                 angle: float | None = None, sampled: bool = True,
                                 source: bool = False) -> CriticalGain:
     """Linearised K_cr [V/(rad/s)] and frequency of the bypass loop (Section 4.3.1); with
-    ``source=True`` of the flow-source configuration the simulation runs."""
+    ``source=True`` of the flow-source configuration the simulation runs.
+
+    ``pset``: the parameter set; ``backpressure`` [Pa]: RV2's setting; ``speed`` [rad/s]: the motor
+    speed at the operating point; ``angle`` [rad]: the held swashplate angle (default its maximum
+    stop); ``sampled``: the 1 kHz sample-and-hold loop (``False``: continuous).
+    """
     pl = linearize_bypass(pset, backpressure, speed, angle=angle, source=source)
     cg = critical_gain_linear(pl, sampled=sampled)
     cg.info.update({"speed_rad_s": speed, "valve_cmd_V": float(pl.op.u[1]),
@@ -103,7 +108,13 @@ def bypass_critical_gain_simulated(pset: ParameterSet, backpressure: float = 4e6
                                    settle: float = 0.3, floor: float = 1e-3) -> CriticalGain:
     """K_cr of the bypass loop by simulation and bisection (sustained or growing oscillation
     of the motor speed after a 2 rad/s flow step), in the engine's flow-source configuration;
-    bracket from the linearised value of the same configuration."""
+    bracket from the linearised value of the same configuration.
+
+    ``pset``: the parameter set; ``backpressure`` [Pa], ``speed`` [rad/s], ``angle`` [rad] as for
+    :func:`bypass_critical_gain_linear`; ``rtol``: relative width of the final gain bracket;
+    ``duration`` [s] of each run; ``settle`` [s]: time after the flow step before the oscillation is
+    judged; ``floor`` [rad/s]: the speed amplitude below which there is no oscillation.
+    """
     guess = bypass_critical_gain_linear(pset, backpressure, speed, angle=angle, source=True).kcr
     w0 = 0.05 + settle
 
@@ -124,7 +135,10 @@ def bypass_critical_gain_simulated(pset: ParameterSet, backpressure: float = 4e6
 
 
 def bypass_designs(cg: CriticalGain) -> list[Design]:
-    """P, PI, PID (Table 4.1's rules) from a bypass critical gain."""
+    """P, PI, PID (Table 4.1's rules) from a bypass critical gain.
+
+    ``cg``: the bypass loop's :class:`CriticalGain` (K_cr [V/(rad/s)], P_cr [s]).
+    """
     return zn_all(cg.kcr, cg.pcr, cg.pressure)
 
 

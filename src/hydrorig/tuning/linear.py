@@ -118,6 +118,7 @@ class OperatingPoint:
         return float(self.x[self.circuit.state_index("line.pressure")])
 
     def state(self, name: str) -> float:
+        """The operating point's value of the circuit state ``name`` (``plate.theta``), SI."""
         return float(self.x[self.circuit.state_index(name)])
 
     def held(self) -> dict[str, float]:
@@ -125,6 +126,7 @@ class OperatingPoint:
         return {"plate.mode": 1.0, "motor.mode": 1.0, "drive.inv_te": 1.0 / self.te}
 
     def inputs(self, u: np.ndarray | None = None) -> dict[str, float]:
+        """The plant's inputs at the operating point (or ``u``) by the circuit's input names, SI."""
         uu = self.u if u is None else u
         return {_INPUT_KEYS[n]: float(v) for n, v in zip(PLANT_INPUTS, uu)}
 
@@ -151,7 +153,10 @@ def pump_operating_point(pset: ParameterSet, pressure: float, angle: float = DEF
                          te: float | None = None) -> OperatingPoint:
     """The pump against its test relief valve set at ``pressure`` [Pa], swashplate held at
     ``angle`` [rad] (Section 3.1.2).  The node pressure sits a little above the setting (the
-    relief valve's override at the pump's flow); ``te`` [s] replaces T_e(P) of the set."""
+    relief valve's override at the pump's flow); ``te`` [s] replaces T_e(P) of the set.
+
+    ``pset``: the parameter set.
+    """
     sc = pump_scenario(pset, pressure, angle)
     c = build_for(sc, friction="exact")
     ss = steady_state_pump(c, angle)
@@ -163,7 +168,11 @@ def pump_operating_point(pset: ParameterSet, pressure: float, angle: float = DEF
 def full_operating_point(pset: ParameterSet, backpressure: float, speed: float = 100.0, *, flywheel: bool = False,
                          te: float | None = None) -> OperatingPoint:
     """The full circuit running steadily at ``speed`` [rad/s] against RV2 at ``backpressure``
-    (valve closed; the swashplate loop closes around the D.10 feedforward angle)."""
+    (valve closed; the swashplate loop closes around the D.10 feedforward angle).
+
+    ``pset``: the parameter set; ``flywheel``: with the inertial load of Section 5.3; ``te`` [s]:
+    replaces T_e(P) of the set.
+    """
     sc = full_scenario(pset, backpressure, speed, flywheel=flywheel)
     c = build_for(sc, friction="exact")
     ss = steady_state_full(c, speed)
@@ -185,7 +194,10 @@ def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed:
     (``command.kind = "source-speed"``) delivering the same flow at that point instead of the
     held pump (the two differ only by the pump's leakage slope C_t dP).  Raises ValueError
     when the pump cannot deliver that speed or the valve cannot pass the excess within its
-    rated current."""
+    rated current.
+
+    ``pset``: the parameter set; ``flywheel``: with the inertial load of Section 5.3.
+    """
     sc = full_scenario(pset, backpressure, speed, flywheel=flywheel, bypass=True)
     proto = PROTOCOLS["source-speed" if source else "fixed-angle"]
     c = build_for(sc, proto, friction="exact")
@@ -318,9 +330,11 @@ class LinearPlant:
     gain_unit: str = "V/rad"
 
     def with_(self, **changes) -> "LinearPlant":
+        """A copy with the fields named in ``changes`` replaced."""
         return replace(self, **changes)
 
     def poles(self) -> np.ndarray:
+        """The continuous plant's poles [1/s] (eigenvalues of A)."""
         return np.linalg.eigvals(self.A)
 
     def discrete(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -378,7 +392,12 @@ def linearize(op: OperatingPoint, input: str, output: str | np.ndarray, *, dt: f
               sign: float = 1.0, gain_unit: str = "V/rad") -> LinearPlant:
     """SISO linear plant at ``op`` from ``input`` (a PLANT_INPUTS name) to ``output`` (a
     circuit state name such as ``plate.theta``, or a row over all the circuit's states), keeping
-    the loop's states (:func:`_active_states`)."""
+    the loop's states (:func:`_active_states`).
+
+    ``dt`` [s]: the sample period of the loop (1 ms); ``delay``: extra whole samples of delay;
+    ``sign``: the P controller is ``u = -sign K y``; ``gain_unit``: the unit of the loop's gains
+    (``V/rad`` or ``V/(rad/s)``).
+    """
     A, B = jacobian(op)
     keep = _active_states(op)
     names = op.circuit.state_names
@@ -400,7 +419,11 @@ def linearize(op: OperatingPoint, input: str, output: str | np.ndarray, *, dt: f
 def linearize_pump(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, *, te: float | None = None,
                    dt: float = 1e-3, delay: int = 0) -> LinearPlant:
     """Swashplate loop of the Chapter 3 test rig (pump against its relief valve at ``pressure``):
-    DC motor command [V] to swashplate angle [rad]; states angle, speed, current, pressure."""
+    DC motor command [V] to swashplate angle [rad]; states angle, speed, current, pressure.
+
+    ``pset``: the parameter set; ``te`` [s]: replaces T_e(P) of the set; ``dt`` [s]: the sample
+    period of the loop (1 ms); ``delay``: extra whole samples of delay.
+    """
     op = pump_operating_point(pset, pressure, angle, te)
     return linearize(op, "dc_cmd_V", "plate.theta", dt=dt, delay=delay, sign=1.0)
 
@@ -408,7 +431,12 @@ def linearize_pump(pset: ParameterSet, pressure: float, angle: float = DEFAULT_A
 def linearize_full_swash(pset: ParameterSet, backpressure: float, speed: float = 100.0, *, flywheel: bool = False,
                          te: float | None = None, dt: float = 1e-3, delay: int = 0) -> LinearPlant:
     """Swashplate loop inside the full circuit (Section 5.3): command [V] to the loop's error
-    signal theta - d(theta_ff)/dP P (the D.10 feedforward reads the measured pressure)."""
+    signal theta - d(theta_ff)/dP P (the D.10 feedforward reads the measured pressure).
+
+    ``pset``: the parameter set; ``backpressure`` [Pa]: RV2's setting; ``speed`` [rad/s]: the motor
+    speed; ``flywheel``: with the inertial load; ``te`` [s]: replaces T_e(P); ``dt`` [s]: the sample
+    period of the loop (1 ms); ``delay``: extra whole samples of delay.
+    """
     op = full_operating_point(pset, backpressure, speed, flywheel=flywheel, te=te)
     names = op.circuit.state_names
     row = np.zeros(len(names))
@@ -421,7 +449,12 @@ def linearize_bypass(pset: ParameterSet, backpressure: float = 4e6, speed: float
                      delay: int = 0, source: bool = False) -> LinearPlant:
     """Bypass loop of Section 4.3.1: valve command [V] to motor speed [rad/s], pump at full
     stroke (or the engine's flow source, ``source=True``); the controller acts on
-    omega - omega_cmd (sign -1)."""
+    omega - omega_cmd (sign -1).
+
+    ``pset``: the parameter set; ``backpressure`` [Pa]: RV2's setting; ``angle`` [rad]: the held
+    swashplate angle (default its maximum stop); ``flywheel``: with the inertial load; ``dt`` [s]:
+    the sample period of the loop (1 ms); ``delay``: extra whole samples of delay.
+    """
     op = bypass_operating_point(pset, backpressure, speed, angle=angle, flywheel=flywheel, source=source)
     return linearize(op, "valve_cmd_V", "motor.omega", dt=dt, delay=delay, sign=-1.0,
                      gain_unit="V/(rad/s)")
@@ -446,6 +479,7 @@ class CriticalGain:
 
     @property
     def pcr(self) -> float:
+        """The critical period P_cr = 1/freq_hz [s] (nan without an oscillation)."""
         return 1.0 / self.freq_hz if self.freq_hz > 0 else math.nan
 
     @property
@@ -455,10 +489,13 @@ class CriticalGain:
 
     @property
     def kcr_display(self) -> float:
+        """K_cr in :attr:`display_unit` (V/deg for the swashplate loop, else as computed)."""
         return self.kcr * DEG if self.gain_unit == "V/rad" else self.kcr
 
     @property
     def display_unit(self) -> str:
+        """The unit the thesis shows the gain in: V/deg for the swashplate loop, else
+        :attr:`gain_unit`."""
         return "V/deg" if self.gain_unit == "V/rad" else self.gain_unit
 
 
@@ -533,13 +570,23 @@ def critical_gain_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale
                            rtol: float = 1e-10) -> tuple[float, float]:
     """(K_cr, f_cr [Hz]) of the sampled loop x+ = Ad x + Bd u, u = -sign K y: the gain at which
     the first stable range of :func:`stable_range_discrete` ends (the smallest K at which a
-    closed-loop eigenvalue reaches the unit circle, for a stable open loop)."""
+    closed-loop eigenvalue reaches the unit circle, for a stable open loop).
+
+    ``Ad``, ``Bd``, ``Cd``, ``Dd``: the sampled state-space matrices; ``dt`` [s]: their sample
+    period; ``sign`` as in the loop above; ``k_scale``: the gain around which the scan is centred
+    (default the inverse DC gain); ``rtol``: the relative tolerance of the refined K_cr.
+    """
     _, kcr, f = stable_range_discrete(Ad, Bd, Cd, Dd, dt, sign, k_scale, rtol)
     return kcr, f
 
 
 def critical_gain_continuous(A, B, C, D, sign: float = 1.0) -> tuple[float, float]:
-    """(K_cr, f_cr) of the continuous loop (no sample-and-hold), for comparison."""
+    """(K_cr, f_cr) of the continuous loop (no sample-and-hold), for comparison.
+
+    ``A``, ``B``, ``C``, ``D``: the continuous state-space matrices (SI: input V, output rad or
+    rad/s); ``sign``: the P controller is ``u = -sign K y``. K_cr in the input's unit per output
+    unit, f_cr [Hz].
+    """
     A, B, C, D = (np.atleast_2d(np.asarray(a, float)) for a in (A, B, C, D))
 
     def alpha(k):
@@ -566,7 +613,10 @@ def critical_gain_continuous(A, B, C, D, sign: float = 1.0) -> tuple[float, floa
 
 def critical_gain_linear(plant: LinearPlant, *, sampled: bool = True, pressure: float | None = None) -> CriticalGain:
     """Critical gain of ``plant``'s P loop: sampled (ZOH at plant.dt, the engine's timing) or
-    continuous.  Returns a :class:`CriticalGain` (method "linearize" or "continuous")."""
+    continuous.  Returns a :class:`CriticalGain` (method "linearize" or "continuous").
+
+    ``pressure`` [Pa]: the operating point's set pressure to record (default the plant's).
+    """
     kmin = 0.0
     if sampled:
         kmin, kcr, f = stable_range_discrete(*plant.discrete(), plant.dt, plant.sign)
@@ -582,7 +632,12 @@ def critical_gain_linear(plant: LinearPlant, *, sampled: bool = True, pressure: 
 def pump_critical_gain(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, *,
                        te: float | None = None, dt: float = 1e-3, delay: int = 0,
                        sampled: bool = True) -> CriticalGain:
-    """Linearised critical gain of the swashplate P loop at relief ``pressure`` [Pa]."""
+    """Linearised critical gain of the swashplate P loop at relief ``pressure`` [Pa].
+
+    ``pset``: the parameter set; ``angle`` [rad]: the held swashplate angle; ``te`` [s]: replaces
+    T_e(P); ``dt`` [s]: the sample period of the loop (1 ms); ``delay``: extra whole samples of
+    delay; ``sampled``: the 1 kHz sample-and-hold loop (``False``: continuous).
+    """
     return critical_gain_linear(linearize_pump(pset, pressure, angle, te=te, dt=dt, delay=delay), sampled=sampled)
 
 
@@ -593,7 +648,11 @@ def calibrate_amplifier_gain(pset: ParameterSet, kcr_target: float = 0.14, press
     [Pa] has ``Kcr = kcr_target`` [V/deg] (Table 3.1 at 0 MPa: 0.14; docs/modelling.md: the
     1 kHz loop, ``sampled=True``; ``sampled=False`` calibrates the continuous loop instead).
     K_cr scales exactly as 1/K_amp (K_amp u is the loop's only use of u), so one evaluation
-    suffices; the result is checked by a second."""
+    suffices; the result is checked by a second.
+
+    ``pset``: the parameter set (its other values kept); ``angle`` [rad]: the swashplate angle of
+    the operating point.
+    """
     if pset["amplifier.mode"] != "current":
         raise ValueError("calibrate_amplifier_gain applies to amplifier.mode = current")
 

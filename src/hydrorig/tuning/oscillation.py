@@ -48,6 +48,7 @@ class Oscillation:
 
     @property
     def unstable(self) -> bool:
+        """True for a sustained or growing oscillation (the loop is at or past critical)."""
         return self.kind in ("sustained", "growing")
 
 
@@ -57,6 +58,10 @@ def classify_oscillation(t, x, t0: float, t1: float, *, floor: float = 1e-3, dec
 
     ``floor`` is an absolute amplitude in the signal's unit (e.g. 1e-3 deg): below it there is
     no oscillation to speak of.
+
+    ``t`` [s], ``x`` (any unit); ``decay_tol``: the relative decay of the peaks over the window that
+    still counts as sustained; ``min_cycles``: the fewest cycles a limit cycle needs;
+    ``min_periodicity``: the least regularity (0-1) of its period.
     """
     t = np.asarray(t, float)
     x = np.asarray(x, float)

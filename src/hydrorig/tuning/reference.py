@@ -29,7 +29,10 @@ def _row(table: str, p_mpa: float, tol_mpa: float):
 
 
 def table_3_1_at(p_mpa: float, tol_mpa: float = 0.01) -> tuple[float, float]:
-    """(K_cr [V/deg], frequency [Hz]) measured in Table 3.1 at that pressure, or (nan, nan)."""
+    """(K_cr [V/deg], frequency [Hz]) measured in Table 3.1 at that pressure, or (nan, nan).
+
+    ``p_mpa``: the pressure [MPa]; ``tol_mpa`` [MPa]: how far a table row may be from it.
+    """
     i, t = _row("3.1", p_mpa, tol_mpa)
     if i is None:
         return math.nan, math.nan
@@ -37,13 +40,19 @@ def table_3_1_at(p_mpa: float, tol_mpa: float = 0.01) -> tuple[float, float]:
 
 
 def table_3_2_at(p_mpa: float, tol_mpa: float = 0.01) -> float:
-    """T_e [s] of Table 3.2 at that pressure, or nan."""
+    """T_e [s] of Table 3.2 at that pressure, or nan.
+
+    ``p_mpa``: the pressure [MPa]; ``tol_mpa`` [MPa]: how far a table row may be from it.
+    """
     i, t = _row("3.2", p_mpa, tol_mpa)
     return math.nan if i is None else float(t["te_s"][i])
 
 
 def table_3_3_at(p_mpa: float, tol_mpa: float = 0.01) -> dict | None:
-    """Table 3.3's row at that pressure with P_cr = 2 pi x listed and its frequency, or None."""
+    """Table 3.3's row at that pressure with P_cr = 2 pi x listed and its frequency, or None.
+
+    ``p_mpa``: the pressure [MPa]; ``tol_mpa`` [MPa]: how far a table row may be from it.
+    """
     i, t = _row("3.3", p_mpa, tol_mpa)
     if i is None:
         return None
@@ -55,7 +64,10 @@ def table_3_3_at(p_mpa: float, tol_mpa: float = 0.01) -> dict | None:
 
 def parse_pressures(text: str | Sequence[float]) -> list[float]:
     """Pressures in MPa from ``"0:13.8:1.725"`` (start:stop:step, stop included) or
-    ``"0,3.45,6.9"``; a trailing "MPa" is allowed.  Returns MPa values."""
+    ``"0,3.45,6.9"``; a trailing "MPa" is allowed.  Returns MPa values.
+
+    ``text``: the string, or a sequence of pressures [MPa] taken as they are.
+    """
     if not isinstance(text, str):
         return [float(v) for v in text]
     s = text.replace("MPa", "").replace(" ", "")

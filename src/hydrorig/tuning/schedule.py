@@ -49,12 +49,15 @@ class Schedule:
     source: str = ""
 
     def kp(self, p_mpa) -> np.ndarray:
+        """Eq 3.2: K_p [V/deg] at the pump pressures ``p_mpa`` [MPa]."""
         return self.kp_a * np.exp(self.kp_b * np.asarray(p_mpa, float))
 
     def ki(self, p_mpa) -> np.ndarray:
+        """Eq 3.3: K_i [V/(deg s)] at the pump pressures ``p_mpa`` [MPa]."""
         return self.ki_a * np.exp(self.ki_b * np.asarray(p_mpa, float))
 
     def kd(self, p_mpa) -> np.ndarray:
+        """Eq 3.4: K_d [V s/deg] at the pump pressures ``p_mpa`` [MPa]."""
         x = np.asarray(p_mpa, float)
         return (self.kd_c2 * x + self.kd_c1) * x + self.kd_c0
 
@@ -93,6 +96,9 @@ def fit_schedule(p_mpa: Sequence[float], kp: Sequence[float], ki: Sequence[float
     """Fit Eqs 3.2-3.4 to designs at pressures [MPa] (gains in V/deg, V/(deg s), V s/deg).
 
     Needs at least 3 pressures (the quadratic); all K_p and K_i must be > 0.
+
+    ``p_mpa``: the pressures [MPa]; ``kp`` [V/deg], ``ki`` [V/(deg s)], ``kd`` [V s/deg]: the
+    designs' gains; ``source``: a note kept with the schedule.
     """
     x = np.asarray(p_mpa, float)
     kp, ki, kd = (np.asarray(v, float) for v in (kp, ki, kd))
@@ -110,7 +116,10 @@ def fit_schedule(p_mpa: Sequence[float], kp: Sequence[float], ki: Sequence[float
 
 
 def schedule_from_designs(designs: Iterable[Design], source: str = "") -> Schedule:
-    """Fit Eqs 3.2-3.4 to PID designs in V/deg units whose ``pressure`` is in Pa."""
+    """Fit Eqs 3.2-3.4 to PID designs in V/deg units whose ``pressure`` is in Pa.
+
+    ``source``: a note kept with the schedule.
+    """
     ds = list(designs)
     return fit_schedule([d.pressure / MPA for d in ds], [d.kp for d in ds], [d.ki for d in ds], [d.kd for d in ds],
                         source)
@@ -122,7 +131,10 @@ def thesis_schedule() -> Schedule:
 
 
 def schedule_from_pset(pset) -> Schedule:
-    """The schedule a parameter set's swashplate controller carries (converted to thesis units)."""
+    """The schedule a parameter set's swashplate controller carries (converted to thesis units).
+
+    ``pset``: the parameter set (its ``swash_controller.*`` coefficients, SI).
+    """
     return Schedule(pset["swash_controller.kp_a"] * DEG, pset["swash_controller.kp_b"] * MPA,
                     pset["swash_controller.ki_a"] * DEG, pset["swash_controller.ki_b"] * MPA,
                     pset["swash_controller.kd_c2"] * DEG * MPA ** 2, pset["swash_controller.kd_c1"] * DEG * MPA,
@@ -130,7 +142,10 @@ def schedule_from_pset(pset) -> Schedule:
 
 
 def compare_curves(a: Schedule, b: Schedule, p_mpa: Sequence[float]) -> dict[str, np.ndarray]:
-    """Relative differences a/b - 1 of K_p, K_i and K_d at the pressures [MPa]."""
+    """Relative differences a/b - 1 of K_p, K_i and K_d at the pressures [MPa].
+
+    ``a``, ``b``: the two schedules; ``p_mpa``: the pressures [MPa].
+    """
     x = np.asarray(p_mpa, float)
     return {"kp": a.kp(x) / b.kp(x) - 1.0, "ki": a.ki(x) / b.ki(x) - 1.0, "kd": a.kd(x) / b.kd(x) - 1.0}
 
@@ -150,7 +165,11 @@ def table_interpolation(p_mpa: Sequence[float], gains: Sequence[float]):
 
 def design_schedule(critical: Iterable, kind: str = "pid", source: str = "") -> tuple[list[Design], Schedule]:
     """ZN designs (V/deg units) at each :class:`CriticalGain` of the swashplate loop and the
-    Eq 3.2-3.4 fit through them."""
+    Eq 3.2-3.4 fit through them.
+
+    ``critical``: the :class:`CriticalGain` values (K_cr SI, pressure [Pa]); ``kind``: ``"p"``,
+    ``"pi"`` or ``"pid"``; ``source``: a note kept with the schedule.
+    """
     from .zn import ziegler_nichols
 
     ds = [ziegler_nichols(c.kcr_deg, c.pcr, kind, c.pressure) for c in critical

@@ -50,13 +50,19 @@ class SimulationSetup:
     max_runs: int = 40
 
     def window(self) -> tuple[float, float]:
+        """(start, end) [s] of the window in which the oscillation is judged."""
         return self.t_step + self.settle, self.duration
 
 
 def run_pump_p(pset: ParameterSet, pressure: float, kp: float, setup: SimulationSetup = SimulationSetup(), *,
                friction: bool = True, extra: dict | None = None):
     """One simulated run of the pump P loop at relief ``pressure`` [Pa] with gain ``kp`` [V/rad]:
-    returns (Result, Oscillation of the swashplate angle in degrees)."""
+    returns (Result, Oscillation of the swashplate angle in degrees).
+
+    ``pset``: the parameter set; ``setup``: the excitation and detection settings
+    (:class:`SimulationSetup`); ``friction``: with the swashplate's Coulomb friction (``False``:
+    without); ``extra``: further dotted-key overrides (units allowed).
+    """
     from ..engine import SimulationError, simulate
 
     a0, a1 = setup.angle - 0.5 * setup.step, setup.angle + 0.5 * setup.step
@@ -86,6 +92,9 @@ def critical_gain_simulated(pset: ParameterSet, pressure: float, setup: Simulati
     ``info``: lo, hi, runs, the classification at hi and lo, friction, step.  Returns
     ``kcr = nan`` when no gain up to ``k_max_factor`` x the guess oscillates (friction can do
     that at low pressure with a small step).
+
+    ``pset``: the parameter set; ``extra``: further dotted-key overrides of every run (units
+    allowed).
     """
     if guess is None:
         try:

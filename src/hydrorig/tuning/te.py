@@ -50,14 +50,22 @@ def plant_with_te(plant: LinearPlant, te: float) -> LinearPlant:
 
 
 def kcr_of_te(plant: LinearPlant, te: float, sampled: bool = True) -> tuple[float, float]:
-    """(K_cr [V/deg], f_cr [Hz]) of the pump loop with T_e = te."""
+    """(K_cr [V/deg], f_cr [Hz]) of the pump loop with T_e = te.
+
+    ``plant``: the linearised pump loop (:func:`linearize_pump`); ``te`` [s]; ``sampled``: the 1 kHz
+    sample-and-hold loop (``False``: continuous).
+    """
     cg = critical_gain_linear(plant_with_te(plant, te), sampled=sampled)
     return cg.kcr_deg, cg.freq_hz
 
 
 def te_sensitivity(plant: LinearPlant, te: float, sampled: bool = True, rel: float = 0.05) -> tuple[float, float]:
     """(d ln K_cr / d ln T_e, d ln f_cr / d ln T_e) at te: how much the critical gain and
-    frequency tell about T_e (near 0: hardly at all)."""
+    frequency tell about T_e (near 0: hardly at all).
+
+    ``plant``: the linearised pump loop; ``te`` [s]: the T_e at which the derivatives are taken;
+    ``sampled``: the 1 kHz loop (``False``: continuous); ``rel``: the relative step of T_e.
+    """
     k1, f1 = kcr_of_te(plant, te * (1 + rel), sampled)
     k0, f0 = kcr_of_te(plant, te / (1 + rel), sampled)
     d = 2 * math.log(1 + rel)
@@ -122,7 +130,11 @@ def identify_te(pset: ParameterSet, pressure: float, kcr_deg: float, freq_hz: fl
     """T_e at relief ``pressure`` [Pa] such that the model's loop is critical at ``kcr_deg``
     [V/deg] (and oscillates at ``freq_hz``, if given).  Where several T_e fit (K_cr(T_e) has a
     minimum near 40 ms at low pressure), the one nearest ``prior`` [s] (default: the set's
-    T_e(P)) is taken; ``info["roots_gain"]`` lists them all."""
+    T_e(P)) is taken; ``info["roots_gain"]`` lists them all.
+
+    ``pset``: the parameter set; ``angle`` [rad]: the held swashplate angle; ``sampled``: the 1 kHz
+    sample-and-hold loop (``False``: continuous); ``dt`` [s]: its sample period.
+    """
     plant = linearize_pump(pset, pressure, angle, dt=dt)
     prior = plant.op.te if prior is None else prior
     te_g, roots_g = _solve(lambda te: kcr_of_te(plant, te, sampled)[0], kcr_deg, prior)
@@ -156,7 +168,12 @@ def identify_te(pset: ParameterSet, pressure: float, kcr_deg: float, freq_hz: fl
 def identify_te_table(pset: ParameterSet, pressures: Sequence[float], kcr_deg: Sequence[float],
                       freq_hz: Sequence[float] | None = None, *, angle: float = DEFAULT_ANGLE,
                       sampled: bool = True, callback=None) -> list[TeEstimate]:
-    """:func:`identify_te` at each pressure [Pa]; ``callback()`` after each (progress bars)."""
+    """:func:`identify_te` at each pressure [Pa]; ``callback()`` after each (progress bars).
+
+    ``pset``: the parameter set; ``pressures`` [Pa]; ``kcr_deg`` [V/deg] and ``freq_hz`` [Hz]: the
+    critical gains and frequencies to match, one per pressure; ``angle`` [rad]; ``sampled`` as for
+    :func:`identify_te`.
+    """
     out = []
     fs = list(freq_hz) if freq_hz is not None else [math.nan] * len(pressures)
     for p, k, f in zip(pressures, kcr_deg, fs):
@@ -168,7 +185,10 @@ def identify_te_table(pset: ParameterSet, pressures: Sequence[float], kcr_deg: S
 
 def fit_eq31(p_mpa: Sequence[float], te: Sequence[float], degree: int = 5) -> np.ndarray:
     """Least-squares polynomial T_e(P) (P in MPa), highest power first (Eq 3.1's form).
-    Degree is reduced to len-1 when there are fewer points."""
+    Degree is reduced to len-1 when there are fewer points.
+
+    ``p_mpa``: the pressures [MPa]; ``te`` [s]: T_e at each; ``degree``: the polynomial's degree.
+    """
     x = np.asarray(p_mpa, float)
     y = np.asarray(te, float)
     ok = np.isfinite(x) & np.isfinite(y)
@@ -179,6 +199,8 @@ def fit_eq31(p_mpa: Sequence[float], te: Sequence[float], degree: int = 5) -> np
 
 
 def eval_eq31(coeffs: Sequence[float], p_mpa) -> np.ndarray:
+    """Eq 3.1's polynomial T_e(P) [s] with ``coeffs`` (highest power first) at the pressures
+    ``p_mpa`` [MPa]."""
     return np.polyval(np.asarray(coeffs, float), np.asarray(p_mpa, float))
 
 

@@ -50,11 +50,16 @@ class Design:
     rule: str = ""
 
     def gains(self) -> tuple[float, float, float]:
+        """(K_p, K_i, K_d) of the design, in the unit of its K_cr (and per s, times s)."""
         return self.kp, self.ki, self.kd
 
 
 def ziegler_nichols(kcr: float, pcr: float, kind: str = "pid", pressure: float = math.nan) -> Design:
-    """Ziegler-Nichols design of ``kind`` ("p", "pi" or "pid") from K_cr and P_cr [s]."""
+    """Ziegler-Nichols design of ``kind`` ("p", "pi" or "pid") from K_cr and P_cr [s].
+
+    ``kcr``: the critical gain (V/deg or V/(rad/s), the designs' gains follow its unit); ``pcr``
+    [s]: the critical period; ``pressure`` [Pa]: the operating point, kept with the design.
+    """
     k = kind.lower()
     if k not in RULES:
         raise ValueError(f"kind={kind!r}; allowed: {', '.join(RULES)}")
@@ -67,12 +72,18 @@ def ziegler_nichols(kcr: float, pcr: float, kind: str = "pid", pressure: float =
 
 
 def zn_all(kcr: float, pcr: float, pressure: float = math.nan) -> list[Design]:
-    """The P, PI and PID designs of Table 4.1's set of rules."""
+    """The P, PI and PID designs of Table 4.1's set of rules.
+
+    ``kcr``, ``pcr`` [s], ``pressure`` [Pa] as for :func:`ziegler_nichols`.
+    """
     return [ziegler_nichols(kcr, pcr, k, pressure) for k in ("p", "pi", "pid")]
 
 
 def pcr_from_table_3_3(period_listed: float) -> float:
-    """P_cr [s] from Table 3.3's "Period Time" column (docs/conventions.md, errata: listed value = 1/omega_cr)."""
+    """P_cr [s] from Table 3.3's "Period Time" column (docs/conventions.md, errata: listed value = 1/omega_cr).
+
+    ``period_listed`` [s]: the table's value.
+    """
     return 2.0 * math.pi * period_listed
 
 
