@@ -192,7 +192,7 @@ def test_calculated_parameters_equal_the_builder(fmus):
     fmu.enterInitializationMode()
     fmu.setReal([vr[k] for k in changes], list(changes.values()))
     fmu.exitInitializationMode()
-    sc = hr.load_scenario("standard-step", {k: str(v) for k, v in changes.items()}, params="thesis-calibrated")
+    sc = hr.load_scenario("standard-step", changes, params="thesis-calibrated")
     c = build_for(sc)
     names = [n for n in c.param_names if n in vr]
     got = fmu.getReal([vr[n] for n in names])

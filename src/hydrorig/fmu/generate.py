@@ -794,9 +794,13 @@ def _loop_source(c: Circuit, proto, ctrls: dict, cols, cs_names: list[str], cont
         a(f"            if _e < {int(splits)}:")
         a(f"                {g0} = kern_.events(p{T_}, {S}, {inputs}{H})")
         a(f"                {g1} = kern_.events(p{T_}, {', '.join(f'o_{i}' for i in range(nst))}, {inputs}{H})")
+        aim = getattr(core, "AIM", None)   # a split ends just past the estimated crossing
         for ie in range(nev):
             a(f"                if (g0_{ie} > 0.0 and g1_{ie} <= 0.0) or (g0_{ie} < 0.0 and g1_{ie} >= 0.0):")
-            a(f"                    te = g0_{ie} / (g0_{ie} - g1_{ie})")
+            if aim is None:
+                a(f"                    te = g0_{ie} / (g0_{ie} - g1_{ie})")
+            else:
+                a(f"                    te = min(1.0, {float(aim)!r} * g0_{ie} / (g0_{ie} - g1_{ie}))")
             a("                    if te < tau:")
             a("                        tau = te")
         a("            if tau < 1.0:")
