@@ -142,3 +142,26 @@ def test_printed_c_rhs_equals_the_kernel(circuit):
         args = (c.p, *c.table_arrays(), *x, rng.uniform(-5, 5), rng.uniform(-2, 2), 0.0, 1.0, 0.0, *h)
         a, b = np.array(c.kernel.rhs(*args)), np.array(f(*args))
         assert np.all(np.abs(a - b) <= 1e-12 * np.maximum(np.abs(a), 1e-300))
+
+
+@pytest.mark.parametrize("change, words", [
+    (('"pump.q -> line.q_in",', '"pump.q -> line.q_in", "pump.q -> line.q_in",'), ("summed into line.q_in twice",)),
+    (('rv1 = {', 'rv_1 = {'), ("components.rv_1", "not a usable instance name")),
+    (('rv1 = {', 'in = {'), ("components.in", "not a usable instance name")),
+])
+def test_more_bad_circuits(tmp_path, change, words):
+    text = GOOD.replace(*change)
+    if "rv_1" in text or "in = {" in text:
+        text = text.replace("rv1.", "rv_1." if "rv_1" in text else "in.")
+    path = _write(tmp_path, text)
+    with pytest.raises(CircuitError) as e:
+        load_circuit(path)
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_a_sensor_must_be_an_output_of_its_kind(tmp_path):
+    path = _write(tmp_path, GOOD + '\n[sensors]\nangle = "line.p"\n')
+    with pytest.raises(CircuitError) as e:
+        load_circuit(path)
+    assert "sensors.angle" in str(e.value) and "kind 'angle'" in str(e.value)

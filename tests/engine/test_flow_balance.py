@@ -50,3 +50,17 @@ def test_flow_balance_from_the_recorded_columns_alone(thesis):
     assert np.sqrt(np.mean(storage ** 2)) > 0.05 * np.sqrt(np.mean(r["pump_flow_m3_s"] ** 2))   # a real transient
     err = np.linalg.norm(inflow - storage) / np.linalg.norm(storage)
     assert err < 0.01, f"flow balance off by {100 * err:.2f} % (RMS)"
+
+
+def test_flow_balance_with_the_hose_wall():
+    """The calibrated set's hose wall takes its flow from the node: the balance closes with it."""
+    p = hr.load_params("thesis-calibrated")
+    assert p["line.wall_compliance"] > 0
+    r = hr.simulate("standard-step", params=p)
+    v = r.volumes
+    vol = p["pump.volume"] + p["hydraulic_motor.volume"]
+    dp = r["pump_pressure_Pa"][-1] - r["pump_pressure_Pa"][0]
+    rhs = (v["motor"] + v["bypass"] + v["leak"] + v["relief"] + v["wall"] - v["cavitation"]
+           + vol / p["fluid.bulk_modulus"] * dp)
+    assert v["wall"] != 0.0
+    assert rhs == pytest.approx(v["pump"], rel=1e-6)

@@ -251,7 +251,8 @@ def build(definition: CircuitDef | str, pset, scenario=None, *, friction: str | 
     units = tuple(s.unit for comp in comps.values() for s in comp.states)
     c = Circuit(dd, comps, values, p, names, tables, states, units, fz, fr, acts)
     # the generated source depends only on the structure and the build's choices: generate once
-    key = (d.origin, tuple(active.items()), fz, fr, tuple(sorted(acts.items())), names,
+    key = (d.origin, repr((dd.connections, dd.sensors, dd.ripple, dd.record, dd.volumes)),
+           tuple(active.items()), fz, fr, tuple(sorted(acts.items())), names,
            tuple((n, tuple(e.fn for e in comp.equations + comp.held)) for n, comp in comps.items()))
     if key not in _KERNELS:
         _KERNELS[key] = codegen.compile_circuit(c)

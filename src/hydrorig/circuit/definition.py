@@ -143,6 +143,20 @@ def _load(name_or_path: str | Path, p: Path) -> CircuitDef:
     return parse_circuit(read_toml(p, "circuit file", "a circuit TOML file", CircuitError), str(p))
 
 
+import keyword
+import re
+
+_NAME = re.compile(r"^[a-z][a-z0-9]*$")
+_TABLE_KEY = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+#: names the generated engine loop uses for itself (an instance may not be called so)
+_RESERVED = {"in", "sw", "by", "s", "en", "vol", "book", "eb", "ea", "out", "buf", "rec", "err", "p", "k", "j", "r",
+             "t", "a", "b", "c", "d", "o", "f", "g0", "g1", "hs", "ev", "dt", "h2", "h6", "hh", "rem", "tau", "te",
+             "zc", "zs", "rip", "cmdx", "math", "np", "ripple"}
+SENSOR_KINDS = {"angle": "angle", "pressure": "pressure", "speed": "speed", "valve_flow": "flow"}
+RIPPLE_KINDS = {"flow_factor": ("factor", "in"), "torque": ("torque", "in"), "shaft_angle": ("angle", "state"),
+                "shaft_speed": ("speed", "state"), "pressure": ("pressure", "state")}
+
+
 def parse_circuit(raw: dict[str, Any], where: str) -> CircuitDef:
     """A :class:`CircuitDef` from the TOML tables, checked (unknown component or port, open
     input, two outputs on one input, ports of different kinds)."""
@@ -161,6 +175,16 @@ def parse_circuit(raw: dict[str, Any], where: str) -> CircuitDef:
     if not isinstance(comps, dict) or not comps:
         raise CircuitError(where, "components", "missing or empty", "a [components] table: instance = type")
     inst = []
+    for name in comps:
+        if not _NAME.match(name) or keyword.iskeyword(name) or name in _RESERVED:
+            raise CircuitError(where, f"components.{name}", "not a usable instance name",
+                               "lower-case letters and digits, starting with a letter, no underscore; not "
+                               + ", ".join(sorted(_RESERVED)))
+    for table in ("record", "volumes"):
+        for key in raw.get(table, {}):
+            if not _TABLE_KEY.match(key):
+                raise CircuitError(where, f"{table}.{key}", "not a usable name",
+                                   "letters, digits and underscores, starting with a letter")
     for name, v in comps.items():
         if isinstance(v, str):
             v = {"type": v}
@@ -219,6 +243,7 @@ def check_structure(d: CircuitDef, comps: dict[str, Component]) -> None:
     driven once (a ``many`` input by any number); every input without a default is connected."""
     where = d.origin
     driven: dict[tuple[str, str], str] = {}
+    summed: set = set()
     for c in d.connections:
         kinds = set()
         if len(c.sources) > 1 and len(c.targets) > 1:
@@ -246,6 +271,11 @@ def check_structure(d: CircuitDef, comps: dict[str, Component]) -> None:
             if (inst, port) in driven and not pt.many:
                 raise CircuitError(where, c.text, f"{inst}.{port} is already driven by {driven[(inst, port)]!r}",
                                    "one output per input")
+            for src in c.sources:
+                if (src, (inst, port)) in summed:
+                    raise CircuitError(where, c.text, f"{src[0]}.{src[1]} is summed into {inst}.{port} twice",
+                                       "each flow once")
+                summed.add((src, (inst, port)))
             driven[(inst, port)] = c.text
         if len(kinds) > 1:
             raise CircuitError(where, c.text, f"joins ports of different kinds ({', '.join(sorted(kinds))})", "ports of one kind")
@@ -262,6 +292,23 @@ def check_structure(d: CircuitDef, comps: dict[str, Component]) -> None:
             inst, port = ref.split(".")
             if inst not in comps:
                 raise CircuitError(where, f"{table}.{key}", f"no component {inst!r}", ", ".join(comps))
-            if comps[inst].port(port) is None and port not in comps[inst].state_names:
-                raise CircuitError(where, f"{table}.{key}", f"{comps[inst].type} {inst!r} has no port {port!r}",
-                                   ", ".join(p.name for p in comps[inst].ports))
+            comp = comps[inst]
+            pt = comp.port(port)
+            if pt is None and port not in comp.state_names:
+                raise CircuitError(where, f"{table}.{key}", f"{comp.type} {inst!r} has no port {port!r}",
+                                   ", ".join(p.name for p in comp.ports))
+            if table == "sensors":
+                want = SENSOR_KINDS[key]
+                if pt is None or pt.direction != "out" or pt.kind != want:
+                    raise CircuitError(where, f"sensors.{key}", f"{ref!r} is not an output of kind {want!r}",
+                                       f"an output port of kind {want!r}")
+            elif table == "ripple":
+                want, where_ = RIPPLE_KINDS[key]
+                if where_ == "in" and (pt is None or pt.direction != "in" or pt.kind != want):
+                    raise CircuitError(where, f"ripple.{key}", f"{ref!r} is not an input of kind {want!r}",
+                                       f"an input port of kind {want!r} with a default")
+                if where_ == "in" and (inst, port) in driven:
+                    raise CircuitError(where, f"ripple.{key}", f"{ref!r} is already driven by {driven[(inst, port)]!r}",
+                                       "an input left open for the ripple")
+                if where_ == "state" and port not in comp.state_names:
+                    raise CircuitError(where, f"ripple.{key}", f"{ref!r} is not a state", f"a state ({want})")

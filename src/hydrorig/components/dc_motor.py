@@ -215,12 +215,16 @@ def declare(opts: Options) -> Component:
     if current:
         # T_e(P) at the pressure of each evaluation (a smooth function of the state)
         eqs += (Equation(inverse_time_constant, ("inv_te",)),)
+    def stiffness(v, ctx):
+        # the current lag's shortest T_e (the grid's smallest value) must be resolved too
+        return [float(np.min(te_grid(opts.params)))] if current else [v["l"] / v["r"]]
+
     return Component("dc_motor", __doc__, params, (State("i", "A"),), ports,
                      eqs, held, None, powers=Equation(power_terms, ("in_electric", "loss_winding", "loss_conversion")),
                      stored=Equation(stored_energy, ("e_magnetic",)),
                      records=(Record("i", "A"),), tables=("te_grid",) if current else (),
                      derive=lambda v, o: {"inv_l": 1.0 / v["l"]}, derived=(Param("inv_l", None, "1/H"),),
-                     make_tables=lambda o: {"te_grid": te_grid(o.params)})
+                     make_tables=lambda o: {"te_grid": te_grid(o.params)}, stiffness=stiffness)
 
 
 COMPONENTS = {"dc_motor": declare}

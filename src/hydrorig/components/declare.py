@@ -18,7 +18,7 @@ own functions:
   outputs; the builder wires them by name and orders the equations by what they need.
 - Events (discontinuities, handled at plant-step boundaries by the engine):
   ``held``: equations evaluated once at the start of each plant step and held over it
-  (friction modes, T_e(P)); ``after``: an equation that returns new values of some states at
+  (the friction modes); ``after``: an equation that returns new values of some states at
   the end of a step (hard stops, the end of a slide, the cavitation floor), with optional extra
   outputs booked by the engine (``books``: e.g. the cavitation volume); ``events``: an equation
   returning margins whose sign change marks an event (a slide reaching rest, a stop reached, a

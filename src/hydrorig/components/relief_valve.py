@@ -33,8 +33,9 @@ def flow(p: float, setting: float, k: float) -> float:
 
 @jit
 def outlet_pressure(q: float, setting: float, resistance: float) -> float:
-    """RV2 upstream pressure for a forward flow q >= 0: P_set + q/k [Pa]; resistance = 1/k."""
-    return setting + q * resistance if q > 0.0 else 0.0
+    """RV2 upstream pressure for a forward flow q >= 0: P_set + q/k [Pa]; resistance = 1/k.  At
+    q = 0 (a motor breaking away from rest) the valve holds its setting; backwards, 0 (tank)."""
+    return setting + q * resistance if q >= 0.0 else 0.0
 
 
 @jit

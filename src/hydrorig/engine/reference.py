@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 from ..scenarios import Scenario
 from .columns import columns_for
-from .core import ENGINE_COLUMNS, volume_names
+from .core import COMMAND_SLOTS, ENGINE_COLUMNS, volume_names
 from .protocols import protocol_for
 from .result import Result
 from .simulate import build_for, command_extras, controllers_for, feedforward_nominal, initial_state
@@ -37,6 +37,10 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
     proto = protocol_for(sc)
     if proto.name not in ("speed", "angle"):
         raise ValueError("the reference integrator supports speed (full) and angle (pump-relief) commands only")
+    if sc.delay_samples or sc.ripple or sc.params["swash_controller.feedforward_pressure"] != "measured":
+        raise ValueError("the reference integrator runs without output delay, without the ripple sources and with "
+                         "the feedforward at the measured pressure (solver.delay_samples = 0, ripple.enabled = "
+                         "false, swash_controller.feedforward_pressure = measured)")
     c = build_for(sc, proto)
     k = c.kernel
     tabs = c.table_arrays()
@@ -90,7 +94,7 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
             w_cmd = r
             th_cmd = angle_for_speed_c(w_cmd, s_pressure, cmdx[4], cmdx[5], cmdx[6], th_lo, th_hi)
         else:
-            w_cmd, th_cmd = math.nan, r
+            w_cmd, th_cmd = (cmdx[COMMAND_SLOTS.index("bypass_setpoint")] if proto.setpoint else math.nan), r
         sig = {"th_cmd": th_cmd, "th_meas": s_angle, "p_meas": s_pressure, "w_cmd": w_cmd, "w_meas": s_speed,
                "q_cmd": 0.0, "q_meas": s_valve_flow}
         u_dc = ctrls["swash"].step(sig, dt_c, states["swash"]) if "swash" in ctrls else 0.0
@@ -123,10 +127,15 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
         z = sol.y[:, -1]
         y = z[:ns].copy()
         vol[:len(vrefs)] += z[ns:]
-        y[ix["plate.theta"]] = min(max(y[ix["plate.theta"]], th_lo), th_hi)
-        if y[ix["line.pressure"]] < 0.0:
-            vol[vnames.index("cavitation")] += -y[ix["line.pressure"]] * c.value("line.cap")
-            y[ix["line.pressure"]] = 0.0
+        # the end-of-step events the engine applies (stops, the cavitation floor), at each sample
+        hv = k.held(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0)[:len(k.HELD)]
+        ev = k.after(c.p, *y, *hv)
+        for name, v in zip(k.AFTER, ev):
+            y[ix[name]] = v
+        for name, v in zip(k.BOOKS, ev[len(k.AFTER):]):
+            if name.endswith("v_cav"):
+                vol[vnames.index("cavitation")] += v
     volumes = {k_: 0.0 for k_ in ("pump", "motor", "bypass", "leak", "relief", "cavitation")}
-    volumes.update(dict(zip(vnames, map(float, vol))))
+    volumes.update({n: float(v) for n, v in zip(vnames, vol)
+                    if not n.split(".")[-1].startswith(("in_", "out_", "loss_"))})
     return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=0, circuit=c, names=cols)
