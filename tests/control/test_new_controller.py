@@ -32,7 +32,9 @@ def test_a_new_bypass_controller_runs_in_the_engine():
     register("bypass", "deadband-p", declare_deadband)
     assert "deadband-p" in kinds("bypass")
     sc = hr.load_scenario("standard-step", params="thesis-calibrated")
-    new = hr.simulate(sc.with_(bypass_controller="deadband-p"))
+    new = hr.simulate("standard-step", params="thesis-calibrated", overrides={"bypass.controller": "deadband-p"})
+    also = hr.simulate(sc, params=sc.params.derive({"bypass_controller.kind": "deadband-p"}))
+    assert (new.data == also.data).all()                   # chosen by the scenario or by the set
     w, cmd, u = new["motor_speed_meas_rad_s"], new["speed_cmd_rad_s"], new["valve_cmd"]
     kp = sc.params["bypass_controller.kp"]
     # the valve command is the step's law, sample by sample (the measured speed is what it read)

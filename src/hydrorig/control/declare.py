@@ -87,6 +87,26 @@ def register(role: str, kind: str, declare: Callable[[ControllerOptions], Contro
         raise ValueError(f"unknown controller role {role!r} (roles: {', '.join(ROLES)})")
     _REGISTERED[(role, kind)] = declare
     controller_types.cache_clear()
+    _allow_kind(role, kind)
+
+
+def _allow_kind(role: str, kind: str) -> None:
+    """Make ``kind`` a value the set's ``<role>_controller.kind`` (and, for the bypass, the
+    scenario's ``bypass.controller``) accepts."""
+    from dataclasses import replace
+
+    from ..params.schema import SPECS
+    from ..scenarios.loader import SCENARIO_KEYS
+    from ..schema.keys import register as register_key
+
+    for table, name, family in ((SPECS, f"{role}_controller.kind", "parameter"),
+                                (SCENARIO_KEYS, "bypass.controller" if role == "bypass" else None, "scenario")):
+        if name is None or name not in table:
+            continue
+        k = table[name]
+        if kind not in k.choices:
+            table[name] = replace(k, choices=tuple(k.choices) + (kind,))
+            register_key([table[name]], family)
 
 
 def kinds(role: str) -> tuple[str, ...]:
