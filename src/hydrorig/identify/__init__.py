@@ -20,14 +20,48 @@ See docs/identify.md.
 from .measurement import BRUSH_MOTOR_KT, SENSORS, Measurement, Sensor
 from .motor import MOTOR_FIELDS, identify_motor_friction, motor_friction_test
 from .result import Estimate, Identification, IdentificationError, fragment_overrides, linear_regression
-from .sensors import (SENSOR_KINDS, SensorCalibration, identify_sensor, load_sensor_calibrations, sensor_calibration_test,
-                      sensor_fragment)
-from .swashplate import (DEFAULT_PRESSURES, DEFAULT_SPEEDS, FRICTION_FIELDS, friction_test, identify_pressure_torque,
-                         identify_swashplate_friction, pressure_torque_test)
+from .sensors import (
+    SENSOR_KINDS,
+    SensorCalibration,
+    identify_sensor,
+    load_sensor_calibrations,
+    sensor_calibration_test,
+    sensor_fragment,
+)
+from .swashplate import (
+    DEFAULT_PRESSURES,
+    DEFAULT_SPEEDS,
+    FRICTION_FIELDS,
+    friction_test,
+    identify_pressure_torque,
+    identify_swashplate_friction,
+    pressure_torque_test,
+)
 
-__all__ = ["Measurement", "Sensor", "SENSORS", "BRUSH_MOTOR_KT", "Estimate", "Identification", "IdentificationError",
-           "fragment_overrides", "linear_regression", "friction_test", "identify_swashplate_friction",
-           "pressure_torque_test", "identify_pressure_torque", "motor_friction_test", "identify_motor_friction",
-           "sensor_calibration_test", "identify_sensor", "sensor_fragment", "SENSOR_KINDS", "SensorCalibration",
-           "load_sensor_calibrations", "FRICTION_FIELDS",
-           "MOTOR_FIELDS", "DEFAULT_SPEEDS", "DEFAULT_PRESSURES"]
+__all__ = [
+    "Measurement",
+    "Sensor",
+    "SENSORS",
+    "BRUSH_MOTOR_KT",
+    "Estimate",
+    "Identification",
+    "IdentificationError",
+    "fragment_overrides",
+    "linear_regression",
+    "friction_test",
+    "identify_swashplate_friction",
+    "pressure_torque_test",
+    "identify_pressure_torque",
+    "motor_friction_test",
+    "identify_motor_friction",
+    "sensor_calibration_test",
+    "identify_sensor",
+    "sensor_fragment",
+    "SENSOR_KINDS",
+    "SensorCalibration",
+    "load_sensor_calibrations",
+    "FRICTION_FIELDS",
+    "MOTOR_FIELDS",
+    "DEFAULT_SPEEDS",
+    "DEFAULT_PRESSURES",
+]

@@ -17,8 +17,8 @@ Written atomically (temporary name, then rename): a failed write leaves any earl
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 

@@ -39,10 +39,10 @@ from ..circuit.build import Circuit
 from ..circuit.steady_state import SteadyState, steady_state_fixed_angle, steady_state_full, steady_state_pump
 from ..components import servo_valve
 from ..components.dc_motor import inverse_time_constant
+from ..components.pump import flow_coefficient
 from ..engine.protocols import PROTOCOLS
 from ..engine.simulate import build_for
 from ..params import ParameterSet
-from ..components.pump import flow_coefficient
 from ..units import DEG, MPA
 
 __all__ = [
@@ -290,7 +290,10 @@ def jacobian(op: OperatingPoint, rel_step: float = 1e-6) -> tuple[np.ndarray, np
     n, m = len(c.state_names), len(PLANT_INPUTS)
     A = np.zeros((n, n))
     B = np.zeros((n, m))
-    f = lambda x, u: c.rates(x, op.inputs(u), held)[0]
+
+    def f(x, u):
+        return c.rates(x, op.inputs(u), held)[0]
+
     for j in range(n):
         h = rel_step * max(abs(op.x[j]), scale[j])
         xp, xm = op.x.copy(), op.x.copy()
@@ -329,7 +332,7 @@ class LinearPlant:
     op: OperatingPoint | None = field(default=None, repr=False, compare=False)
     gain_unit: str = "V/rad"
 
-    def with_(self, **changes) -> "LinearPlant":
+    def with_(self, **changes) -> LinearPlant:
         """A copy with the fields named in ``changes`` replaced."""
         return replace(self, **changes)
 

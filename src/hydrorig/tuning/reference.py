@@ -7,7 +7,7 @@ table row within ``tol_mpa`` (default 0.01 MPa).
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -22,8 +22,8 @@ engine feature: a ``swash_controller.kind = "table"``).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -101,16 +101,16 @@ def fit_schedule(p_mpa: Sequence[float], kp: Sequence[float], ki: Sequence[float
     designs' gains; ``source``: a note kept with the schedule.
     """
     x = np.asarray(p_mpa, float)
-    kp, ki, kd = (np.asarray(v, float) for v in (kp, ki, kd))
-    if not (x.size == kp.size == ki.size == kd.size):
+    p_, i_, d_ = (np.asarray(v, float) for v in (kp, ki, kd))
+    if not (x.size == p_.size == i_.size == d_.size):
         raise ValueError("pressures and gains must have the same length")
     if x.size < 3:
         raise ValueError(f"{x.size} designs; the Eq 3.4 quadratic needs at least 3 pressures")
-    if np.any(kp <= 0) or np.any(ki <= 0) or not np.all(np.isfinite(np.r_[kp, ki, kd])):
+    if np.any(p_ <= 0) or np.any(i_ <= 0) or not np.all(np.isfinite(np.r_[p_, i_, d_])):
         raise ValueError("K_p and K_i must be finite and > 0 to fit the exponentials of Eqs 3.2-3.3")
-    bp, lap = np.polyfit(x, np.log(kp), 1)
-    bi, lai = np.polyfit(x, np.log(ki), 1)
-    c2, c1, c0 = np.polyfit(x, kd, 2)
+    bp, lap = np.polyfit(x, np.log(p_), 1)
+    bi, lai = np.polyfit(x, np.log(i_), 1)
+    c2, c1, c0 = np.polyfit(x, d_, 2)
     return Schedule(float(np.exp(lap)), float(bp), float(np.exp(lai)), float(bi), float(c2), float(c1), float(c0),
                     tuple(float(v) for v in x), source)
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-
 from ..params import ParameterSet
 from ..units import DEG
 from .linear import DEFAULT_ANGLE, CriticalGain, pump_critical_gain, pump_scenario

@@ -16,8 +16,8 @@ Eq 3.1 is compared with Table 3.2 (docs/conventions.md, errata: 0.24 ms instead 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -183,7 +183,7 @@ def identify_te_table(pset: ParameterSet, pressures: Sequence[float], kcr_deg: S
     return out
 
 
-def fit_eq31(p_mpa: Sequence[float], te: Sequence[float], degree: int = 5) -> np.ndarray:
+def fit_eq31(p_mpa: Sequence[float] | np.ndarray, te: Sequence[float] | np.ndarray, degree: int = 5) -> np.ndarray:
     """Least-squares polynomial T_e(P) (P in MPa), highest power first (Eq 3.1's form).
     Degree is reduced to len-1 when there are fewer points.
 
@@ -198,7 +198,7 @@ def fit_eq31(p_mpa: Sequence[float], te: Sequence[float], degree: int = 5) -> np
     return np.polyfit(x[ok], y[ok], deg)
 
 
-def eval_eq31(coeffs: Sequence[float], p_mpa) -> np.ndarray:
+def eval_eq31(coeffs: Sequence[float] | np.ndarray, p_mpa) -> np.ndarray:
     """Eq 3.1's polynomial T_e(P) [s] with ``coeffs`` (highest power first) at the pressures
     ``p_mpa`` [MPa]."""
     return np.polyval(np.asarray(coeffs, float), np.asarray(p_mpa, float))

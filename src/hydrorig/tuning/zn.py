@@ -93,7 +93,7 @@ def table_3_3_designs() -> list[tuple[dict, Design]]:
 
     t = thesis_table("3.3")
     out = []
-    for i, name in enumerate(t["controller"]):
+    for i, _name in enumerate(t["controller"]):
         row = {k: (v[i] if not isinstance(v, list) else v[i]) for k, v in t.items()}
         d = ziegler_nichols(float(t["critical_gain_V_per_deg"][i]), pcr_from_table_3_3(float(t["period_listed_s"][i])),
                             "pid", float(t["pressure_MPa"][i]) * 1e6)

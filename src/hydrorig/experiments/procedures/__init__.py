@@ -16,8 +16,8 @@ inertial-redesign        inertial-load-campaign (Section 5.3, Figures 5.11-5.13)
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from ..spec import Field
 
@@ -38,8 +38,15 @@ class Procedure:
 def _registry() -> dict[str, Procedure]:
     from . import critical_gain, disturbance, inertial, model, ramp, spectrum, step
 
-    procs = [model.PROCEDURE, critical_gain.PROCEDURE, ramp.PROCEDURE, step.PROCEDURE, disturbance.PROCEDURE,
-             spectrum.PROCEDURE, inertial.PROCEDURE]
+    procs = [
+        model.PROCEDURE,
+        critical_gain.PROCEDURE,
+        ramp.PROCEDURE,
+        step.PROCEDURE,
+        disturbance.PROCEDURE,
+        spectrum.PROCEDURE,
+        inertial.PROCEDURE,
+    ]
     return {p.name: p for p in procs}
 
 
