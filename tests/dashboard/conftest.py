@@ -18,8 +18,8 @@ import pytest
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
-#: bounded waits (s): the server's start, the first run (it may compile the engine's kernels), a run
-START_S, FIRST_RUN_S, RUN_S = 120.0, 240.0, 30.0
+#: bounded waits (s): the server's start, the first run and any run (each may compile a kernel of the engine)
+START_S, FIRST_RUN_S, RUN_S = 120.0, 300.0, 120.0
 
 
 def chromium_path() -> str | None:

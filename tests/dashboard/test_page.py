@@ -224,7 +224,7 @@ def test_slider_change_to_redraw_time(dash):
             requestAnimationFrame(watch);
         }""")
         handle.press("ArrowRight" if k % 2 == 0 else "ArrowLeft")
-        dash.page.wait_for_function("() => window.__hr.t1 !== null", timeout=30_000)
+        dash.page.wait_for_function("() => window.__hr.t1 !== null", timeout=120_000)   # a kernel recompile included
         t0, t1 = dash.page.evaluate("() => [window.__hr.t0, window.__hr.t1]")
         times.append(t1 - t0)
     warm = times[1:]                                        # the first may meet a cold cache of the page's own

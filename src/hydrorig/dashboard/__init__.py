@@ -9,7 +9,20 @@ from __future__ import annotations
 
 
 def serve(port: int = 5006, params: str | None = None, open_browser: bool = True, **kwargs) -> None:
-    """Serve the dashboard on 127.0.0.1:``port`` (see :func:`hydrorig.dashboard.app.serve`)."""
+    """Serve the dashboard on http://127.0.0.1:``port``/ until interrupted (Ctrl+C).
+
+    Parameters
+    ----------
+    port : int
+        The TCP port on 127.0.0.1 (a port number, no unit).
+    params : str, optional
+        The parameter set the page starts with: a shipped set's name or a TOML file
+        (default ``thesis-calibrated``).
+    open_browser : bool
+        Open the page in the web browser (:mod:`webbrowser`) once the server listens.
+    **kwargs
+        Passed on to :func:`hydrorig.dashboard.app.serve` (``address``, ``warm``).
+    """
     from .app import serve as _serve
 
     _serve(port=port, params=params, open_browser=open_browser, **kwargs)

@@ -11,6 +11,7 @@ page and puts one message beside the field.
 from __future__ import annotations
 
 import io
+import os
 import threading
 import time
 from functools import partial
@@ -54,7 +55,8 @@ def rig() -> Any:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
-            _POOL = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+            _POOL = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                        initializer=M.follow_parent, initargs=(os.getpid(),))
         return _POOL
 
 
@@ -356,7 +358,13 @@ class Dashboard:
 
     def _start(self) -> None:
         self._busy = True
-        self._when_done(self._want, submit(M.compute, self.form(), self.window))
+        try:
+            fut = submit(M.compute, self.form(), self.window)
+        except Exception as exc:              # no rig process could be had: say so, keep the page
+            self._busy = False
+            self._show_error(None, f"the rig's process could not run: {type(exc).__name__}: {exc}")
+            return
+        self._when_done(self._want, fut)
 
     def _when_done(self, n: int, fut) -> None:
         doc = self.doc
@@ -600,11 +608,31 @@ def serve(port: int = 5006, params: str | None = None, open_browser: bool = True
     if open_browser:
         server.io_loop.add_callback(lambda: webbrowser.open(url))
     server.start()
+    import signal
+
+    def stop(*_):                             # SIGTERM stops the loop as Ctrl+C does, and the rig with it
+        server.io_loop.add_callback_from_signal(server.io_loop.stop)
+
+    try:
+        signal.signal(signal.SIGTERM, stop)
+    except ValueError:                        # not the main thread
+        pass
     try:
         server.io_loop.start()
     except KeyboardInterrupt:
         pass
     finally:
         server.stop()
-        if _POOL is not None:
-            _POOL.shutdown(wait=False, cancel_futures=True)
+        stop_rig()
+
+
+def stop_rig() -> None:
+    """End the rig's process now (a run under way, a kernel being compiled, is abandoned)."""
+    global _POOL
+    with _POOL_LOCK:
+        pool, _POOL = _POOL, None
+    if pool is None:
+        return
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)

@@ -610,6 +610,19 @@ def compute(form: Mapping[str, Any], window: tuple[float, float] | None = None) 
     return "ok", (r, prepared, window)
 
 
+def follow_parent(parent: int) -> None:
+    """In the rig's process: end it when the server that started it is gone (however it ended)."""
+    import os
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="hydrorig-rig-follows-server", daemon=True).start()
+
+
 def warm_up() -> bool:
     """Compile the kernels a first page needs (the standard step with and without the bypass,
     the pump step) in the rig's process."""
