@@ -49,7 +49,8 @@ def simulate_cmd(
     if written:
         console.print(f"wrote {out / stem}{written[0]}" + "".join(f", {w}" for w in written[1:]))
     ts = sc.command_times
-    if len(ts) > 1 and sc.circuit == "full" and sc.command_kind == "speed":
+    # the summary line needs a step: a profile may hold its first value (the dashboard exports such files)
+    if len(ts) > 1 and sc.circuit == "full" and sc.command_kind == "speed" and sc.command_values[1] != sc.command_values[0]:
         m = step_metrics(r.t, r["motor_speed_rad_s"], ts[1], final=sc.command_values[1], initial=sc.command_values[0])
         console.print(f"motor speed ({sc.params.name}): rise time {m.rise_time * 1e3:.1f} ms, "
                       f"overshoot {m.percent_overshoot:.1f} %, final {r['motor_speed_rad_s'][-1]:.2f} rad/s")
