@@ -1,10 +1,16 @@
 """Sweep benchmark: throughput of the standard test on 1 and 2 local workers, one-run
-latency, the Chapter 5 campaign's wall time, and the ratio to the plain scipy approach.
+latency, the batch runner's pool against the hand-made pool it replaced, the Chapter 5
+campaign's wall time, and the ratio to the plain scipy approach.
 
 Prints, all in one run:
   1. one-run latency: median wall time of one standard test (4 s, 5.18 MPa, bypass on) after
      warm-up, in this process: engine alone, and engine + scenario build + metrics (what a
      worker does per run, without storage);
+  2a. the pools compared, in this process, on the same runs in the same batches, alternating,
+     medians of --pool-repeats: runs per second of hydrorig.batch's local pool (a Dask
+     LocalCluster) against the hand-made pool that sweeps used before it
+     (benchmarks/_old_pool.py), and loky's reusable executor when loky is installed; start-up
+     time of each;
   2. runs per second of a sweep of the standard test (backpressure x bypass x seeds) on a warm
      local pool of 1 and of 2 workers, results streamed to disk included; the scaling ratio and
      the efficiency against cores x single-run rate (target: >= 80 %);
@@ -29,7 +35,9 @@ import time
 from pathlib import Path
 
 import hydrorig as hr
-from hydrorig.sweep import LocalPool, default_workers, execute_sweep, load_sweep
+from hydrorig.batch import Job, LocalPool, default_workers, run_many
+from hydrorig.batch.jobs import Chunk, run_chunk
+from hydrorig.sweep import auto_batch, execute_sweep, load_sweep
 from hydrorig.sweep.worker import run_one
 
 HERE = Path(__file__).resolve().parent
@@ -64,12 +72,90 @@ def sweep_rate(spec, pool: LocalPool, tmp: Path, tag: str) -> tuple[float, objec
     return res.stats.new / wall, res
 
 
+def compare_pools(spec, ctx, runs, n: int, repeats: int) -> None:
+    """Section 2a: the same runs, in the same batches, on each pool in turn (results in memory)."""
+    from _old_pool import LocalPool as OldPool
+    from _old_pool import Task
+
+    items = [(r.index, r.run_id, dict(r.overrides)) for r in runs]
+    bsize = auto_batch(spec, len(items), n)
+    jobs = [Job(run_one, *it) for it in items]
+    tasks = [Task(i, ctx, items[j:j + bsize]) for i, j in enumerate(range(0, len(items), bsize))]
+    chunks = [Chunk([(k, jobs[k]) for k in range(j, min(j + bsize, len(jobs)))]) for j in range(0, len(jobs), bsize)]
+    pools, starts, closers = {}, {}, []
+
+    t0 = time.perf_counter()
+    new = LocalPool(n).start()
+    starts["batch (Dask LocalCluster)"] = time.perf_counter() - t0
+    closers.append(new.close)
+    pools["batch (Dask LocalCluster)"] = lambda: run_many(jobs, executor=new, chunk=bsize, shared=ctx)
+
+    t0 = time.perf_counter()
+    old = OldPool(n).start()
+    old.wait_ready()
+    starts["old hand-made pool"] = time.perf_counter() - t0
+    closers.append(old.close)
+
+    def run_old():
+        got = []
+        old.run(tasks, got.append)
+        return got
+    pools["old hand-made pool"] = run_old
+
+    try:
+        import loky
+
+        t0 = time.perf_counter()
+        lk = loky.get_reusable_executor(max_workers=n, timeout=600, initializer=_loky_warm)
+        list(lk.map(_loky_ready, range(n)))
+        starts["loky reusable executor"] = time.perf_counter() - t0
+        closers.append(lambda: lk.shutdown(wait=True))
+        pools["loky reusable executor"] = lambda: list(lk.map(run_chunk, chunks, [ctx] * len(chunks),
+                                                              [True] * len(chunks)))
+    except ImportError:
+        pass
+    try:
+        for fn in pools.values():                              # warm every worker of every pool
+            fn()
+        rates: dict[str, list[float]] = {k: [] for k in pools}
+        for _ in range(max(1, repeats)):
+            for name, fn in pools.items():                     # alternating: the same load for each
+                t0 = time.perf_counter()
+                fn()
+                rates[name].append(len(jobs) / (time.perf_counter() - t0))
+    finally:
+        for c in closers:
+            c()
+    print(f"\n2a. pools compared: {len(jobs)} runs of the standard test in batches of {bsize}, {n} workers, "
+          f"results in memory; median of {max(1, repeats)} alternating repeats (min-max)")
+    base = statistics.median(rates["old hand-made pool"])
+    for name, r in rates.items():
+        med = statistics.median(r)
+        print(f"   {name:28s} {med:7.1f} runs/s ({min(r):.1f}-{max(r):.1f}); {med / base:5.2f}x the old pool; "
+              f"start-up {starts[name]:.2f} s")
+    if "loky reusable executor" not in rates:
+        print("   (loky is not installed: pip install loky to compare it too)")
+
+
+def _loky_warm() -> None:
+    from hydrorig.batch import warm_up
+
+    warm_up()
+
+
+def _loky_ready(i: int) -> int:
+    time.sleep(0.2)
+    return i
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=400, help="runs in the throughput sweep (default 400)")
     ap.add_argument("--repeats", type=int, default=50, help="repeats for the one-run latency (default 50)")
     ap.add_argument("--sweep-repeats", type=int, default=3, help="repeats of each throughput sweep (default 3, best kept)")
     ap.add_argument("--plain-repeats", type=int, default=1, help="repeats of the scipy baseline (default 1; 0 skips it)")
+    ap.add_argument("--pool-repeats", type=int, default=5, help="repeats of each pool in the comparison (default 5, medians)")
+    ap.add_argument("--only-pools", action="store_true", help="print sections 1 and 2a only")
     args = ap.parse_args()
     cores = default_workers()
     print(f"hydrorig {hr.__version__} sweep benchmark; {cores} cores usable; python {sys.version.split()[0]}")
@@ -89,13 +175,17 @@ def main() -> None:
     print(f"   engine alone (hr.simulate):                 {t_engine * 1e3:7.2f} ms")
     print(f"   run as a worker does it (build + metrics):  {t_run * 1e3:7.2f} ms  -> {single_rate:.1f} runs/s on one core")
 
+    # ------------------------------------------------------------------ 2a. pools compared
+    compare_pools(spec, ctx, runs, min(2, cores), args.pool_repeats)
+    if args.only_pools:
+        return
+
     # ------------------------------------------------------------------ 2. throughput
     with tempfile.TemporaryDirectory(prefix="hydrorig-bench-") as td:
         tmp = Path(td)
         rates, info = {}, {}
         for n in (1, 2):
             with LocalPool(n) as pool:
-                pool.wait_ready()
                 execute_sweep(throughput_spec(8 * n * 2), tmp / f"warm{n}", pool=pool)     # warm the pool
                 got = [sweep_rate(spec, pool, tmp, f"w{n}-{k}") for k in range(args.sweep_repeats)]
             rates[n] = max(g[0] for g in got)
@@ -121,7 +211,6 @@ def main() -> None:
         if cp.returncode != 0:
             print(cp.stdout, cp.stderr)
         with LocalPool() as pool:
-            pool.wait_ready()
             execute_sweep(throughput_spec(8), tmp / "warm-c", pool=pool)
             t0 = time.perf_counter()
             res = execute_sweep("constant-load-campaign", tmp / "campaign-warm", pool=pool)

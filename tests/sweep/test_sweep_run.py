@@ -93,19 +93,27 @@ def test_failing_runs_are_recorded_and_the_sweep_goes_on(tmp_path):
 
 
 def test_worker_death_is_retried_elsewhere(reference_table, tmp_path):
-    # run 3 kills its worker process on its first attempt: the batch is retried (split) and completes
-    out = execute_sweep(small_grid(), tmp_path / "die", workers=2, batch=3, _hooks={"die_on": [3], "die_attempts": 1})
+    # run 3 kills its worker process (SIGKILL) on its first attempt: the worker is replaced, the
+    # batch retried, and the table is the one of an undisturbed sweep
+    out = execute_sweep(small_grid(), tmp_path / "die", workers=2, batch=3,
+                        _hooks={"die_on": [3], "die_dir": str(tmp_path), "die_times": 1})
+    assert len(list(tmp_path.glob("died-3-*"))) == 1
     assert out.stats.worker_restarts >= 1
     assert rows(out.table) == rows(reference_table)
 
 
-def test_worker_death_is_bounded(tmp_path):
+def test_worker_death_is_bounded(reference_table, tmp_path):
     d = small_grid()
-    out = execute_sweep(d, tmp_path / "die2", workers=2, batch=2, _hooks={"die_on": [1], "die_attempts": 99})
+    out = execute_sweep(d, tmp_path / "die2", workers=2, batch=2,
+                        _hooks={"die_on": [1], "die_dir": str(tmp_path), "die_times": 99})
     st = out.table.column("status").to_pylist()
     assert st.count("failed") == 1 and st[1] == "failed"
     assert "WorkerDied" in out.table.column("error").to_pylist()[1]
-    assert out.stats.worker_restarts == load_sweep(d).max_attempts
+    # the batch [0, 1] is tried max_attempts times, then run 1 alone max_attempts times
+    n = load_sweep(d).max_attempts
+    assert len(list(tmp_path.glob("died-1-*"))) == 2 * n
+    assert out.stats.worker_restarts == 2 * n
+    assert rows(out.table)[0] == rows(reference_table)[0] and rows(out.table)[2:] == rows(reference_table)[2:]
 
 
 def test_keep_series(tmp_path):

@@ -3,7 +3,7 @@
 Each experiment is a TOML file (``experiments/data/*.toml``) that reads like the thesis's
 procedure: the rig (scenario keys), the operating points, the variants, the repeats with
 their seeds, the windows and the metrics.  :func:`run_experiment` executes one for a
-parameter set and returns an :class:`Outcome` (metrics rows, named series over the
+parameter set and returns an :class:`ExperimentResult` (metrics rows, named series over the
 operating points, scalars, figures, notes); with ``out`` it writes ``metrics.csv``, PNG
 figures drawn like the thesis's and the runs' time series.
 
@@ -16,9 +16,9 @@ figures drawn like the thesis's and the runs' time series.
 See docs/experiments.md for the file format.
 """
 
-from .context import Context, Outcome, Series
+from .context import Context, ExperimentResult, Series
 from .runner import plan_steps, run_experiment
 from .spec import Experiment, ExperimentError, load_experiment, shipped_experiments
 
-__all__ = ["Experiment", "ExperimentError", "Outcome", "Series", "Context", "load_experiment",
+__all__ = ["Experiment", "ExperimentError", "ExperimentResult", "Series", "Context", "load_experiment",
            "shipped_experiments", "run_experiment", "plan_steps"]

@@ -1,4 +1,4 @@
-"""What a procedure works with (:class:`Context`) and what an experiment returns (:class:`Outcome`).
+"""What a procedure works with (:class:`Context`) and what an experiment returns (:class:`ExperimentResult`).
 
 A procedure builds each run's scenario from the experiment's ``[rig]`` keys plus the
 operating point, the variant and the repeat's seed (:meth:`Context.scenario`), runs it
@@ -26,7 +26,7 @@ import numpy as np
 from ..io import atomic_path
 from .spec import Experiment
 
-__all__ = ["Series", "Outcome", "Context", "column_unit", "to_display"]
+__all__ = ["Series", "ExperimentResult", "Context", "column_unit", "to_display"]
 
 
 @dataclass
@@ -65,8 +65,9 @@ class Series:
 
 
 @dataclass
-class Outcome:
-    """Everything one experiment run for one parameter set produced."""
+class ExperimentResult:
+    """Everything one experiment run for one parameter set produced (not to be confused with a batch
+    item's :class:`hydrorig.batch.Outcome`)."""
 
     experiment: Experiment
     params: str
@@ -84,6 +85,7 @@ class Outcome:
 
     @property
     def name(self) -> str:
+        """The experiment's name."""
         return self.experiment.name
 
     def write_metrics(self, path: str | Path) -> Path:
@@ -147,14 +149,15 @@ class Context:
     """The handle a procedure runs an experiment through (scenarios, runs, records, files)."""
 
     def __init__(self, exp: Experiment, pset, out: Path | None = None, *, data: str = "parquet",
-                 figures: bool = True, advance: Callable[[int], None] | None = None):
+                 figures: bool = True, advance: Callable[[int], None] | None = None, executor: Any = None):
         self.exp = exp
+        self.executor = executor
         self.pset = pset
         self.out = Path(out) if out is not None else None
         self.data = data
         self.draw = figures and out is not None
         self._advance = advance
-        self.outcome = Outcome(exp, pset.name)
+        self.outcome = ExperimentResult(exp, pset.name)
         self._t0 = time.perf_counter()
 
     # ------------------------------------------------------------------ scenarios and runs
@@ -186,9 +189,37 @@ class Context:
         try:
             r = simulate(sc, **kw)
         except SimulationError as exc:
-            self.outcome.failed_runs += 1
-            self.outcome.errors.append(str(exc))
+            self._failed(str(exc))
             return None
+        self._write(r, tag)
+        return r
+
+    def simulate_many(self, runs) -> list[tuple[Any, str | None]]:
+        """Run many ``(scenario, tag)`` pairs through the batch runner (:func:`hydrorig.batch.run_many`,
+        on this context's executor: this process by default); ``[(result or None, error or None)]``
+        in order, recorded as :meth:`simulate` records one run."""
+        from ..batch import Job, run_many
+
+        runs = list(runs)
+        outs = run_many([Job(_simulate_job, sc) for sc, _ in runs], executor=self.executor)
+        got = []
+        for (sc, tag), o in zip(runs, outs):
+            self.outcome.runs += 1
+            if not o.ok:                        # not a SimulationError: a bug, as in simulate()
+                raise RuntimeError(f"run of {sc.name!r}: {o.error}")
+            r, err = o.value
+            if r is None:
+                self._failed(err)
+            else:
+                self._write(r, tag)
+            got.append((r, err))
+        return got
+
+    def _failed(self, err: str) -> None:
+        self.outcome.failed_runs += 1
+        self.outcome.errors.append(err)
+
+    def _write(self, r, tag: str | None) -> None:
         if tag and self.out is not None:
             from .runner import data_formats
 
@@ -196,7 +227,6 @@ class Context:
                 path = self.out / "data" / f"{tag}.{fmt}"
                 {"parquet": r.write_parquet, "csv": r.write_csv, "mat": r.write_mat}[fmt](path, extra=True)
                 self.outcome.data_files.append(path)
-        return r
 
     def advance(self, n: int = 1) -> None:
         if self._advance is not None:
@@ -229,12 +259,23 @@ class Context:
         self.outcome.figures.append(p)
         return p
 
-    def finish(self) -> Outcome:
+    def finish(self) -> ExperimentResult:
         self.outcome.elapsed_s = time.perf_counter() - self._t0
         if self.out is not None:
             self.outcome.write_metrics(self.out / "metrics.csv")
             share([self.out / "metrics.csv", *self.outcome.figures, *self.outcome.data_files])
         return self.outcome
+
+
+def _simulate_job(sc):
+    """A run of :meth:`Context.simulate_many` (in a worker or here): (result, None) or (None, the
+    :class:`~hydrorig.SimulationError`'s message)."""
+    from ..engine import SimulationError, simulate
+
+    try:
+        return simulate(sc), None
+    except SimulationError as exc:
+        return None, str(exc)
 
 
 def share(paths) -> None:

@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..params import DEFAULT_SET
-from .context import Context, Outcome
+from .context import Context, ExperimentResult
 from .spec import Experiment, load_experiment
 
 __all__ = ["run_experiment", "plan_steps", "data_formats"]
@@ -40,7 +40,7 @@ def plan_steps(exp: Experiment | str | Path, quick: bool = False) -> int:
 
 def run_experiment(exp: Experiment | str | Path, params=DEFAULT_SET, out: str | Path | None = None, *,
                    quick: bool = False, data: str = "parquet", figures: bool = True,
-                   advance: Callable[[int], None] | None = None) -> Outcome:
+                   advance: Callable[[int], None] | None = None, executor=None) -> ExperimentResult:
     """Run ``exp`` (a loaded experiment, a shipped name or a TOML path) on ``params`` (a set name,
     a TOML path or a :class:`~hydrorig.ParameterSet`; default ``"thesis-calibrated"``, the set
     that settles as the rig did; ``"thesis"`` is Appendix C literally).
@@ -49,7 +49,9 @@ def run_experiment(exp: Experiment | str | Path, params=DEFAULT_SET, out: str | 
     run's time series under ``out/data/`` (``data``: ``"parquet"``, ``"csv"``, ``"mat"`` (MATLAB)
     or several, comma-separated, e.g. ``"csv,mat"``).  ``quick`` runs the file's
     ``[quick]`` version (fewer operating points and repeats).  ``advance(n)`` is called as the
-    runs progress (for a progress bar; :func:`plan_steps` gives the total).
+    runs progress (for a progress bar; :func:`plan_steps` gives the total).  ``executor``: where
+    the procedure's independent runs go (:func:`hydrorig.batch.run_many`'s argument: None, this
+    process (default); a worker count, a :class:`~hydrorig.batch.LocalPool` or a Dask address).
     """
     from ..params import ParameterSet
     from ..params import load as load_params
@@ -61,6 +63,6 @@ def run_experiment(exp: Experiment | str | Path, params=DEFAULT_SET, out: str | 
     out_p = Path(out) if out is not None else None
     if out_p is not None:
         out_p.mkdir(parents=True, exist_ok=True)
-    ctx = Context(e, pset, out_p, data=data, figures=figures, advance=advance)
+    ctx = Context(e, pset, out_p, data=data, figures=figures, advance=advance, executor=executor)
     PROCEDURES[e.procedure].run(ctx)
     return ctx.finish()

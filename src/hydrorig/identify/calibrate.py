@@ -63,13 +63,13 @@ import fnmatch
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..analysis.registry import METRICS as _REGISTRY
 from ..params import SPECS, ParameterError, ParameterSet
 from ..params import load as load_params
 from ..schema import suggest
@@ -163,8 +163,10 @@ def _free(where: str, key: str, lo_raw: Any, hi_raw: Any, why: str, log: bool) -
 
 
 # ----------------------------------------------------------------------------- metric targets
+# the metrics a metric target may name: entries of the one registry (hydrorig.analysis.registry)
 METRICS = ("rise_time", "rise_time_10_90", "percent_overshoot", "overshoot", "undershoot_percent", "settling_time",
            "final", "peak", "peak_time", "mean", "max", "min", "limit_cycle")
+assert all(m in _REGISTRY for m in METRICS)
 
 
 @dataclass(frozen=True)
@@ -190,22 +192,31 @@ class MetricTarget:
 
 
 def metric_of(result, target: MetricTarget) -> float:
-    """Evaluate ``target.metric`` on a :class:`~hydrorig.Result` (SI; the step is the command's first change)."""
-    from ..analysis import has_limit_cycle, step_metrics
+    """Evaluate ``target.metric`` on a :class:`~hydrorig.Result` (SI; the step is the command's first change),
+    by the registry's definition (:mod:`hydrorig.analysis.registry`): step metrics with the final value
+    the Eq 2.1 mean over the window (default: the second half of the post-step record); ``mean``,
+    ``max``, ``min`` over the window, both ends included; ``limit_cycle`` from the window's start
+    to the end of the record.  Raises ValueError when the metric cannot be computed."""
+    from ..analysis.registry import MetricSpec, measure
 
     sc = result.scenario
     t = result.t
-    y = result[target.column]
     ts = [x for x, a, b in zip(sc.command_times[1:], sc.command_values, sc.command_values[1:]) if a != b]
     t_step = ts[0] if ts else sc.command_times[0]
     w0, w1 = target.window or (t_step + 0.5 * (t[-1] - t_step), t[-1])
-    if target.metric in ("mean", "max", "min"):
-        m = (t >= w0) & (t < w1 + 1e-9)
-        return float(getattr(np, target.metric)(y[m]))
-    if target.metric == "limit_cycle":
-        return float(bool(has_limit_cycle(t, y, w0, t[-1]).flag))
-    m = step_metrics(t, y, t_step, final_window=(w0, t[-1] + 1e-9))
-    return float(getattr(m, target.metric))
+    name = target.metric
+    if name in ("mean", "max", "min"):
+        # the last sample at or before w1 is inside: half a period past it
+        spec = MetricSpec(name, name, column=target.column,
+                          window=(("abs", w0), ("abs", w1 + 0.5 * float(t[1] - t[0]))))
+    elif name == "limit_cycle":
+        spec = MetricSpec(name, name, column=target.column, window=(("abs", w0), ("abs", float(t[-1]))))
+    else:
+        spec = MetricSpec(name, name, column=target.column, t_step=t_step, final_window=(w0, t[-1] + 1e-9))
+    vals, notes = measure(result, (spec,))
+    if notes:
+        raise ValueError(notes[0])
+    return float(vals[name])
 
 
 @dataclass(frozen=True)
@@ -337,14 +348,9 @@ def load_targets(path: str | Path) -> TargetSpec:
 
 
 def _metric_unit(metric: str, column: str) -> str:
-    if metric in ("rise_time", "rise_time_10_90", "settling_time", "peak_time"):
-        return "s"
-    if metric in ("percent_overshoot", "undershoot_percent", "limit_cycle"):
-        return "dimensionless"
-    from ..sweep.metrics import column_unit
-
-    u = column_unit(column)
-    return u or "dimensionless"
+    """The unit a target's value is written in: the registry's unit of the metric (% as a plain number)."""
+    u = _REGISTRY[metric].unit_for(column)
+    return "dimensionless" if u in ("", "%") else u
 
 
 # ----------------------------------------------------------------------------- evaluation
@@ -459,6 +465,9 @@ class Problem:
                                           where=f"{spec.origin} [fixed]")
         self._claims = None
         self._exps: dict[str, dict] = {}
+        import uuid
+
+        self.token = uuid.uuid4().hex              # names this problem's copy in a worker process
 
     # -- parameters
     def pset(self, u: Sequence[float], name: str = "calibration-trial") -> ParameterSet:
@@ -592,73 +601,84 @@ class Problem:
 
 
 # ----------------------------------------------------------------------------- parallel evaluation
-_PROBLEM: Problem | None = None
+_PROBLEMS: dict[str, Problem] = {}
 
 
-def _init_worker(problem: Problem) -> None:
-    global _PROBLEM
-    _PROBLEM = problem
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
+def _worker_problem(problem: Problem) -> Problem:
+    """The worker's copy of ``problem``: the first one that came, whose caches (claims, experiments) are warm."""
+    p = _PROBLEMS.get(problem.token)
+    if p is None:
+        _PROBLEMS.clear()
+        p = _PROBLEMS[problem.token] = problem
+    return p
 
 
-def _misfit(u) -> float:
-    return _eval_fit(u).misfit
-
-
-def _eval_fit(u) -> Evaluation:
-    assert _PROBLEM is not None
+def _eval_fit(problem: Problem, u) -> Evaluation:
     try:
-        return _PROBLEM.evaluate(np.asarray(u, float), "fit")
+        return _worker_problem(problem).evaluate(np.asarray(u, float), "fit")
     except Exception as exc:  # a trial that breaks the model is a bad trial, not a crash
         return Evaluation(R_CLIP ** 2, [], {}, [], 0.0, f"{type(exc).__name__}: {exc}")
 
 
-def _eval_split(args) -> Evaluation:
-    u, split = args
-    return _PROBLEM.evaluate(np.asarray(u, float), split)
+def _eval_split(problem: Problem, u, split: str) -> Evaluation:
+    return _worker_problem(problem).evaluate(np.asarray(u, float), split)
+
+
+# what an evaluation imports: loaded once in the fork server of the local pool
+PRELOAD = ("hydrorig.identify.calibrate", "hydrorig.report.claims", "hydrorig.experiments.procedures", "hydrorig.tuning")
 
 
 class _Pool:
-    """Evaluations in worker processes (or in this one with workers=1), counted for the progress bar."""
+    """Evaluations through the batch runner (:func:`hydrorig.batch.run_many`): on a local pool of
+    worker processes, or in this process with workers=1; counted for the progress bar."""
 
     def __init__(self, problem: Problem, workers: int, progress: Callable[[int, float], None] | None):
+        from ..batch import LocalPool, SerialExecutor
+
         self.problem = problem
         self.workers = max(1, int(workers))
         self.progress = progress
         self.count = 0
         self.best = math.inf
-        self.ex = None
-        if self.workers > 1:
-            import multiprocessing as mp
+        self.ex = LocalPool(self.workers, preload=PRELOAD).start() if self.workers > 1 else SerialExecutor()
 
-            ctx = mp.get_context("spawn" if os.name == "nt" else "fork")
-            self.ex = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_init_worker, initargs=(problem,))
-        else:
-            _init_worker(problem)
+    def _run(self, jobs, on_done=None):
+        from ..batch import run_many
+
+        return run_many(jobs, executor=self.ex, shared=self.problem, chunk=1, on_done=on_done)
 
     def map_eval(self, us) -> list[Evaluation]:
-        us = [np.asarray(u, float) for u in us]
-        it = self.ex.map(_eval_fit, us) if self.ex is not None else map(_eval_fit, us)
-        out = []
-        for ev in it:
-            out.append(ev)
-            self.count += 1
-            self.best = min(self.best, ev.misfit)
-            if self.progress:
-                self.progress(1, self.best)
-        return out
+        from ..batch import Job
+
+        def tick(outs):
+            for o in outs:
+                self.count += 1
+                if o.ok:
+                    self.best = min(self.best, o.value.misfit)
+                if self.progress:
+                    self.progress(1, self.best)
+
+        outs = self._run([Job(_eval_fit, np.asarray(u, float)) for u in us], tick)
+        return [o.value if o.ok else Evaluation(R_CLIP ** 2, [], {}, [], 0.0, o.error) for o in outs]
 
     def map_misfit(self, fn, us):  # the ``workers=`` callable of differential_evolution
         return [e.misfit for e in self.map_eval(list(us))]
 
     def split(self, u, split: str) -> Evaluation:
-        if self.ex is not None:
-            return self.ex.submit(_eval_split, (np.asarray(u, float), split)).result()
-        return _eval_split((np.asarray(u, float), split))
+        from ..batch import Job
+
+        o = self._run([Job(_eval_split, np.asarray(u, float), split)])[0]
+        if not o.ok:
+            raise CalibrationError(self.problem.spec.origin, split, f"the {split} evaluation failed: {o.error}",
+                                   "a set the experiments can run")
+        return o.value
 
     def close(self):
-        if self.ex is not None:
-            self.ex.shutdown(cancel_futures=True)
+        self.ex.close()
+
+
+def _misfit(u) -> float:  # differential_evolution's objective; the evaluations go through _Pool.map_misfit
+    raise AssertionError("evaluated through the pool")
 
 
 # ----------------------------------------------------------------------------- the fit

@@ -14,7 +14,6 @@ import csv
 import errno
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
@@ -64,6 +63,9 @@ def write_claims_csv(path: Path, rows: Sequence[dict]) -> Path:
 #: errors of the output place, not of an experiment: they stop the campaign
 _WRITE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM)
 
+# what an experiment imports: loaded once in the fork server of the local pool
+PRELOAD = ("hydrorig.report.reproduce", "hydrorig.experiments.procedures", "hydrorig.tuning", "matplotlib.pyplot")
+
 
 def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, advance=None):
     """Run one experiment (in a worker process or inline); returns (Outcome or None, error, seconds)."""
@@ -81,24 +83,13 @@ def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, adva
         return None, f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}", time.perf_counter() - t0
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which cancels the batch (no traceback per worker)."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _stop(ex: ProcessPoolExecutor) -> None:
-    """Cancel the queued work and end the worker processes now (not after their experiments)."""
-    procs = list(getattr(ex, "_processes", {}).values())
-    ex.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        p.terminate()
-    for p in procs:
-        p.join(2.0)
-        if p.is_alive():
-            p.kill()
-            p.join(1.0)
+def _one_in_worker(*args):
+    """:func:`_one` in a worker of the pool: an error of the output place comes back as its
+    (errno, message, file) so that the parent stops the campaign with it."""
+    try:
+        return _one(*args)
+    except OSError as exc:
+        return None, f"{type(exc).__name__}: {exc}", 0.0, (exc.errno, exc.strerror, exc.filename)
 
 
 def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments: Sequence[str] | None = None,
@@ -108,7 +99,8 @@ def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments
     """Run ``experiments`` (default: all shipped) for ``sets`` (default: all shipped parameter
     sets), judge every claim, write ``report.html`` and ``claims.csv`` into ``out``.
 
-    ``jobs > 1`` runs experiments in that many worker processes.  ``on_start(total)`` and
+    ``jobs > 1`` runs experiments in that many worker processes (:func:`hydrorig.batch.run_many`
+    on a local pool, one experiment per task).  ``on_start(total)`` and
     ``advance(n)`` drive a progress bar (steps = runs, roughly); ``describe(text)`` names what runs.
     """
     from ..experiments import plan_steps, shipped_experiments
@@ -152,15 +144,20 @@ def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments
             advance(steps[name])
 
     if jobs > 1 and len(jobs_list) > 1:
-        ex = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint)
-        try:
-            futs = {ex.submit(_one, n, s, out / set_name[s] / n, quick, data, figures): (n, s) for n, s in jobs_list}
-            for f in as_completed(futs):
-                record(*futs[f], *f.result())
-        except BaseException:       # Ctrl-C: cancel the queued experiments, stop the running ones
-            _stop(ex)
-            raise
-        ex.shutdown()
+        # one experiment per task on a local pool (hydrorig.batch); each runs its own runs serially
+        from ..batch import Job, LocalPool, run_many
+
+        def done(outs):
+            for o in outs:
+                n, s = jobs_list[o.index]
+                got = o.value if o.ok else (None, o.error, o.wall_s)
+                if len(got) == 4:               # the output place cannot be written: stop the campaign
+                    raise OSError(*got[3])
+                record(n, s, *got)
+
+        with LocalPool(min(jobs, len(jobs_list)), preload=PRELOAD) as pool:
+            run_many([Job(_one_in_worker, n, s, out / set_name[s] / n, quick, data, figures) for n, s in jobs_list],
+                     executor=pool, chunk=1, on_done=done)
     else:
         for n, s in jobs_list:
             if describe:

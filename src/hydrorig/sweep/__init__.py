@@ -1,6 +1,6 @@
 """Parameter sweeps: grids and random / Latin-hypercube samples over any scenario or
-parameter-set key, run on local worker processes or a Dask cluster, streamed to a resumable
-Parquet store.
+parameter-set key, run by the batch runner (:func:`hydrorig.batch.run_many`: this process,
+local worker processes or a Dask cluster), streamed to a resumable Parquet store.
 
 >>> from hydrorig.sweep import run_sweep
 >>> tab = run_sweep("constant-load-campaign", "out/c5")        # doctest: +SKIP
@@ -10,8 +10,10 @@ The sweep file format is described in :mod:`hydrorig.sweep.spec`, the metric rec
 :mod:`hydrorig.sweep.metrics`, the folder layout in :mod:`hydrorig.sweep.store`.
 """
 
+from ..batch import DaskExecutor as DaskCluster
+from ..batch import LocalPool, default_workers
+from ..batch import SerialExecutor as InProcess
 from .errors import SweepError
-from .executors import DaskCluster, InProcess, LocalPool, default_workers
 from .metrics import RECIPES, MetricSpec
 from .runner import SweepOutcome, SweepStats, auto_batch, evaluate, execute_sweep, run_sweep
 from .spec import Run, SweepSpec, load_sweep, run_id, shipped_path, shipped_sweeps

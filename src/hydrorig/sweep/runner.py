@@ -12,14 +12,14 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import pyarrow as pa
 
+from ..batch import BatchError, DaskExecutor, Job, LocalPool, Outcome, SerialExecutor, default_workers, run_many
 from ..scenarios import Scenario, load_scenario
 from . import keys as K
 from .errors import SweepError
-from .executors import DaskCluster, InProcess, LocalPool, default_workers
 from .metrics import parse_metric
 from .spec import RunContext, SweepSpec, load_sweep
 from .store import Store, outcome_dict, table
-from .worker import BatchResult, Task
+from .worker import run_one
 
 # seconds of one simulated second at 1 kHz control and 10 substeps, after warm-up (engine + metrics)
 _RUN_COST_PER_SIM_S = 1.6e-3
@@ -112,15 +112,33 @@ class _Bar:
         self.p.stop()
 
 
-def _executor(workers: int | None, scheduler: Any, pool: Any, n_tasks: int):
+PRELOAD = ("hydrorig.sweep.worker",)          # what the workers of a sweep import
+
+
+def _executor(workers: int | None, scheduler: Any, pool: Any, n_tasks: int, max_attempts: int = 3):
+    """(executor, owned, backend) of a sweep: the pool given, a Dask cluster, this process
+    (``workers`` 0 or 1) or a new local pool (at most one worker per task)."""
     if pool is not None:
-        return pool, False, type(pool).__name__
+        return pool, False, getattr(pool, "backend", type(pool).__name__)
     if scheduler is not None:
-        return DaskCluster(scheduler), True, "dask"
-    if workers == 0:
-        return InProcess(), True, "in-process"
-    n = min(int(workers or default_workers()), max(1, n_tasks))
-    return LocalPool(n), True, "local"
+        return DaskExecutor(scheduler), True, "dask"
+    n = min(int(default_workers() if workers is None else workers), max(1, n_tasks))
+    if n <= 1:
+        return SerialExecutor(), True, "in-process"
+    return LocalPool(n, max_attempts=max_attempts, preload=PRELOAD), True, "local"
+
+
+def _start(ex, where: str = "--scheduler"):
+    try:
+        return ex.start()
+    except BatchError as exc:
+        raise SweepError(where, str(getattr(ex, "_scheduler", "-")), str(exc),
+                         "a running scheduler address such as tcp://127.0.0.1:8786") from None
+
+
+def _jobs(runs) -> list[Job]:
+    """One job per run: (index, run id, overrides) for :func:`~hydrorig.sweep.worker.run_one`."""
+    return [Job(run_one, i, rid, ov) for i, rid, ov in runs]
 
 
 def _n_workers(workers: int | None, scheduler: Any, pool: Any) -> int:
@@ -130,7 +148,7 @@ def _n_workers(workers: int | None, scheduler: Any, pool: Any) -> int:
         if hasattr(scheduler, "nthreads"):
             return max(1, sum(scheduler.nthreads().values()))
         return 4
-    return 1 if workers == 0 else int(workers or default_workers())
+    return max(1, int(default_workers() if workers is None else workers))
 
 
 def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
@@ -173,9 +191,9 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
         n_w = _n_workers(workers, scheduler, pool)
         bsize = batch or spec.batch or auto_batch(spec, len(todo), n_w)
         ctx = spec.context(_hooks)
-        tasks = [Task(i, ctx, [(r.index, r.run_id, dict(r.overrides)) for r in todo[j:j + bsize]])
-                 for i, j in enumerate(range(0, len(todo), bsize))]
-        stats.batches, stats.batch_size = len(tasks), bsize
+        jobs = _jobs([(r.index, r.run_id, dict(r.overrides)) for r in todo])
+        n_tasks = math.ceil(len(jobs) / bsize)
+        stats.batches, stats.batch_size = n_tasks, bsize
         failed0 = sum(1 for o in done.values() if o["status"] != "ok")
         counters = {"new": 0, "failed": failed0, "failed_new": 0}
         bar = None
@@ -183,50 +201,55 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
             bar = _Bar(spec.name, len(runs), len(done), failed0)
         cb = progress if callable(progress) else None
 
-        def on_result(res: BatchResult) -> None:
+        def on_result(res: list[Outcome]) -> None:
             outs = {}
             part_runs = []
-            for o in res.outcomes:
+            for o in res:
+                if o.key is None:                   # an outcome made by the runner (WorkerDied)
+                    o.key = todo[o.index].run_id
                 if o.series is not None:
                     run = by_id[o.run_id]
                     store.write_series(o.run_id, spec.series_columns, o.series,
                                        {"run_id": o.run_id, "run_index": run.index, "sweep": spec.name,
                                         "inputs": json.dumps(run.written), "params": spec.base.params.name},
                                        spec.series_formats)
+                    o.series = None                 # on disk: not kept in memory
                 outs[o.run_id] = outcome_dict(o)
                 part_runs.append(by_id[o.run_id])
                 stats.run_s += o.wall_s
             store.write_part(spec, part_runs, outs)
             done.update(outs)
-            nf = sum(1 for o in res.outcomes if o.status != "ok")
-            counters["new"] += len(res.outcomes)
+            nf = sum(1 for o in res if o.status != "ok")
+            counters["new"] += len(res)
             counters["failed"] += nf
             counters["failed_new"] += nf
             if bar is not None:
-                bar.update(counters["new"], counters["failed"], len(res.outcomes))
+                bar.update(counters["new"], counters["failed"], len(res))
             if cb is not None:
                 cb(len(done), counters["failed"], len(runs))
 
         try:
-            if tasks:
-                ex, own, backend = _executor(workers, scheduler, pool, len(tasks))
-                stats.backend, stats.workers = backend, ex.n_workers
+            if jobs:
+                ex, own, backend = _executor(workers, scheduler, pool, n_tasks, spec.max_attempts)
                 t_w = time.perf_counter()
-                if own:
-                    with ex:
-                        if isinstance(ex, LocalPool):
-                            ex.wait_ready()
-                        stats.startup_s = time.perf_counter() - t_w
-                        if bar is not None:
-                            bar.ready()
-                        ex.run(tasks, on_result, spec.max_attempts)
-                        stats.worker_restarts = getattr(ex, "restarts", 0)
-                else:
+                ok = False
+                try:
+                    _start(ex)
+                    stats.backend, stats.workers = backend, ex.n_workers
+                    stats.startup_s = time.perf_counter() - t_w
                     if bar is not None:
                         bar.ready()
-                    r0 = getattr(ex, "restarts", 0)
-                    ex.run(tasks, on_result, spec.max_attempts)
-                    stats.worker_restarts = getattr(ex, "restarts", 0) - r0
+                    r0 = ex.restarts
+                    try:
+                        run_many(jobs, executor=ex, chunk=bsize, shared=ctx, on_done=on_result,
+                                 max_attempts=spec.max_attempts)
+                    except BatchError as exc:
+                        raise SweepError("dask", "-", str(exc), "rerun the same command to resume") from exc
+                    stats.worker_restarts = ex.restarts - r0
+                    ok = True
+                finally:
+                    if own:
+                        (ex.close if ok else ex.terminate)()
                 stats.compute_s = time.perf_counter() - t_w - stats.startup_s
         finally:
             if bar is not None:
@@ -260,7 +283,7 @@ def run_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir:
     out_dir : path
         The result folder. Rerunning into the same folder skips the finished runs (resume).
     workers : int, optional
-        Local worker processes (default: all cores); 0 runs everything in this process.
+        Local worker processes (default: all cores); 0 or 1 runs everything in this process.
     scheduler : str or distributed.Client, optional
         A Dask scheduler address (``"tcp://host:port"``) or client: run on that cluster.
     pool : LocalPool, optional
@@ -327,17 +350,13 @@ def evaluate(scenario: Scenario | str | Path, overrides: Sequence[Mapping[str, A
         runs.append((i, f"eval-{i}", conv))
     n_w = _n_workers(workers, scheduler, pool)
     bsize = batch or auto_batch(base.duration, len(runs), n_w)
-    tasks = [Task(i, ctx, runs[j:j + bsize]) for i, j in enumerate(range(0, len(runs), bsize))]
-    results: dict[int, dict[str, Any]] = {}
-
-    def on_result(res: BatchResult) -> None:
-        for o in res.outcomes:
-            results[o.index] = {"status": o.status, "error": o.error, "warning": o.warning, **o.metrics}
-
-    ex, own, _ = _executor(workers, scheduler, pool, len(tasks))
-    if own:
-        with ex:
-            ex.run(tasks, on_result)
-    else:
-        ex.run(tasks, on_result)
-    return [results[i] for i in range(len(runs))]
+    ex, own, _ = _executor(workers, scheduler, pool, math.ceil(len(runs) / bsize) if runs else 1)
+    ok = False
+    try:
+        _start(ex)
+        outs = run_many(_jobs(runs), executor=ex, chunk=bsize, shared=ctx)
+        ok = True
+    finally:
+        if own:
+            (ex.close if ok else ex.terminate)()
+    return [{"status": o.status, "error": o.error, "warning": o.warning, **o.metrics} for o in outs]

@@ -32,7 +32,7 @@ import pyarrow.parquet as pq
 from ..io import atomic_path
 from .errors import SweepError
 from .spec import Run, SweepSpec
-from .worker import Outcome
+from ..batch import Outcome
 
 FIXED = ("run_index", "run_id")
 TAIL = ("status", "error", "warning")

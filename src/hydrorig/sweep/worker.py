@@ -1,8 +1,11 @@
-"""What runs in a worker process (local or Dask): build each run's scenario, simulate, measure.
+"""What runs in a worker process (local or Dask) for each run of a sweep: build its scenario,
+simulate, measure (a :class:`~hydrorig.batch.Job` of :func:`run_one`, run by
+:func:`hydrorig.batch.run_many` with the sweep's :class:`~hydrorig.sweep.spec.RunContext` as the
+shared object).
 
-:func:`run_batch` never raises for a bad run: a run whose scenario is invalid (value out of
+:func:`run_one` never raises for a bad run: a run whose scenario is invalid (value out of
 range, impossible combination) or whose simulation blows up (:class:`SimulationError`) comes
-back as ``status = "failed"`` with its error text, and the batch goes on.
+back as ``status = "failed"`` with its error text, and the sweep goes on.
 """
 
 from __future__ import annotations
@@ -10,49 +13,22 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import signal
 import time
 from collections import OrderedDict
-from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
-from .metrics import Evaluator
+from ..analysis.registry import Evaluator
+from ..batch import Outcome
+from ..batch.jobs import error_text as _error_text
+from ..batch.jobs import warm_up  # noqa: F401 - the sweep's name for it
 from .spec import RunContext
 
 _REF_CACHE: "OrderedDict[str, Any]" = OrderedDict()
 _REF_MAX = 64
-
-
-@dataclass
-class Task:
-    """A batch of runs of one sweep, sent to a worker."""
-
-    task_id: int
-    ctx: RunContext
-    runs: list[tuple[int, str, dict]]            # (index, run_id, overrides)
-    attempt: int = 1
-
-
-@dataclass
-class Outcome:
-    index: int
-    run_id: str
-    status: str
-    error: str | None
-    warning: str | None
-    metrics: dict[str, float]
-    series: np.ndarray | None = None
-    wall_s: float = 0.0
-
-
-@dataclass
-class BatchResult:
-    task_id: int
-    outcomes: list[Outcome]
-    pid: int = 0
-    wall_s: float = 0.0
-    extra: dict = field(default_factory=dict)
 
 
 def build_scenario(ctx: RunContext, overrides: Mapping[str, Any], where: str):
@@ -75,26 +51,36 @@ def _simulate(ctx: RunContext, overrides: Mapping[str, Any], where: str):
     return sc, simulate(sc)
 
 
-def _error_text(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {exc}"
+def _die_hook(hooks: Mapping[str, Any], index: int) -> None:
+    """Test hook: the worker process kills itself on run ``index``, the first ``die_times``
+    times (counted by marker files in ``die_dir``, which outlive the process)."""
+    d = Path(hooks["die_dir"])
+    n = len(list(d.glob(f"died-{index}-*")))
+    if n < int(hooks.get("die_times", 1)):
+        (d / f"died-{index}-{n}").touch()
+        os.kill(os.getpid(), signal.SIGKILL)
 
 
-def run_one(ctx: RunContext, index: int, rid: str, overrides: Mapping[str, Any], attempt: int = 1) -> Outcome:
+def _nan(ctx: RunContext) -> dict[str, float]:
+    return {m.name: float("nan") for m in ctx.metrics}
+
+
+def run_one(ctx: RunContext, index: int, rid: str, overrides: Mapping[str, Any]) -> Outcome:
     """One run: scenario, simulation, metrics. Failures are returned, not raised."""
     hooks = ctx.hooks
     if hooks:
-        if index in hooks.get("die_on", ()) and attempt <= hooks.get("die_attempts", 1):
-            os._exit(17)                                 # test hook: the worker process dies
+        if index in hooks.get("die_on", ()):
+            _die_hook(hooks, index)
         if hooks.get("sleep"):
             time.sleep(float(hooks["sleep"]))
         if index in hooks.get("raise_on", ()):
-            return Outcome(index, rid, "failed", "RuntimeError: test hook", None, {m.name: float("nan") for m in ctx.metrics})
+            return Outcome(index, "failed", error="RuntimeError: test hook", metrics=_nan(ctx), key=rid)
     t0 = time.perf_counter()
     where = f"run {rid}"
     try:
         sc, r = _simulate(ctx, overrides, where)
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
-        return Outcome(index, rid, "failed", _error_text(exc), None, {m.name: float("nan") for m in ctx.metrics},
+        return Outcome(index, "failed", error=_error_text(exc), metrics=_nan(ctx), key=rid,
                        wall_s=time.perf_counter() - t0)
 
     def reference(ref_over: tuple):
@@ -119,49 +105,5 @@ def run_one(ctx: RunContext, index: int, rid: str, overrides: Mapping[str, Any],
     series = None
     if ctx.series_columns:
         series = np.column_stack([r[c] for c in ctx.series_columns])
-    return Outcome(index, rid, "ok", None, "; ".join(notes) or None, vals, series, time.perf_counter() - t0)
-
-
-def run_batch(task: Task) -> BatchResult:
-    """Run every run of ``task`` (in order); never raises for a bad run."""
-    t0 = time.perf_counter()
-    outs = [run_one(task.ctx, i, rid, ov, task.attempt) for i, rid, ov in task.runs]
-    return BatchResult(task.task_id, outs, os.getpid(), time.perf_counter() - t0)
-
-
-def warm_up() -> float:
-    """Load the compiled engine in this process (numba cache): a very short run. Returns seconds."""
-    t0 = time.perf_counter()
-    from ..engine import simulate
-
-    try:
-        simulate("standard-step", overrides={"scenario.duration": "0.01 s", "command.times": ["0 s", "0.005 s"]})
-    except Exception:  # noqa: BLE001 - warm-up is best effort
-        pass
-    return time.perf_counter() - t0
-
-
-def worker_main(conn) -> None:
-    """Loop of a local worker process: receive tasks on ``conn``, send results back.
-
-    Exits when the parent goes away (closed pipe) or sends ``None``.
-    """
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)        # the parent handles Ctrl-C
-    warm = warm_up()
-    try:
-        conn.send(("ready", os.getpid(), warm))
-        while True:
-            msg = conn.recv()
-            if msg is None:
-                break
-            res = run_batch(msg)
-            conn.send(("done", res))
-    except (EOFError, BrokenPipeError, ConnectionResetError, KeyboardInterrupt):
-        pass
-    finally:
-        try:
-            conn.close()
-        except OSError:
-            pass
+    return Outcome(index, "ok", metrics=vals, warning="; ".join(notes) or None, key=rid, series=series,
+                   wall_s=time.perf_counter() - t0)

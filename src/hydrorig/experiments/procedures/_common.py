@@ -42,15 +42,22 @@ def window_mean(t, x, w) -> float:
     return float(np.mean(x[m])) if m.any() else NAN
 
 
+# the step metrics of a run in metrics.csv: registry names or their aliases (analysis.registry.ALIASES)
+STEP_NAMES = ("rise_time_ms", "rise_time_10_90_ms", "percent_overshoot", "undershoot_percent", "settling_time_ms",
+              "peak", "peak_time_ms")
+
+
 def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
-    """Section 2.5 metrics of one step response, per the experiment's ``[measure]`` keys.
+    """Section 2.5 metrics of one step response, per the experiment's ``[measure]`` keys, by the
+    metric registry's definitions (:mod:`hydrorig.analysis.registry`) on the measured signal.
 
     cfg: signal, unit, filter_hz, step_at, initial ("command"|"window"), initial_window,
     final ("command"|"window"), final_window, band, band_ripple_factor, despike_s, steady_window, lc_signal, lc_window,
     lc_min_amplitude, reached_fraction.  Times in the result: ms; percentages: %.
     """
-    from ...analysis import ripple_band, rms_ripple, settling_time, step_metrics
+    from ...analysis import ripple_band, rms_ripple
     from ...analysis._checks import sample_period
+    from ...analysis.registry import step_values, value_as
 
     t = r.t
     col, unit = cfg["signal"], cfg.get("unit", "")
@@ -79,10 +86,9 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
         band = ripple_band(band, ripple, x1 - x0, cfg["band_ripple_factor"])
     out["settling_band"] = band
     try:
-        m = step_metrics(t, x, ts, final=x1, initial=x0, band=band)
-        out.update(rise_time_ms=m.rise_time * 1e3, rise_time_10_90_ms=m.rise_time_10_90 * 1e3,
-                   percent_overshoot=m.percent_overshoot, undershoot_percent=m.undershoot_percent,
-                   settling_time_ms=m.settling_time * 1e3, peak=m.peak, peak_time_ms=m.peak_time * 1e3)
+        # the registry's step metrics (Section 2.5), under the metrics.csv names (registry.ALIASES)
+        m = step_values(t, x, ts, final=x1, initial=x0, band=band)
+        out.update({k: value_as(k, m) for k in STEP_NAMES})
         k = int(round(cfg.get("despike_s", 0.0) / sample_period(t))) if cfg.get("despike_s", 0.0) > 0 else 0
         if k >= 2:
             # isolated single-sample spurts (the tachometer's PWM spurts, Section 5.2.3) are not
@@ -90,7 +96,7 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
             from scipy.signal import medfilt
 
             xs = medfilt(x, k + 1 - k % 2)
-            out["settling_time_ms"] = settling_time(t, xs, ts, final=x1, initial=x0, band=band) * 1e3
+            out["settling_time_ms"] = value_as("settling_time_ms", step_values(t, xs, ts, final=x1, initial=x0, band=band))
         rr = (x[t >= ts - 1e-9] - x0) / (x1 - x0)
         tt = t[t >= ts - 1e-9]
         above = np.nonzero(rr >= 1.0)[0]

@@ -207,6 +207,7 @@ def _run(ctx) -> None:
     store: dict[tuple[int, str, int], object] = {}
     vals: dict[str, dict[str, np.ndarray]] = {v: {m: np.full((npts, nrep), NAN) for m in METRICS + ("limit_cycle", "reached", "failed", "eta_flow")}
                                               for v in variants}
+    plan = []                                   # every run is independent: one batch (hydrorig.batch)
     for i in range(npts):
         pi = i if exp.points else None
         for vname, vkeys in variants.items():
@@ -214,30 +215,32 @@ def _run(ctx) -> None:
                 sc = ctx.scenario(design, ctx.point_over(pi), vkeys, {"scenario.seed": seed},
                                   name=f"{exp.name}")
                 label = exp.points_raw[i] if exp.points else ""
-                r = ctx.simulate(sc, tag(exp.name, label, vname, f"r{k + 1}"))
-                row = {"point": label, "variant": vname, "repeat": k + 1, "seed": seed}
-                if r is None:
-                    vals[vname]["failed"][i, k] = 1.0
-                    row["error"] = ctx.outcome.errors[-1][:200]
-                    ctx.row(**row)
-                    ctx.advance()
-                    continue
-                store[(i, vname, k)] = r
-                m = step_measure(r, sc, cfg)
-                if exp.get("efficiency.with"):      # Eq 2.3 per run: 1 - bypass/pump flow (leakage excluded)
-                    qp, qb = r["pump_flow_m3_s"], r["bypass_flow_m3_s"]
-                    ts = cfg["step_at"]
-                    win = (r.t >= ts) & (r.t < ts + exp.get("efficiency.total"))
-                    m["eta_flow"] = float(1.0 - np.mean(qb[win]) / np.mean(qp[win])) if win.any() and np.mean(qp[win]) > 0 else NAN
-                for key in METRICS + ("eta_flow",):
-                    if key in m:
-                        vals[vname][key][i, k] = m[key]
-                vals[vname]["limit_cycle"][i, k] = float(m.get("limit_cycle", False))
-                vals[vname]["reached"][i, k] = float(m.get("reached", True))
-                vals[vname]["failed"][i, k] = 0.0
-                row.update(m)
-                ctx.row(**row)
-                ctx.advance()
+                plan.append((i, vname, k, seed, sc, label))
+    done = ctx.simulate_many([(sc, tag(exp.name, label, vname, f"r{k + 1}")) for i, vname, k, seed, sc, label in plan])
+    for (i, vname, k, seed, sc, label), (r, err) in zip(plan, done):
+        row = {"point": label, "variant": vname, "repeat": k + 1, "seed": seed}
+        if r is None:
+            vals[vname]["failed"][i, k] = 1.0
+            row["error"] = err[:200]
+            ctx.row(**row)
+            ctx.advance()
+            continue
+        store[(i, vname, k)] = r
+        m = step_measure(r, sc, cfg)
+        if exp.get("efficiency.with"):      # Eq 2.3 per run: 1 - bypass/pump flow (leakage excluded)
+            qp, qb = r["pump_flow_m3_s"], r["bypass_flow_m3_s"]
+            ts = cfg["step_at"]
+            win = (r.t >= ts) & (r.t < ts + exp.get("efficiency.total"))
+            m["eta_flow"] = float(1.0 - np.mean(qb[win]) / np.mean(qp[win])) if win.any() and np.mean(qp[win]) > 0 else NAN
+        for key in METRICS + ("eta_flow",):
+            if key in m:
+                vals[vname][key][i, k] = m[key]
+        vals[vname]["limit_cycle"][i, k] = float(m.get("limit_cycle", False))
+        vals[vname]["reached"][i, k] = float(m.get("reached", True))
+        vals[vname]["failed"][i, k] = 0.0
+        row.update(m)
+        ctx.row(**row)
+        ctx.advance()
     x = ctx.x() if exp.points else np.array([np.nan])   # no operating points: one run, no x
     unit = exp.get("measure.unit") or ""
     units = {"rise_time_ms": "ms", "rise_time_10_90_ms": "ms", "settling_time_ms": "ms", "overshoot_duration_ms": "ms",

@@ -1,11 +1,9 @@
-"""Where the batches run: local worker processes (default), a Dask cluster, or this process.
+"""The hand-made process pool that ran sweeps before hydrorig.batch, kept for the benchmark only
+(benchmarks/bench_sweep.py compares its throughput with the batch runner's local pool).
 
-Each executor takes a list of :class:`~hydrorig.sweep.worker.Task` and calls ``on_result``
-with every :class:`~hydrorig.sweep.worker.BatchResult` as it arrives, in the calling thread
-(so the caller writes results to disk as runs finish). A worker that dies while running a
-batch is replaced and the batch retried elsewhere: after its first loss a batch is split into
-single runs, so one run that kills its worker cannot take other runs down with it; a run
-lost ``max_attempts`` times is reported as failed ("worker died").
+Taken unchanged from the last version of src/hydrorig/sweep/executors.py that had it, with the
+worker protocol of src/hydrorig/sweep/worker.py (Task, BatchResult, run_batch, worker_main)
+beside it; a run is hydrorig.sweep.worker.run_one, as in the batch runner.
 """
 
 from __future__ import annotations
@@ -20,8 +18,59 @@ from collections import deque
 from multiprocessing.connection import wait
 from typing import Callable
 
-from .errors import SweepError
-from .worker import BatchResult, Outcome, Task, run_batch, warm_up
+from dataclasses import dataclass, field
+
+from hydrorig.batch import Outcome, warm_up
+from hydrorig.sweep.errors import SweepError
+from hydrorig.sweep.worker import run_one
+
+
+@dataclass
+class Task:
+    """A batch of runs of one sweep, sent to a worker."""
+
+    task_id: int
+    ctx: object
+    runs: list                                   # (index, run_id, overrides)
+    attempt: int = 1
+
+
+@dataclass
+class BatchResult:
+    task_id: int
+    outcomes: list
+    pid: int = 0
+    wall_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+def run_batch(task: Task) -> BatchResult:
+    t0 = time.perf_counter()
+    outs = [run_one(task.ctx, i, rid, ov) for i, rid, ov in task.runs]
+    return BatchResult(task.task_id, outs, os.getpid(), time.perf_counter() - t0)
+
+
+def worker_main(conn) -> None:
+    """Loop of a local worker process: receive tasks on ``conn``, send results back."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)        # the parent handles Ctrl-C
+    warm = warm_up()
+    try:
+        conn.send(("ready", os.getpid(), warm))
+        while True:
+            msg = conn.recv()
+            if msg is None:
+                break
+            res = run_batch(msg)
+            conn.send(("done", res))
+    except (EOFError, BrokenPipeError, ConnectionResetError, KeyboardInterrupt):
+        pass
+    finally:
+        try:
+            conn.close()
+        except OSError:
+            pass
 
 OnResult = Callable[[BatchResult], None]
 
@@ -52,8 +101,8 @@ def _without_main():
 
 
 def _died(task: Task, attempts: int) -> BatchResult:
-    outs = [Outcome(i, rid, "failed", f"WorkerDied: the worker process died while running this run "
-                    f"({attempts} attempts)", None, {m.name: float("nan") for m in task.ctx.metrics})
+    outs = [Outcome(i, "failed", error=f"WorkerDied: the worker process died while running this run "
+                    f"({attempts} attempts)", metrics={m.name: float("nan") for m in task.ctx.metrics}, key=rid)
             for i, rid, _ in task.runs]
     return BatchResult(task.task_id, outs)
 
@@ -70,23 +119,6 @@ def _retry(task: Task, queue: deque, on_result: OnResult, max_attempts: int, nex
             queue.appendleft(Task(next_id[0], task.ctx, [run], attempt))
     else:
         queue.appendleft(Task(task.task_id, task.ctx, task.runs, attempt))
-
-
-class InProcess:
-    """Run batches one after the other in this process (``workers=0``): for debugging and tiny sweeps."""
-
-    n_workers = 1
-
-    def __enter__(self):
-        warm_up()
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-    def run(self, tasks: list[Task], on_result: OnResult, max_attempts: int = 3) -> None:
-        for t in tasks:
-            on_result(run_batch(t))
 
 
 class LocalPool:
@@ -107,7 +139,7 @@ class LocalPool:
         self._ctx = mp.get_context(start_method)
         if start_method == "forkserver":
             # the fork server imports hydrorig and warms the engine once; workers fork from it warm
-            self._ctx.set_forkserver_preload(["hydrorig.sweep._preload"])
+            self._ctx.set_forkserver_preload(["hydrorig.batch._preload"])
         self._procs: dict[int, tuple] = {}            # slot -> (process, conn)
         self._ready: dict[int, bool] = {}
         self.warm_s: list[float] = []
@@ -116,8 +148,6 @@ class LocalPool:
 
     # -------------------------------------------------------------- lifecycle
     def _spawn(self, slot: int) -> None:
-        from .worker import worker_main
-
         parent, child = self._ctx.Pipe(duplex=True)
         p = self._ctx.Process(target=worker_main, args=(child,), daemon=True, name=f"hydrorig-sweep-{slot}")
         if self._ctx.get_start_method() == "fork":
@@ -252,71 +282,3 @@ class LocalPool:
                 self._spawn(s)
                 if task is not None:
                     _retry(task, queue, on_result, max_attempts, next_id)
-
-
-def _dask_task(task: Task) -> BatchResult:
-    return run_batch(task)
-
-
-class DaskCluster:
-    """Run batches on a Dask distributed cluster (``scheduler="tcp://host:port"`` or a ``Client``).
-
-    The workers need hydrorig installed; results come back to this process, which writes them.
-    """
-
-    def __init__(self, scheduler, timeout: float = 20.0):
-        try:
-            from distributed import Client
-        except ImportError as exc:  # pragma: no cover - dask is a dependency
-            raise SweepError("--scheduler", "-", f"dask.distributed is not installed ({exc})",
-                             'pip install "dask[distributed]"') from None
-        self._own = not hasattr(scheduler, "submit")
-        if self._own:
-            try:
-                self.client = Client(str(scheduler), timeout=timeout)
-            except (OSError, TimeoutError) as exc:
-                raise SweepError("--scheduler", str(scheduler), f"cannot connect to the Dask scheduler: {exc}",
-                                 "a running scheduler address such as tcp://127.0.0.1:8786") from None
-        else:
-            self.client = scheduler
-        self.n_workers = max(1, sum(self.client.nthreads().values()))
-        self.restarts = 0
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        if self._own:
-            self.client.close()
-        return False
-
-    def run(self, tasks: list[Task], on_result: OnResult, max_attempts: int = 3) -> None:
-        from distributed import as_completed
-
-        try:
-            from distributed import KilledWorker
-        except ImportError:  # pragma: no cover
-            from distributed.scheduler import KilledWorker
-        pending = deque(tasks)
-        next_id = [max((t.task_id for t in tasks), default=0) + 1_000_000]
-        futs: dict = {}                                  # future -> task
-        ac = as_completed()
-        while pending or futs:
-            while pending:
-                t = pending.popleft()
-                f = self.client.submit(_dask_task, t, pure=False, retries=0)
-                futs[f] = t
-                ac.add(f)
-            fut = next(ac)
-            task = futs.pop(fut)
-            try:
-                res = fut.result()
-            except KilledWorker:
-                self.restarts += 1
-                _retry(task, pending, on_result, max_attempts, next_id)
-                continue
-            except Exception as exc:  # noqa: BLE001 - lost scheduler etc.: stop, the sweep can be resumed
-                self.client.cancel(list(futs))
-                raise SweepError("dask", "-", f"the cluster failed: {type(exc).__name__}: {exc}",
-                                 "rerun the same command to resume") from exc
-            on_result(res)
