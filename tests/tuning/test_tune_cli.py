@@ -185,8 +185,6 @@ def test_te_and_bypass(tmp_path):
     assert float(designs[2]["ki"]) == pytest.approx(1.2 * kcr / pcr, rel=1e-4)
 
 
-@pytest.mark.xfail(strict=True, reason="linearize_pump(te=...) labels the plant with te but linearises with the "
-                   "set's T_e(P): the A matrix does not change")
 def test_linearize_pump_uses_its_te_argument():
     import numpy as np
 

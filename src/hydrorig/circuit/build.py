@@ -93,6 +93,13 @@ class Circuit:
         return Circuit(self.definition, self.comps, vals, p, self.param_names, self.tables, self.state_names,
                        self.state_units, self.frozen, self.friction, self.actuators, self.kernel, self.source)
 
+    def with_tables(self, changes: Mapping[str, np.ndarray]) -> "Circuit":
+        """A copy with array parameters (``instance.table``) replaced."""
+        t = dict(self.tables)
+        t.update({k: np.ascontiguousarray(v, float) for k, v in changes.items()})
+        return Circuit(self.definition, self.comps, self.values, self.p, self.param_names, t, self.state_names,
+                       self.state_units, self.frozen, self.friction, self.actuators, self.kernel, self.source)
+
     # -- generated functions, called from Python (reference integrator, linearisation)
     def rates(self, x: np.ndarray, u: Mapping[str, float] | None = None,
               held: Mapping[str, float] | None = None) -> tuple[np.ndarray, dict[str, float]]:

@@ -120,19 +120,26 @@ def _sum(where: str, ctx: str, text: Any) -> tuple[str, ...]:
 def load_circuit(name_or_path: str | Path) -> CircuitDef:
     """Read and check a circuit file (shipped name or path)."""
     p = Path(str(name_or_path))
-    if p.suffix != ".toml" and not p.exists() and str(name_or_path) in _SHIPPED:
+    shipped = not _is_file_ref(p)
+    if shipped and str(name_or_path) in _SHIPPED:
         return _SHIPPED[str(name_or_path)]
     d = _load(name_or_path, p)
-    if p.suffix != ".toml" and not p.exists():
+    if shipped:
         _SHIPPED[str(name_or_path)] = d
     return d
+
+
+def _is_file_ref(p: Path) -> bool:
+    """A circuit given as a file: a name ending in .toml, or an existing file (a folder that happens
+    to be called like a shipped circuit is not one)."""
+    return p.suffix == ".toml" or p.is_file()
 
 
 _SHIPPED: dict[str, CircuitDef] = {}
 
 
 def _load(name_or_path: str | Path, p: Path) -> CircuitDef:
-    if p.suffix != ".toml" and not p.exists():
+    if not _is_file_ref(p):
         names = shipped_circuits()
         if str(name_or_path) not in names:
             raise CircuitError("circuit", "scenario.circuit", f"unknown circuit {str(name_or_path)!r}",

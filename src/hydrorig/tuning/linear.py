@@ -141,6 +141,13 @@ def _x_from_ss(c: Circuit, ss: SteadyState) -> np.ndarray:
     return ss.vector(c)
 
 
+def _with_te(c: Circuit, te: float | None) -> Circuit:
+    """``c`` with the amplifier's T_e(P) replaced by a constant ``te`` [s] (None: as the set has it)."""
+    if te is None or "drive.te_grid" not in c.tables:
+        return c
+    return c.with_tables({"drive.te_grid": np.full(c.tables["drive.te_grid"].shape, float(te))})
+
+
 def _te_at(c: Circuit, pressure: float, te: float | None) -> float:
     if te is not None:
         if not te > 0:
@@ -161,7 +168,9 @@ def pump_operating_point(pset: ParameterSet, pressure: float, angle: float = DEF
     c = build_for(sc, friction="exact")
     ss = steady_state_pump(c, angle)
     u = np.array([ss.u_dc, 0.0, 0.0])
-    return OperatingPoint(c, _x_from_ss(c, ss), u, _te_at(c, ss.pressure, te), f"pump-relief {pressure / MPA:g} MPa",
+    te_used = _te_at(c, ss.pressure, te)
+    c = _with_te(c, te)
+    return OperatingPoint(c, _x_from_ss(c, ss), u, te_used, f"pump-relief {pressure / MPA:g} MPa",
                           float(pressure))
 
 
@@ -181,7 +190,9 @@ def full_operating_point(pset: ParameterSet, backpressure: float, speed: float =
         raise ValueError(f"speed {speed:g} rad/s needs the swashplate at a stop ({math.degrees(ss.theta):.3g} deg)")
     ct = v("pump.c_tp") + v("motor.c_m")
     ff = ct / v("pump.kq") * math.cos(ss.theta) ** 2     # d atan((D_m w + C_t P)/K_q) / dP
-    return OperatingPoint(c, _x_from_ss(c, ss), np.array([ss.u_dc, 0.0, 0.0]), _te_at(c, ss.pressure, te),
+    te_used = _te_at(c, ss.pressure, te)
+    c = _with_te(c, te)
+    return OperatingPoint(c, _x_from_ss(c, ss), np.array([ss.u_dc, 0.0, 0.0]), te_used,
                           f"full {backpressure / MPA:g} MPa, {speed:g} rad/s" + (", flywheel" if flywheel else ""),
                           float(backpressure), ff)
 
