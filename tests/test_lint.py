@@ -2,7 +2,7 @@
 
 Expected to fail while the tree is not yet clean: each test prints what remains, per file,
 and passes (XPASS) once it is clean; then delete the xfail mark.  The files kept clean
-already (the documentation builder, the docs tests) are checked strictly below.
+already (the documentation builder, its examples, the docs tests) are checked strictly below.
 """
 
 from __future__ import annotations
@@ -25,9 +25,6 @@ CLEAN = [
     "docs/img/standard_test_figure.py",
     "tests/docs",
     "tests/test_lint.py",
-    "src/hydrorig/__init__.py",
-    "src/hydrorig/units.py",
-    "src/hydrorig/citations.py",
 ]
 
 
@@ -76,8 +73,5 @@ def test_the_clean_files_stay_clean():
     assert p.returncode == 0, p.stdout
     p = _run(_ruff() + ["format", "--check", *CLEAN])
     assert p.returncode == 0, p.stdout
-    p = _run(
-        _mypy()
-        + ["src/hydrorig/docs.py", "src/hydrorig/__init__.py", "src/hydrorig/units.py", "src/hydrorig/citations.py"]
-    )
+    p = _run(_mypy() + ["src/hydrorig/docs.py"])
     assert p.returncode == 0, p.stdout

@@ -29,9 +29,9 @@ for relief in ("1 MPa", "6.9 MPa"):
 # Fit both, starting from the literal set, in this process:
 free = [
     parse_free("amplifier.gain[1.5 A/V:4 A/V]", why="not published"),
-    parse_free("swashplate.viscous[0.1:0.6]", why="Figure B.6 scatter"),
+    parse_free("swashplate.viscous[0.1 N*m*s/rad:0.6 N*m*s/rad]", why="Figure B.6 scatter"),
 ]
-res = calibrate(TargetSpec(metrics=targets, maxiter=4, popsize=5, seed=3), free, workers=0)
+res = calibrate(TargetSpec(metrics=targets, maxiter=4, popsize=5, seed=3), free, workers=1)
 for key, value in res.values().items():
     print(f"{key:20s} fitted {value:.4g}   true {TRUE[key]:.4g}")
 print(f"misfit {res.before.misfit:.3g} -> {res.after.misfit:.3g} in {res.evaluations} evaluations")

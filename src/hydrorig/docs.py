@@ -680,6 +680,7 @@ def build(
     docs_dir: Path | str = DOCS_DIR,
     builder: str = "html",
     quiet: bool = False,
+    rerun: bool = False,
 ) -> int:
     """Build the site from ``docs_dir`` into ``out`` (default ``docs/_build/html``).
 
@@ -697,6 +698,9 @@ def build(
         The Sphinx builder (``html``).
     quiet : bool
         Print only warnings and errors.
+    rerun : bool
+        Run every example again, also those whose source has not changed since the last build
+        (sphinx-gallery otherwise keeps their earlier output).
 
     Returns
     -------
@@ -719,6 +723,8 @@ def build(
         args[:0] = ["-q"]
     if not gallery:
         args[:0] = ["-D", "plot_gallery=0"]
+    elif rerun:
+        args[:0] = ["-D", "sphinx_gallery_conf.run_stale_examples=1"]
     return build_main(args)
 
 
@@ -727,11 +733,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hydrorig.docs", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=None, help="output folder (default docs/_build/html)")
     ap.add_argument("--no-gallery", action="store_true", help="do not run the examples")
+    ap.add_argument("--rerun-examples", action="store_true", help="run every example, changed or not")
     ap.add_argument("--allow-warnings", action="store_true", help="do not turn warnings into errors")
     ap.add_argument("--quiet", "-q", action="store_true", help="print only warnings and errors")
     ns = ap.parse_args(argv)
     try:
-        return build(ns.out, gallery=not ns.no_gallery, strict=not ns.allow_warnings, quiet=ns.quiet)
+        return build(
+            ns.out, gallery=not ns.no_gallery, strict=not ns.allow_warnings, quiet=ns.quiet, rerun=ns.rerun_examples
+        )
     except (ImportError, FileNotFoundError) as exc:
         print(f'error: {exc} (install the doc tools with: pip install -e ".[test]")', file=sys.stderr)
         return 2

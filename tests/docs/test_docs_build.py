@@ -33,7 +33,7 @@ def site(tmp_path_factory):
     env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONWARNINGS": "ignore::DeprecationWarning"}
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, "-m", "hydrorig.docs", "--out", str(out), "--quiet"],
+        [sys.executable, "-m", "hydrorig.docs", "--out", str(out), "--quiet", "--rerun-examples"],
         cwd=ROOT,
         env=env,
         capture_output=True,
@@ -84,6 +84,7 @@ def test_every_example_ran_and_drew(site):
         html = (site / "auto_examples" / f"{ex.stem}.html").read_text(encoding="utf-8")
         assert "sphx-glr-script-out" in html or "sphx-glr-single-img" in html, ex.name
         assert "Traceback" not in html, ex.name
+        assert "Warning: " not in html, f"{ex.name} printed a warning"
     images = list((site / "_images").glob("sphx_glr_plot_*.png"))
     assert len(images) >= 6
 
