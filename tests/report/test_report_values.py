@@ -50,7 +50,24 @@ def test_targets_line_for_every_set(both_sets, report_html):
     text = report_html.read_text(encoding="utf-8")
     for s in both_sets.sets:
         assert re.search(rf'<p class="target-line"><b>{re.escape(s)}:</b> \d of 4 targets met', text), s
-    assert "thesis-calibrated:</b> 4 of 4 targets met" in text
+    # under the effect rule the bypass's halving of the overshoot (F54-half) is "partly": the calibrated set removes
+    # 35-46 % of it, within 25 % of the published effect at 4 of the 8 backpressures, so that target is not met
+    assert "thesis-calibrated:</b> 3 of 4 targets met (not met: the published trends)" in text
+
+
+def test_summary_gives_the_three_bases_apart(both_sets, report_html):
+    from hydrorig.report.claims import basis_counts
+
+    text = report_html.read_text(encoding="utf-8")
+    for s in both_sets.sets:
+        bc = basis_counts(both_sets.rows, s)
+        n = {b: sum(v.values()) for b, v in bc.items()}
+        assert sum(n.values()) == 98
+        assert (f'<p class="headline-line"><b>{s}:</b> predicted {bc["predicted"]["yes"]} of {n["predicted"]}') in text
+    lit = basis_counts(both_sets.rows, "thesis")
+    cal = basis_counts(both_sets.rows, "thesis-calibrated")
+    assert sum(lit["fitted"].values()) == 0 and sum(lit["predicted"].values()) == 69
+    assert sum(cal["fitted"].values()) == 68 and sum(cal["predicted"].values()) == 1
 
 
 def test_provenance_block(both_sets, report_html):
@@ -59,7 +76,11 @@ def test_provenance_block(both_sets, report_html):
     for name in ("numpy", "scipy", "numba", "matplotlib", "jinja2"):
         assert libs[name] and libs[name] != "not installed"
     assert prov["solver"] and all(g["control_rate"] for g in prov["solver"])
-    assert any(g["plant_step"].startswith("0.1 ms") for g in prov["solver"])
+    import hydrorig as hr
+
+    sc = hr.load_scenario("standard-step")          # the plant step the runs use (the engine's default)
+    step = f"{1e3 / (sc.control_rate * sc.substeps):g} ms ({sc.substeps} per sample)"
+    assert any(g["plant_step"] == step for g in prov["solver"]), (step, [g["plant_step"] for g in prov["solver"]])
     text = report_html.read_text(encoding="utf-8")
     block = text.split('id="provenance-block"', 1)[1].split("</dl>", 1)[0]
     assert "commit" in block and "libraries" in block and "numba" in block

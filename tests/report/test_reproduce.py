@@ -46,6 +46,12 @@ def test_literal_set_verdicts_are_honest(full):
         assert rows[cid]["verdict"] == "yes", rows[cid]
     # the literal model limit-cycles after the Chapter 5 step: those claims are "no", and say why
     assert rows["F54-half"]["verdict"] == "no" and "limit-cycle" in rows["F54-half"]["note"]
+    # the schedule coefficients are this model's own fit, not the published table's refit
+    assert rows["E32-b"]["simulated"] != rows["E32-b"]["published"] and "own Ziegler-Nichols designs" in rows["E32-b"]["note"]
+    # the literal set has no calibration targets: every claim is derived or predicted, and the headline is the predictions
+    assert {r["set_basis"] for r in full.rows} == {"derived", "predicted"}
+    assert rows["F512-motor"]["set_basis"] == "derived" and rows["F43-fail"]["set_basis"] == "derived"
+    assert "modelled input" in rows["F46-none-os"]["pinned"] and "hard stop" in rows["F39-trend"]["pinned"]
 
 
 def test_report_is_self_contained_and_complete(full):
@@ -64,7 +70,13 @@ def test_report_is_self_contained_and_complete(full):
         assert f'id="claim-{cid}"' in text
     for _, sid, _ in CHAPTERS:
         assert f'id="{sid}"' in text
-    assert "Verdict rule" in text and "25 %" in text
+    assert "Verdict rule" in text and "25 %" in text and "effect" in text and "p-value" in text
+    assert "predicted (headline)" in text and 'id="observations"' in text and 'class="pin"' in text
+    assert 'class="basis b-predicted"' in text and 'class="basis b-derived"' in text
+    with open(full.out / "observations.csv", newline="") as fh:
+        obs = list(csv.DictReader(fh))
+    assert [o["obs_id"] for o in obs] == ["O-undershoot", "O-chatter", "O-stops", "O-pump-flow", "O-ripple-source"]
+    assert all(o["value"] and o["holds"] in ("yes", "partly", "no") for o in obs)
     assert 'id="provenance-block"' in text and "numpy" in text and "plant step" in text
 
 

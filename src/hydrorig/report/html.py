@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..io import atomic_path
-from .claims import RULE_TEXT
+from .claims import AUDIT, BASES, BASIS_TEXT, OBSERVATIONS, RULE_TEXT, SCATTER, basis_counts
 
 __all__ = ["write_report", "render_report", "report_context", "CHAPTERS", "provenance", "published_html",
            "simulated_html", "figure_label"]
@@ -130,18 +130,44 @@ def _rule_items() -> list[str]:
 
 
 def _summary(res, rows) -> list[dict]:
+    """Per set: the verdicts of the predicted (the headline), fitted and derived claims apart, and all."""
     out = []
     for s in res.sets:
         rs = [r for r in rows if r["params"] == s]
         n = len(rs)
         c = {v: sum(r["verdict"] == v for r in rs) for v in ("yes", "partly", "no")}
-        pred = [r for r in rs if r["basis"] == "prediction"]
-        der = [r for r in rs if r["basis"] == "derived"]
-        out.append({"set": s, "n": n, "counts": c, "pct": {v: 100 * c[v] / max(n, 1) for v in c},
-                    "pred_yes": sum(r["verdict"] == "yes" for r in pred), "pred_n": len(pred),
-                    "der_yes": sum(r["verdict"] == "yes" for r in der), "der_n": len(der),
+        bc = basis_counts(rs)
+        by = {b: {**bc[b], "n": sum(bc[b].values())} for b in BASES}
+        pred = by["predicted"]
+        out.append({"set": s, "n": n, "counts": c, "pct": {v: 100 * c[v] / max(n, 1) for v in c}, "by": by,
+                    "pred_yes": pred["yes"], "pred_n": pred["n"],
+                    "der_yes": by["derived"]["yes"], "der_n": by["derived"]["n"],
+                    "fit_yes": by["fitted"]["yes"], "fit_n": by["fitted"]["n"],
                     "failed": ", ".join(res.failures.get(s, {})) or "none",
                     "time_s": res.per_set_s.get(s, math.nan)})
+    return out
+
+
+def _short_pin(text: str) -> str:
+    """'hard stop', 'limit', 'modelled input' (the labels beside a verdict), from the pinned text."""
+    kinds = []
+    for part in (text or "").split("; "):
+        k = part.split(":", 1)[0].strip()
+        if k in ("hard stop", "limit", "modelled input") and k not in kinds:
+            kinds.append(k)
+    return ", ".join(kinds)
+
+
+def _observations(res) -> list[dict]:
+    rows = getattr(res, "observations", None) or []
+    out = []
+    for oid, ref, what, _ in OBSERVATIONS:
+        per = []
+        for s in res.sets:
+            r = next((o for o in rows if o["obs_id"] == oid and o["params"] == s), None)
+            per.append({"set": s, "value": r["value"] if r else "-", "holds": r["holds"] if r else "",
+                        "note": r["note"] if r else "not run"})
+        out.append({"id": oid, "ref": ref, "what": what, "sets": per})
     return out
 
 
@@ -149,7 +175,7 @@ def _largest(rows, s, n=5) -> dict:
     """The claims of set ``s`` that limit cycles leave unjudged, then the ``n`` largest value
     disagreements among the rest (relative error), each with its reason."""
     mine = [r for r in rows if r["params"] == s]
-    lc = [r for r in mine if r["verdict"] == "no" and "no settled response" in r["note"]]
+    lc = [r for r in mine if r["verdict"] == "no" and r["simulated"] == "limit cycle"]
     cand = []
     for r in mine:
         if r["verdict"] == "yes" or r in lc:
@@ -187,7 +213,9 @@ def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
         for s in res.sets:
             r = rows_by_set.get(s, {}).get(c["claim_id"])
             per.append({"set": s, "simulated": simulated_html(r) if r else "-", "verdict": r["verdict"] if r else "",
-                        "note": r["note"] if r else "not run"})
+                        "note": r["note"] if r else "not run", "basis": r.get("set_basis", "") if r else "",
+                        "basis_reason": r.get("basis_reason", "") if r else "",
+                        "pinned": r.get("pinned", "") if r else "", "pin": _short_pin(r.get("pinned", "")) if r else ""})
         claim_rows.append({"id": c["claim_id"], "ref": c["thesis_ref"], "quantity": c["quantity"],
                            "condition": c.get("condition", ""), "kind": c["kind"], "basis": c["basis"],
                            "published": published_html(c), "sets": per})
@@ -385,7 +413,9 @@ def report_context(res, claims: list[dict], report_dir: Path) -> dict:
     return {
         "sets": list(res.sets), "quick": res.quick, "n_claims": len(claims),
         "n_runs": sum(len(v) for v in res.outcomes.values()), "wall_s": res.wall_s,
-        "summary": _summary(res, rows), "targets": _targets(res, rows),
+        "summary": _summary(res, rows), "targets": _targets(res, rows), "observations": _observations(res),
+        "basis_text": BASIS_TEXT, "audit": [{"id": k, "was": a, "now": b} for k, (a, b) in AUDIT.items()],
+        "scatter": [{"id": k, "value": v, "where": w} for k, (v, w) in SCATTER.items()],
         "largest": [_largest(rows, s) for s in res.sets], "rule": _rule_items(), "chapters": chapters,
         "params": _parameter_tables(res), "provenance": provenance(res),
         "claims_csv": _rel(claims_csv, report_dir),

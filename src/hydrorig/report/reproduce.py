@@ -5,6 +5,7 @@ Layout of ``out``::
 
     report.html                  the report (figures embedded, no external files; report/templates/report.html.j2)
     claims.csv                   one row per claim and parameter set (CLAIM_COLUMNS)
+    observations.csv             the observations beside the claims, one row per observation and set
     <set>/<experiment>/          metrics.csv, the figures (PNG), data/ (the runs' time series)
 """
 
@@ -19,7 +20,7 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from ..io import atomic_path
-from .claims import CLAIM_COLUMNS, evaluate_claims, load_claims
+from .claims import CLAIM_COLUMNS, OBSERVATION_COLUMNS, evaluate_claims, evaluate_observations, load_claims
 
 __all__ = ["ReproduceResult", "reproduce", "write_claims_csv", "verdict_counts"]
 
@@ -38,6 +39,7 @@ class ReproduceResult:
     report: Path | None = None
     claims_csv: Path | None = None
     jobs: int = 1
+    observations: list[dict] = field(default_factory=list)      # observation rows, every set
 
     def counts(self, params: str) -> dict[str, int]:
         return verdict_counts([r for r in self.rows if r["params"] == params])
@@ -50,13 +52,13 @@ def verdict_counts(rows: Sequence[dict]) -> dict[str, int]:
     return out
 
 
-def write_claims_csv(path: Path, rows: Sequence[dict]) -> Path:
+def write_claims_csv(path: Path, rows: Sequence[dict], columns: Sequence[str] = CLAIM_COLUMNS) -> Path:
     with atomic_path(path) as tmp:
         with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=CLAIM_COLUMNS, extrasaction="ignore")
+            w = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="ignore")
             w.writeheader()
             for r in rows:
-                w.writerow({c: r.get(c, "") for c in CLAIM_COLUMNS})
+                w.writerow({c: r.get(c, "") for c in columns})
     return Path(path)
 
 
@@ -165,13 +167,15 @@ def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments
             record(n, s, *_one(n, loaded[s], out / set_name[s] / n, quick, data, figures, advance), advanced=advance is not None)
     claims = load_claims()
     for sn in res.sets:
-        res.rows.extend(evaluate_claims(res.outcomes.get(sn, {}), sn, claims, res.failures.get(sn)))
+        res.rows.extend(evaluate_claims(res.outcomes.get(sn, {}), sn, claims, res.failures.get(sn), pset=res.psets.get(sn)))
+        res.observations.extend(evaluate_observations(res.outcomes.get(sn, {}), sn, res.failures.get(sn)))
     res.per_set_s = t_set
     res.claims_csv = write_claims_csv(out / "claims.csv", res.rows)
+    write_claims_csv(out / "observations.csv", res.observations, OBSERVATION_COLUMNS)
     res.wall_s = time.perf_counter() - t0
     res.report = write_report(out / "report.html", res, claims)
     from ..experiments.context import share
 
-    share([res.report, res.claims_csv])
+    share([res.report, res.claims_csv, out / "observations.csv"])
     res.wall_s = time.perf_counter() - t0
     return res

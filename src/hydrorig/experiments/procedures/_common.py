@@ -124,6 +124,18 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def stop_fraction(r, pset, t0: float = 0.0, tol_deg: float = 1e-3) -> float:
+    """The fraction of the samples from ``t0`` on with the swashplate at one of its hard stops
+    (``swashplate.min_angle``, ``max_angle``; the stops are inelastic, so contact is exact)."""
+    th = np.asarray(r["swash_deg"], float)
+    m = np.asarray(r.t) >= t0 - 1e-9
+    if not m.any():
+        return NAN
+    lo, hi = math.degrees(pset["swashplate.min_angle"]), math.degrees(pset["swashplate.max_angle"])
+    at = (th[m] <= lo + tol_deg) | (th[m] >= hi - tol_deg)
+    return float(np.mean(at))
+
+
 def unsettled(t, y, t0: float, t1: float, min_amplitude: float | None = None):
     """(flag, LimitCycle): a sustained oscillation in ``[t0, t1)``.
 

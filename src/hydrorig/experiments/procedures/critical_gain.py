@@ -62,8 +62,6 @@ def _run(ctx) -> None:
         ctx.scalar("tuning_available", False)
         ctx.note(f"Not available: hydrorig.tuning could not be imported ({exc}); the critical-gain claims are not judged.")
         return
-    from ...params import thesis_table
-
     ctx.scalar("tuning_available", True)
     pset = ctx.pset
     methods = exp.get("critical_gain.methods")
@@ -135,19 +133,26 @@ def _run(ctx) -> None:
                 ki_V_per_deg_s=ki[j], kd_V_s_per_deg=kd[j], kp_table_3_3=t33.get("kp"), ki_table_3_3=t33.get("ki"),
                 kd_table_3_3=t33.get("kd"))
     if exp.get("schedule.fit"):
-        t = thesis_table("3.3")
-        try:
-            pub = T.fit_schedule(t["pressure_MPa"], t["kp_V_per_deg"], t["ki_V_per_deg_s"], t["kd_V_s_per_deg"], "Table 3.3")
-            for k_ in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0"):
-                ctx.scalar(f"schedule_table_3_3.{k_}", getattr(pub, k_))
-        except ValueError as exc:
-            ctx.note(f"schedule fit of Table 3.3: {exc}")
+        # Eqs 3.2-3.4 fitted through this set's own designs (what E32/E33 judge); the thesis's
+        # coefficients are its fit of its own Table 3.3, which the fitting code gives back from the
+        # table (a test of the code, tests/report/test_honest_scoring.py), not a simulated value
         ok = [j for j in idx if np.isfinite(kp[j]) and kp[j] > 0 and ki[j] > 0]
         if len(ok) >= 3:
-            mod = T.fit_schedule(x[ok], kp[ok], ki[ok], kd[ok], f"ZN designs of {pset.name}")
-            for k_ in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0"):
-                ctx.scalar(f"schedule_model.{k_}", getattr(mod, k_))
-            ctx.scalar("schedule_model", mod)
+            try:
+                mod = T.fit_schedule(x[ok], kp[ok], ki[ok], kd[ok], f"ZN designs of {pset.name}")
+                for k_ in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0"):
+                    ctx.scalar(f"schedule_model.{k_}", getattr(mod, k_))
+                ctx.scalar("schedule_model", mod)
+                from ...report import published as P
+
+                ctx.note(f"Eqs 3.2-3.4 fitted through this set's {len(ok)} Ziegler-Nichols designs "
+                         f"({', '.join(f'{x[j]:g}' for j in ok)} MPa): K_p = {mod.kp_a:.4g} exp({mod.kp_b:.4g} P), "
+                         f"K_i = {mod.ki_a:.4g} exp({mod.ki_b:.4g} P) (the thesis's fit of its Table 3.3: "
+                         f"{P.value('E32-a'):g} exp({P.value('E32-b'):g} P), {P.value('E33-a'):g} exp({P.value('E33-b'):g} P)).")
+            except ValueError as exc:
+                ctx.note(f"schedule fit of this set's designs: {exc}")
+        else:
+            ctx.note(f"schedule fit: only {len(ok)} usable design(s); Eqs 3.2-3.4 need 3")
         ctx.scalar("schedule_set", T.schedule_from_pset(pset))
 
     # Table 3.2: T_e identified from the published critical gains

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..spec import ExperimentError, Field
 from . import Procedure
-from ._common import NAN, step_measure, tag
+from ._common import NAN, step_measure, stop_fraction, tag
 
 FIELDS: dict[str, Field] = {
     "inertial.k_start": Field("float", lo=1e-6, doc="first P gain of the probe (V/deg); absent: the set's controller gain"),
@@ -64,7 +64,8 @@ def _run(ctx) -> None:
     dur = sc0.duration
     npts = len(exp.points)
     keys = ("limit_cycle", "lc_frequency_Hz", "lc_amplitude", "settling_time_ms", "percent_overshoot",
-            "undershoot_percent", "rise_time_ms", "final")
+            "undershoot_percent", "rise_time_ms", "final", "swash_rms_deg", "stop_fraction")
+    fw = cfg["final_window"]
     vals = {c: {k: np.full(npts, NAN) for k in keys} for c in CONTROLLERS}
     probe_k = np.full(npts, NAN)
     probe_sw = np.full(npts, NAN)
@@ -115,6 +116,11 @@ def _run(ctx) -> None:
                 continue
             store[(i, name)] = r
             m = step_measure(r, sc, cfg)
+            # the swashplate after settling (its chatter: RMS about its mean over the final window) and
+            # the share of the time after the step on a hard stop
+            th = np.asarray(r["swash_deg"], float)[(r.t >= fw[0]) & (r.t < fw[1] + 1e-9)]
+            m["swash_rms_deg"] = float(np.std(th)) if th.size > 1 else NAN
+            m["stop_fraction"] = stop_fraction(r, ctx.pset, ts)
             row.update(m)
             ctx.row(**row)
             for k in keys:
@@ -128,7 +134,7 @@ def _run(ctx) -> None:
         lc = np.nan_to_num(vals[c]["limit_cycle"]) > 0
         for k in keys:
             unit = {"lc_frequency_Hz": "Hz", "lc_amplitude": "rad/s", "settling_time_ms": "ms", "rise_time_ms": "ms",
-                    "percent_overshoot": "%", "undershoot_percent": "%", "final": "rad/s"}.get(k, "")
+                    "percent_overshoot": "%", "undershoot_percent": "%", "final": "rad/s", "swash_rms_deg": "deg"}.get(k, "")
             ctx.series(f"{c}:{k}", x, vals[c][k], unit, lc=lc if k != "limit_cycle" else None)
     ctx.series("probe:kcr", x, probe_k, "V/deg")
     ctx.series("probe:swash_mode_Hz", x, probe_sw, "Hz")

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..spec import Field
 from . import Procedure
-from ._common import NAN, column_field, tag
+from ._common import NAN, column_field, stop_fraction, tag
 
 FIELDS: dict[str, Field] = {
     "spectrum.signal": column_field(default="motor_speed_meas_rad_s"),
@@ -83,7 +83,8 @@ def _run(ctx) -> None:
     exp = ctx.exp
     variants = exp.variants or {"run": {}}
     npts = max(1, len(exp.points))
-    keys = [f"freq_{SHORT[s]}_Hz" for s in SOURCES] + [f"psd_{SHORT[s]}_dB" for s in SOURCES] + ["rms_rad_s", "mean_speed_rad_s"]
+    keys = [f"freq_{SHORT[s]}_Hz" for s in SOURCES] + [f"psd_{SHORT[s]}_dB" for s in SOURCES] + ["rms_rad_s", "mean_speed_rad_s",
+                                                                                                   "stop_fraction"]
     vals = {v: {k: np.full((npts, exp.repeats), NAN) for k in keys + ["limit_cycle"]} for v in variants}
     spectra = {}
     for i in range(npts):
@@ -99,6 +100,7 @@ def _run(ctx) -> None:
                     ctx.row(**row)
                     continue
                 a = _analyse(r, exp, ctx.pset)
+                a["stop_fraction"] = stop_fraction(r, ctx.pset, exp.get("spectrum.settle"))  # the swashplate on a stop
                 spec = a.pop("_spectrum", None)
                 if k == 0 and spec is not None:
                     spectra[(i, vname)] = (r, spec)
@@ -114,7 +116,7 @@ def _run(ctx) -> None:
     for vname in variants:
         lc = np.nan_to_num(vals[vname]["limit_cycle"]).max(axis=1) > 0
         for key in keys:
-            unit = "Hz" if key.endswith("_Hz") else ("dB/Hz" if key.endswith("_dB") else "rad/s")
+            unit = "Hz" if key.endswith("_Hz") else ("dB/Hz" if key.endswith("_dB") else "" if key == "stop_fraction" else "rad/s")
             ctx.series(f"{vname}:{key}", x, aggregate(vals[vname][key]), unit, lc=lc, per_repeat=vals[vname][key])
         ctx.series(f"{vname}:limit_cycle", x, lc.astype(float), "", lc=lc)
     ctx.note(f"PSD (Eq E.3, docs/conventions.md, PSD): {exp.get('spectrum.signal')} unfiltered (as the thesis), mean removed, "

@@ -15,7 +15,7 @@ import numpy as np
 from ...units import LPM, MPA
 from ..spec import ExperimentError, Field
 from . import Procedure
-from ._common import NAN, aggregate, column_field, signal, step_measure, tag
+from ._common import NAN, aggregate, column_field, signal, step_measure, stop_fraction, tag
 
 FIELDS: dict[str, Field] = {
     "measure.signal": column_field(required=True, doc="the response measured"),
@@ -194,7 +194,8 @@ def _design_flow_loop(ctx) -> dict:
 
 # --------------------------------------------------------------------------- the runs
 METRICS = ("rise_time_ms", "rise_time_10_90_ms", "percent_overshoot", "undershoot_percent", "settling_time_ms",
-           "overshoot_duration_ms", "steady_mean", "rms_ripple", "max_value", "final", "initial", "peak")
+           "overshoot_duration_ms", "steady_mean", "rms_ripple", "max_value", "final", "initial", "peak",
+           "stop_fraction", "pump_flow_max_lpm", "pump_delivered_max_lpm")
 
 
 def _run(ctx) -> None:
@@ -227,6 +228,11 @@ def _run(ctx) -> None:
             continue
         store[(i, vname, k)] = r
         m = step_measure(r, sc, cfg)
+        # what pins a value: the swashplate on a hard stop after the step; the pump's largest
+        # flow, ideal (Eq B.13) and less its leakage (the valve bench: against the thesis's 19 l/min)
+        m["stop_fraction"] = stop_fraction(r, ctx.pset, cfg["step_at"])
+        m["pump_flow_max_lpm"] = float(np.max(r["pump_flow_m3_s"])) / LPM
+        m["pump_delivered_max_lpm"] = float(np.max(r["pump_flow_m3_s"] - r["leak_flow_m3_s"])) / LPM
         if exp.get("efficiency.with"):      # Eq 2.3 per run: 1 - bypass/pump flow (leakage excluded)
             qp, qb = r["pump_flow_m3_s"], r["bypass_flow_m3_s"]
             ts = cfg["step_at"]
@@ -245,7 +251,8 @@ def _run(ctx) -> None:
     unit = exp.get("measure.unit") or ""
     units = {"rise_time_ms": "ms", "rise_time_10_90_ms": "ms", "settling_time_ms": "ms", "overshoot_duration_ms": "ms",
              "percent_overshoot": "%", "undershoot_percent": "%", "steady_mean": unit, "rms_ripple": unit,
-             "max_value": unit, "final": unit, "initial": unit, "peak": unit, "eta_flow": "%"}
+             "max_value": unit, "final": unit, "initial": unit, "peak": unit, "eta_flow": "%", "stop_fraction": "",
+             "pump_flow_max_lpm": "l/min", "pump_delivered_max_lpm": "l/min"}
     for vname in variants:
         v = vals[vname]
         lc = np.nan_to_num(v["limit_cycle"], nan=0.0).max(axis=1) > 0
