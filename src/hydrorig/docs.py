@@ -37,23 +37,40 @@ from typing import Any
 #: the repository's ``docs/`` folder (an editable install or a checkout)
 DOCS_DIR = Path(__file__).resolve().parents[2] / "docs"
 
-#: the packages whose ``__all__`` make the API reference, in the order of its pages
-API_PACKAGES = (
+#: the packages whose ``__all__`` make the API reference, in the order of its pages; any other
+#: subpackage with an ``__all__`` follows (:func:`api_packages`)
+API_ORDER = (
     "hydrorig",
     "hydrorig.engine",
     "hydrorig.params",
     "hydrorig.scenarios",
+    "hydrorig.schema",
     "hydrorig.analysis",
     "hydrorig.experiments",
     "hydrorig.tuning",
     "hydrorig.identify",
     "hydrorig.sweep",
+    "hydrorig.batch",
     "hydrorig.io",
     "hydrorig.circuit",
     "hydrorig.control",
     "hydrorig.fmu",
     "hydrorig.dashboard",
 )
+
+
+def api_packages() -> tuple[str, ...]:
+    """``hydrorig`` and every subpackage that declares an ``__all__``, in :data:`API_ORDER`
+    first, then by name."""
+    import hydrorig
+
+    found = []
+    for m in sorted(pkgutil.iter_modules(hydrorig.__path__), key=lambda m: m.name):
+        if m.ispkg and getattr(importlib.import_module(f"hydrorig.{m.name}"), "__all__", None):
+            found.append(f"hydrorig.{m.name}")
+    ordered = [p for p in API_ORDER if p == "hydrorig" or p in found]
+    return tuple(ordered + [p for p in found if p not in ordered])
+
 
 #: modules of :mod:`hydrorig.components` that declare no part (the declaration types, the compiler)
 NOT_PARTS = ("declare", "_jit")
@@ -477,9 +494,9 @@ def controller_modules() -> list[str]:
 
 def public_api() -> dict[str, list[tuple[str, object]]]:
     """``{package: [(name, object), ...]}`` for hydrorig and each package of
-    :data:`API_PACKAGES`, from their ``__all__`` (dunder names left out)."""
+    :func:`api_packages`, from their ``__all__`` (dunder names left out)."""
     out: dict[str, list[tuple[str, object]]] = {}
-    for pkg in API_PACKAGES:
+    for pkg in api_packages():
         mod = importlib.import_module(pkg)
         out[pkg] = [(n, getattr(mod, n)) for n in getattr(mod, "__all__", ()) if not n.startswith("__")]
     return out

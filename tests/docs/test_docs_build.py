@@ -99,7 +99,7 @@ def test_generated_pages_follow_the_code(site):
     assert "pump.piston_area" in pump and "Eq B.13" in pump and "delivered_flow" in pump
     for m in d.controller_modules():
         assert (site / "controllers" / f"{m}.html").exists(), m
-    for pkg in d.API_PACKAGES:
+    for pkg in d.api_packages():
         assert (site / "api" / f"{pkg}.html").exists(), pkg
     api = (site / "api" / "hydrorig.html").read_text(encoding="utf-8")
     assert 'id="hydrorig.simulate"' in api and 'id="hydrorig.ParameterSet"' in api

@@ -1,7 +1,7 @@
 """Every public function and class has a docstring that names its parameters.
 
 The public API is ``hydrorig.__all__`` and each subpackage's ``__all__`` (the packages of
-:data:`hydrorig.docs.API_PACKAGES`).  A function's docstring must exist and mention each of its
+:func:`hydrorig.docs.api_packages`).  A function's docstring must exist and mention each of its
 parameters by name (``self``, ``cls``, ``*args`` and ``**kwargs`` aside), and where a parameter
 is a number, say its unit: SI or a unit in brackets, e.g. ``[Pa]``, or a unit named beside it.
 A class's docstring must exist, and so must those of its public methods.
@@ -25,6 +25,9 @@ KNOWN_GAPS: tuple[str, ...] = (
     "hydrorig.Result.columns",
     "hydrorig.Result.t",
     "hydrorig.Result.table",
+    "hydrorig.batch.Outcome.ok",
+    "hydrorig.batch.auto_chunk",
+    "hydrorig.batch.executor_for",
     "hydrorig.circuit.Circuit.has",
     "hydrorig.circuit.Circuit.held_values",
     "hydrorig.circuit.Circuit.input_vector",
@@ -79,6 +82,13 @@ KNOWN_GAPS: tuple[str, ...] = (
     "hydrorig.params.Spec.display_unit",
     "hydrorig.params.Spec.numeric",
     "hydrorig.scenarios.build_scenario",
+    "hydrorig.schema.check_relations",
+    "hydrorig.schema.flatten_keys",
+    "hydrorig.schema.max_motor_speed",
+    "hydrorig.schema.read_bool",
+    "hydrorig.schema.read_toml",
+    "hydrorig.schema.shown",
+    "hydrorig.schema.suggest",
     "hydrorig.shipped_scenarios",
     "hydrorig.sweep.MetricSpec.fingerprint",
     "hydrorig.sweep.SweepSpec.context",
@@ -180,10 +190,10 @@ def test_every_public_function_and_class_has_a_docstring_with_its_parameters():
 
 def test_the_walk_sees_the_whole_public_api():
     api = d.public_api()
-    assert set(api) == set(d.API_PACKAGES)
+    assert set(api) == set(d.api_packages())
     import hydrorig
 
     assert "simulate" in dict(api["hydrorig"]) and len(hydrorig.__all__) >= 10
-    for pkg in d.API_PACKAGES:
+    for pkg in d.api_packages():
         mod = importlib.import_module(pkg)
         assert getattr(mod, "__all__", None), pkg
