@@ -29,14 +29,15 @@ def test_cli_runs_and_resumes(tmp_path):
     spec.write_text(SPEC)
     out = tmp_path / "out"
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "0", "--quiet"])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 1, res.output                  # a run failed: the sweep says so in its status
     assert "3 runs: 3 run now, 0 already done; 2 ok, 1 failed" in " ".join(res.output.split())
+    assert "1 run failed" in res.output
     assert "out of range" in res.output
     assert (out / "results.parquet").exists() and (out / "sweep.toml").read_text() == SPEC
     summary = json.loads((out / "summary.json").read_text())
     assert summary["total"] == 3 and summary["failed"] == 1
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "0", "--quiet"])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 1, res.output
     assert "0 run now, 3 already done" in " ".join(res.output.split())
 
 

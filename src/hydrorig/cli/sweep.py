@@ -134,3 +134,7 @@ def sweep_cmd(
     if len(s.errors) > 5:
         console.print(f"  ... {s.failed - 5} more failed runs: see the error column")
     console.print(f"results: {Path(out) / 'results.parquet'}")
+    if s.failed:
+        console.print(f"[red]{s.failed} run{'s' if s.failed != 1 else ''} failed[/] (the error column says why; "
+                      "--retry-failed redoes them)")
+        raise typer.Exit(1)
