@@ -44,6 +44,7 @@ except Exception:  # pragma: no cover - a Panel without it
 WARM = threading.Event()
 _POOL: Any = None
 _POOL_LOCK = threading.Lock()
+_STOPPED = threading.Event()                 # set when the server stops: no new rig process after it
 
 
 def rig() -> Any:
@@ -51,6 +52,8 @@ def rig() -> Any:
     on their first use, there, so that the server's event loop never waits on it."""
     global _POOL
     with _POOL_LOCK:
+        if _STOPPED.is_set():
+            raise RuntimeError("the dashboard is stopping")
         if _POOL is None:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
@@ -126,7 +129,13 @@ class Dashboard:
         except Exception:                     # ... or, while the engine compiles, the page first
             self.status.object = "compiling the engine's kernels for the first run (once per installation)…"
             self._busy = True
-            self._when_done(self._want, fut)
+            n = self._want
+            if self.doc is not None and self.doc.session_context is not None:
+                # the result is drawn once the page is up (a callback added while the session is
+                # still being set up would be lost)
+                pn.state.onload(lambda: self._when_done(n, fut))
+            else:
+                self._when_done(n, fut)
 
     # ------------------------------------------------------------------ widgets
     def _w(self, fid: str, widget: Any) -> Any:
@@ -630,6 +639,7 @@ def stop_rig() -> None:
     """End the rig's process now (a run under way, a kernel being compiled, is abandoned)."""
     global _POOL
     with _POOL_LOCK:
+        _STOPPED.set()
         pool, _POOL = _POOL, None
     if pool is None:
         return
