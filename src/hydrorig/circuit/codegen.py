@@ -220,15 +220,7 @@ def circuit_source(c: "Circuit") -> str:
     # ---- held
     hb: list[str] = []
     hdone: set[str] = set()
-    extra = {f"{i}_{o}": (i, eq) for i, eq in held_eqs for o in eq.outputs}
-    for i, eq in held_eqs:
-        for o in eq.outputs:
-            pass
     # held equations write their state outputs to *_new variables
-    hextra = {}
-    for i, eq in held_eqs:
-        hextra.update({f"{i}_{o}": (i, eq) for o in eq.outputs})
-    held_lines: list[str] = []
     for i, eq in held_eqs:
         args = [gen.arg(i, a, ()) for a in eq.args]
         gen.emit_closure(args, (), hb, hdone)

@@ -38,11 +38,18 @@ def applied_torque(current: float, p: float, theta: float, kt: float, s1: float,
 
 
 @jit
+def yoke_torque(theta: float, omega: float, torque: float, p: float, s1: float, s2: float, kp1: float, kp2: float,
+                b: float) -> float:
+    """Every torque on the yoke but Coulomb friction: T_d + T_p + T_r - B omega [N m] (Eqs B.8, B.10, B.11)."""
+    return torque + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2) - b * omega
+
+
+@jit
 def rates_exact(theta: float, omega: float, torque: float, p: float, mode: float, s1: float, s2: float,
                 kp1: float, kp2: float, b: float, t_fc: float, inv_j: float) -> tuple[float, float]:
     """(theta', omega') [rad/s, rad/s^2] with the friction mode held over the step (Eq B.8):
     J omega' = T_d + T_p + T_r - B omega - mode T_fc; stuck (mode 0): both zero."""
-    t_ext = torque + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2) - b * omega
+    t_ext = yoke_torque(theta, omega, torque, p, s1, s2, kp1, kp2, b)
     if mode != 0.0:
         return omega, (t_ext - mode * t_fc) * inv_j
     return 0.0, 0.0
@@ -52,7 +59,7 @@ def rates_exact(theta: float, omega: float, torque: float, p: float, mode: float
 def rates_tanh(theta: float, omega: float, torque: float, p: float, s1: float, s2: float,
                kp1: float, kp2: float, b: float, t_fc: float, eps: float, inv_j: float) -> tuple[float, float]:
     """(theta', omega') with Coulomb friction regularised as T_fc tanh(omega/eps) (Eq B.9)."""
-    t_ext = torque + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2) - b * omega
+    t_ext = yoke_torque(theta, omega, torque, p, s1, s2, kp1, kp2, b)
     return omega, (t_ext - t_fc * math.tanh(omega / eps)) * inv_j
 
 
@@ -66,7 +73,7 @@ def friction_mode(theta: float, omega: float, torque: float, p: float, s1: float
         return 1.0, omega
     if omega < 0.0:
         return -1.0, omega
-    t = torque + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2) - b * omega
+    t = yoke_torque(theta, omega, torque, p, s1, s2, kp1, kp2, b)
     if theta >= th_max and t > 0.0:
         return 0.0, 0.0
     if theta <= th_min and t < 0.0:
@@ -83,15 +90,7 @@ def end_of_step_exact(theta: float, omega: float, mode: float, th_min: float, th
     """A slide that would reverse ends at rest; the hard stops are inelastic (Section B.2.2)."""
     if mode != 0.0 and omega * mode < 0.0:
         omega = 0.0
-    if theta > th_max:
-        theta = th_max
-        if omega > 0.0:
-            omega = 0.0
-    elif theta < th_min:
-        theta = th_min
-        if omega < 0.0:
-            omega = 0.0
-    return theta, omega
+    return end_of_step_stops(theta, omega, th_min, th_max)
 
 
 @jit
@@ -117,7 +116,7 @@ def event_margins(theta: float, omega: float, torque: float, p: float, mode: flo
     slide = omega * mode if mode != 0.0 else 1.0
     stick = 1.0
     if mode == 0.0 and th_min < theta < th_max:
-        t = torque + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2) - b * omega
+        t = yoke_torque(theta, omega, torque, p, s1, s2, kp1, kp2, b)
         stick = t_fc - abs(t)
     return slide, th_max - theta, theta - th_min, stick
 

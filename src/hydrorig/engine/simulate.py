@@ -168,11 +168,6 @@ def _load_cached(name: str, params: str | None) -> Scenario:
     return sc
 
 
-def final_state(c: Circuit, sc: Scenario, rec: np.ndarray, cols, err) -> np.ndarray:
-    """The state vector at the end of the run (the loop leaves it in ``err[1:]``)."""
-    return np.array(err[1:], float)
-
-
 def energy_account(c: Circuit, terms: Mapping[str, float], x0: np.ndarray, x1: np.ndarray) -> dict:
     """The run's energy account [J]: every term by ``instance.term``, the stored energies at the
     start and the end, the totals in / out / lost, and the residual (never used as a term)."""
@@ -250,6 +245,6 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     allv = dict(zip(vnames, map(float, vol)))
     energy = {k: v for k, v in allv.items() if k.split(".")[-1].startswith(("in_", "out_", "loss_"))}
     volumes.update({k: v for k, v in allv.items() if k not in energy})
-    acct = energy_account(c, energy, y0, final_state(c, sc, rec, cols, err))
+    acct = energy_account(c, energy, y0, np.array(err[1:], float))   # the loop leaves the final state in err[1:]
     return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=n_sub, circuit=c, names=cols,
                   energy=acct)
