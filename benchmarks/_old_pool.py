@@ -15,10 +15,9 @@ import sys
 import time
 import types
 from collections import deque
-from multiprocessing.connection import wait
-from typing import Callable
-
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from multiprocessing.connection import wait
 
 from hydrorig.batch import Outcome, warm_up
 from hydrorig.sweep.errors import SweepError
@@ -31,7 +30,7 @@ class Task:
 
     task_id: int
     ctx: object
-    runs: list                                   # (index, run_id, overrides)
+    runs: list  # (index, run_id, overrides)
     attempt: int = 1
 
 
@@ -54,7 +53,7 @@ def worker_main(conn) -> None:
     """Loop of a local worker process: receive tasks on ``conn``, send results back."""
     import signal
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)        # the parent handles Ctrl-C
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
     warm = warm_up()
     try:
         conn.send(("ready", os.getpid(), warm))
@@ -71,6 +70,7 @@ def worker_main(conn) -> None:
             conn.close()
         except OSError:
             pass
+
 
 OnResult = Callable[[BatchResult], None]
 
@@ -101,9 +101,16 @@ def _without_main():
 
 
 def _died(task: Task, attempts: int) -> BatchResult:
-    outs = [Outcome(i, "failed", error=f"WorkerDied: the worker process died while running this run "
-                    f"({attempts} attempts)", metrics={m.name: float("nan") for m in task.ctx.metrics}, key=rid)
-            for i, rid, _ in task.runs]
+    outs = [
+        Outcome(
+            i,
+            "failed",
+            error=f"WorkerDied: the worker process died while running this run ({attempts} attempts)",
+            metrics={m.name: float("nan") for m in task.ctx.metrics},
+            key=rid,
+        )
+        for i, rid, _ in task.runs
+    ]
     return BatchResult(task.task_id, outs)
 
 
@@ -140,7 +147,7 @@ class LocalPool:
         if start_method == "forkserver":
             # the fork server imports hydrorig and warms the engine once; workers fork from it warm
             self._ctx.set_forkserver_preload(["hydrorig.batch._preload"])
-        self._procs: dict[int, tuple] = {}            # slot -> (process, conn)
+        self._procs: dict[int, tuple] = {}  # slot -> (process, conn)
         self._ready: dict[int, bool] = {}
         self.warm_s: list[float] = []
         self.restarts = 0
@@ -159,7 +166,7 @@ class LocalPool:
         self._procs[slot] = (p, parent)
         self._ready[slot] = False
 
-    def start(self) -> "LocalPool":
+    def start(self) -> LocalPool:
         if not self._started:
             for s in range(self.n_workers):
                 self._spawn(s)
@@ -186,8 +193,12 @@ class LocalPool:
                         self._ready[s] = True
                         self.warm_s.append(msg[2])
                 elif obj in sentinels:
-                    raise SweepError("local workers", "-", "a worker process died while starting",
-                                     "a working installation: try `hydrorig sweep ... --workers 0` to see the error")
+                    raise SweepError(
+                        "local workers",
+                        "-",
+                        "a worker process died while starting",
+                        "a working installation: try `hydrorig sweep ... --workers 0` to see the error",
+                    )
 
     def close(self) -> None:
         for s, (p, c) in list(self._procs.items()):
@@ -214,7 +225,7 @@ class LocalPool:
                 p.terminate()
         self.close()
 
-    def __enter__(self) -> "LocalPool":
+    def __enter__(self) -> LocalPool:
         return self.start()
 
     def __exit__(self, exc_type, *exc) -> bool:
@@ -239,7 +250,7 @@ class LocalPool:
                     try:
                         self._procs[s][1].send(task)
                     except (OSError, BrokenPipeError):
-                        queue.appendleft(task)          # the sentinel will show the death below
+                        queue.appendleft(task)  # the sentinel will show the death below
                         continue
                     busy[s] = task
             conns = {c: s for s, (p, c) in self._procs.items()}
@@ -277,8 +288,12 @@ class LocalPool:
                 if task is None:
                     idle_deaths += 1
                     if idle_deaths > 3 * self.n_workers:
-                        raise SweepError("local workers", "-", "worker processes keep dying before taking work",
-                                         "a working installation: try `--workers 0` to see the error")
+                        raise SweepError(
+                            "local workers",
+                            "-",
+                            "worker processes keep dying before taking work",
+                            "a working installation: try `--workers 0` to see the error",
+                        )
                 self._spawn(s)
                 if task is not None:
                     _retry(task, queue, on_result, max_attempts, next_id)

@@ -42,8 +42,9 @@ def standard(bypass: bool = True, friction: str = "exact"):
 
 def short(duration: float, friction: str = "tanh", bypass: bool = True):
     """The standard step compressed in time: the step at duration/2 (same dynamics per second)."""
-    return standard(bypass, friction).set({"scenario.duration": f"{duration} s",
-                                           "command.times": ["0 s", f"{duration / 2} s"]})
+    return standard(bypass, friction).set(
+        {"scenario.duration": f"{duration} s", "command.times": ["0 s", f"{duration / 2} s"]}
+    )
 
 
 def scipy_baseline_run(bypass: bool = True, duration: float = 4.0):
@@ -60,10 +61,15 @@ def accuracy_table(repeats: int) -> None:
 
     print("accuracy-cost (thesis-calibrated standard step; error = largest relative error of rise time,")
     print("overshoot, undershoot, settling time and final value against 40 plant steps per control period)")
-    print(f"  {'steps/ms':>8} {'events':>8} " + " ".join(f"{bp:>16}" for bp in ("0 MPa", "5.18 MPa", "12.11 MPa"))
-          + f" {'ms/run':>8}")
-    scs = [hr.load_scenario("standard-step", params="thesis-calibrated", overrides={"load.backpressure": bp})
-           for bp in ("0 MPa", "5.18 MPa", "12.11 MPa")]
+    print(
+        f"  {'steps/ms':>8} {'events':>8} "
+        + " ".join(f"{bp:>16}" for bp in ("0 MPa", "5.18 MPa", "12.11 MPa"))
+        + f" {'ms/run':>8}"
+    )
+    scs = [
+        hr.load_scenario("standard-step", params="thesis-calibrated", overrides={"load.backpressure": bp})
+        for bp in ("0 MPa", "5.18 MPa", "12.11 MPa")
+    ]
     refs = []
     for sc in scs:
         m = step_metrics(*(lambda r: (r.t, r["motor_speed_rad_s"]))(hr.simulate(sc, substeps=40)), 2.0)
@@ -76,8 +82,11 @@ def accuracy_table(repeats: int) -> None:
                 m = step_metrics(r.t, r["motor_speed_rad_s"], 2.0)
                 errs.append(max(abs(getattr(m, k) - getattr(ref, k)) / abs(getattr(ref, k)) for k in KEYS))
             t = median_time(lambda: hr.simulate(scs[1], substeps=n, locate_events=loc), repeats)
-            print(f"  {n:>8} {'located' if loc else 'at ends':>8} " + " ".join(f"{100 * e:15.3f}%" for e in errs)
-                  + f" {t * 1e3:8.2f}")
+            print(
+                f"  {n:>8} {'located' if loc else 'at ends':>8} "
+                + " ".join(f"{100 * e:15.3f}%" for e in errs)
+                + f" {t * 1e3:8.2f}"
+            )
 
 
 def cold_start() -> float:
@@ -90,8 +99,12 @@ def cold_start() -> float:
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(d, "numba"), HYDRORIG_CACHE_DIR=os.path.join(d, "k"))
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "hydrorig.cli.main", "simulate", "standard-step", "--out",
-                        os.path.join(d, "out")], env=env, check=True, capture_output=True)
+        subprocess.run(
+            [sys.executable, "-m", "hydrorig.cli.main", "simulate", "standard-step", "--out", os.path.join(d, "out")],
+            env=env,
+            check=True,
+            capture_output=True,
+        )
         return time.perf_counter() - t0
 
 
@@ -101,10 +114,12 @@ def baseline_run(tree: str, repeats: int) -> float:
     import subprocess
     import sys
 
-    code = ("import time, statistics, hydrorig as hr\n"
-            "sc = hr.load_scenario('standard-step', params='thesis-calibrated'); hr.simulate(sc)\n"
-            f"ts = []\nfor _ in range({repeats}):\n    t0 = time.perf_counter(); hr.simulate(sc); ts.append(time.perf_counter() - t0)\n"
-            "print(statistics.median(ts))\n")
+    code = (
+        "import time, statistics, hydrorig as hr\n"
+        "sc = hr.load_scenario('standard-step', params='thesis-calibrated'); hr.simulate(sc)\n"
+        f"ts = []\nfor _ in range({repeats}):\n    t0 = time.perf_counter(); hr.simulate(sc); ts.append(time.perf_counter() - t0)\n"
+        "print(statistics.median(ts))\n"
+    )
     env = dict(os.environ, PYTHONPATH=os.path.join(tree, "src"))
     out = subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True)
     return float(out.stdout.strip().splitlines()[-1])
@@ -114,22 +129,30 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=21)
     ap.add_argument("--plain-repeats", type=int, default=1)
-    ap.add_argument("--plain-duration", type=float, default=0.5,
-                    help="simulated seconds for the plain scipy run (it takes ~25 s per simulated second); "
-                         "its time is scaled linearly to 4 s and the engine is timed on the same short run")
+    ap.add_argument(
+        "--plain-duration",
+        type=float,
+        default=0.5,
+        help="simulated seconds for the plain scipy run (it takes ~25 s per simulated second); "
+        "its time is scaled linearly to 4 s and the engine is timed on the same short run",
+    )
     ap.add_argument("--baseline", default="", help="another checkout to time the same run in, one after the other")
     ap.add_argument("--skip-cold", action="store_true", help="do not measure the cold start")
     a = ap.parse_args()
     accuracy_table(max(5, a.repeats // 3))
     if not a.skip_cold:
-        print(f"cold start, `hydrorig simulate standard-step` with empty numba and kernel caches: {cold_start():.1f} s"
-              "  (target <= 10 s)")
+        print(
+            f"cold start, `hydrorig simulate standard-step` with empty numba and kernel caches: {cold_start():.1f} s"
+            "  (target <= 10 s)"
+        )
     sc_cal = hr.load_scenario("standard-step", params="thesis")
     hr.simulate(sc_cal)
     t_pre = median_time(lambda: hr.simulate(sc_cal), a.repeats)
     t_name = median_time(lambda: hr.simulate("standard-step", params="thesis"), a.repeats)
-    print(f"by-name call hr.simulate('standard-step', params='thesis'): {t_name * 1e3:.2f} ms against "
-          f"{t_pre * 1e3:.2f} ms with a prebuilt scenario (+{(t_name - t_pre) * 1e3:.2f} ms; target within 1 ms)")
+    print(
+        f"by-name call hr.simulate('standard-step', params='thesis'): {t_name * 1e3:.2f} ms against "
+        f"{t_pre * 1e3:.2f} ms with a prebuilt scenario (+{(t_name - t_pre) * 1e3:.2f} ms; target within 1 ms)"
+    )
     if a.baseline:
         sc_b = hr.load_scenario("standard-step", params="thesis-calibrated")
         hr.simulate(sc_b)
@@ -137,10 +160,12 @@ def main() -> None:
         t_base = baseline_run(a.baseline, a.repeats)
         t_here2 = median_time(lambda: hr.simulate(sc_b), a.repeats)
         here = 0.5 * (t_here + t_here2)
-        print(f"standard run (thesis-calibrated): this tree {here * 1e3:.2f} ms, baseline {a.baseline} "
-              f"{t_base * 1e3:.2f} ms, ratio baseline/this {t_base / here:.2f}")
+        print(
+            f"standard run (thesis-calibrated): this tree {here * 1e3:.2f} ms, baseline {a.baseline} "
+            f"{t_base * 1e3:.2f} ms, ratio baseline/this {t_base / here:.2f}"
+        )
     sc_def, sc_tanh = standard(True), standard(True, "tanh")
-    hr.simulate(sc_def), hr.simulate(sc_tanh)   # warm-up: compile / load the numba cache
+    hr.simulate(sc_def), hr.simulate(sc_tanh)  # warm-up: compile / load the numba cache
     t_def = median_time(lambda: hr.simulate(sc_def), a.repeats)
     sc_nob = standard(False)
     sc_rip = sc_def.set({"ripple.enabled": True})
@@ -155,15 +180,21 @@ def main() -> None:
     t_plain_short = median_time(lambda: scipy_baseline_run(True, d), a.plain_repeats)
     t_plain = t_plain_short * 4.0 / d
     print("hydrorig engine benchmark: standard test (40 -> 100 rad/s at 2 s, 5.18 MPa, 4 s simulated)")
-    print(f"  engine, default model (exact friction, {hr.simulate(sc_def).substeps} plant steps/ms), bypass on : {t_def * 1e3:8.2f} ms  (median of {a.repeats}; target <= 3.5 ms)")
+    print(
+        f"  engine, default model (exact friction, {hr.simulate(sc_def).substeps} plant steps/ms), bypass on : {t_def * 1e3:8.2f} ms  (median of {a.repeats}; target <= 3.5 ms)"
+    )
     print(f"  engine, default model, bypass off                          : {t_nob * 1e3:8.2f} ms")
     print(f"  engine, default model, bypass on, ripple sources on         : {t_rip * 1e3:8.2f} ms")
     print(f"  engine, tanh-regularised friction ({n_sub_tanh} substeps/ms, stiff)  : {t_tanh * 1e3:8.2f} ms")
-    print(f"  plain scipy solve_ivp RK45 restarted every 1 ms, tanh model : {t_plain * 1e3:8.0f} ms  "
-          f"(per 4 s, from a {d:g} s run scaled linearly; median of {a.plain_repeats})")
+    print(
+        f"  plain scipy solve_ivp RK45 restarted every 1 ms, tanh model : {t_plain * 1e3:8.0f} ms  "
+        f"(per 4 s, from a {d:g} s run scaled linearly; median of {a.plain_repeats})"
+    )
     print(f"  ratio plain / engine on the same tanh model ({d:g} s run)     : {t_plain_short / t_tanh_short:8.1f}")
     print(f"  ratio plain / engine default model (the yardstick)          : {t_plain / t_def:8.0f}   (target >= 200)")
-    print(f"  target one run <= 5 ms (ripple on)                          : {'met' if max(t_def, t_rip) <= 5e-3 else 'NOT met'}")
+    print(
+        f"  target one run <= 5 ms (ripple on)                          : {'met' if max(t_def, t_rip) <= 5e-3 else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":

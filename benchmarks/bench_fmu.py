@@ -35,7 +35,7 @@ def main() -> None:
     from fmpy.fmi2 import FMU2Slave
 
     sc = hr.load_scenario("standard-step", params=args.params)
-    hr.simulate(sc)                                   # compile
+    hr.simulate(sc)  # compile
     native = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
@@ -54,8 +54,9 @@ def main() -> None:
         outputs = list(r.names)
 
         def instance(name: str):
-            f = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier,
-                          instanceName=name)
+            f = FMU2Slave(
+                guid=md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name
+            )
             f.instantiate()
             return f
 
@@ -71,15 +72,27 @@ def main() -> None:
                 out = _raw(*a, **k)
                 _spent[0] += time.perf_counter() - s
                 return out
+
             f.doStep = timed
             t0 = time.perf_counter()
-            res = simulate_fmu(unz, model_description=md, stop_time=duration, step_size=1e-3, output_interval=1e-3,
-                               input=sig, output=outputs, fmu_instance=f, terminate=True)
+            res = simulate_fmu(
+                unz,
+                model_description=md,
+                stop_time=duration,
+                step_size=1e-3,
+                output_interval=1e-3,
+                input=sig,
+                output=outputs,
+                fmu_instance=f,
+                terminate=True,
+            )
             total.append(time.perf_counter() - t0)
             inside.append(spent[0])
             f.freeInstance()
-        err = max(float(np.max(np.abs(r[s] - res[s])) / np.ptp(r[s]))
-                  for s in ("motor_speed_rad_s", "swash_deg", "pump_pressure_Pa"))
+        err = max(
+            float(np.max(np.abs(r[s] - res[s])) / np.ptp(r[s]))
+            for s in ("motor_speed_rad_s", "swash_deg", "pump_pressure_Pa")
+        )
 
         # one 4 s step: the FMU's computation alone
         whole = []
@@ -99,17 +112,25 @@ def main() -> None:
     t_total, t_inside, t_whole = (statistics.median(x) for x in (total, inside, whole))
     print(f"standard step, {duration:g} s simulated, set {args.params}, {args.repeats} repeats (medians)")
     print(f"  export (trace, print C, compile):            {t_export * 1e3:8.1f} ms")
-    print(f"  native engine (hydrorig.simulate):           {t_native * 1e3:8.2f} ms  "
-          f"({t_native / duration * 1e3:.2f} ms per simulated s)")
-    print(f"  FMU inside fmi2DoStep, 1 ms steps:           {t_inside * 1e3:8.2f} ms  "
-          f"({t_inside / duration * 1e3:.2f} ms per simulated s, {t_inside / t_native:.2f}x native)")
-    print(f"  FMU, one {duration:g} s fmi2DoStep:                 {t_whole * 1e3:8.2f} ms  "
-          f"({t_whole / t_native:.2f}x native)")
+    print(
+        f"  native engine (hydrorig.simulate):           {t_native * 1e3:8.2f} ms  "
+        f"({t_native / duration * 1e3:.2f} ms per simulated s)"
+    )
+    print(
+        f"  FMU inside fmi2DoStep, 1 ms steps:           {t_inside * 1e3:8.2f} ms  "
+        f"({t_inside / duration * 1e3:.2f} ms per simulated s, {t_inside / t_native:.2f}x native)"
+    )
+    print(
+        f"  FMU, one {duration:g} s fmi2DoStep:                 {t_whole * 1e3:8.2f} ms  "
+        f"({t_whole / t_native:.2f}x native)"
+    )
     print(f"  fmpy.simulate_fmu at 1 ms (total):           {t_total * 1e3:8.2f} ms  ({t_total / t_native:.1f}x native)")
     print(f"  of which fmpy's own (input, recording, calls): {(t_total - t_inside) * 1e3:6.2f} ms")
     print(f"  largest difference FMU vs native (speed, angle, pressure): {err:.3g} of full scale")
-    print(f"  target: FMU within 3x of native per simulated second: "
-          f"{'met' if t_inside <= 3.0 * t_native else 'NOT met'} ({t_inside / t_native:.2f}x)")
+    print(
+        f"  target: FMU within 3x of native per simulated second: "
+        f"{'met' if t_inside <= 3.0 * t_native else 'NOT met'} ({t_inside / t_native:.2f}x)"
+    )
 
 
 if __name__ == "__main__":

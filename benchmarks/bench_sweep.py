@@ -42,18 +42,28 @@ from hydrorig.sweep.worker import run_one
 
 HERE = Path(__file__).resolve().parent
 
-METRICS = {"rise_time": "rise_time", "percent_overshoot": "percent_overshoot", "steady_speed": "steady_speed",
-           "ripple_rms": {"recipe": "ripple_rms", "column": "motor_speed_rad_s"}, "limit_cycle": "limit_cycle",
-           "peak_pressure": {"recipe": "max", "column": "pump_pressure_Pa", "window": "whole"}}
+METRICS = {
+    "rise_time": "rise_time",
+    "percent_overshoot": "percent_overshoot",
+    "steady_speed": "steady_speed",
+    "ripple_rms": {"recipe": "ripple_rms", "column": "motor_speed_rad_s"},
+    "limit_cycle": "limit_cycle",
+    "peak_pressure": {"recipe": "max", "column": "pump_pressure_Pa", "window": "whole"},
+}
 
 
 def throughput_spec(n_runs: int) -> dict:
     """The standard test over backpressure x bypass x seeds: about n_runs runs, single-run metrics."""
     seeds = max(1, n_runs // 50)
-    return {"sweep": {"name": "bench-standard", "scenario": "standard-step"},
-            "axes": {"load.backpressure": {"start": "0 MPa", "stop": "12.11 MPa", "num": 25},
-                     "scenario.seed": list(range(seeds)), "bypass.enabled": [True, False]},
-            "metrics": METRICS}
+    return {
+        "sweep": {"name": "bench-standard", "scenario": "standard-step"},
+        "axes": {
+            "load.backpressure": {"start": "0 MPa", "stop": "12.11 MPa", "num": 25},
+            "scenario.seed": list(range(seeds)),
+            "bypass.enabled": [True, False],
+        },
+        "metrics": METRICS,
+    }
 
 
 def median_time(fn, repeats: int) -> float:
@@ -80,7 +90,7 @@ def compare_pools(spec, ctx, runs, n: int, repeats: int) -> None:
     items = [(r.index, r.run_id, dict(r.overrides)) for r in runs]
     bsize = auto_batch(spec, len(items), n)
     jobs = [Job(run_one, *it) for it in items]
-    tasks = [Task(i, ctx, items[j:j + bsize]) for i, j in enumerate(range(0, len(items), bsize))]
+    tasks = [Task(i, ctx, items[j : j + bsize]) for i, j in enumerate(range(0, len(items), bsize))]
     chunks = [Chunk([(k, jobs[k]) for k in range(j, min(j + bsize, len(jobs)))]) for j in range(0, len(jobs), bsize)]
     pools, starts, closers = {}, {}, []
 
@@ -100,6 +110,7 @@ def compare_pools(spec, ctx, runs, n: int, repeats: int) -> None:
         got = []
         old.run(tasks, got.append)
         return got
+
     pools["old hand-made pool"] = run_old
 
     try:
@@ -110,29 +121,34 @@ def compare_pools(spec, ctx, runs, n: int, repeats: int) -> None:
         list(lk.map(_loky_ready, range(n)))
         starts["loky reusable executor"] = time.perf_counter() - t0
         closers.append(lambda: lk.shutdown(wait=True))
-        pools["loky reusable executor"] = lambda: list(lk.map(run_chunk, chunks, [ctx] * len(chunks),
-                                                              [True] * len(chunks)))
+        pools["loky reusable executor"] = lambda: list(
+            lk.map(run_chunk, chunks, [ctx] * len(chunks), [True] * len(chunks))
+        )
     except ImportError:
         pass
     try:
-        for fn in pools.values():                              # warm every worker of every pool
+        for fn in pools.values():  # warm every worker of every pool
             fn()
         rates: dict[str, list[float]] = {k: [] for k in pools}
         for _ in range(max(1, repeats)):
-            for name, fn in pools.items():                     # alternating: the same load for each
+            for name, fn in pools.items():  # alternating: the same load for each
                 t0 = time.perf_counter()
                 fn()
                 rates[name].append(len(jobs) / (time.perf_counter() - t0))
     finally:
         for c in closers:
             c()
-    print(f"\n2a. pools compared: {len(jobs)} runs of the standard test in batches of {bsize}, {n} workers, "
-          f"results in memory; median of {max(1, repeats)} alternating repeats (min-max)")
+    print(
+        f"\n2a. pools compared: {len(jobs)} runs of the standard test in batches of {bsize}, {n} workers, "
+        f"results in memory; median of {max(1, repeats)} alternating repeats (min-max)"
+    )
     base = statistics.median(rates["old hand-made pool"])
     for name, r in rates.items():
         med = statistics.median(r)
-        print(f"   {name:28s} {med:7.1f} runs/s ({min(r):.1f}-{max(r):.1f}); {med / base:5.2f}x the old pool; "
-              f"start-up {starts[name]:.2f} s")
+        print(
+            f"   {name:28s} {med:7.1f} runs/s ({min(r):.1f}-{max(r):.1f}); {med / base:5.2f}x the old pool; "
+            f"start-up {starts[name]:.2f} s"
+        )
     if "loky reusable executor" not in rates:
         print("   (loky is not installed: pip install loky to compare it too)")
 
@@ -152,9 +168,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=400, help="runs in the throughput sweep (default 400)")
     ap.add_argument("--repeats", type=int, default=50, help="repeats for the one-run latency (default 50)")
-    ap.add_argument("--sweep-repeats", type=int, default=3, help="repeats of each throughput sweep (default 3, best kept)")
-    ap.add_argument("--plain-repeats", type=int, default=1, help="repeats of the scipy baseline (default 1; 0 skips it)")
-    ap.add_argument("--pool-repeats", type=int, default=5, help="repeats of each pool in the comparison (default 5, medians)")
+    ap.add_argument(
+        "--sweep-repeats", type=int, default=3, help="repeats of each throughput sweep (default 3, best kept)"
+    )
+    ap.add_argument(
+        "--plain-repeats", type=int, default=1, help="repeats of the scipy baseline (default 1; 0 skips it)"
+    )
+    ap.add_argument(
+        "--pool-repeats", type=int, default=5, help="repeats of each pool in the comparison (default 5, medians)"
+    )
     ap.add_argument("--only-pools", action="store_true", help="print sections 1 and 2a only")
     args = ap.parse_args()
     cores = default_workers()
@@ -162,7 +184,7 @@ def main() -> None:
 
     # ------------------------------------------------------------------ 1. latency
     sc = hr.load_scenario("standard-step")
-    hr.simulate(sc)                                            # warm-up (numba cache)
+    hr.simulate(sc)  # warm-up (numba cache)
     t_engine = median_time(lambda: hr.simulate(sc), args.repeats)
     spec = load_sweep(throughput_spec(args.runs))
     ctx = spec.context()
@@ -173,7 +195,9 @@ def main() -> None:
     single_rate = 1.0 / t_run
     print("\n1. one-run latency (standard test, 4 s at 1 kHz, median after warm-up)")
     print(f"   engine alone (hr.simulate):                 {t_engine * 1e3:7.2f} ms")
-    print(f"   run as a worker does it (build + metrics):  {t_run * 1e3:7.2f} ms  -> {single_rate:.1f} runs/s on one core")
+    print(
+        f"   run as a worker does it (build + metrics):  {t_run * 1e3:7.2f} ms  -> {single_rate:.1f} runs/s on one core"
+    )
 
     # ------------------------------------------------------------------ 2a. pools compared
     compare_pools(spec, ctx, runs, min(2, cores), args.pool_repeats)
@@ -186,27 +210,48 @@ def main() -> None:
         rates, info = {}, {}
         for n in (1, 2):
             with LocalPool(n) as pool:
-                execute_sweep(throughput_spec(8 * n * 2), tmp / f"warm{n}", pool=pool)     # warm the pool
+                execute_sweep(throughput_spec(8 * n * 2), tmp / f"warm{n}", pool=pool)  # warm the pool
                 got = [sweep_rate(spec, pool, tmp, f"w{n}-{k}") for k in range(args.sweep_repeats)]
             rates[n] = max(g[0] for g in got)
             res = max(got, key=lambda g: g[0])[1]
-            info[n] = (statistics.median(g[0] for g in got), res.stats.batch_size,
-                       1.0 - res.stats.run_s / (n * res.stats.wall_s))
-        print(f"\n2. sweep throughput: standard test, {len(runs)} runs, warm local pool, results written to disk "
-              f"(best of {args.sweep_repeats})")
+            info[n] = (
+                statistics.median(g[0] for g in got),
+                res.stats.batch_size,
+                1.0 - res.stats.run_s / (n * res.stats.wall_s),
+            )
+        print(
+            f"\n2. sweep throughput: standard test, {len(runs)} runs, warm local pool, results written to disk "
+            f"(best of {args.sweep_repeats})"
+        )
         for n in (1, 2):
             eff = rates[n] / (n * single_rate)
             med, bsz, over = info[n]
-            print(f"   {n} worker{'s' if n > 1 else ' '}: {rates[n]:7.1f} runs/s  (median {med:.1f}; batches of {bsz}; "
-                  f"{eff * 100:5.1f} % of {n} x single-run rate; orchestration + storage {over * 100:.1f} % of the wall)")
-        print(f"   scaling 2 workers / 1 worker: {rates[2] / rates[1]:.2f}x"
-              + ("" if cores >= 2 else f"   (only {cores} core usable here)"))
+            print(
+                f"   {n} worker{'s' if n > 1 else ' '}: {rates[n]:7.1f} runs/s  (median {med:.1f}; batches of {bsz}; "
+                f"{eff * 100:5.1f} % of {n} x single-run rate; orchestration + storage {over * 100:.1f} % of the wall)"
+            )
+        print(
+            f"   scaling 2 workers / 1 worker: {rates[2] / rates[1]:.2f}x"
+            + ("" if cores >= 2 else f"   (only {cores} core usable here)")
+        )
 
         # -------------------------------------------------------------- 3. campaign
         out_cold = tmp / "campaign-cold"
         t0 = time.perf_counter()
-        cp = subprocess.run([sys.executable, "-m", "hydrorig.cli.main", "sweep", "constant-load-campaign",
-                             "--out", str(out_cold), "--quiet"], capture_output=True, text=True)
+        cp = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "hydrorig.cli.main",
+                "sweep",
+                "constant-load-campaign",
+                "--out",
+                str(out_cold),
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+        )
         t_cold = time.perf_counter() - t0
         if cp.returncode != 0:
             print(cp.stdout, cp.stderr)
@@ -215,8 +260,10 @@ def main() -> None:
             t0 = time.perf_counter()
             res = execute_sweep("constant-load-campaign", tmp / "campaign-warm", pool=pool)
             t_warm = time.perf_counter() - t0
-        print(f"\n3. Chapter 5 constant-load campaign ({res.stats.total} runs, 12 metrics incl. paired efficiency, "
-              f"{pool.n_workers} workers)")
+        print(
+            f"\n3. Chapter 5 constant-load campaign ({res.stats.total} runs, 12 metrics incl. paired efficiency, "
+            f"{pool.n_workers} workers)"
+        )
         print(f"   cold, fresh process (`hydrorig sweep constant-load-campaign`): {t_cold:6.2f} s wall")
         print(f"   warm pool (in-process API):                                   {t_warm:6.2f} s wall")
 
@@ -241,8 +288,10 @@ def main() -> None:
     else:
         try:
             t_plain = median_time(fn, args.plain_repeats)
-            print(f"   one run: {t_plain:.3f} s; engine run {t_engine * 1e3:.2f} ms -> ratio {t_plain / t_engine:.0f}x "
-                  f"(target >= 200x); per sweep run {t_run * 1e3:.2f} ms -> {t_plain / t_run:.0f}x")
+            print(
+                f"   one run: {t_plain:.3f} s; engine run {t_engine * 1e3:.2f} ms -> ratio {t_plain / t_engine:.0f}x "
+                f"(target >= 200x); per sweep run {t_run * 1e3:.2f} ms -> {t_plain / t_run:.0f}x"
+            )
         except Exception as exc:  # noqa: BLE001
             print(f"   skipped: scipy_baseline_run failed ({type(exc).__name__}: {exc})")
 

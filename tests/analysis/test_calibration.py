@@ -7,8 +7,8 @@ from hydrorig.analysis import flowmeter_flow, flowmeter_sqrt_fit, linear_fit
 def test_linear_fit_recovers_line_and_band_coverage():
     rng = np.random.default_rng(5)
     sigma = 0.01
-    x = np.linspace(0, 13.8e6, 200)                    # Pa
-    y = 0.4e-6 * x - 0.02 + sigma * rng.standard_normal(x.size)   # V
+    x = np.linspace(0, 13.8e6, 200)  # Pa
+    y = 0.4e-6 * x - 0.02 + sigma * rng.standard_normal(x.size)  # V
     fit = linear_fit(x, y)
     se_slope = sigma / np.sqrt(np.sum((x - x.mean()) ** 2))
     assert fit.slope == pytest.approx(0.4e-6, abs=4 * se_slope)
@@ -33,7 +33,7 @@ def test_linear_fit_bad_input():
 
 
 def test_flowmeter_eq_a1():
-    q_fs, v_fs = 19 / 60000, 5.0                     # 19 l/min full scale, 5 V
+    q_fs, v_fs = 19 / 60000, 5.0  # 19 l/min full scale, 5 V
     assert flowmeter_flow(v_fs, v_fs, q_fs) == pytest.approx(q_fs)
     assert flowmeter_flow(v_fs / 4, v_fs, q_fs) == pytest.approx(q_fs / 2)
     rng = np.random.default_rng(6)

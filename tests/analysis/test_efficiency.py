@@ -1,8 +1,13 @@
 import numpy as np
 import pytest
 
-from hydrorig.analysis import (average_over_repeats, efficiency_windows, relative_efficiency_flow,
-                               relative_efficiency_pointwise, relative_efficiency_ratio_of_means)
+from hydrorig.analysis import (
+    average_over_repeats,
+    efficiency_windows,
+    relative_efficiency_flow,
+    relative_efficiency_pointwise,
+    relative_efficiency_ratio_of_means,
+)
 
 t = np.arange(0, 4.0, 1e-3)
 
@@ -37,7 +42,7 @@ def test_thesis_windows_partition_whole():
 
 def test_flow_eq_2_3_and_repeats():
     q_p = np.full_like(t, 3e-4)
-    q_m = q_p - 6e-6                       # 2 % bypassed
+    q_m = q_p - 6e-6  # 2 % bypassed
     assert relative_efficiency_flow(t, q_m, q_p, 2.0, 4.0) == pytest.approx(0.98)
     assert average_over_repeats([0.95, 0.97, 0.99]) == pytest.approx(0.97)
 

@@ -5,12 +5,12 @@ from hydrorig.analysis import lowpass
 
 FS = 1000.0
 t = np.arange(0, 2.0, 1 / FS)
-mid = slice(300, -300)            # away from the edges
+mid = slice(300, -300)  # away from the edges
 
 
 def test_passes_10_hz_without_lag():
     x = np.sin(2 * np.pi * 10 * t)
-    y = lowpass(x, FS)            # 250 Hz, order 4, zero phase
+    y = lowpass(x, FS)  # 250 Hz, order 4, zero phase
     assert np.max(np.abs(y[mid] - x[mid])) < 1e-3
 
 

@@ -1,9 +1,19 @@
 import numpy as np
 import pytest
 
-from hydrorig.analysis import (has_limit_cycle, overshoot, percent_overshoot, rise_time, rms_ripple,
-                               settling_time, steady_state, steady_state_window, step_metrics,
-                               undershoot, zero_crossing_frequency)
+from hydrorig.analysis import (
+    has_limit_cycle,
+    overshoot,
+    percent_overshoot,
+    rise_time,
+    rms_ripple,
+    settling_time,
+    steady_state,
+    steady_state_window,
+    step_metrics,
+    undershoot,
+    zero_crossing_frequency,
+)
 
 FS = 1000.0
 DT = 1 / FS
@@ -59,7 +69,7 @@ def test_decreasing_step_mirrors():
     assert (m.initial, m.final) == (pytest.approx(5), pytest.approx(2))
     assert m.rise_time == pytest.approx(T_CROSS, abs=DT)
     assert m.percent_overshoot == pytest.approx(PO, abs=0.05)
-    assert m.overshoot == pytest.approx(-3 * PO / 100, abs=2e-3)   # peak - final < 0
+    assert m.overshoot == pytest.approx(-3 * PO / 100, abs=2e-3)  # peak - final < 0
     assert m.peak == pytest.approx(2 - 3 * PO / 100, abs=2e-3)
     assert m.undershoot_percent == pytest.approx(US, abs=0.05)
 
@@ -68,8 +78,7 @@ def test_first_order_10_90_and_no_crossing():
     tau = 0.05
     t = np.arange(0, 1.0, DT)
     y = np.where(t >= 0.1, 1 - np.exp(-(t - 0.1) / tau), 0.0)
-    assert rise_time(t, y, 0.1, final=1.0, initial=0.0, method="10-90") == pytest.approx(
-        tau * np.log(9), abs=1e-4)
+    assert rise_time(t, y, 0.1, final=1.0, initial=0.0, method="10-90") == pytest.approx(tau * np.log(9), abs=1e-4)
     assert np.isnan(rise_time(t, y, 0.1, final=1.0, initial=0.0))
     assert np.isnan(undershoot(t, y, 0.1, final=1.0, initial=0.0))
     assert percent_overshoot(t, y, 0.1, final=1.0, initial=0.0) == 0.0
@@ -118,9 +127,9 @@ def test_limit_cycle_detector():
     assert not lc and lc.decay_ratio < 0.5
     growing = 100 + 10 * np.exp((t - 2) / 0.5) * np.sin(2 * np.pi * 11 * t)
     assert not has_limit_cycle(t, growing, 0.0, 2.0)
-    ripple = 100 + 1.0 * np.sin(2 * np.pi * 30 * t) + 0.2 * noise    # ripple, below 5 % of 100
+    ripple = 100 + 1.0 * np.sin(2 * np.pi * 30 * t) + 0.2 * noise  # ripple, below 5 % of 100
     assert not has_limit_cycle(t, ripple, 0.0, 2.0)
-    white = 100 + 10 * rng.standard_normal(t.size)                    # broadband, not periodic
+    white = 100 + 10 * rng.standard_normal(t.size)  # broadband, not periodic
     assert not has_limit_cycle(t, white, 0.0, 2.0)
 
 
@@ -129,7 +138,7 @@ def test_zero_crossing_frequency():
     t = np.arange(0, 3.0, DT)
     x = 3 + np.sin(2 * np.pi * 7.3 * t + 0.4) + 0.05 * rng.standard_normal(t.size)
     assert zero_crossing_frequency(t, x) == pytest.approx(7.3, abs=0.02)
-    assert np.isnan(zero_crossing_frequency(t, t))   # a ramp has one crossing
+    assert np.isnan(zero_crossing_frequency(t, t))  # a ramp has one crossing
 
 
 def test_ripple_band_times_the_transient_not_the_ripple():
@@ -141,13 +150,17 @@ def test_ripple_band_times_the_transient_not_the_ripple():
     t, y = second_order()
     a = 0.03 * np.sqrt(2)
     yr = y + np.where(t >= T_STEP, a * np.sin(2 * np.pi * 47 * t), 0.0)
-    assert settling_time(t, yr, T_STEP, 1.0, 0.0, band=0.02) > t[-1] - T_STEP - 0.05   # the ripple
+    assert settling_time(t, yr, T_STEP, 1.0, 0.0, band=0.02) > t[-1] - T_STEP - 0.05  # the ripple
     rms = rms_ripple(yr[t > 2.0])
     assert rms == pytest.approx(0.03, rel=0.02)
     band = ripple_band(0.02, rms, 1.0, factor=3.0)
     assert band == pytest.approx(0.09, rel=0.02)
     ts = settling_time(t, yr, T_STEP, 1.0, 0.0, band=band)
-    assert settling_time(t, y, T_STEP, 1.0, 0.0, band=band + a) <= ts <= settling_time(t, y, T_STEP, 1.0, 0.0, band=band - a)
+    assert (
+        settling_time(t, y, T_STEP, 1.0, 0.0, band=band + a)
+        <= ts
+        <= settling_time(t, y, T_STEP, 1.0, 0.0, band=band - a)
+    )
     # a band already wider than the ripple is kept; a negative increment works; bad input refused
     assert ripple_band(0.2, rms, -1.0) == 0.2
     assert ripple_band(0.05, np.nan, 1.0) == 0.05

@@ -1,20 +1,20 @@
 import numpy as np
 import pytest
 
-from hydrorig.analysis import (attribute_peaks, find_peaks_psd, one_sided_view, psd_e3, psd_welch)
+from hydrorig.analysis import attribute_peaks, find_peaks_psd, one_sided_view, psd_e3, psd_welch
 
 FS, N = 1000.0, 4096
 
 
 def test_sine_on_bin_peak_value_and_frequency():
-    A, k = 2.0, 256                           # 62.5 Hz, exactly on a bin
+    A, k = 2.0, 256  # 62.5 Hz, exactly on a bin
     t = np.arange(N) / FS
     f, P = psd_e3(3.0 + A * np.sin(2 * np.pi * k * FS / N * t))
     assert f.size == N and f[1] == FS / N and f[-1] == pytest.approx((N - 1) * FS / N)
     assert np.argmax(P[: N // 2]) == k
-    assert P[k] == pytest.approx(A**2 * N / (4 * FS), rel=1e-9)   # |X| = A N / 2
-    assert P[N - k] == pytest.approx(P[k])                         # two-sided, mirrored
-    assert P[0] == pytest.approx(0, abs=1e-20)                     # mean removed
+    assert P[k] == pytest.approx(A**2 * N / (4 * FS), rel=1e-9)  # |X| = A N / 2
+    assert P[N - k] == pytest.approx(P[k])  # two-sided, mirrored
+    assert P[0] == pytest.approx(0, abs=1e-20)  # mean removed
     _, Pdb = psd_e3(3.0 + A * np.sin(2 * np.pi * k * FS / N * t), db=True)
     assert Pdb[k] == pytest.approx(10 * np.log10(P[k]))
     fv, Pv = one_sided_view(f, P)
@@ -47,7 +47,7 @@ def test_ripple_peaks_found_and_attributed():
     t = np.arange(N) / FS
     fm, fp = 100 / (2 * np.pi), 183.3 / (2 * np.pi)
     freqs = [fm, fp, 2 * fm, 4 * fm, 9 * fp, 22 * fm]
-    x = 100 + sum(a * np.sin(2 * np.pi * fk * t) for a, fk in zip([1, .8, .6, .5, .4, .3], freqs))
+    x = 100 + sum(a * np.sin(2 * np.pi * fk * t) for a, fk in zip([1, 0.8, 0.6, 0.5, 0.4, 0.3], freqs))
     x += 0.05 * rng.standard_normal(N)
     f, P = psd_e3(x)
     fpk, _ = find_peaks_psd(f, P, n=6, min_prominence_db=10)
@@ -57,11 +57,16 @@ def test_ripple_peaks_found_and_attributed():
 
 
 def test_attribute_thesis_peaks():
-    got = attribute_peaks([16, 30, 32, 64, 270, 352, 100], pump_speed_rad_s=183.3,
-                          motor_speed_rad_s=100.0)
+    got = attribute_peaks([16, 30, 32, 64, 270, 352, 100], pump_speed_rad_s=183.3, motor_speed_rad_s=100.0)
     assert [a.source for a in got] == [
-        "motor shaft", "pump shaft", "motor 2nd harmonic", "motor 4th harmonic",
-        "piston passing", "tachometer commutator", "unattributed"]
+        "motor shaft",
+        "pump shaft",
+        "motor 2nd harmonic",
+        "motor 4th harmonic",
+        "piston passing",
+        "tachometer commutator",
+        "unattributed",
+    ]
     assert got[4].expected == pytest.approx(9 * 183.3 / (2 * np.pi))
     assert got[5].expected == pytest.approx(22 * 100 / (2 * np.pi))
     assert np.isnan(got[6].expected)

@@ -9,7 +9,6 @@ import pytest
 
 import hydrorig as hr
 from hydrorig.circuit import CircuitError, load_circuit, shipped_circuits
-from hydrorig.circuit.steady_state import steady_state_full
 from hydrorig.engine.simulate import build_for
 
 GOOD = """
@@ -51,15 +50,21 @@ def test_a_good_small_circuit_loads(tmp_path):
     assert [i.name for i in d.instances] == ["drive", "plate", "pump", "line", "rv1"]
 
 
-@pytest.mark.parametrize("change, words", [
-    (('pump = "pump"', 'pump = "pumpp"'), ("components.pump", "unknown component type 'pumpp'")),
-    (("pump.q -> line.q_in", "pump.flow -> line.q_in"), ("pump.flow -> line.q_in", "has no port 'flow'")),
-    (("plate.theta -> pump.theta", "plate.omega -> drive.omega"), ("drive.omega", "already driven")),
-    (('"plate.theta -> pump.theta",', ""), ("pump.theta", "is not connected")),
-    (("line.p -> pump.p", "pump.q -> pump.p"), ("pump.q -> pump.p", "different kinds")),
-    (('"pump.q -> line.q_in",', '"pump.q -> line.q_in", "rv1.q -> drive.u",'), ("rv1.q -> drive.u", "different kinds")),
-    (("pump.q -> line.q_in", "line.q_in -> pump.q"), ("line.q_in -> pump.q", "is an input, not an output")),
-])
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (('pump = "pump"', 'pump = "pumpp"'), ("components.pump", "unknown component type 'pumpp'")),
+        (("pump.q -> line.q_in", "pump.flow -> line.q_in"), ("pump.flow -> line.q_in", "has no port 'flow'")),
+        (("plate.theta -> pump.theta", "plate.omega -> drive.omega"), ("drive.omega", "already driven")),
+        (('"plate.theta -> pump.theta",', ""), ("pump.theta", "is not connected")),
+        (("line.p -> pump.p", "pump.q -> pump.p"), ("pump.q -> pump.p", "different kinds")),
+        (
+            ('"pump.q -> line.q_in",', '"pump.q -> line.q_in", "rv1.q -> drive.u",'),
+            ("rv1.q -> drive.u", "different kinds"),
+        ),
+        (("pump.q -> line.q_in", "line.q_in -> pump.q"), ("line.q_in -> pump.q", "is an input, not an output")),
+    ],
+)
 def test_bad_circuits_name_the_file_and_the_connection(tmp_path, change, words):
     path = _write(tmp_path, GOOD.replace(*change))
     with pytest.raises(CircuitError) as e:
@@ -89,18 +94,23 @@ def test_accumulator_gives_back_the_gas_law():
     volume satisfy P (V_0 - V_f)^n = p_0 V_0^n (within 0.5 %), and the cycle closes."""
     p = hr.load_params("thesis-calibrated")
     p0, v0, n = p["accumulator.precharge_pressure"], p["accumulator.volume"], p["accumulator.polytropic_index"]
-    r = _acc_run(**{"command.times": ["0 s", "1 s", "2.5 s"], "command.values": ["40 rad/s", "100 rad/s", "40 rad/s"],
-                    "scenario.duration": "4 s"})
+    r = _acc_run(
+        **{
+            "command.times": ["0 s", "1 s", "2.5 s"],
+            "command.values": ["40 rad/s", "100 rad/s", "40 rad/s"],
+            "scenario.duration": "4 s",
+        }
+    )
     P, vf, q = r["pump_pressure_Pa"], r["accumulator_volume_m3"], r["accumulator_flow_m3_s"]
     t = r.t
     for t_check in (0.0, 0.95, 2.45, 3.95):
         k = int(np.argmin(abs(t - t_check)))
-        assert P[k] > p0 and vf[k] > 0.0                                 # charged: above the precharge
-        assert abs(q[k]) < 1e-3 * np.max(abs(q))                         # settled
-        assert P[k] * (v0 - vf[k]) ** n == pytest.approx(p0 * v0 ** n, rel=0.005)
+        assert P[k] > p0 and vf[k] > 0.0  # charged: above the precharge
+        assert abs(q[k]) < 1e-3 * np.max(abs(q))  # settled
+        assert P[k] * (v0 - vf[k]) ** n == pytest.approx(p0 * v0**n, rel=0.005)
     k1, k2 = int(np.argmin(abs(t - 0.95))), int(np.argmin(abs(t - 3.95)))
-    assert vf[k2] == pytest.approx(vf[k1], rel=0.01)                     # the cycle closes
-    assert vf.max() > 1.1 * vf[k1]                                       # and it did store oil
+    assert vf[k2] == pytest.approx(vf[k1], rel=0.01)  # the cycle closes
+    assert vf.max() > 1.1 * vf[k1]  # and it did store oil
 
 
 def test_flow_balance_closes_with_the_accumulator():
@@ -134,8 +144,12 @@ def test_printed_c_rhs_equals_the_kernel(circuit):
     f = bind(lib, translate(c.kernel.rhs, name="rhs", arrays=arrays)[-1])
     rng = np.random.default_rng(1)
     x0 = c.initial_states(c.zero_state())
-    base = np.array([{"A": 3.0, "rad": 0.15, "rad/s": 30.0, "Pa": 6e6, "m^3/s": 1e-4, "m^3/s^2": 1e-2,
-                      "m^3": 1e-5}.get(u, 1.0) for u in c.state_units])
+    base = np.array(
+        [
+            {"A": 3.0, "rad": 0.15, "rad/s": 30.0, "Pa": 6e6, "m^3/s": 1e-4, "m^3/s^2": 1e-2, "m^3": 1e-5}.get(u, 1.0)
+            for u in c.state_units
+        ]
+    )
     for _ in range(50):
         x = x0 + base * rng.uniform(-1.0, 2.0, x0.size)
         h = list(c.held_values(x).values())
@@ -144,11 +158,14 @@ def test_printed_c_rhs_equals_the_kernel(circuit):
         assert np.all(np.abs(a - b) <= 1e-12 * np.maximum(np.abs(a), 1e-300))
 
 
-@pytest.mark.parametrize("change, words", [
-    (('"pump.q -> line.q_in",', '"pump.q -> line.q_in", "pump.q -> line.q_in",'), ("summed into line.q_in twice",)),
-    (('rv1 = {', 'rv_1 = {'), ("components.rv_1", "not a usable instance name")),
-    (('rv1 = {', 'in = {'), ("components.in", "not a usable instance name")),
-])
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (('"pump.q -> line.q_in",', '"pump.q -> line.q_in", "pump.q -> line.q_in",'), ("summed into line.q_in twice",)),
+        (("rv1 = {", "rv_1 = {"), ("components.rv_1", "not a usable instance name")),
+        (("rv1 = {", "in = {"), ("components.in", "not a usable instance name")),
+    ],
+)
 def test_more_bad_circuits(tmp_path, change, words):
     text = GOOD.replace(*change)
     if "rv_1" in text or "in = {" in text:

@@ -77,13 +77,19 @@ def _cases():
         return [rng.uniform(-1e6, 8e6, n), _pos(rng, n, 1e6, 2e6), 1.0 / _pos(rng, n, 1e6, 3e6)]
 
     def spool(rng, n):
-        return [_mixed(rng, n, 1e-4), _mixed(rng, n, 1e-2), _mixed(rng, n, 1e-2), _pos(rng, n, 1e-3, 1e-2),
-                _pos(rng, n, 100, 1000), _pos(rng, n, 0.1, 1.5)]
+        return [
+            _mixed(rng, n, 1e-4),
+            _mixed(rng, n, 1e-2),
+            _mixed(rng, n, 1e-2),
+            _pos(rng, n, 1e-3, 1e-2),
+            _pos(rng, n, 100, 1000),
+            _pos(rng, n, 0.1, 1.5),
+        ]
 
     def drop(rng, n):
         dp_lam = _pos(rng, n, 1e3, 1e5)
         dp = np.where(rng.random(n) < 0.5, rng.uniform(-1e5, 2e5, n), _mixed(rng, n, 1e5))
-        dp[::17] = dp_lam[::17]                      # exactly at the switch
+        dp[::17] = dp_lam[::17]  # exactly at the switch
         dp[::23] = 0.0
         return [dp, dp_lam]
 
@@ -93,8 +99,16 @@ def _cases():
         return [_mixed(rng, n, 1e-4), p, 1.0 / np.sqrt(_pos(rng, n, 5e6, 8e6)), dp_lam]
 
     def torque(rng, n):
-        return [_mixed(rng, n, 1.0), _mixed(rng, n, 1e6), rng.uniform(-0.4, 0.4, n), _pos(rng, n, 0.05, 0.2),
-                _mixed(rng, n, 0.1), _mixed(rng, n, 1.0), _mixed(rng, n, 1e-7), _mixed(rng, n, 1e-7)]
+        return [
+            _mixed(rng, n, 1.0),
+            _mixed(rng, n, 1e6),
+            rng.uniform(-0.4, 0.4, n),
+            _pos(rng, n, 0.05, 0.2),
+            _mixed(rng, n, 0.1),
+            _mixed(rng, n, 1.0),
+            _mixed(rng, n, 1e-7),
+            _mixed(rng, n, 1e-7),
+        ]
 
     def relief(rng, n):
         setting = _pos(rng, n, 1e6, 1e7)
@@ -110,34 +124,63 @@ def _cases():
 
     def table(rng, n):
         p = rng.uniform(-2e6, 16e6, n)
-        p[: len(te_p)] = te_p                         # exactly on the grid, both ends included
+        p[: len(te_p)] = te_p  # exactly on the grid, both ends included
         return [p, [te_p] * n, [te_log] * n]
 
     def eq31(rng, n):
         return [rng.uniform(-2e6, 20e6, n)]
 
     def current_mode(rng, n):
-        return [rng.uniform(-10, 10, n), _mixed(rng, n, 1.0), _pos(rng, n, 100, 1000), _pos(rng, n, 0.5, 3),
-                _pos(rng, n, 2, 6)]
+        return [
+            rng.uniform(-10, 10, n),
+            _mixed(rng, n, 1.0),
+            _pos(rng, n, 100, 1000),
+            _pos(rng, n, 0.5, 3),
+            _pos(rng, n, 2, 6),
+        ]
 
     def voltage_mode(rng, n):
-        return [_mixed(rng, n, 10), _mixed(rng, n, 1), _mixed(rng, n, 10), _pos(rng, n, 0.5, 5),
-                _pos(rng, n, 1e-3, 1e-2), _pos(rng, n, 0.01, 0.1)]
+        return [
+            _mixed(rng, n, 10),
+            _mixed(rng, n, 1),
+            _mixed(rng, n, 10),
+            _pos(rng, n, 0.5, 5),
+            _pos(rng, n, 1e-3, 1e-2),
+            _pos(rng, n, 0.01, 0.1),
+        ]
 
     def supply(rng, n):
-        return [_mixed(rng, n, 3e3), _mixed(rng, n, 1), _mixed(rng, n, 10), _pos(rng, n, 0.5, 5),
-                _pos(rng, n, 1e-3, 1e-2), _pos(rng, n, 0.01, 0.1), _pos(rng, n, 12, 48)]
+        return [
+            _mixed(rng, n, 3e3),
+            _mixed(rng, n, 1),
+            _mixed(rng, n, 10),
+            _pos(rng, n, 0.5, 5),
+            _pos(rng, n, 1e-3, 1e-2),
+            _pos(rng, n, 0.01, 0.1),
+            _pos(rng, n, 12, 48),
+        ]
 
     def b6(rng, n):
-        return [_pos(rng, n, 0.5, 5), _pos(rng, n, 1e-3, 1e-2), _pos(rng, n, 0.01, 0.1), _pos(rng, n, 0.01, 0.1),
-                _pos(rng, n, 1e-5, 1e-4), _pos(rng, n, 1e-5, 1e-4)]
+        return [
+            _pos(rng, n, 0.5, 5),
+            _pos(rng, n, 1e-3, 1e-2),
+            _pos(rng, n, 0.01, 0.1),
+            _pos(rng, n, 0.01, 0.1),
+            _pos(rng, n, 1e-5, 1e-4),
+            _pos(rng, n, 1e-5, 1e-4),
+        ]
 
     def two(a, b):
         return lambda rng, n: [_mixed(rng, n, a), _mixed(rng, n, b)]
 
     def motor_torque(rng, n):
-        return [_mixed(rng, n, 1e7), _mixed(rng, n, 1e6), _mixed(rng, n, 100), _pos(rng, n, 1e-6, 1e-5),
-                _pos(rng, n, 1e-4, 1e-2)]
+        return [
+            _mixed(rng, n, 1e7),
+            _mixed(rng, n, 1e6),
+            _mixed(rng, n, 100),
+            _pos(rng, n, 1e-6, 1e-5),
+            _pos(rng, n, 1e-4, 1e-2),
+        ]
 
     def swash(rng, n):
         return [rng.uniform(-0.45, 0.45, n), _pos(rng, n, 10, 100)]
@@ -156,14 +199,19 @@ def _cases():
         return [_mixed(rng, n, 0.01), _mixed(rng, n, 0.01), _mixed(rng, n, 1e7)]
 
     return [
-        (servo_valve.coil_current, coil,
-         lambda u, ka, ir: [ka * u > ir, ka * u < -ir, abs(ka * u) < ir]),
-        (servo_valve.pilot_factor, pilot,
-         lambda p, pm, s: [(p - pm) * s < 0, (p - pm) * s > 1, abs((p - pm) * s - 0.5) < 0.5]),
+        (servo_valve.coil_current, coil, lambda u, ka, ir: [ka * u > ir, ka * u < -ir, abs(ka * u) < ir]),
+        (
+            servo_valve.pilot_factor,
+            pilot,
+            lambda p, pm, s: [(p - pm) * s < 0, (p - pm) * s > 1, abs((p - pm) * s - 0.5) < 0.5],
+        ),
         (servo_valve.spool_accel, spool, None),
         (servo_valve.sqrt_drop, drop, lambda dp, lam: [dp > lam, dp == lam, (dp < lam) & (dp > 0), dp < 0, dp == 0]),
-        (servo_valve.bypass_flow, bypass,
-         lambda q, p, r, lam: [q <= 0, (q > 0) & (p <= 0), (q > 0) & (p > 0) & (p < lam), (q > 0) & (p >= lam)]),
+        (
+            servo_valve.bypass_flow,
+            bypass,
+            lambda q, p, r, lam: [q <= 0, (q > 0) & (p <= 0), (q > 0) & (p > 0) & (p < lam), (q > 0) & (p >= lam)],
+        ),
         (swashplate.pressure_torque, lambda rng, n: torque(rng, n)[1:3] + torque(rng, n)[6:8], None),
         (swashplate.rotation_torque, lambda rng, n: torque(rng, n)[2:3] + torque(rng, n)[4:6], None),
         (swashplate.applied_torque, torque, lambda i, p, th, *_: [p < 0, p == 0, p > 0]),
@@ -172,8 +220,11 @@ def _cases():
         (relief_valve.conductance, conductance, lambda s, o, q, d: [o * s > d, o * s < d]),
         (dc_motor.te_table, table, lambda p, *_: [p < 0, p == 0, p == 13.8e6, p > 13.8e6, (p > 0) & (p < 13.8e6)]),
         (dc_motor.te_eq31, eq31, lambda p: [p < 0, p > 13.8e6, (p > 0) & (p < 13.8e6)]),
-        (dc_motor.current_rate_current_mode, current_mode,
-         lambda u, i, t, g, m: [g * u > m, g * u < -m, abs(g * u) < m]),
+        (
+            dc_motor.current_rate_current_mode,
+            current_mode,
+            lambda u, i, t, g, m: [g * u > m, g * u < -m, abs(g * u) < m],
+        ),
         (dc_motor.current_rate_voltage_mode, voltage_mode, None),
         (dc_motor.clip_by_supply, supply, None),
         (dc_motor.transfer_function_b6, b6, None),
@@ -219,9 +270,9 @@ def test_component_kernel_matches_numba(kernels, func, gen, branches):
             assert np.any(mask), f"branch predicate {k} of {func.__name__} never hit by the inputs"
     rows = list(zip(*cols))
     cfn = kernels[0][id(func)]
-    _compare(cfn, func, rows)                                   # numba (or plain Python) result
+    _compare(cfn, func, rows)  # numba (or plain Python) result
     if hasattr(func, "py_func"):
-        _compare(cfn, func.py_func, rows)                       # and the interpreted function
+        _compare(cfn, func.py_func, rows)  # and the interpreted function
 
 
 @needs_cc
@@ -229,8 +280,7 @@ def test_array_kernel_through_raw_ctypes(kernels):
     """te_table: arrays as const double*, a length parameter after te_p because it reads shape[0]."""
     _, lib = kernels
     fn = lib.dc_motor__te_table
-    fn.argtypes = [ctypes.c_double, ctypes.POINTER(ctypes.c_double), ctypes.c_longlong,
-                   ctypes.POINTER(ctypes.c_double)]
+    fn.argtypes = [ctypes.c_double, ctypes.POINTER(ctypes.c_double), ctypes.c_longlong, ctypes.POINTER(ctypes.c_double)]
     fn.restype = ctypes.c_double
     te_p = np.array([0.0, 1e6, 5e6])
     te_log = np.log(np.array([1e-3, 2e-3, 8e-3]))
@@ -239,8 +289,9 @@ def test_array_kernel_through_raw_ctypes(kernels):
         got = fn(p, te_p.ctypes.data_as(ptr), 3, te_log.ctypes.data_as(ptr))
         assert got == dc_motor.te_table(p, te_p, te_log)
     (cf,) = [f for f in translate(dc_motor.te_table)]
-    assert cf.prototype == ("double dc_motor__te_table(double p, const double *te_p, long long te_p_len, "
-                            "const double *te_log)")
+    assert cf.prototype == (
+        "double dc_motor__te_table(double p, const double *te_p, long long te_p_len, const double *te_log)"
+    )
 
 
 def _component_dispatchers():
@@ -272,7 +323,7 @@ def test_every_compiled_component_function_prints_and_matches():
         for row in zip(*cols):
             try:
                 f(*row)
-            except ZeroDivisionError:                        # numba raises where C gives inf/nan
+            except ZeroDivisionError:  # numba raises where C gives inf/nan
                 continue
             rows.append(row)
         _compare(bind(lib, cf), f, rows, exact=False)
@@ -301,7 +352,7 @@ def _scale(v, p):
 @njit
 def synthetic(x, y, z, p, vw):
     s, d, m = _forward(x, y)
-    a, b = y, x                              # right side first: a swap, not a copy
+    a, b = y, x  # right side first: a swap, not a copy
     a, b = b, a
     acc = 0.0
     for i in range(3):
@@ -326,12 +377,22 @@ def synthetic(x, y, z, p, vw):
     nan_ok = 1.0 if vw == vw else -1.0
     inside = 0.0 < z < 1.0
     q = (x % 0.7) + (y // 0.3) + k // 2 + k % 3 + k / 4 + (-7) // 2 + (-7) % 3
-    q += x ** 3 + y ** -2 + 2.0 ** z + abs(-k) + math.floor(z) + p[-1] + len(p)
-    q += a - 2.0 * b                           # (x, y) after the double swap
+    q += x**3 + y**-2 + 2.0**z + abs(-k) + math.floor(z) + p[-1] + len(p)
+    q += a - 2.0 * b  # (x, y) after the double swap
     q /= 3.0
     e = (x and y) or z
-    return (t + acc, nan_ok, inside + 0.0, q, min(vw, z), max(z, vw), min(z, vw), e,
-            _scale(z, p), math.hypot(x, y) + math.atan2(y, x) + math.copysign(1.0, -z))
+    return (
+        t + acc,
+        nan_ok,
+        inside + 0.0,
+        q,
+        min(vw, z),
+        max(z, vw),
+        min(z, vw),
+        e,
+        _scale(z, p),
+        math.hypot(x, y) + math.atan2(y, x) + math.copysign(1.0, -z),
+    )
 
 
 @needs_cc
@@ -345,14 +406,14 @@ def test_synthetic_kernel_matches_numba_and_python():
     for k in range(N):
         x, y, z = rng.uniform(-3, 3, 3)
         if k % 5 == 0:
-            y = x                                              # the elif branch
+            y = x  # the elif branch
         if k % 7 == 0:
-            x = 0.0                                            # `x and y` takes x
+            x = 0.0  # `x and y` takes x
         vw = math.nan if k % 4 == 0 else rng.uniform(-3, 3)
         rows.append((x, y, z, rng.uniform(-2, 2, 4), vw))
-    _compare(fn, synthetic, rows)                               # bit for bit with numba
+    _compare(fn, synthetic, rows)  # bit for bit with numba
     res = [fn(*r) for r in rows]
-    assert {v[1] for v in res} == {1.0, -1.0}                   # the NaN test took both ways
+    assert {v[1] for v in res} == {1.0, -1.0}  # the NaN test took both ways
     assert any(math.isnan(v[4]) for v in res) and not any(math.isnan(v[5]) or math.isnan(v[6]) for v in res)
     # Python itself differs from numba only in x ** 3 (pow, not square-and-multiply), so compare loosely
     for r, v in zip(rows, res):
@@ -362,18 +423,31 @@ def test_synthetic_kernel_matches_numba_and_python():
 
 @njit
 def _power(x, n):
-    return x ** 5 + x ** -3 + x ** n + 1.5 ** x
+    return x**5 + x**-3 + x**n + 1.5**x
 
 
 @njit
 def _pow5(x):
-    return x ** 5
+    return x**5
 
 
 @njit
 def _const_powers(x, z):
-    return (x ** 0.5, 2.0 ** z, 4.0 ** z, 0.5 ** z, 2 ** z, x ** 2.0, x ** -1.0, x ** 1.5, math.pow(x, 3),
-            math.pow(x, 0.5), 10.0 ** z, x ** 0.0, 1.0 ** z)
+    return (
+        x**0.5,
+        2.0**z,
+        4.0**z,
+        0.5**z,
+        2**z,
+        x**2.0,
+        x**-1.0,
+        x**1.5,
+        math.pow(x, 3),
+        math.pow(x, 0.5),
+        10.0**z,
+        x**0.0,
+        1.0**z,
+    )
 
 
 @needs_cc
@@ -384,7 +458,7 @@ def test_integer_powers_follow_numba_not_pow():
     xs = np.random.default_rng(5).uniform(0.5, 2.0, 2000)
     assert all(_bits(fn(x, 4.0)) == _bits(_power(x, 4.0)) for x in xs)
     assert all(_bits(fn5(x)) == _bits(_pow5(x)) for x in xs)
-    assert any(fn5(x) != _pow5.py_func(x) for x in xs)               # Python's pow() differs somewhere
+    assert any(fn5(x) != _pow5.py_func(x) for x in xs)  # Python's pow() differs somewhere
 
 
 @needs_cc
@@ -415,19 +489,21 @@ def test_c_keywords_and_math_names_are_renamed():
 
 def test_callees_printed_once_before_callers_and_static():
     src = c_source(swashplate.applied_torque)
-    defs = {name: src.index(f"double swashplate__{name}(") for name in
-            ("pressure_torque", "rotation_torque", "applied_torque")}
+    defs = {
+        name: src.index(f"double swashplate__{name}(")
+        for name in ("pressure_torque", "rotation_torque", "applied_torque")
+    }
     assert defs["pressure_torque"] < defs["applied_torque"] and defs["rotation_torque"] < defs["applied_torque"]
     assert src.count("double swashplate__pressure_torque(") == 1
     assert "static inline double swashplate__pressure_torque(" in src
-    assert "\ndouble swashplate__applied_torque(" in src                 # the entry is exported
+    assert "\ndouble swashplate__applied_torque(" in src  # the entry is exported
     assert "static" not in c_source(servo_valve.sqrt_drop, name="sqd", header=False).split("sqd")[0]
 
 
 def test_shared_callee_printed_once_for_two_entries():
     src = c_source([servo_valve.bypass_flow, servo_valve.sqrt_drop])
     assert src.count("servo_valve__sqrt_drop(double") == 1
-    assert "static inline double servo_valve__sqrt_drop" not in src    # it is an entry as well
+    assert "static inline double servo_valve__sqrt_drop" not in src  # it is an entry as well
 
 
 def test_python_floor_semantics_in_the_helpers():
@@ -443,8 +519,18 @@ def test_mod_and_floordiv_edge_cases_match_python():
         return a % b, a // b
 
     fn = bind(compile_shared(c_source(f)), translate(f)[-1])
-    for a, b in [(1.0, 0.1), (-1.0, 0.3), (5.0, -2.0), (-0.0, 3.0), (0.0, -3.0), (7.5, 2.5), (-7.5, 2.5),
-                 (1e300, 1e-300), (3.0, math.inf), (-3.0, math.inf)]:
+    for a, b in [
+        (1.0, 0.1),
+        (-1.0, 0.3),
+        (5.0, -2.0),
+        (-0.0, 3.0),
+        (0.0, -3.0),
+        (7.5, 2.5),
+        (-7.5, 2.5),
+        (1e300, 1e-300),
+        (3.0, math.inf),
+        (-3.0, math.inf),
+    ]:
         got, want = fn(a, b), f(a, b)
         assert [_bits(g) for g in got] == [_bits(w) for w in want], (a, b, got, want)
 
@@ -471,10 +557,13 @@ def _line_of(func, text):
     return start + next(i for i, line in enumerate(lines) if text in line)
 
 
-@pytest.mark.parametrize(("func", "text", "construct"), [
-    (_listcomp, "ys = [", "list comprehension"),
-    (_stringy, 'label = "abc"', "string constant"),
-])
+@pytest.mark.parametrize(
+    ("func", "text", "construct"),
+    [
+        (_listcomp, "ys = [", "list comprehension"),
+        (_stringy, 'label = "abc"', "string constant"),
+    ],
+)
 def test_unsupported_construct_names_function_and_line(func, text, construct):
     with pytest.raises(CPrintError) as info:
         c_source(func)

@@ -11,11 +11,20 @@ import hydrorig as hr
 
 @pytest.mark.parametrize("angle_deg,bp_mpa", [(12.0, 5.18), (8.0, 0.0), (16.0, 10.35)])
 def test_fixed_angle_steady_state(thesis, angle_deg, bp_mpa):
-    sc = hr.make_scenario(**{"scenario.name": "fixed", "command.kind": "fixed-angle", "scenario.duration": "3 s",
-                             "command.times": ["0 s"], "command.values": [f"{angle_deg} deg"],
-                             "load.backpressure": f"{bp_mpa} MPa"}, params=thesis)
+    sc = hr.make_scenario(
+        **{
+            "scenario.name": "fixed",
+            "command.kind": "fixed-angle",
+            "scenario.duration": "3 s",
+            "command.times": ["0 s"],
+            "command.values": [f"{angle_deg} deg"],
+            "load.backpressure": f"{bp_mpa} MPa",
+        },
+        params=thesis,
+    )
     # start away from the answer so the run has to find it
     from hydrorig.circuit.steady_state import SteadyState
+
     r = hr.simulate(sc, initial=SteadyState(math.radians(angle_deg), 0.5 * bp_mpa * 1e6, 20.0, 0.0, 0.0))
     w_sim = np.mean(r["motor_speed_rad_s"][-500:])
     p_sim = np.mean(r["pump_pressure_Pa"][-500:])

@@ -23,20 +23,20 @@ from hydrorig.cli.main import app
 runner = CliRunner()
 
 FS = 1000.0
-T = np.arange(0.0, 4.0, 1.0 / FS)           # 4000 samples, 0 .. 3.999 s
+T = np.arange(0.0, 4.0, 1.0 / FS)  # 4000 samples, 0 .. 3.999 s
 ZETA, WN = 0.4, 2 * np.pi * 8.0
-WD = WN * math.sqrt(1 - ZETA ** 2)
-W0, W1, T_STEP = 40.0, 100.0, 0.5            # rad/s, rad/s, s
+WD = WN * math.sqrt(1 - ZETA**2)
+W0, W1, T_STEP = 40.0, 100.0, 0.5  # rad/s, rad/s, s
 RISE = (math.pi - math.acos(ZETA)) / WD
-PCT_OS = 100.0 * math.exp(-ZETA * math.pi / math.sqrt(1 - ZETA ** 2))
-UNDER = (W1 - W0) * math.exp(-2 * ZETA * math.pi / math.sqrt(1 - ZETA ** 2))
+PCT_OS = 100.0 * math.exp(-ZETA * math.pi / math.sqrt(1 - ZETA**2))
+UNDER = (W1 - W0) * math.exp(-2 * ZETA * math.pi / math.sqrt(1 - ZETA**2))
 KEYS = {"steady_value", "rms_ripple", "rise_time_s", "overshoot", "percent_overshoot", "undershoot", "settling_time_s"}
-RPM = 60.0 / (2 * math.pi)                   # rpm per rad/s
+RPM = 60.0 / (2 * math.pi)  # rpm per rad/s
 
 
 def _y(tt):
     tt = np.maximum(tt, 0.0)
-    return 1 - np.exp(-ZETA * WN * tt) / math.sqrt(1 - ZETA ** 2) * np.sin(WD * tt + math.acos(ZETA))
+    return 1 - np.exp(-ZETA * WN * tt) / math.sqrt(1 - ZETA**2) * np.sin(WD * tt + math.acos(ZETA))
 
 
 def _settling_2pct() -> float:
@@ -71,9 +71,11 @@ def _write_tdms(path, x, unit="rad/s", extra=None):
     from nptdms import ChannelObject, GroupObject, TdmsWriter
 
     props = {"wf_increment": 1.0 / FS, "wf_start_offset": 0.0, "unit_string": unit}
-    chans = [ChannelObject("Rig", "Speed", np.asarray(x, float), properties=props),
-             ChannelObject("Rig", "Pressure", np.full(x.size, 5.0), properties={**props, "unit_string": "MPa"}),
-             ChannelObject("Other", "Pressure", np.full(x.size, 1.0), properties={**props, "unit_string": "MPa"})]
+    chans = [
+        ChannelObject("Rig", "Speed", np.asarray(x, float), properties=props),
+        ChannelObject("Rig", "Pressure", np.full(x.size, 5.0), properties={**props, "unit_string": "MPa"}),
+        ChannelObject("Other", "Pressure", np.full(x.size, 1.0), properties={**props, "unit_string": "MPa"}),
+    ]
     with TdmsWriter(str(path)) as w:
         w.write_segment([GroupObject("Rig"), GroupObject("Other"), *chans, *(extra or [])])
     return path
@@ -82,7 +84,7 @@ def _write_tdms(path, x, unit="rad/s", extra=None):
 def _json(args):
     res = runner.invoke(app, ["analyze", *map(str, args), "--json"])
     assert res.exit_code == 0, res.output
-    out = json.loads(res.stdout)               # exactly one JSON object on stdout
+    out = json.loads(res.stdout)  # exactly one JSON object on stdout
     assert set(out) == KEYS
     return out
 
@@ -103,7 +105,7 @@ def test_second_order_step(tmp_path, fmt):
     if fmt == "csv":
         f, sig = _write_csv(tmp_path / "step.csv", x), "speed"
     else:
-        f, sig = _write_tdms(tmp_path / "step.tdms", x), "Rig/Speed"      # waveform timing, no time channel
+        f, sig = _write_tdms(tmp_path / "step.tdms", x), "Rig/Speed"  # waveform timing, no time channel
     m = _json([f, "--signal", sig, "--step-at", T_STEP])
     _check_step(m)
     assert m["rms_ripple"] == pytest.approx(0.0, abs=1e-6)
@@ -133,9 +135,9 @@ def test_units_are_converted_to_si(tmp_path, how):
     elif how == "header":
         args = [_write_csv(tmp_path / "rpm.csv", x_rpm, header="speed [rpm]"), "--signal", "speed"]
     else:
-        args = [_write_tdms(tmp_path / "rpm.tdms", x_rpm, unit="rpm"), "--signal", "Speed"]   # unique channel name
+        args = [_write_tdms(tmp_path / "rpm.tdms", x_rpm, unit="rpm"), "--signal", "Speed"]  # unique channel name
     m = _json([*args, "--step-at", T_STEP])
-    _check_step(m)                             # rad/s: the SI values
+    _check_step(m)  # rad/s: the SI values
 
 
 @pytest.mark.parametrize("fmt", ["csv", "tdms"])
@@ -144,7 +146,7 @@ def test_lowpass_removes_high_frequency_noise(tmp_path, fmt):
     f = _write_csv(tmp_path / "noisy.csv", x) if fmt == "csv" else _write_tdms(tmp_path / "noisy.tdms", x)
     sig = "speed" if fmt == "csv" else "Rig/Speed"
     raw = _json([f, "--signal", sig, "--step-at", T_STEP])
-    assert raw["rms_ripple"] > 1.5                                   # the tones: 2 sqrt(2 / 2) = 2 rad/s RMS
+    assert raw["rms_ripple"] > 1.5  # the tones: 2 sqrt(2 / 2) = 2 rad/s RMS
     assert abs(raw["percent_overshoot"] - PCT_OS) > 1.0
     clean = _json([f, "--signal", sig, "--step-at", T_STEP, "--lowpass", 250])
     assert clean["rms_ripple"] < 0.1
@@ -165,14 +167,14 @@ def test_sine_rms_ripple(tmp_path, fmt):
     assert m["rms_ripple"] == pytest.approx(a / math.sqrt(2), rel=1e-6)
     assert m["steady_value"] == pytest.approx(100.0, rel=1e-9)
     for k in ("rise_time_s", "overshoot", "percent_overshoot", "undershoot", "settling_time_s"):
-        assert m[k] is None                    # no step in a steady record
+        assert m[k] is None  # no step in a steady record
 
 
 def test_sine_with_noise_and_lowpass(tmp_path):
     a = 3.0
     f = _write_csv(tmp_path / "sine.csv", _sine(a) + _noise())
     raw = _json([f, "--signal", "speed"])
-    assert raw["rms_ripple"] == pytest.approx(math.sqrt(a ** 2 / 2 + 2 ** 2 / 2 + 2 ** 2 / 2), rel=1e-2)
+    assert raw["rms_ripple"] == pytest.approx(math.sqrt(a**2 / 2 + 2**2 / 2 + 2**2 / 2), rel=1e-2)
     clean = _json([f, "--signal", "speed", "--lowpass", 250])
     assert clean["rms_ripple"] == pytest.approx(a / math.sqrt(2), rel=1e-2)
 
@@ -215,10 +217,11 @@ def test_table_and_figures(tmp_path, monkeypatch):
 
 def test_json_with_figures_keeps_stdout_clean(tmp_path):
     f = _write_tdms(tmp_path / "log.tdms", _step())
-    res = runner.invoke(app, ["analyze", str(f), "--signal", "Rig/Speed", "--step-at", "0.5", "--json",
-                              "--out", str(tmp_path / "o")])
+    res = runner.invoke(
+        app, ["analyze", str(f), "--signal", "Rig/Speed", "--step-at", "0.5", "--json", "--out", str(tmp_path / "o")]
+    )
     assert res.exit_code == 0, res.output
-    _check_step(json.loads(res.stdout))                              # "wrote ..." went to stderr
+    _check_step(json.loads(res.stdout))  # "wrote ..." went to stderr
     assert (tmp_path / "o" / "log_Rig_Speed_step.png").exists() and (tmp_path / "o" / "log_Rig_Speed_psd.png").exists()
     assert not list((tmp_path / "o").glob(".*tmp"))
 
@@ -269,22 +272,24 @@ def test_tdms_bad_inputs(tmp_path):
     from nptdms import ChannelObject
 
     f = _write_tdms(tmp_path / "log.tdms", _step())
-    _bad([f, "--signal", "Rig/Sped"], f, "Rig/Sped")                 # missing channel
-    _bad([f, "--signal", "Pressure"], f, "Pressure")                 # in two groups: not unique
+    _bad([f, "--signal", "Rig/Sped"], f, "Rig/Sped")  # missing channel
+    _bad([f, "--signal", "Pressure"], f, "Pressure")  # in two groups: not unique
     x = _step()
     x[10] = np.nan
     f2 = _write_tdms(tmp_path / "nan.tdms", x)
     assert "NaN" in _bad([f2, "--signal", "Rig/Speed"], f2, "Rig/Speed")
     tt = T.copy()
     tt[50] = tt[40]
-    f3 = _write_tdms(tmp_path / "time.tdms", _step(), extra=[ChannelObject("Rig", "Time", tt, properties={"unit_string": "s"})])
+    f3 = _write_tdms(
+        tmp_path / "time.tdms", _step(), extra=[ChannelObject("Rig", "Time", tt, properties={"unit_string": "s"})]
+    )
     assert "does not increase" in _bad([f3, "--signal", "Rig/Speed", "--time", "Rig/Time"], f3, "Rig/Time")
 
 
 def test_bad_unit_and_lowpass(tmp_path):
     f = _write_csv(tmp_path / "log.csv", _step())
     assert "furlongs" in _bad([f, "--signal", "speed", "--units", "furlongs/fortnightx"], f, "speed")
-    assert "--lowpass" in _bad([f, "--signal", "speed", "--lowpass", 600], f, "speed")   # above fs/2
+    assert "--lowpass" in _bad([f, "--signal", "speed", "--lowpass", 600], f, "speed")  # above fs/2
     assert "step time" in _bad([f, "--signal", "speed", "--step-at", 9], f, "speed")
 
 

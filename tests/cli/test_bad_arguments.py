@@ -44,8 +44,12 @@ BASE: dict[str, list[str]] = {
 }
 
 #: options that take a quantity with a unit, per command
-UNIT_OPTIONS = {"standard-test": "--backpressure", "tune critical-gain": "--angle", "tune bypass": "--speed",
-                "analyze": "--units"}
+UNIT_OPTIONS = {
+    "standard-test": "--backpressure",
+    "tune critical-gain": "--angle",
+    "tune bypass": "--speed",
+    "analyze": "--units",
+}
 
 
 #: commands whose --out names one file (besides tune and identify)
@@ -77,8 +81,15 @@ def variants(name: str, cmd) -> list[tuple[str, list[str]]]:
     plain = [a.split(":", 1)[1] if a.startswith("FILE:") else a for a in base]
     out: list[tuple[str, list[str]]] = []
     if any(a.startswith("FILE:") for a in base):
-        out.append(("missing file", [("missing-" + Path(a[5:]).stem + (Path(a[5:]).suffix or ".toml"))
-                                     if a.startswith("FILE:") else a for a in base]))
+        out.append(
+            (
+                "missing file",
+                [
+                    ("missing-" + Path(a[5:]).stem + (Path(a[5:]).suffix or ".toml")) if a.startswith("FILE:") else a
+                    for a in base
+                ],
+            )
+        )
     if "--params" in opts:
         out.append(("missing parameter set", plain + ["--params", "no-such-set.toml"]))
     if "--set" in opts:
@@ -95,7 +106,9 @@ def variants(name: str, cmd) -> list[tuple[str, list[str]]]:
 
 def _cases():
     cmds = registered()
-    return [pytest.param(n, label, args, id=f"{n}: {label}") for n in sorted(cmds) for label, args in variants(n, cmds[n])]
+    return [
+        pytest.param(n, label, args, id=f"{n}: {label}") for n in sorted(cmds) for label, args in variants(n, cmds[n])
+    ]
 
 
 def test_every_command_is_exercised():

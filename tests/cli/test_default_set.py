@@ -26,7 +26,7 @@ def test_simulate_standard_step_default_settles_and_names_its_set(tmp_path):
     assert "thesis-calibrated" in res.output
     t, w = _speed(tmp_path / "standard-step.csv")
     last = w[t >= t[-1] - 0.5]
-    assert np.all(np.abs(last - 100.0) < 3.0), (last.min(), last.max())      # no limit cycle: within 3 %
+    assert np.all(np.abs(last - 100.0) < 3.0), (last.min(), last.max())  # no limit cycle: within 3 %
 
 
 def test_literal_set_is_one_flag_away_and_limit_cycles(tmp_path):
@@ -35,13 +35,14 @@ def test_literal_set_is_one_flag_away_and_limit_cycles(tmp_path):
     assert "parameter set: thesis\n" in res.output
     t, w = _speed(tmp_path / "standard-step.csv")
     last = w[t >= t[-1] - 0.5]
-    assert np.ptp(last) > 20.0                                                  # the literal set's limit cycle
+    assert np.ptp(last) > 20.0  # the literal set's limit cycle
 
 
 def test_python_api_scenarios_and_sweeps_default_to_the_calibrated_set():
+    import inspect
+
     from hydrorig.experiments.runner import run_experiment
     from hydrorig.sweep import load_sweep
-    import inspect
 
     assert hr.load_scenario("standard-step").params.name == "thesis-calibrated"
     assert hr.load_scenario("pump-step").params.name == "thesis-calibrated"
@@ -66,8 +67,9 @@ def test_standard_test_default_runs_the_calibrated_set(tmp_path):
 
 
 def test_experiment_run_default_names_its_set(tmp_path):
-    res = runner.invoke(app, ["experiment", "run", "pump-step", "--quick", "--data", "none", "--no-figures",
-                              "--out", str(tmp_path)])
+    res = runner.invoke(
+        app, ["experiment", "run", "pump-step", "--quick", "--data", "none", "--no-figures", "--out", str(tmp_path)]
+    )
     assert res.exit_code == 0, res.output
     assert "parameter set: thesis-calibrated" in res.output
     with open(tmp_path / "pump-step" / "metrics.csv") as fh:
@@ -85,9 +87,22 @@ def test_reproduce_still_runs_both_sets_the_literal_one_as_published(tmp_path, m
         return orig(name, pset, *a, **kw)
 
     monkeypatch.setattr(experiments, "run_experiment", spy)
-    res = runner.invoke(app, ["reproduce", "--experiment", "model-constants", "--quick", "--data", "none",
-                              "--jobs", "1", "--out", str(tmp_path)])
+    res = runner.invoke(
+        app,
+        [
+            "reproduce",
+            "--experiment",
+            "model-constants",
+            "--quick",
+            "--data",
+            "none",
+            "--jobs",
+            "1",
+            "--out",
+            str(tmp_path),
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert set(seen) == {"thesis", "thesis-calibrated"}
-    assert seen["thesis"].values == hr.load_params("thesis").values          # Appendix C literally
+    assert seen["thesis"].values == hr.load_params("thesis").values  # Appendix C literally
     assert seen["thesis-calibrated"].values != seen["thesis"].values

@@ -23,8 +23,17 @@ SUBSET = ["--params", "thesis", "--experiment", "constant-load-campaign", "--exp
 def _interrupt(out: Path, jobs: int, after: float = 1.0) -> tuple[float, float, int, str, list[str]]:
     """Start reproduce, wait until it writes, SIGINT its group; returns (seconds to the message,
     seconds to the exit, exit status, stderr, files that appeared during the run)."""
-    cmd = [sys.executable, "-c", "from hydrorig.cli.main import app; app()", "reproduce", *SUBSET, "--out", str(out),
-           "-j", str(jobs)]
+    cmd = [
+        sys.executable,
+        "-c",
+        "from hydrorig.cli.main import app; app()",
+        "reproduce",
+        *SUBSET,
+        "--out",
+        str(out),
+        "-j",
+        str(jobs),
+    ]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     lines: list[str] = []
     said: dict[str, float] = {}
@@ -40,7 +49,7 @@ def _interrupt(out: Path, jobs: int, after: float = 1.0) -> tuple[float, float, 
     seen: set[str] = set()
     t0 = time.monotonic()
     try:
-        while not (out / "thesis").exists():          # the experiments have begun writing
+        while not (out / "thesis").exists():  # the experiments have begun writing
             assert p.poll() is None, "".join(lines)
             assert time.monotonic() - t0 < 180, "reproduce did not start"
             time.sleep(0.02)

@@ -21,7 +21,7 @@ runner = CliRunner()
 #: the options that name an output path
 OUTPUT_OPTIONS = ("--out", "--designs-out", "--toml", "--figure", "--report", "--data-out")
 
-TARGETS = '''[calibration]
+TARGETS = """[calibration]
 base = "thesis"
 maxiter = 0
 popsize = 5
@@ -35,9 +35,9 @@ metric = "rise_time"
 column = "swash_deg"
 value = "12 ms"
 tolerance = 0.05
-'''
+"""
 
-SWEEP = '''[sweep]
+SWEEP = """[sweep]
 name = "two-runs"
 scenario = "pump-step"
 [base]
@@ -46,7 +46,7 @@ scenario = "pump-step"
 "bench.relief_setting" = ["2 MPa", "4 MPa"]
 [metrics]
 rise = "rise_time"
-'''
+"""
 
 
 def _inputs(d: Path) -> dict[str, str]:
@@ -62,24 +62,40 @@ def _inputs(d: Path) -> dict[str, str]:
 
 # command -> (arguments without the outputs, {output option: (kind, a good path relative to the work folder)})
 def commands(inp: dict[str, str]) -> dict[str, tuple[list[str], dict[str, tuple[str, str]]]]:
-    quick_reproduce = ["reproduce", "--params", "thesis", "--experiment", "model-constants", "--quick", "--data", "none",
-                       "-j", "1"]
+    quick_reproduce = [
+        "reproduce",
+        "--params",
+        "thesis",
+        "--experiment",
+        "model-constants",
+        "--quick",
+        "--data",
+        "none",
+        "-j",
+        "1",
+    ]
     ident = {"--out": ("file", "frag.toml"), "--figure": ("file", "fig.png"), "--data-out": ("dir", "logs")}
     return {
         "simulate": (["simulate", "pump-step", "--set", "scenario.duration=0.8 s"], {"--out": ("dir", "sim")}),
         "standard-test": (["standard-test"], {"--out": ("dir", "std")}),
         "sweep": (["sweep", inp["sweep"], "--workers", "0", "--quiet"], {"--out": ("dir", "sw")}),
-        "calibrate": (["calibrate", "--targets", inp["targets"], "--free", "swashplate.viscous[0.1:0.6]", "-j", "1"],
-                      {"--out": ("file", "cal.toml"), "--report": ("file", "cal.json")}),
+        "calibrate": (
+            ["calibrate", "--targets", inp["targets"], "--free", "swashplate.viscous[0.1:0.6]", "-j", "1"],
+            {"--out": ("file", "cal.toml"), "--report": ("file", "cal.json")},
+        ),
         "reproduce": (quick_reproduce, {"--out": ("dir", "rep")}),
         "analyze": (["analyze", inp["log"], "--signal", "speed", "--step-at", "0.5"], {"--out": ("dir", "fig")}),
-        "tune critical-gain": (["tune", "critical-gain", "--pressures", "6.9", "--method", "linearize"],
-                               {"--out": ("file", "cg.csv")}),
+        "tune critical-gain": (
+            ["tune", "critical-gain", "--pressures", "6.9", "--method", "linearize"],
+            {"--out": ("file", "cg.csv")},
+        ),
         "tune zn": (["tune", "zn"], {"--out": ("file", "zn.csv")}),
         "tune schedule": (["tune", "schedule"], {"--out": ("file", "s.csv"), "--toml": ("file", "s.toml")}),
         "tune te": (["tune", "te"], {"--out": ("file", "te.csv")}),
-        "tune bypass": (["tune", "bypass", "--method", "linearize"],
-                        {"--out": ("file", "b.csv"), "--designs-out": ("file", "bd.csv")}),
+        "tune bypass": (
+            ["tune", "bypass", "--method", "linearize"],
+            {"--out": ("file", "b.csv"), "--designs-out": ("file", "bd.csv")},
+        ),
         "tune inertial": (["tune", "inertial", "--pressures", "0"], {"--out": ("file", "in.csv")}),
         "identify swashplate-friction": (["identify", "swashplate-friction", "--simulate"], dict(ident)),
         "identify pressure-torque": (["identify", "pressure-torque", "--simulate"], dict(ident)),
@@ -192,8 +208,10 @@ def test_path_under_a_file(tmp_path, monkeypatch, command, option):
     assert "is a file, not a folder" in res.output and str(work / "plain") in res.output
 
 
-@pytest.mark.parametrize("command,option", [("simulate", "--out"), ("tune zn", "--out"), ("export fmu", "--out"),
-                                            ("identify sensor", "--data-out")])
+@pytest.mark.parametrize(
+    "command,option",
+    [("simulate", "--out"), ("tune zn", "--out"), ("export fmu", "--out"), ("identify sensor", "--data-out")],
+)
 def test_read_only_folder(tmp_path, monkeypatch, command, option):
     work = tmp_path / "w"
     _inputs(work / "in")
@@ -214,9 +232,19 @@ def test_read_only_folder(tmp_path, monkeypatch, command, option):
 
 # --------------------------------------------------------------------------- a full disk
 #: commands that run to their writes quickly, with the output checked
-ENOSPC_CASES = [("simulate", "--out"), ("standard-test", "--out"), ("sweep", "--out"), ("calibrate", "--out"),
-                ("reproduce", "--out"), ("analyze", "--out"), ("tune zn", "--out"), ("tune schedule", "--toml"),
-                ("tune bypass", "--designs-out"), ("identify sensor", "--out"), ("experiment run", "--out")]
+ENOSPC_CASES = [
+    ("simulate", "--out"),
+    ("standard-test", "--out"),
+    ("sweep", "--out"),
+    ("calibrate", "--out"),
+    ("reproduce", "--out"),
+    ("analyze", "--out"),
+    ("tune zn", "--out"),
+    ("tune schedule", "--toml"),
+    ("tune bypass", "--designs-out"),
+    ("identify sensor", "--out"),
+    ("experiment run", "--out"),
+]
 
 
 @pytest.mark.parametrize("command,option", ENOSPC_CASES)
@@ -263,13 +291,30 @@ def test_stale_temporary_files_are_removed_by_the_next_run(tmp_path):
     out = tmp_path / "rep"
     sub = out / "thesis" / "model-constants"
     sub.mkdir(parents=True)
-    dead = [out / ".report.html.abcd1234.tmp",                      # the naming of earlier versions
-            sub / ".metrics.csv.999999999.x1y2z3w4.tmp"]            # a process that is gone
-    live = out / f".claims.csv.{os.getppid()}.q1w2e3r4.tmp"          # a live process's
+    dead = [
+        out / ".report.html.abcd1234.tmp",  # the naming of earlier versions
+        sub / ".metrics.csv.999999999.x1y2z3w4.tmp",
+    ]  # a process that is gone
+    live = out / f".claims.csv.{os.getppid()}.q1w2e3r4.tmp"  # a live process's
     for p in dead + [live]:
         p.write_bytes(b"")
-    res = runner.invoke(app, ["reproduce", "--params", "thesis", "--experiment", "model-constants", "--quick", "--data",
-                              "none", "-j", "1", "--out", str(out)])
+    res = runner.invoke(
+        app,
+        [
+            "reproduce",
+            "--params",
+            "thesis",
+            "--experiment",
+            "model-constants",
+            "--quick",
+            "--data",
+            "none",
+            "-j",
+            "1",
+            "--out",
+            str(out),
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert not any(p.exists() for p in dead)
     assert live.exists()

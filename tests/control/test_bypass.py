@@ -19,8 +19,8 @@ def test_bypass_flow_in_a_run_is_one_sided():
     r = hr.simulate("standard-step", overrides={"bypass.enabled": True, "load.backpressure": "4 MPa"})
     q = r["bypass_flow_m3_s"]
     assert q.min() >= 0.0
-    assert q.max() > 0.0                      # it did open
-    assert r["valve_cmd"].min() >= 0.0        # the signal conditioner passes positive commands only
+    assert q.max() > 0.0  # it did open
+    assert r["valve_cmd"].min() >= 0.0  # the signal conditioner passes positive commands only
 
 
 def test_resettable_integrator_is_zero_when_speed_at_or_below_command():
@@ -35,9 +35,9 @@ def test_resettable_integrator_is_zero_when_speed_at_or_below_command():
 def test_resettable_step_unit():
     kp, ki, kd, tf, umax = 0.013, 0.72, 0.0, 1e-3, 10.0
     i = e_prev = d = started = 0.0
-    for _ in range(50):                       # overshoot (2 rad/s above the command): integrator winds up
+    for _ in range(50):  # overshoot (2 rad/s above the command): integrator winds up
         u, i, e_prev, d, started = resettable_step(100.0, 102.0, kp, ki, kd, tf, umax, 1e-3, i, e_prev, d, started)
     assert i == pytest.approx(0.72 * 2.0 * 50e-3)
     assert u == pytest.approx(0.013 * 2.0 + i)
     u, i, e_prev, d, started = resettable_step(100.0, 99.0, kp, ki, kd, tf, umax, 1e-3, i, e_prev, d, started)
-    assert i == 0.0 and u == 0.0              # undershoot: reset, valve closed
+    assert i == 0.0 and u == 0.0  # undershoot: reset, valve closed

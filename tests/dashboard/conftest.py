@@ -15,8 +15,16 @@ from pathlib import Path
 
 import pytest
 
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 #: bounded waits (s): the server's start, the first run and any run (each may compile a kernel of the engine)
 START_S, FIRST_RUN_S, RUN_S = 120.0, 300.0, 120.0
@@ -69,13 +77,18 @@ def dashboard_server(tmp_path_factory):
     log = d / "server.log"
     port = free_port()
     fh = open(log, "w")
-    proc = subprocess.Popen([sys.executable, "-m", "hydrorig.cli.main", "dashboard", "--port", str(port), "--no-browser"],
-                            stdout=fh, stderr=subprocess.STDOUT, cwd=d, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hydrorig.cli.main", "dashboard", "--port", str(port), "--no-browser"],
+        stdout=fh,
+        stderr=subprocess.STDOUT,
+        cwd=d,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
     server = Server(port, proc, log)
     try:
         deadline = time.monotonic() + START_S
         while time.monotonic() < deadline and proc.poll() is None:
-            if answers(server.url + "liveness", timeout=5.0) == 200:       # no session made by asking
+            if answers(server.url + "liveness", timeout=5.0) == 200:  # no session made by asking
                 break
             time.sleep(0.3)
         else:
@@ -115,13 +128,17 @@ class Page:
 
     # what the page shows
     def run_no(self) -> int:
-        return int(self.page.evaluate(
-            "() => { const d = window.Bokeh && Bokeh.documents[0]; const s = d && d.get_model_by_name('hr-src');"
-            " return s && s.tags.length ? s.tags[0] : 0 }"))
+        return int(
+            self.page.evaluate(
+                "() => { const d = window.Bokeh && Bokeh.documents[0]; const s = d && d.get_model_by_name('hr-src');"
+                " return s && s.tags.length ? s.tags[0] : 0 }"
+            )
+        )
 
     def data(self, name: str = "hr-src", column: str = "motor_speed_rad_s") -> list[float]:
         return self.page.evaluate(
-            "([n, c]) => Array.from(Bokeh.documents[0].get_model_by_name(n).data[c] || [])", [name, column])
+            "([n, c]) => Array.from(Bokeh.documents[0].get_model_by_name(n).data[c] || [])", [name, column]
+        )
 
     def metric(self, key: str) -> float:
         v = self.page.locator(f"[data-metric='{key}']").first.get_attribute("data-value", timeout=10_000)
@@ -149,11 +166,15 @@ class Page:
         try:
             self.page.wait_for_function(
                 "(n) => { const s = Bokeh.documents[0].get_model_by_name('hr-src'); return s.tags.length && s.tags[0] > n }",
-                arg=after, timeout=timeout * 1000)
+                arg=after,
+                timeout=timeout * 1000,
+            )
         except PlaywrightTimeout:
             status = self.page.locator(".hr-status span").first.inner_text(timeout=2000)
-            pytest.fail(f"no new run within {timeout:.0f} s after run {after} (page: {status!r}; "
-                        f"messages: {self.errors_shown()}); server log:\n{self.server.log_tail()}")
+            pytest.fail(
+                f"no new run within {timeout:.0f} s after run {after} (page: {status!r}; "
+                f"messages: {self.errors_shown()}); server log:\n{self.server.log_tail()}"
+            )
         return self.run_no()
 
     # changing fields
@@ -184,12 +205,20 @@ def dash(browser, dashboard_server):
     page = ctx.new_page()
     p = Page(page, dashboard_server)
     # the page is local: nothing may be fetched from anywhere else
-    page.route("**/*", lambda route: route.continue_() if route.request.url.startswith(("http://127.0.0.1", "ws://127.0.0.1", "data:", "blob:"))
-               else (p.outside.append(route.request.url), route.abort()))
+    page.route(
+        "**/*",
+        lambda route: (
+            route.continue_()
+            if route.request.url.startswith(("http://127.0.0.1", "ws://127.0.0.1", "data:", "blob:"))
+            else (p.outside.append(route.request.url), route.abort())
+        ),
+    )
     page.goto(dashboard_server.url, timeout=START_S * 1000)
     page.wait_for_function(
         "() => { const d = window.Bokeh && Bokeh.documents[0]; const s = d && d.get_model_by_name('hr-src');"
-        " return s && s.tags.length && s.tags[0] >= 1 }", timeout=FIRST_RUN_S * 1000)
+        " return s && s.tags.length && s.tags[0] >= 1 }",
+        timeout=FIRST_RUN_S * 1000,
+    )
     try:
         yield p
     finally:

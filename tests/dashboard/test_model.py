@@ -33,7 +33,7 @@ def test_the_page_runs_the_shipped_scenario_unchanged(sets):
     run = M.run(form_for("standard-step", sets), sets)
     r = hr.simulate("standard-step")
     assert np.array_equal(run.result.data, r.data)
-    assert run.paired                                          # bypass on: the no-bypass twin ran too
+    assert run.paired  # bypass on: the no-bypass twin ran too
     assert 0.5 < run.metrics["eta_flow_whole"] < 1.0 and 0.5 < run.metrics["eta_rel_whole"] <= 1.0
     r = hr.simulate("pump-step")
     run = M.run(form_for("pump-step", sets), sets)
@@ -59,7 +59,7 @@ def test_each_circuit_gets_commands_that_fit(circuit, sets):
     assert run.built.scenario.circuit == circuit
     col, *_ = run.primary
     x = run.result[col]
-    assert np.ptp(x) > 0                                       # the command moved the bench
+    assert np.ptp(x) > 0  # the command moved the bench
     xml.dom.minidom.parseString(M.draw(run, None)["svg"])
 
 
@@ -70,15 +70,18 @@ def cli_message(overrides: dict) -> str:
     return str(exc.value)
 
 
-@pytest.mark.parametrize("changes, field, key, value", [
-    ({"kp_a": "0.08"}, "kp_a", "swash_controller.kp_a", "0.08"),
-    ({"bypass_kp": "1 V"}, "bypass_kp", "bypass_controller.kp", "1 V"),
-    ({"cmd_at": "two seconds"}, "cmd_at", "command.times", None),
-    ({"duration": "0 s"}, "duration", "scenario.duration", "0 s"),
-    ({"sine_frequency": "900 Hz"}, None, "command.sine_frequency", "900 Hz"),
-    ({"overrides": "load.backpressure=30 MPa"}, "overrides", "load.backpressure", "30 MPa"),
-    ({"overrides": "fluid.bulk_modulu=1 GPa"}, "overrides", "fluid.bulk_modulu", "1 GPa"),
-])
+@pytest.mark.parametrize(
+    "changes, field, key, value",
+    [
+        ({"kp_a": "0.08"}, "kp_a", "swash_controller.kp_a", "0.08"),
+        ({"bypass_kp": "1 V"}, "bypass_kp", "bypass_controller.kp", "1 V"),
+        ({"cmd_at": "two seconds"}, "cmd_at", "command.times", None),
+        ({"duration": "0 s"}, "duration", "scenario.duration", "0 s"),
+        ({"sine_frequency": "900 Hz"}, None, "command.sine_frequency", "900 Hz"),
+        ({"overrides": "load.backpressure=30 MPa"}, "overrides", "load.backpressure", "30 MPa"),
+        ({"overrides": "fluid.bulk_modulu=1 GPa"}, "overrides", "fluid.bulk_modulu", "1 GPa"),
+    ],
+)
 def test_a_bad_field_gets_the_set_error_text(changes, field, key, value, sets):
     f = form_for("standard-step", sets, **changes)
     if key == "command.sine_frequency":
@@ -116,21 +119,45 @@ def rerun(tmp_path, run: M.Run) -> tuple[str, str]:
     pars.write_text(X.params_toml(run.built))
     page = X.run_bytes(run, "csv").decode()
     out = tmp_path / "out"
-    p = subprocess.run([sys.executable, "-m", "hydrorig.cli.main", "simulate", str(scen), "--params", str(pars),
-                        "--out", str(out), "--format", "csv", "--no-plot"], capture_output=True, text=True, timeout=300)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hydrorig.cli.main",
+            "simulate",
+            str(scen),
+            "--params",
+            str(pars),
+            "--out",
+            str(out),
+            "--format",
+            "csv",
+            "--no-plot",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     return page, (out / f"{scen.stem}.csv").read_text()
 
 
 def test_exported_files_rerun_exactly(sets, tmp_path):
-    f = form_for("profile", sets, kp_b="0.15 1/MPa", bypass_ki="0.5 V/(rad/s)/s", pressure=7.25, flywheel=True,
-                 overrides="hydraulic_motor.coulomb=0.5 N*m\nsolver.delay_samples=1")
+    f = form_for(
+        "profile",
+        sets,
+        kp_b="0.15 1/MPa",
+        bypass_ki="0.5 V/(rad/s)/s",
+        pressure=7.25,
+        flywheel=True,
+        overrides="hydraulic_motor.coulomb=0.5 N*m\nsolver.delay_samples=1",
+    )
     run = M.run(f, sets)
     page, again = rerun(tmp_path, run)
     assert page == again
     text = X.params_toml(run.built)
     assert 'base = "thesis-calibrated"' in text and "kp_b" in text and "coulomb" in text
-    assert "kp_a" not in text                                 # a field left as the set has it changes nothing
+    assert "kp_a" not in text  # a field left as the set has it changes nothing
 
 
 def test_a_set_from_a_file_exports_with_its_path_as_base(sets, tmp_path):
@@ -149,14 +176,14 @@ def test_a_set_from_a_file_exports_with_its_path_as_base(sets, tmp_path):
 def test_decimation_keeps_every_extreme_and_a_zoom_is_full_resolution():
     t = np.arange(40001) * 1e-3
     y = np.sin(2 * np.pi * 3 * t) + (t > 20) * 5.0
-    y[12345] = 9.0                                            # a one-sample spike
+    y[12345] = 9.0  # a one-sample spike
     d = M.decimate(t, {"y": y})
     assert len(d["t"]) == len(d["y"]) <= 2 * M.BUCKETS + 4
     assert d["y"].max() == 9.0 and d["y"].min() == y.min()
     assert d["t"][0] == t[0] and d["t"][-1] == t[-1] and np.all(np.diff(d["t"]) >= 0)
     z = M.decimate(t, {"y": y}, window=(12.3, 12.4))
     inside = (z["t"] >= 12.3) & (z["t"] <= 12.4)
-    assert np.array_equal(z["t"][inside], t[(t >= 12.3) & (t <= 12.4)])   # every sample in the zoom
+    assert np.array_equal(z["t"][inside], t[(t >= 12.3) & (t <= 12.4)])  # every sample in the zoom
     assert len(z["t"]) < t.size // 10
 
 
@@ -176,7 +203,11 @@ def test_the_schematic_draws_the_bypass_open_closed_and_off():
 
 
 def test_cli_refuses_a_bad_set_before_serving():
-    p = subprocess.run([sys.executable, "-m", "hydrorig.cli.main", "dashboard", "--params", "no-such-set", "--no-browser"],
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [sys.executable, "-m", "hydrorig.cli.main", "dashboard", "--params", "no-such-set", "--no-browser"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 2
     assert "no-such-set" in p.stderr and "thesis-calibrated" in p.stderr

@@ -33,11 +33,11 @@ def test_page_is_local_and_shows_the_first_run(dash):
     r, s = direct()
     # min-max decimation keeps the extremes: the plotted peak is the simulated one
     assert max(speed) == pytest.approx(float(r["motor_speed_rad_s"].max()), abs=1e-12)
-    assert len(speed) < r.t.size                       # decimated data went to the page
+    assert len(speed) < r.t.size  # decimated data went to the page
     assert dash.metric("rise_time") == pytest.approx(s.rise_time, abs=1e-12)
     assert dash.page.locator("svg.hr-schematic").count() == 1
     assert dash.page.locator(".hr-valve").count() == 1
-    assert dash.outside == []                          # nothing fetched from outside the loopback server
+    assert dash.outside == []  # nothing fetched from outside the loopback server
     shots = os.environ.get("HYDRORIG_DASHBOARD_SHOTS")
     if shots:
         Path(shots).mkdir(parents=True, exist_ok=True)
@@ -87,42 +87,50 @@ def test_pin_keeps_a_grey_overlay(dash):
     assert dash.data("hr-pin") == []
     first = dash.data()
     dash.click(".hr-pin button")
-    dash.page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('hr-pin').data.motor_speed_rad_s.length > 0",
-                                timeout=10_000)
+    dash.page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('hr-pin').data.motor_speed_rad_s.length > 0", timeout=10_000
+    )
     assert dash.data("hr-pin") == first
     dash.set_and_wait("pressure", "3")
     assert dash.data() != first
-    assert dash.data("hr-pin") == first              # the pinned run stays
+    assert dash.data("hr-pin") == first  # the pinned run stays
     assert dash.page.locator("[data-pinned='rise_time']").count() == 1
     color = dash.page.evaluate(
-        "() => Bokeh.documents[0].get_model_by_name('hr-pinline-speed-motor_speed_rad_s').glyph.line_color")
-    assert (color.get("value") if isinstance(color, dict) else color) == "#b5b5b5"     # grey
+        "() => Bokeh.documents[0].get_model_by_name('hr-pinline-speed-motor_speed_rad_s').glyph.line_color"
+    )
+    assert (color.get("value") if isinstance(color, dict) else color) == "#b5b5b5"  # grey
     dash.click(".hr-unpin button")
-    dash.page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('hr-pin').data.motor_speed_rad_s.length == 0",
-                                timeout=10_000)
+    dash.page.wait_for_function(
+        "() => Bokeh.documents[0].get_model_by_name('hr-pin').data.motor_speed_rad_s.length == 0", timeout=10_000
+    )
 
 
 def test_a_zoom_gets_full_resolution(dash):
     whole = dash.data("hr-src", "t")
     r, _ = direct()
-    assert len(whole) < r.t.size / 4                         # the whole record goes decimated
+    assert len(whole) < r.t.size / 4  # the whole record goes decimated
     plots = [c for c in dash.page.locator("canvas").all() if (c.bounding_box() or {}).get("width", 0) > 500]
     speed = plots[0]
     speed.scroll_into_view_if_needed()
     bb = speed.bounding_box()
     dash.page.mouse.move(bb["x"] + 0.3 * bb["width"], bb["y"] + 0.5 * bb["height"])
     for _ in range(10):
-        dash.page.mouse.wheel(0, -240)                        # the wheel zooms the time axis
+        dash.page.mouse.wheel(0, -240)  # the wheel zooms the time axis
         time.sleep(0.05)
-    dash.page.wait_for_function("""() => {
+    dash.page.wait_for_function(
+        """() => {
         const d = Bokeh.documents[0], r = d.get_model_by_name('hr-x-range'), t = d.get_model_by_name('hr-src').data.t;
         if (r.end - r.start > 0.5) return false;
         const inside = Array.from(t).filter(x => x >= r.start && x <= r.end).length;
         return Math.abs(inside - 1000 * (r.end - r.start)) <= 2;
-    }""", timeout=30_000)
-    x0, x1 = dash.page.evaluate("() => { const r = Bokeh.documents[0].get_model_by_name('hr-x-range'); return [r.start, r.end] }")
+    }""",
+        timeout=30_000,
+    )
+    x0, x1 = dash.page.evaluate(
+        "() => { const r = Bokeh.documents[0].get_model_by_name('hr-x-range'); return [r.start, r.end] }"
+    )
     t = np.array(dash.data("hr-src", "t"))
-    assert np.array_equal(t[(t >= x0) & (t <= x1)], r.t[(r.t >= x0) & (r.t <= x1)])   # every sample
+    assert np.array_equal(t[(t >= x0) & (t <= x1)], r.t[(r.t >= x0) & (r.t <= x1)])  # every sample
 
 
 def _download(dash, which: str, folder: Path) -> Path:
@@ -148,14 +156,31 @@ def test_exports_rerun_to_the_same_speed_series(dash, tmp_path):
     assert 'base = "thesis-calibrated"' in params.read_text()
     assert "kp_a" in params.read_text() and "bulk_modulus" in params.read_text()
     out = tmp_path / "rerun"
-    p = subprocess.run([sys.executable, "-m", "hydrorig.cli.main", "simulate", str(scenario), "--params", str(params),
-                        "--out", str(out), "--format", "csv", "--no-plot"], capture_output=True, text=True, timeout=300)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hydrorig.cli.main",
+            "simulate",
+            str(scenario),
+            "--params",
+            str(params),
+            "--out",
+            str(out),
+            "--format",
+            "csv",
+            "--no-plot",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     again = out / f"{scenario.stem}.csv"
     a = np.genfromtxt(csv, delimiter=",", names=True)
     b = np.genfromtxt(again, delimiter=",", names=True)
     assert np.array_equal(a["motor_speed_rad_s"], b["motor_speed_rad_s"])
-    assert csv.read_text() == again.read_text()            # the whole run, column by column
+    assert csv.read_text() == again.read_text()  # the whole run, column by column
     # the page's run is the full-resolution run
     assert a.size == 4001
     plotted = dash.data()
@@ -173,18 +198,32 @@ def test_exports_rerun_to_the_same_speed_series(dash, tmp_path):
 def test_bad_input_gives_one_message_keeps_the_run_and_the_server(dash):
     n = dash.run_no()
     before = dash.data()
-    dash.type("kp_a", "0.08")                               # a gain without its unit
+    dash.type("kp_a", "0.08")  # a gain without its unit
     msg = dash.error("kp_a", "swash_controller.kp_a")
-    cli = subprocess.run([sys.executable, "-m", "hydrorig.cli.main", "simulate", "standard-step", "--out", "unused",
-                          "--set", "swash_controller.kp_a=0.08", "--no-plot"], capture_output=True, text=True,
-                         timeout=300)
+    cli = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hydrorig.cli.main",
+            "simulate",
+            "standard-step",
+            "--out",
+            "unused",
+            "--set",
+            "swash_controller.kp_a=0.08",
+            "--no-plot",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert cli.returncode == 2
-    assert msg in " ".join(cli.stderr.split())              # the --set error text
+    assert msg in " ".join(cli.stderr.split())  # the --set error text
     assert "swash_controller.kp_a" in msg and "unit" in msg
-    assert dash.errors_shown() == [msg]                     # one message, beside that field
+    assert dash.errors_shown() == [msg]  # one message, beside that field
     time.sleep(0.5)
-    assert dash.run_no() == n and dash.data() == before     # the last good run stays
-    assert dash.server.alive()                              # the server still answers
+    assert dash.run_no() == n and dash.data() == before  # the last good run stays
+    assert dash.server.alive()  # the server still answers
     # a bad line in the any-key field: the --set syntax's own message
     dash.type("kp_a", "0.0777 V/deg")
     dash.wait_run(n)
@@ -197,7 +236,7 @@ def test_bad_input_gives_one_message_keeps_the_run_and_the_server(dash):
     assert dash.error("overrides", "expected KEY=VALUE") == exc.value.message
     dash.type("overrides", "fluid.bulk_modulu=1 GPa", tag="textarea")
     msg = dash.error("overrides", "fluid.bulk_modulu'")
-    with pytest.raises(hr.ParameterError) as exc:              # what --set says about the same line
+    with pytest.raises(hr.ParameterError) as exc:  # what --set says about the same line
         hr.load_scenario("standard-step", {"fluid.bulk_modulu": "1 GPa"})
     assert msg == str(exc.value)
     dash.type("overrides", "", tag="textarea")
@@ -224,11 +263,13 @@ def test_slider_change_to_redraw_time(dash):
             requestAnimationFrame(watch);
         }""")
         handle.press("ArrowRight" if k % 2 == 0 else "ArrowLeft")
-        dash.page.wait_for_function("() => window.__hr.t1 !== null", timeout=120_000)   # a kernel recompile included
+        dash.page.wait_for_function("() => window.__hr.t1 !== null", timeout=120_000)  # a kernel recompile included
         t0, t1 = dash.page.evaluate("() => [window.__hr.t0, window.__hr.t1]")
         times.append(t1 - t0)
-    warm = times[1:]                                        # the first may meet a cold cache of the page's own
+    warm = times[1:]  # the first may meet a cold cache of the page's own
     med, mx = statistics.median(warm), max(warm)
-    print(f"\nslider change to redraw: median {med:.0f} ms, max {mx:.0f} ms over {len(warm)} changes "
-          f"(all: {', '.join(f'{t:.0f}' for t in times)})")
-    assert med < 2000.0                                    # a generous guard (the max is printed; it meets compiles on a loaded machine)
+    print(
+        f"\nslider change to redraw: median {med:.0f} ms, max {mx:.0f} ms over {len(warm)} changes "
+        f"(all: {', '.join(f'{t:.0f}' for t in times)})"
+    )
+    assert med < 2000.0  # a generous guard (the max is printed; it meets compiles on a loaded machine)

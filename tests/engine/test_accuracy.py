@@ -14,9 +14,17 @@ def _pump_step(thesis):
 
 
 def _small_speed_step(thesis, friction="exact"):
-    return hr.make_scenario(**{"scenario.name": "small-step", "scenario.duration": "0.8 s",
-                               "command.times": ["0 s", "0.1 s"], "command.values": ["95 rad/s", "100 rad/s"],
-                               "load.backpressure": "5.18 MPa", "solver.friction": friction}, params=thesis)
+    return hr.make_scenario(
+        **{
+            "scenario.name": "small-step",
+            "scenario.duration": "0.8 s",
+            "command.times": ["0 s", "0.1 s"],
+            "command.values": ["95 rad/s", "100 rad/s"],
+            "load.backpressure": "5.18 MPa",
+            "solver.friction": friction,
+        },
+        params=thesis,
+    )
 
 
 def _metrics(r, col, t_step, w0):

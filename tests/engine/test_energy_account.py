@@ -8,11 +8,15 @@ import hydrorig as hr
 
 CASES = [
     ("standard-step", {}, "thesis-calibrated"),
-    ("standard-step", {}, "thesis"),                                   # limit cycle: stops, events
+    ("standard-step", {}, "thesis"),  # limit cycle: stops, events
     ("standard-step", {"scenario.circuit": "full-accumulator"}, "thesis-calibrated"),
     ("standard-step", {"ripple.enabled": True}, "thesis-calibrated"),
     ("standard-step", {"load.flywheel": True}, "thesis-calibrated"),
-    ("standard-step", {"command.kind": "source-speed", "command.values": ["40 rad/s", "100 rad/s"]}, "thesis-calibrated"),
+    (
+        "standard-step",
+        {"command.kind": "source-speed", "command.values": ["40 rad/s", "100 rad/s"]},
+        "thesis-calibrated",
+    ),
     ("pump-step", {}, "thesis-calibrated"),
 ]
 
@@ -29,11 +33,25 @@ def test_motor_needle_and_valve_bench_close():
     from hydrorig.scenarios import make_scenario
 
     p = hr.load_params("thesis-calibrated")
-    for fields in ({"scenario.name": "n", "scenario.circuit": "motor-needle", "scenario.duration": 2.0,
-                    "command.times": [0.0, 0.5], "command.values": [0.2, 0.6]},
-                   {"scenario.name": "v", "scenario.circuit": "valve-bench", "bench.relief_setting": "6.9 MPa",
-                    "scenario.duration": 1.0, "command.times": [0.0, 0.2], "command.values": ["0 l/min", "10 l/min"],
-                    "bench.flow_kp": "1000 V/(m^3/s)", "bench.flow_ki": "2e5 V/m^3"}):
+    for fields in (
+        {
+            "scenario.name": "n",
+            "scenario.circuit": "motor-needle",
+            "scenario.duration": 2.0,
+            "command.times": [0.0, 0.5],
+            "command.values": [0.2, 0.6],
+        },
+        {
+            "scenario.name": "v",
+            "scenario.circuit": "valve-bench",
+            "bench.relief_setting": "6.9 MPa",
+            "scenario.duration": 1.0,
+            "command.times": [0.0, 0.2],
+            "command.values": ["0 l/min", "10 l/min"],
+            "bench.flow_kp": "1000 V/(m^3/s)",
+            "bench.flow_ki": "2e5 V/m^3",
+        },
+    ):
         e = hr.simulate(make_scenario(params=p, **fields)).energy
         assert e["in"] > 0.0 and abs(e["residual"]) < 0.005 * e["in"], fields["scenario.circuit"]
 
@@ -41,17 +59,22 @@ def test_motor_needle_and_valve_bench_close():
 def test_steady_losses_match_their_hand_calculation():
     """At a steady state (the pump against its relief valve, the angle held; the motor at a
     steady speed) the relief loss is P k (P - P_set) and the motor's friction B w^2 + T_fm w."""
-    sc = hr.load_scenario("pump-step", params="thesis-calibrated",
-                          overrides={"command.values": ["8 deg", "8 deg"], "scenario.duration": "1 s"})
+    sc = hr.load_scenario(
+        "pump-step",
+        params="thesis-calibrated",
+        overrides={"command.values": ["8 deg", "8 deg"], "scenario.duration": "1 s"},
+    )
     r = hr.simulate(sc)
     c = r.circuit
     pr = r["pump_pressure_Pa"][-1]
     hand = pr * c.value("relief.k") * (pr - c.value("relief.setting"))
     assert r.energy["terms"]["relief.loss_relief"] / 1.0 == pytest.approx(hand, rel=0.01)
 
-    sc = hr.load_scenario("standard-step", params="thesis-calibrated",
-                          overrides={"command.values": ["100 rad/s", "100 rad/s"], "scenario.duration": "1 s",
-                                     "bypass.enabled": False})
+    sc = hr.load_scenario(
+        "standard-step",
+        params="thesis-calibrated",
+        overrides={"command.values": ["100 rad/s", "100 rad/s"], "scenario.duration": "1 s", "bypass.enabled": False},
+    )
     r = hr.simulate(sc)
     c = r.circuit
     w = r["motor_speed_rad_s"][-1]

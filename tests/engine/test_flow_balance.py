@@ -25,7 +25,9 @@ def test_sampled_flows_integrate_to_the_same_balance():
     r = hr.simulate("standard-step", overrides={"bypass.enabled": False, "command.values": ["95 rad/s", "100 rad/s"]})
     t = r.t
     qp = np.trapezoid(r["pump_flow_m3_s"], t)
-    out = sum(np.trapezoid(r[c], t) for c in ("motor_flow_m3_s", "bypass_flow_m3_s", "leak_flow_m3_s", "relief_flow_m3_s"))
+    out = sum(
+        np.trapezoid(r[c], t) for c in ("motor_flow_m3_s", "bypass_flow_m3_s", "leak_flow_m3_s", "relief_flow_m3_s")
+    )
     assert out == pytest.approx(qp, rel=0.005)
 
 
@@ -39,15 +41,24 @@ def test_flow_balance_from_the_recorded_columns_alone(thesis):
     at 10 kHz: 1 ms samples cannot follow the cycle's pressure rate."""
     import numpy as np
 
-    r = hr.simulate("standard-step", params="thesis",
-                    overrides={"bypass.enabled": True, "solver.control_rate": "10 kHz", "solver.substeps": 1})
+    r = hr.simulate(
+        "standard-step",
+        params="thesis",
+        overrides={"bypass.enabled": True, "solver.control_rate": "10 kHz", "solver.substeps": 1},
+    )
     t, p = r.t, r["pump_pressure_Pa"]
     c = (thesis["pump.volume"] + thesis["hydraulic_motor.volume"]) / thesis["fluid.bulk_modulus"]
-    net = (r["pump_flow_m3_s"] - r["motor_flow_m3_s"] - r["bypass_flow_m3_s"] - r["leak_flow_m3_s"]
-           - r["relief_flow_m3_s"] + r["cavitation_flow_m3_s"])
+    net = (
+        r["pump_flow_m3_s"]
+        - r["motor_flow_m3_s"]
+        - r["bypass_flow_m3_s"]
+        - r["leak_flow_m3_s"]
+        - r["relief_flow_m3_s"]
+        + r["cavitation_flow_m3_s"]
+    )
     storage = c * np.diff(p) / np.diff(t)
     inflow = 0.5 * (net[1:] + net[:-1])
-    assert np.sqrt(np.mean(storage ** 2)) > 0.05 * np.sqrt(np.mean(r["pump_flow_m3_s"] ** 2))   # a real transient
+    assert np.sqrt(np.mean(storage**2)) > 0.05 * np.sqrt(np.mean(r["pump_flow_m3_s"] ** 2))  # a real transient
     err = np.linalg.norm(inflow - storage) / np.linalg.norm(storage)
     assert err < 0.01, f"flow balance off by {100 * err:.2f} % (RMS)"
 
@@ -60,7 +71,14 @@ def test_flow_balance_with_the_hose_wall():
     v = r.volumes
     vol = p["pump.volume"] + p["hydraulic_motor.volume"]
     dp = r["pump_pressure_Pa"][-1] - r["pump_pressure_Pa"][0]
-    rhs = (v["motor"] + v["bypass"] + v["leak"] + v["relief"] + v["wall"] - v["cavitation"]
-           + vol / p["fluid.bulk_modulus"] * dp)
+    rhs = (
+        v["motor"]
+        + v["bypass"]
+        + v["leak"]
+        + v["relief"]
+        + v["wall"]
+        - v["cavitation"]
+        + vol / p["fluid.bulk_modulus"] * dp
+    )
     assert v["wall"] != 0.0
     assert rhs == pytest.approx(v["pump"], rel=1e-6)

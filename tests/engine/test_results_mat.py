@@ -8,12 +8,28 @@ import pytest
 import hydrorig as hr
 
 #: the unit of each result column, as the column's name says (SI; the two angle columns in degrees)
-UNITS = {"t_s": "s", "swash_deg": "deg", "swash_cmd_deg": "deg", "dc_current_A": "A", "pump_pressure_Pa": "Pa",
-         "motor_speed_rad_s": "rad/s", "speed_cmd_rad_s": "rad/s", "pump_flow_m3_s": "m^3/s",
-         "motor_flow_m3_s": "m^3/s", "bypass_flow_m3_s": "m^3/s", "leak_flow_m3_s": "m^3/s",
-         "relief_flow_m3_s": "m^3/s", "cavitation_flow_m3_s": "m^3/s", "valve_cmd": "V",
-         "dc_cmd_V": "V", "valve_spool_m3_s": "m^3/s", "swash_rate_rad_s": "rad/s", "motor_angle_rad": "rad",
-         "bypass_integrator_V": "V", "motor_speed_meas_rad_s": "rad/s"}
+UNITS = {
+    "t_s": "s",
+    "swash_deg": "deg",
+    "swash_cmd_deg": "deg",
+    "dc_current_A": "A",
+    "pump_pressure_Pa": "Pa",
+    "motor_speed_rad_s": "rad/s",
+    "speed_cmd_rad_s": "rad/s",
+    "pump_flow_m3_s": "m^3/s",
+    "motor_flow_m3_s": "m^3/s",
+    "bypass_flow_m3_s": "m^3/s",
+    "leak_flow_m3_s": "m^3/s",
+    "relief_flow_m3_s": "m^3/s",
+    "cavitation_flow_m3_s": "m^3/s",
+    "valve_cmd": "V",
+    "dc_cmd_V": "V",
+    "valve_spool_m3_s": "m^3/s",
+    "swash_rate_rad_s": "rad/s",
+    "motor_angle_rad": "rad",
+    "bypass_integrator_V": "V",
+    "motor_speed_meas_rad_s": "rad/s",
+}
 
 
 def _read_csv(path):
@@ -30,16 +46,16 @@ def test_mat_equals_csv_column_by_column(tmp_path, extra):
     r.write_mat(tmp_path / "a.mat", extra=extra)
     header, data = _read_csv(tmp_path / "a.csv")
     m = loadmat(tmp_path / "a.mat", simplify_cells=True)
-    assert list(m["columns"]) == header                                   # the cell array, in file order
+    assert list(m["columns"]) == header  # the cell array, in file order
     assert set(m) - {"__header__", "__version__", "__globals__"} == set(header) | {"units", "columns", "meta"}
     for j, name in enumerate(header):
         v = np.asarray(m[name], float).ravel()
         assert v.shape == (data.shape[0],), name
-        np.testing.assert_allclose(v, data[:, j], rtol=1e-8, atol=1e-300, err_msg=name)   # CSV keeps 9 digits
+        np.testing.assert_allclose(v, data[:, j], rtol=1e-8, atol=1e-300, err_msg=name)  # CSV keeps 9 digits
     assert m["units"] == {c: UNITS[c] for c in header}
     assert m["meta"] == {"scenario": "standard-step", "params": "thesis-calibrated"}
     assert not list(tmp_path.glob(".*tmp"))
-    raw = loadmat(tmp_path / "a.mat")                                     # MATLAB's shapes: column vectors
+    raw = loadmat(tmp_path / "a.mat")  # MATLAB's shapes: column vectors
     assert raw["t_s"].shape == (data.shape[0], 1)
 
 
@@ -84,11 +100,18 @@ def test_experiment_and_sweep_series_as_mat(tmp_path):
     t = pq.read_table(mats[0].with_suffix(".parquet"))
     assert list(m["columns"]) == t.column_names
     np.testing.assert_array_equal(m["swash_deg"], t["swash_deg"].to_numpy())
-    sweep = {"sweep": {"name": "mat-series", "scenario": "pump-step", "keep_series": True,
-                       "series_columns": ["swash_deg", "pump_pressure_Pa"], "series_format": ["parquet", "mat"]},
-             "base": {"scenario.duration": "0.6 s"},
-             "axes": {"bench.relief_setting": ["3.45 MPa", "6.9 MPa"]},
-             "metrics": {"peak": {"recipe": "max", "column": "pump_pressure_Pa"}}}
+    sweep = {
+        "sweep": {
+            "name": "mat-series",
+            "scenario": "pump-step",
+            "keep_series": True,
+            "series_columns": ["swash_deg", "pump_pressure_Pa"],
+            "series_format": ["parquet", "mat"],
+        },
+        "base": {"scenario.duration": "0.6 s"},
+        "axes": {"bench.relief_setting": ["3.45 MPa", "6.9 MPa"]},
+        "metrics": {"peak": {"recipe": "max", "column": "pump_pressure_Pa"}},
+    }
     tab = run_sweep(sweep, tmp_path / "s", workers=0)
     for rid in tab.column("run_id").to_pylist():
         m = loadmat(tmp_path / "s" / "series" / f"{rid}.mat", simplify_cells=True)

@@ -7,8 +7,17 @@ import pytest
 from hydrorig.experiments import ExperimentError, load_experiment, shipped_experiments
 from hydrorig.experiments.procedures import PROCEDURES
 
-SPEC_ROWS = ["critical-gain-sweep", "pump-steady-ramp", "pump-step", "servo-valve-step", "bypass-controller-comparison",
-             "proof-of-concept", "constant-load-campaign", "ripple-spectrum", "inertial-load-campaign"]
+SPEC_ROWS = [
+    "critical-gain-sweep",
+    "pump-steady-ramp",
+    "pump-step",
+    "servo-valve-step",
+    "bypass-controller-comparison",
+    "proof-of-concept",
+    "constant-load-campaign",
+    "ripple-spectrum",
+    "inertial-load-campaign",
+]
 
 
 def test_one_file_per_spec_experiment_row():
@@ -74,18 +83,33 @@ def test_a_user_file_loads(tmp_path):
     assert e.name == "my-step" and e.points == (3.45e6,)
 
 
-@pytest.mark.parametrize("change, key, words", [
-    (("step_at = \"0.5 s\"", "step_at = \"0.5 parsec\""), "measure.step_at", "unit"),
-    (("step_at = \"0.5 s\"", "step_at = \"0.5 s\"\nstep_time = \"1 s\""), "measure.step_time", "did you mean"),
-    (("signal = \"swash_deg\"\n", ""), "measure.signal", "missing"),
-    (("values = [\"3.45 MPa\"]", "values = [\"3.45 MPa\", \"-1 MPa\"]"), "operating_points.values", "range"),
-    (("scenario.duration = \"1 s\"", "scenario.duraton = \"1 s\""), "rig.scenario.duraton", "unknown"),
-    (("key = \"bench.relief_setting\"", "key = \"bench.relief_settin\""), "operating_points.key", "bench.relief_setting"),
-    (("procedure = \"step-response\"", "procedure = \"step-respons\""), "experiment.procedure", "choice"),
-    (("style = \"pump-step\"", "style = \"pump-step\"\nresponse_at = [\"7 MPa\"]"), "figures.response_at", "operating points"),
-    (("[measure]", "[efficiency]\nwith = \"bypass\"\n[measure]"), "efficiency.with", "variant"),
-    (("command.values = [\"2 deg\", \"14 deg\"]", "command.values = [\"2 deg\", \"24 deg\"]"), "rig.command.values", "stops"),
-])
+@pytest.mark.parametrize(
+    "change, key, words",
+    [
+        (('step_at = "0.5 s"', 'step_at = "0.5 parsec"'), "measure.step_at", "unit"),
+        (('step_at = "0.5 s"', 'step_at = "0.5 s"\nstep_time = "1 s"'), "measure.step_time", "did you mean"),
+        (('signal = "swash_deg"\n', ""), "measure.signal", "missing"),
+        (('values = ["3.45 MPa"]', 'values = ["3.45 MPa", "-1 MPa"]'), "operating_points.values", "range"),
+        (('scenario.duration = "1 s"', 'scenario.duraton = "1 s"'), "rig.scenario.duraton", "unknown"),
+        (
+            ('key = "bench.relief_setting"', 'key = "bench.relief_settin"'),
+            "operating_points.key",
+            "bench.relief_setting",
+        ),
+        (('procedure = "step-response"', 'procedure = "step-respons"'), "experiment.procedure", "choice"),
+        (
+            ('style = "pump-step"', 'style = "pump-step"\nresponse_at = ["7 MPa"]'),
+            "figures.response_at",
+            "operating points",
+        ),
+        (("[measure]", '[efficiency]\nwith = "bypass"\n[measure]'), "efficiency.with", "variant"),
+        (
+            ('command.values = ["2 deg", "14 deg"]', 'command.values = ["2 deg", "24 deg"]'),
+            "rig.command.values",
+            "stops",
+        ),
+    ],
+)
 def test_bad_file_names_file_and_key(tmp_path, change, key, words):
     p = _write(tmp_path, GOOD.replace(*change))
     with pytest.raises(ExperimentError) as ei:

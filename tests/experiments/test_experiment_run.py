@@ -23,14 +23,16 @@ def test_quick_version_runs(name, thesis):
 def test_pump_step_end_to_end(tmp_path, thesis):
     o = run_experiment("pump-step", thesis, tmp_path, quick=True, data="parquet")
     rows = list(csv.DictReader(open(tmp_path / "metrics.csv")))
-    assert len(rows) == 3 and {"rise_time_ms", "percent_overshoot", "undershoot_percent", "point", "seed"} <= set(rows[0])
+    assert len(rows) == 3 and {"rise_time_ms", "percent_overshoot", "undershoot_percent", "point", "seed"} <= set(
+        rows[0]
+    )
     names = {p.name for p in o.figures}
     assert {"figure-3-8.png", "figure-3-9.png", "figure-3-7_6.9MPa.png"} <= names
     for p in o.figures:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(o.data_files) == 3 and all(p.suffix == ".parquet" and p.exists() for p in o.data_files)
     rise = o.series["run:rise_time_ms"]
-    assert rise.y[0] > rise.y[-1] > 0            # faster at high pressure (Figure 3.8's trend)
+    assert rise.y[0] > rise.y[-1] > 0  # faster at high pressure (Figure 3.8's trend)
     assert not rise.lc.any()
 
 
@@ -40,7 +42,7 @@ def test_constant_load_marks_limit_cycles_of_the_literal_set(thesis):
     lc = o.series["no-bypass:limit_cycle"]
     assert lc.lc.any()
     eff = o.series["efficiency:pointwise:steady"]
-    assert eff.lc.any()                          # efficiencies of cycling runs are flagged, not trusted
+    assert eff.lc.any()  # efficiencies of cycling runs are flagged, not trusted
 
 
 def test_bypass_comparison_reproduces_the_disturbance(thesis):
@@ -63,7 +65,7 @@ def test_step_measure_ripple_band_and_despike():
     t = np.arange(0.0, 4.0, 1e-3)
     tau = np.clip(t - 2.0, 0.0, None)
     x = 40.0 + 60.0 * (1.0 - np.exp(-tau / 0.02)) + np.where(t >= 2.0, 1.0 * np.sin(2 * np.pi * 30 * t), 0.0)
-    x[3500] += 12.0                                     # one spurt at 3.5 s
+    x[3500] += 12.0  # one spurt at 3.5 s
 
     class R:
         def __init__(self):
@@ -72,13 +74,19 @@ def test_step_measure_ripple_band_and_despike():
         def __getitem__(self, k):
             return x
 
-    cfg = {"signal": "motor_speed_meas_rad_s", "step_at": 2.0, "initial_window": (1.5, 2.0),
-           "final_window": (2.5, 4.0), "band": 0.01, "steady_window": (2.5, 4.0)}
+    cfg = {
+        "signal": "motor_speed_meas_rad_s",
+        "step_at": 2.0,
+        "initial_window": (1.5, 2.0),
+        "final_window": (2.5, 4.0),
+        "band": 0.01,
+        "steady_window": (2.5, 4.0),
+    }
     plain = step_measure(R(), None, cfg)
-    assert plain["settling_time_ms"] > 1900.0                                # the ripple leaves a 1 % band
+    assert plain["settling_time_ms"] > 1900.0  # the ripple leaves a 1 % band
     wide = step_measure(R(), None, {**cfg, "band_ripple_factor": 3.0})
     assert wide["settling_band"] == pytest.approx(3 * plain["rms_ripple"] / (wide["final"] - wide["initial"]), rel=1e-9)
-    assert wide["settling_time_ms"] == pytest.approx(1500.0, abs=2.0)        # the spurt still leaves the band
+    assert wide["settling_time_ms"] == pytest.approx(1500.0, abs=2.0)  # the spurt still leaves the band
     clean = step_measure(R(), None, {**cfg, "band_ripple_factor": 3.0, "despike_s": 0.005})
     # the exponential alone enters a band of b*60 rad/s at -tau ln(b*60/60), the ripple shortens it
     b = wide["settling_band"]

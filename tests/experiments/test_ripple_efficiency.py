@@ -22,36 +22,56 @@ PRESSURES = [0.0, 4e6, 8e6, 12e6]
 
 
 def _run(pset, bp, bypass, ripple, gains, seed=5):
-    return hr.simulate(hr.make_scenario(params=pset, **{
-        "scenario.name": "ripple-efficiency", "scenario.circuit": "full", "command.kind": "source-speed",
-        "command.times": [0.0], "command.values": ["100 rad/s"], "bypass.setpoint": "100 rad/s",
-        "scenario.duration": "2 s", "load.backpressure": bp, "bypass.enabled": bypass, "ripple.enabled": ripple,
-        "scenario.seed": seed, **gains}))
+    return hr.simulate(
+        hr.make_scenario(
+            params=pset,
+            **{
+                "scenario.name": "ripple-efficiency",
+                "scenario.circuit": "full",
+                "command.kind": "source-speed",
+                "command.times": [0.0],
+                "command.values": ["100 rad/s"],
+                "bypass.setpoint": "100 rad/s",
+                "scenario.duration": "2 s",
+                "load.backpressure": bp,
+                "bypass.enabled": bypass,
+                "ripple.enabled": ripple,
+                "scenario.seed": seed,
+                **gains,
+            },
+        )
+    )
 
 
 @pytest.fixture(scope="module")
 def gains(thesis):
     cg = bypass_critical_gain_linear(thesis, 4e6, 100.0, source=True)
     d = ziegler_nichols(cg.kcr, cg.pcr, "pid")
-    return {"bypass.controller": "resettable-pid", "bypass_controller.kp": f"{d.kp} V/(rad/s)",
-            "bypass_controller.ki": f"{d.ki} V/rad", "bypass_controller.kd": f"{d.kd} V*s^2/rad"}
+    return {
+        "bypass.controller": "resettable-pid",
+        "bypass_controller.kp": f"{d.kp} V/(rad/s)",
+        "bypass_controller.ki": f"{d.ki} V/rad",
+        "bypass_controller.kd": f"{d.kd} V*s^2/rad",
+    }
 
 
 def test_steady_efficiency_falls_with_pressure_because_of_ripple(thesis, gains):
     eff, eff_off, opened = [], [], []
     for bp in PRESSURES:
         a, b = _run(thesis, bp, True, True, gains), _run(thesis, bp, False, True, gains)
-        assert not has_limit_cycle(a.t, a["motor_speed_rad_s"], 0.5, 2.0).flag     # the loop settles
-        eff.append(relative_efficiency_pointwise(a.t, a["motor_speed_meas_rad_s"], b["motor_speed_meas_rad_s"], 0.5, 2.0))
+        assert not has_limit_cycle(a.t, a["motor_speed_rad_s"], 0.5, 2.0).flag  # the loop settles
+        eff.append(
+            relative_efficiency_pointwise(a.t, a["motor_speed_meas_rad_s"], b["motor_speed_meas_rad_s"], 0.5, 2.0)
+        )
         opened.append(float(np.mean(a["valve_cmd"][a.t >= 0.5] > 0)))
         a0, b0 = _run(thesis, bp, True, False, gains), _run(thesis, bp, False, False, gains)
         eff_off.append(relative_efficiency_pointwise(a0.t, a0["motor_speed_rad_s"], b0["motor_speed_rad_s"], 0.5, 2.0))
     eff = np.array(eff)
-    assert np.all(np.diff(eff) < 0), eff                       # falls with every pressure step
+    assert np.all(np.diff(eff) < 0), eff  # falls with every pressure step
     assert spearmanr(PRESSURES, eff).statistic == pytest.approx(-1.0)
-    assert eff[0] < 1.0 and eff[-1] < eff[0] - 0.005            # measurably: more than half a point over 12 MPa
-    assert np.allclose(eff_off, 1.0, atol=1e-6)                  # no ripple: the valve stays shut, no loss
-    assert all(0.05 < f < 0.95 for f in opened)                  # the valve opens on the ripple's crests only
+    assert eff[0] < 1.0 and eff[-1] < eff[0] - 0.005  # measurably: more than half a point over 12 MPa
+    assert np.allclose(eff_off, 1.0, atol=1e-6)  # no ripple: the valve stays shut, no loss
+    assert all(0.05 < f < 0.95 for f in opened)  # the valve opens on the ripple's crests only
 
 
 def test_the_campaign_reports_the_same_check(thesis):

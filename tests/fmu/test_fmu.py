@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import shutil
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +26,7 @@ from hydrorig.fmu.export import export_fmu  # noqa: E402
 
 SETS = ("thesis", "thesis-calibrated")
 SIGNALS = ("motor_speed_rad_s", "swash_deg", "pump_pressure_Pa")
-TOL = 0.005            # of each signal's full scale (max - min of the native run)
+TOL = 0.005  # of each signal's full scale (max - min of the native run)
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +52,7 @@ def _run(fmu, inputs: dict[str, np.ndarray] | None = None, t: np.ndarray | None 
     sig = None
     if inputs:
         sig = np.array(list(zip(t, *inputs.values())), dtype=[("time", float)] + [(n, float) for n in inputs])
-    return simulate_fmu(unz, model_description=md, stop_time=4.0, step_size=1e-3, output_interval=1e-3,
-                        input=sig, **kw)
+    return simulate_fmu(unz, model_description=md, stop_time=4.0, step_size=1e-3, output_interval=1e-3, input=sig, **kw)
 
 
 def _diff(a: np.ndarray, b: np.ndarray) -> float:
@@ -69,8 +67,13 @@ def test_fmpy_validation_finds_no_problem(fmus):
         assert {"fluid.bulk_modulus", "line.beta", "pump.kq", "motor_speed_rad_s", "load.backpressure"} <= names
     with zipfile.ZipFile(fmus["thesis-calibrated", "thesis"][0]) as zf:
         files = set(zf.namelist())
-    assert {"modelDescription.xml", "sources/hr_model.c", "sources/hr_fmi2.c", "sources/hr_model.h",
-            "sources/hr_fmi2.h"} <= files
+    assert {
+        "modelDescription.xml",
+        "sources/hr_model.c",
+        "sources/hr_fmi2.c",
+        "sources/hr_model.h",
+        "sources/hr_fmi2.h",
+    } <= files
     assert any(f.startswith("binaries/linux64/") for f in files)
 
 
@@ -86,7 +89,7 @@ def test_model_description_states_parameters_inputs_outputs_units(fmus):
     assert float(beta.start) == pset["fluid.bulk_modulus"]
     assert v["line.beta"].causality == "parameter" and "fluid.bulk_modulus" in v["line.beta"].description
     assert v["pump.kq"].causality == "calculatedParameter"
-    assert v["load.k"].causality == "local"          # follows the backpressure input
+    assert v["load.k"].causality == "local"  # follows the backpressure input
     assert {n for n, x in v.items() if x.causality == "input"} == {"command.speed", "load.backpressure"}
     for col in STANDARD:
         assert v[col].causality == "output"
@@ -150,7 +153,7 @@ def test_a_parameter_set_through_start_values_acts_as_the_native_override(fmus):
     for s in SIGNALS:
         assert _diff(r0[s], by_key[s]) < 1e-9, s
         assert np.array_equal(by_key[s], by_packed[s]), s
-    assert _diff(r0["pump_pressure_Pa"], base["pump_pressure_Pa"]) > 1e-6   # it did change something
+    assert _diff(r0["pump_pressure_Pa"], base["pump_pressure_Pa"]) > 1e-6  # it did change something
 
 
 def test_the_backpressure_input_re_derives_the_load_valve(fmus):
@@ -158,8 +161,11 @@ def test_the_backpressure_input_re_derives_the_load_valve(fmus):
     with that backpressure computes it."""
     r = hr.simulate("standard-step", params="thesis-calibrated", overrides={"load.backpressure": "6.9 MPa"})
     n = len(r.t)
-    res = _run(fmus["thesis-calibrated", "thesis"], {"command.speed": r["speed_cmd_rad_s"],
-                                                     "load.backpressure": np.full(n, 6.9e6)}, r.t)
+    res = _run(
+        fmus["thesis-calibrated", "thesis"],
+        {"command.speed": r["speed_cmd_rad_s"], "load.backpressure": np.full(n, 6.9e6)},
+        r.t,
+    )
     for s in SIGNALS:
         assert _diff(r[s], res[s]) < 1e-9, s
 
@@ -167,8 +173,11 @@ def test_the_backpressure_input_re_derives_the_load_valve(fmus):
 def test_the_pump_speed_input_re_derives_the_pump_flow_coefficient(fmus):
     r = hr.simulate("standard-step", params="thesis-calibrated", overrides={"pump.speed": "160 rad/s"})
     n = len(r.t)
-    res = _run(fmus["thesis-calibrated", "none"], {"command.dc": r["dc_cmd_V"], "command.valve": r["valve_cmd"],
-                                                   "pump.speed": np.full(n, 160.0)}, r.t)
+    res = _run(
+        fmus["thesis-calibrated", "none"],
+        {"command.dc": r["dc_cmd_V"], "command.valve": r["valve_cmd"], "pump.speed": np.full(n, 160.0)},
+        r.t,
+    )
     for s in SIGNALS:
         assert _diff(r[s], res[s]) < 1e-9, s
 
@@ -178,15 +187,20 @@ def test_calculated_parameters_equal_the_builder(fmus):
     the controllers' constants, at changed keys."""
     from fmpy.fmi2 import FMU2Slave
 
-    from hydrorig.engine.simulate import build_for, controllers_for
     from hydrorig.engine.protocols import protocol_for
+    from hydrorig.engine.simulate import build_for, controllers_for
 
-    changes = {"pump.speed": 150.0, "fluid.bulk_modulus": 1.1e9, "dc_motor.inductance": 3e-3,
-               "servo_valve.rated_drop": 5e6, "relief.override": 0.05, "swashplate.pressure_torque_scale": 0.8}
+    changes = {
+        "pump.speed": 150.0,
+        "fluid.bulk_modulus": 1.1e9,
+        "dc_motor.inductance": 3e-3,
+        "servo_valve.rated_drop": 5e6,
+        "relief.override": 0.05,
+        "swashplate.pressure_torque_scale": 0.8,
+    }
     path, unz, md = fmus["thesis-calibrated", "thesis"]
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="a")
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="a")
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
@@ -216,8 +230,9 @@ def test_two_instances_in_one_process_do_not_share_state(fmus):
     betas = (1.0e9, 1.35e9)
     insts = []
     for i, beta in enumerate(betas):
-        f = FMU2Slave(guid=md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier,
-                      instanceName=f"i{i}")
+        f = FMU2Slave(
+            guid=md.guid, unzipDirectory=unz, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"i{i}"
+        )
         f.instantiate()
         f.setupExperiment(startTime=0.0)
         f.enterInitializationMode()
@@ -226,7 +241,7 @@ def test_two_instances_in_one_process_do_not_share_state(fmus):
         f.exitInitializationMode()
         insts.append(f)
     rec = [[f.getReal(out)] for f in insts]
-    for k in range(len(w) - 1):              # interleaved steps
+    for k in range(len(w) - 1):  # interleaved steps
         for f, rr in zip(insts, rec):
             f.setReal([vr["command.speed"]], [w[k]])
             f.doStep(k * 1e-3, 1e-3)
@@ -235,8 +250,9 @@ def test_two_instances_in_one_process_do_not_share_state(fmus):
         f.terminate()
         f.freeInstance()
     for beta, rr in zip(betas, rec):
-        alone = _run(fmus["thesis-calibrated", "thesis"], {"command.speed": w}, r.t,
-                     start_values={"fluid.bulk_modulus": beta})
+        alone = _run(
+            fmus["thesis-calibrated", "thesis"], {"command.speed": w}, r.t, start_values={"fluid.bulk_modulus": beta}
+        )
         assert np.array_equal(np.array(rr), np.column_stack([alone[s] for s in SIGNALS])), beta
 
 
@@ -244,8 +260,9 @@ def test_two_instances_in_one_process_do_not_share_state(fmus):
 # logger of one's own passed to simulate_fmu is kept by fmpy's native proxy after the call
 # returns and is called, freed, by later instances: not used here.)
 
+
 def _errors(capsys) -> list[str]:
-    return [line[len("[ERROR] "):] for line in capsys.readouterr().out.splitlines() if line.startswith("[ERROR] ")]
+    return [line[len("[ERROR] ") :] for line in capsys.readouterr().out.splitlines() if line.startswith("[ERROR] ")]
 
 
 def test_a_parameter_out_of_range_is_an_fmi_error_naming_it(fmus, capsys):
@@ -259,19 +276,25 @@ def test_a_parameter_out_of_range_is_an_fmi_error_naming_it(fmus, capsys):
     assert any("relief.override" in m and "out of range" in m for m in msgs), msgs
     # each in range, together against the set's rules (traced from the parameter loader)
     with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
-        _run(fmus["thesis-calibrated", "thesis"], start_values={"swashplate.min_angle": np.radians(5.0),
-                                                                "swashplate.max_angle": np.radians(5.0)})
+        _run(
+            fmus["thesis-calibrated", "thesis"],
+            start_values={"swashplate.min_angle": np.radians(5.0), "swashplate.max_angle": np.radians(5.0)},
+        )
     msgs = _errors(capsys)
     assert any("swashplate.max_angle" in m and "minimum stop" in m for m in msgs), msgs
 
 
 def test_a_run_that_leaves_the_physical_domain_is_an_fmi_error_with_time_and_state(fmus, capsys):
     t = np.arange(4001) * 1e-3
-    bp = np.where(t < 1.0, 5.18e6, 150e6)          # a backpressure no relief valve limits
+    bp = np.where(t < 1.0, 5.18e6, 150e6)  # a backpressure no relief valve limits
     # RV1 at its key's physical maximum, 70 MPa (docs/keys.md, ranges): the pressure still passes 60 MPa
     with pytest.raises(Exception, match="fmi2DoStep"):
-        _run(fmus["thesis-calibrated", "thesis"], {"command.speed": np.full(t.size, 40.0), "load.backpressure": bp},
-             t, start_values={"relief.rv1_setting": 70e6})
+        _run(
+            fmus["thesis-calibrated", "thesis"],
+            {"command.speed": np.full(t.size, 40.0), "load.backpressure": bp},
+            t,
+            start_values={"relief.rv1_setting": 70e6},
+        )
     err = _errors(capsys)
     assert "simulation stopped at t = " in err[-1] and "line.pressure = " in err[-1], err
     t_stop = float(err[-1].split("t = ")[1].split(" s")[0])
@@ -280,15 +303,24 @@ def test_a_run_that_leaves_the_physical_domain_is_an_fmi_error_with_time_and_sta
 
 def test_communication_step_must_be_whole_control_periods(fmus):
     r = hr.simulate("standard-step", params="thesis-calibrated")
-    res = simulate_fmu(fmus["thesis-calibrated", "thesis"][1], model_description=fmus["thesis-calibrated", "thesis"][2],
-                       stop_time=4.0, step_size=0.01, output_interval=0.01,
-                       input=np.array(list(zip(r.t, r["speed_cmd_rad_s"])),
-                                      dtype=[("time", float), ("command.speed", float)]))
+    res = simulate_fmu(
+        fmus["thesis-calibrated", "thesis"][1],
+        model_description=fmus["thesis-calibrated", "thesis"][2],
+        stop_time=4.0,
+        step_size=0.01,
+        output_interval=0.01,
+        input=np.array(list(zip(r.t, r["speed_cmd_rad_s"])), dtype=[("time", float), ("command.speed", float)]),
+    )
     # a 10 ms step holds the command over 10 samples: the same run wherever the command is constant
     assert _diff(r["motor_speed_rad_s"][::10], res["motor_speed_rad_s"]) < TOL
     with pytest.raises(Exception, match="fmi2DoStep"):
-        simulate_fmu(fmus["thesis-calibrated", "thesis"][1], model_description=fmus["thesis-calibrated", "thesis"][2],
-                     stop_time=0.01, step_size=0.0015, output_interval=0.0015)
+        simulate_fmu(
+            fmus["thesis-calibrated", "thesis"][1],
+            model_description=fmus["thesis-calibrated", "thesis"][2],
+            stop_time=0.01,
+            step_size=0.0015,
+            output_interval=0.0015,
+        )
 
 
 def test_a_binary_built_from_the_sources_alone_runs(fmus, tmp_path):
@@ -303,8 +335,11 @@ def test_a_binary_built_from_the_sources_alone_runs(fmus, tmp_path):
     shutil.rmtree(src / "binaries")
     (tmp_path / "build").mkdir()
     build.build_platform_binary(src, build_dir=tmp_path / "build")
-    assert any((src / "binaries").rglob("*.so")) or any((src / "binaries").rglob("*.dll")) \
+    assert (
+        any((src / "binaries").rglob("*.so"))
+        or any((src / "binaries").rglob("*.dll"))
         or any((src / "binaries").rglob("*.dylib"))
+    )
     r = hr.simulate("standard-step", params="thesis-calibrated")
     a = _run(fmus["thesis-calibrated", "thesis"], {"command.speed": r["speed_cmd_rad_s"]}, r.t)
     b = _run((None, str(src), read_model_description(str(src))), {"command.speed": r["speed_cmd_rad_s"]}, r.t)
@@ -318,8 +353,21 @@ def test_source_only_export_and_cli(tmp_path):
     from hydrorig.cli.main import app
 
     out = tmp_path / "x.fmu"
-    res = CliRunner().invoke(app, ["export", "fmu", "--out", str(out), "--controllers", "none", "--params", "thesis",
-                                   "--set", "fluid.bulk_modulus=1.2 GPa"])
+    res = CliRunner().invoke(
+        app,
+        [
+            "export",
+            "fmu",
+            "--out",
+            str(out),
+            "--controllers",
+            "none",
+            "--params",
+            "thesis",
+            "--set",
+            "fluid.bulk_modulus=1.2 GPa",
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert validate_fmu(str(out)) == []
     md = read_model_description(str(out))
@@ -331,9 +379,16 @@ def test_source_only_export_and_cli(tmp_path):
         assert not any(n.startswith("binaries/") for n in zf.namelist())
 
 
-@pytest.mark.parametrize("overrides", [{"bypass.enabled": False}, {"scenario.circuit": "full-accumulator"},
-                                       {"solver.delay_samples": 2}, {"load.flywheel": True}],
-                         ids=["no-bypass", "accumulator", "delay", "flywheel"])
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"bypass.enabled": False},
+        {"scenario.circuit": "full-accumulator"},
+        {"solver.delay_samples": 2},
+        {"load.flywheel": True},
+    ],
+    ids=["no-bypass", "accumulator", "delay", "flywheel"],
+)
 def test_scenario_options_are_exported_as_the_engine_runs_them(overrides, tmp_path):
     sc = hr.load_scenario("standard-step", overrides)
     r = hr.simulate(sc)
@@ -351,5 +406,4 @@ def test_what_the_fmu_cannot_do_is_refused_at_export(tmp_path):
     with pytest.raises(ExportError, match="ripple"):
         export_fmu("standard-step", tmp_path / "r.fmu", overrides={"ripple.enabled": True})
     with pytest.raises(ExportError, match="nominal"):
-        export_fmu("standard-step", tmp_path / "n.fmu",
-                   overrides={"swash_controller.feedforward_pressure": "nominal"})
+        export_fmu("standard-step", tmp_path / "n.fmu", overrides={"swash_controller.feedforward_pressure": "nominal"})

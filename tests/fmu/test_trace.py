@@ -39,9 +39,13 @@ def derive(v, opts):
 
 
 def _source(paths, errors):
-    src, imp = T.python_source("f", ["kv", "out"], paths,
-                               lambda r: [(f"out[{i}]", r[n]) for i, n in enumerate(("k", "s", "n", "const"))],
-                               errors)
+    src, imp = T.python_source(
+        "f",
+        ["kv", "out"],
+        paths,
+        lambda r: [(f"out[{i}]", r[n]) for i, n in enumerate(("k", "s", "n", "const"))],
+        errors,
+    )
     head = "import math\n" + "".join(f"import {m} as {a}\n" for m, a in imp.items()) + "\n\n"
     return load_module(head + src, "trace_test").f
 
@@ -54,7 +58,7 @@ def _trace():
 
 def test_every_path_is_explored_and_the_generated_function_agrees():
     paths = _trace()
-    assert len(paths) >= 3          # a > 10 (error); c <= 0 or not; the helper's min/max as branches
+    assert len(paths) >= 3  # a > 10 (error); c <= 0 or not; the helper's min/max as branches
     assert sum(p.error is not None for p in paths) == 1
     errors: list[str] = []
     f = _source(paths, errors)
@@ -90,7 +94,7 @@ def test_a_value_that_escapes_as_a_number_is_refused():
     T.fresh_session()
     x = T.leaf("kv", 0, 1.0)
     with pytest.raises(T.TraceError):
-        T.explore(lambda: float(x) + 1.0)            # float() outside patched code
+        T.explore(lambda: float(x) + 1.0)  # float() outside patched code
 
 
 def test_the_printed_c_agrees_with_the_traced_python():

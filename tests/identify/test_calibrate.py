@@ -1,12 +1,20 @@
 """The calibration tool on a small synthetic problem, its targets file, and its output set."""
 
-import math
 
 import pytest
 
 import hydrorig as hr
-from hydrorig.identify.calibrate import (CalibrationError, FreeParameter, MetricTarget, Problem, TargetSpec, calibrate,
-                                         load_targets, metric_of, parse_free)
+from hydrorig.identify.calibrate import (
+    CalibrationError,
+    FreeParameter,
+    MetricTarget,
+    Problem,
+    TargetSpec,
+    calibrate,
+    load_targets,
+    metric_of,
+    parse_free,
+)
 
 TRUE = {"amplifier.gain": 2.5, "swashplate.viscous": 0.30}
 
@@ -31,7 +39,10 @@ def _truth_problem(spec, free):
 
 def test_synthetic_two_parameter_problem_is_recovered():
     spec = TargetSpec(metrics=_targets(), maxiter=6, popsize=6, seed=3)
-    free = [parse_free("amplifier.gain[1.5 A/V:4 A/V]", why="test"), parse_free("swashplate.viscous[0.1:0.6]", why="test")]
+    free = [
+        parse_free("amplifier.gain[1.5 A/V:4 A/V]", why="test"),
+        parse_free("swashplate.viscous[0.1:0.6]", why="test"),
+    ]
     res = calibrate(spec, free, workers=2)
     v = res.values()
     assert v["amplifier.gain"] == pytest.approx(TRUE["amplifier.gain"], rel=0.05)
@@ -54,12 +65,17 @@ def test_synthetic_two_parameter_problem_is_recovered():
 def test_one_parameter_known_optimum_in_process():
     """The amplifier gain held at the truth ([fixed]), the viscous friction alone free and
     started far from the truth (0.55 against 0.30): the fit lands on the truth."""
-    spec = TargetSpec(metrics=[t for t in _targets() if "6.9" in t.name], maxiter=4, popsize=5, seed=1,
-                      fixed={"amplifier.gain": {"value": TRUE["amplifier.gain"], "why": "test"}})
+    spec = TargetSpec(
+        metrics=[t for t in _targets() if "6.9" in t.name],
+        maxiter=4,
+        popsize=5,
+        seed=1,
+        fixed={"amplifier.gain": {"value": TRUE["amplifier.gain"], "why": "test"}},
+    )
     free = [FreeParameter("swashplate.viscous", 0.1, 0.6, "test")]
     res = calibrate(spec, free, workers=1, start=hr.load_params("thesis").derive({"swashplate.viscous": 0.55}))
     assert res.values()["swashplate.viscous"] == pytest.approx(TRUE["swashplate.viscous"], rel=0.01)
-    assert res.pset["amplifier.gain"] == pytest.approx(TRUE["amplifier.gain"])       # held, not fitted
+    assert res.pset["amplifier.gain"] == pytest.approx(TRUE["amplifier.gain"])  # held, not fitted
     pb, u_true = _truth_problem(spec, free)
     assert pb.evaluate(u_true).misfit == pytest.approx(0.0, abs=1e-12)
     # the targets pin the parameter: 10 % off the truth costs a misfit of order one or more
@@ -116,7 +132,7 @@ def test_split_judges_a_trend_only_on_three_points():
     claims = {c["claim_id"]: c for c in pb.claims()}
     assert pb.in_split(claims["F38-trend"], "fit") and not pb.in_split(claims["F38-trend"], "holdout")
     assert pb.in_split(claims["F39-trend"], "fit") and pb.in_split(claims["F39-trend"], "holdout")
-    assert pb.in_split(claims["F52-rise"], "holdout") != pb.in_split(claims["F52-rise"], "fit")   # 5.18 MPa
+    assert pb.in_split(claims["F52-rise"], "holdout") != pb.in_split(claims["F52-rise"], "fit")  # 5.18 MPa
 
 
 def test_cli_calibrate_writes_a_loadable_set(tmp_path):
@@ -125,7 +141,7 @@ def test_cli_calibrate_writes_a_loadable_set(tmp_path):
     from hydrorig.cli.main import app
 
     t = tmp_path / "targets.toml"
-    t.write_text('''[calibration]
+    t.write_text("""[calibration]
 base = "thesis"
 maxiter = 1
 popsize = 5
@@ -138,12 +154,32 @@ metric = "rise_time"
 column = "swash_deg"
 value = "12 ms"
 tolerance = 0.05
-''')
+""")
     out = tmp_path / "mine.toml"
-    res = CliRunner().invoke(app, ["calibrate", "--targets", str(t), "--free", "swashplate.viscous[0.1:0.6]", "--out", str(out),
-                                   "--no-local", "-j", "1", "--report", str(tmp_path / "s.json")])
+    res = CliRunner().invoke(
+        app,
+        [
+            "calibrate",
+            "--targets",
+            str(t),
+            "--free",
+            "swashplate.viscous[0.1:0.6]",
+            "--out",
+            str(out),
+            "--no-local",
+            "-j",
+            "1",
+            "--report",
+            str(tmp_path / "s.json"),
+        ],
+    )
     assert res.exit_code == 0, res.output
     s = hr.load_params(str(out))
-    assert 0.1 <= s["swashplate.viscous"] <= 0.6 and "bound [0.1 N*m*s/rad, 0.6 N*m*s/rad]" in s.sources["swashplate.viscous"]
-    bad = CliRunner().invoke(app, ["calibrate", "--targets", str(t), "--free", "swashplate.viscos[0.1:0.6]", "--out", str(out)])
+    assert (
+        0.1 <= s["swashplate.viscous"] <= 0.6
+        and "bound [0.1 N*m*s/rad, 0.6 N*m*s/rad]" in s.sources["swashplate.viscous"]
+    )
+    bad = CliRunner().invoke(
+        app, ["calibrate", "--targets", str(t), "--free", "swashplate.viscos[0.1:0.6]", "--out", str(out)]
+    )
     assert bad.exit_code == 2 and "swashplate.viscos" in bad.output

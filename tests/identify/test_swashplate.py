@@ -10,8 +10,12 @@ import hydrorig.identify as idf
 from hydrorig.io import DataLog
 
 TRUE_FRICTION = {"swashplate.coulomb": "0.45 N*m", "swashplate.viscous": "0.20 N*m*s/rad"}
-TRUE_TORQUES = {"swashplate.s1": "0.15 N*m", "swashplate.s2": "2.0 N*m/rad", "swashplate.kp1": "6.0e-7 N*m/Pa",
-                "swashplate.kp2": "9.5e-7 N*m/(Pa*rad)"}
+TRUE_TORQUES = {
+    "swashplate.s1": "0.15 N*m",
+    "swashplate.s2": "2.0 N*m/rad",
+    "swashplate.kp1": "6.0e-7 N*m/Pa",
+    "swashplate.kp2": "9.5e-7 N*m/(Pa*rad)",
+}
 
 
 @pytest.fixture(scope="module")
@@ -29,16 +33,18 @@ def test_friction_round_trip_other_parameters(friction_other):
 
 
 def test_friction_thesis_values(tmp_path):
-    logs = idf.friction_test("thesis", out_dir=tmp_path)             # written as CSV, read back by path
+    logs = idf.friction_test("thesis", out_dir=tmp_path)  # written as CSV, read back by path
     r = idf.identify_swashplate_friction(sorted(str(p) for p in tmp_path.glob("*.csv")), figure=tmp_path / "b6.png")
-    assert r["coulomb"].value == pytest.approx(0.36, rel=0.05)       # Appendix C / Figure B.6
+    assert r["coulomb"].value == pytest.approx(0.36, rel=0.05)  # Appendix C / Figure B.6
     assert r["viscous"].value == pytest.approx(0.28, rel=0.05)
     assert r.figure.exists() and r.figure.stat().st_size > 1000
     assert len(logs) == 5 and len(r.files) == 5
 
 
 def test_pressure_torque_round_trip_other_parameters(friction_other):
-    logs = idf.pressure_torque_test("thesis", overrides={**TRUE_TORQUES, **TRUE_FRICTION}, measurement=idf.Measurement(seed=4))
+    logs = idf.pressure_torque_test(
+        "thesis", overrides={**TRUE_TORQUES, **TRUE_FRICTION}, measurement=idf.Measurement(seed=4)
+    )
     r = idf.identify_pressure_torque(logs, friction=friction_other)
     assert r["s1"].value == pytest.approx(0.15, abs=0.03)
     assert r["s2"].value == pytest.approx(2.0, rel=0.10)
@@ -62,14 +68,18 @@ def _ramp_log(speed_profile, path="accel.csv"):
     t = np.arange(0, 4.0, 1e-3)
     th = np.cumsum(speed_profile(t)) * 1e-3 + math.radians(1)
     n = t.size
-    return DataLog(path, {"t": t, "angle": th, "torque": np.full(n, 0.4), "pressure": np.full(n, 3e5)},
-                   {"t": "t", "angle": "angle", "torque": "torque", "pressure": "pressure"})
+    return DataLog(
+        path,
+        {"t": t, "angle": th, "torque": np.full(n, 0.4), "pressure": np.full(n, 3e5)},
+        {"t": "t", "angle": "angle", "torque": "torque", "pressure": "pressure"},
+    )
 
 
 def test_ramp_without_constant_speed_is_rejected():
     # accelerating through the window, then back: never a constant speed (Eq B.20 needs zero acceleration)
     def w(t):
         return np.where(t < 2.0, 0.05 + 0.2 * t, -(0.05 + 0.2 * (t - 2.0)))
+
     with pytest.raises(idf.IdentificationError, match="never reaches a constant speed"):
         idf.identify_swashplate_friction([_ramp_log(w)] * 2)
 

@@ -10,13 +10,37 @@ import hydrorig as hr
 from hydrorig.analysis import has_limit_cycle, step_metrics
 
 # what the calibration may change (docs/identify.md); everything else stays Appendix C / thesis
-ALLOWED = {"fluid.bulk_modulus", "line.wall_compliance", "line.wall_lag", "amplifier.voltage_limit",
-           "amplifier.voltage_limited", "amplifier.gain", "servo_valve.amp_gain", "servo_valve.natural_freq", "servo_valve.damping",
-           "servo_valve.pilot_full_pressure", "amplifier.te_scale", "ripple.piston_per_10MPa"}
-MEASURED = ("swashplate.coulomb", "swashplate.viscous", "swashplate.s1", "swashplate.s2", "swashplate.kp1",
-            "swashplate.kp2", "swashplate.pressure_torque_scale", "hydraulic_motor.coulomb", "hydraulic_motor.viscous",
-            "hydraulic_motor.static_friction", "amplifier.te_model", "pump.leakage", "hydraulic_motor.leakage",
-            "swash_controller.kp_a", "bypass_controller.kp")
+ALLOWED = {
+    "fluid.bulk_modulus",
+    "line.wall_compliance",
+    "line.wall_lag",
+    "amplifier.voltage_limit",
+    "amplifier.voltage_limited",
+    "amplifier.gain",
+    "servo_valve.amp_gain",
+    "servo_valve.natural_freq",
+    "servo_valve.damping",
+    "servo_valve.pilot_full_pressure",
+    "amplifier.te_scale",
+    "ripple.piston_per_10MPa",
+}
+MEASURED = (
+    "swashplate.coulomb",
+    "swashplate.viscous",
+    "swashplate.s1",
+    "swashplate.s2",
+    "swashplate.kp1",
+    "swashplate.kp2",
+    "swashplate.pressure_torque_scale",
+    "hydraulic_motor.coulomb",
+    "hydraulic_motor.viscous",
+    "hydraulic_motor.static_friction",
+    "amplifier.te_model",
+    "pump.leakage",
+    "hydraulic_motor.leakage",
+    "swash_controller.kp_a",
+    "bypass_controller.kp",
+)
 
 
 @pytest.fixture(scope="module")
@@ -25,8 +49,11 @@ def cal():
 
 
 def _deviations(cal, thesis):
-    return [k for k, v in cal.values.items()
-            if (v != thesis[k] if isinstance(v, str) else not math.isclose(v, thesis[k], rel_tol=1e-12, abs_tol=0.0))]
+    return [
+        k
+        for k, v in cal.values.items()
+        if (v != thesis[k] if isinstance(v, str) else not math.isclose(v, thesis[k], rel_tol=1e-12, abs_tol=0.0))
+    ]
 
 
 def test_every_deviation_has_a_source_bound_and_justification(cal, thesis):
@@ -39,7 +66,7 @@ def test_every_deviation_has_a_source_bound_and_justification(cal, thesis):
         assert "Why:" in src or "Recalibrated" in src, k
         if "calibrated by hydrorig calibrate" in src:
             assert "bound [" in src, k
-    for k in MEASURED:                       # measured directly by the thesis: not tuned
+    for k in MEASURED:  # measured directly by the thesis: not tuned
         assert cal[k] == thesis[k], k
 
 
@@ -69,7 +96,7 @@ def test_flow_balance_with_the_hose_wall(cal):
     v = r.volumes
     p = r["pump_pressure_Pa"]
     vol = cal["pump.volume"] + cal["hydraulic_motor.volume"]
-    compress = (vol / cal["fluid.bulk_modulus"] + cal["line.wall_compliance"]) * (p[-1] - p[0])   # both ends settled
+    compress = (vol / cal["fluid.bulk_modulus"] + cal["line.wall_compliance"]) * (p[-1] - p[0])  # both ends settled
     out = v["motor"] + v["bypass"] + v["leak"] + v["relief"] - v["cavitation"] + compress
     assert v["pump"] == pytest.approx(out, rel=2e-3)
 

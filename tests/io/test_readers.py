@@ -12,8 +12,11 @@ FIELDS = {"t": "s", "angle": "rad", "pressure": "Pa", "torque": "N*m"}
 
 def _csv(path, n=50):
     t = np.arange(n) * 1e-3
-    write_log_csv(path, {"Time": t, "RVIT": np.linspace(1, 19, n), "P1": np.full(n, 6.9), "I_brush": np.full(n, 2.0)},
-                  {"Time": "s", "RVIT": "deg", "P1": "MPa", "I_brush": "A"})
+    write_log_csv(
+        path,
+        {"Time": t, "RVIT": np.linspace(1, 19, n), "P1": np.full(n, 6.9), "I_brush": np.full(n, 2.0)},
+        {"Time": "s", "RVIT": "deg", "P1": "MPa", "I_brush": "A"},
+    )
     return t
 
 
@@ -22,9 +25,9 @@ def test_csv_mapping_units_and_factor(tmp_path):
     t = _csv(path)
     d = read_log(path, FIELDS, ["t=Time", "angle=RVIT", "pressure=P1", "torque=I_brush[A]*0.28[N*m/A]"])
     assert d["t"] == pytest.approx(t)
-    assert d["angle"][0] == pytest.approx(math.radians(1.0))          # header unit [deg] used
-    assert d["pressure"][0] == pytest.approx(6.9e6)                   # [MPa] -> Pa
-    assert d["torque"][0] == pytest.approx(0.56)                      # 2 A x 0.28 N m/A
+    assert d["angle"][0] == pytest.approx(math.radians(1.0))  # header unit [deg] used
+    assert d["pressure"][0] == pytest.approx(6.9e6)  # [MPa] -> Pa
+    assert d["torque"][0] == pytest.approx(0.56)  # 2 A x 0.28 N m/A
     assert d.sources["torque"] == "I_brush[A]*0.28[N*m/A]"
     # an explicit unit in the mapping overrides the header's; comma-separated items work too
     d2 = read_log(path, {"t": "s", "angle": "rad"}, ["t=Time,angle=RVIT[rad]"])
@@ -42,7 +45,7 @@ def test_missing_column_names_file_and_column(tmp_path):
     path = tmp_path / "ramp.csv"
     _csv(path)
     with pytest.raises(DataError) as e:
-        read_log(path, FIELDS, ["t=Time", "angle=RVIT", "pressure=P1"])      # torque not mapped, not present
+        read_log(path, FIELDS, ["t=Time", "angle=RVIT", "pressure=P1"])  # torque not mapped, not present
     msg = str(e.value)
     assert str(path) in msg and "'torque'" in msg and "columns in the file" in msg
     assert msg.count("\n") == 0
@@ -85,12 +88,16 @@ def test_tdms_channels_and_waveform_time(tmp_path):
     n = 40
     props = {"wf_increment": 1e-3, "wf_start_offset": 0.0, "unit_string": "deg"}
     with TdmsWriter(str(path)) as w:
-        w.write_segment([ChannelObject("Pump", "RVIT", np.linspace(2, 14, n), properties=props),
-                         ChannelObject("Pump", "P1", np.full(n, 3.45), properties={"wf_increment": 1e-3, "unit_string": "MPa"}),
-                         ChannelObject("Motor", "P1", np.zeros(n), properties={"wf_increment": 1e-3})])
+        w.write_segment(
+            [
+                ChannelObject("Pump", "RVIT", np.linspace(2, 14, n), properties=props),
+                ChannelObject("Pump", "P1", np.full(n, 3.45), properties={"wf_increment": 1e-3, "unit_string": "MPa"}),
+                ChannelObject("Motor", "P1", np.zeros(n), properties={"wf_increment": 1e-3}),
+            ]
+        )
     d = read_log(path, {"t": "s", "angle": "rad", "pressure": "Pa"}, ["angle=Pump/RVIT", "pressure=Pump/P1"])
-    assert d["t"][1] == pytest.approx(1e-3) and d["t"].size == n           # waveform time track
-    assert d["angle"][0] == pytest.approx(math.radians(2.0))              # unit_string property
+    assert d["t"][1] == pytest.approx(1e-3) and d["t"].size == n  # waveform time track
+    assert d["angle"][0] == pytest.approx(math.radians(2.0))  # unit_string property
     assert d["pressure"][0] == pytest.approx(3.45e6)
     # an ambiguous bare channel name is not offered; the group/channel name is
     with pytest.raises(DataError, match="'P1': missing"):
@@ -103,7 +110,7 @@ class _Line:
     input_unit, output_unit, source = "A", "V", "current.toml"
 
     def convert(self, v):
-        return (v - 0.1) / 0.5          # 0.5 V/A, 0.1 V offset
+        return (v - 0.1) / 0.5  # 0.5 V/A, 0.1 V offset
 
 
 def test_sensor_suffix_through_a_calibration_then_a_factor(tmp_path):
@@ -116,10 +123,14 @@ def test_sensor_suffix_through_a_calibration_then_a_factor(tmp_path):
     m = parse_mapping(["torque=I1[V]@current*0.28[N*m/A]", "t=@time"])
     assert m["torque"].sensor == "current" and m["torque"].scale == 0.28 and m["torque"].unit == "V"
     assert m["t"].column == "@time" and m["t"].sensor == ""
-    d = read_log(path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@current*0.28[N*m/A]"], sensors={"current": _Line()})
-    assert d["torque"][0] == pytest.approx((1.1 - 0.1) / 0.5 * 0.28)      # header mV -> V -> 2 A -> 0.56 N m
+    d = read_log(
+        path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@current*0.28[N*m/A]"], sensors={"current": _Line()}
+    )
+    assert d["torque"][0] == pytest.approx((1.1 - 0.1) / 0.5 * 0.28)  # header mV -> V -> 2 A -> 0.56 N m
     assert d.sources["torque"] == "I1@current*0.28[N*m/A]"
     with pytest.raises(DataError, match="calibrations given: current"):
-        read_log(path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@torque-constant"], sensors={"current": _Line()})
-    with pytest.raises(DataError, match="cannot take"):      # A into N*m without the factor
+        read_log(
+            path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@torque-constant"], sensors={"current": _Line()}
+        )
+    with pytest.raises(DataError, match="cannot take"):  # A into N*m without the factor
         read_log(path, {"t": "s", "torque": "N*m"}, ["t=Time", "torque=I1@current"], sensors={"current": _Line()})

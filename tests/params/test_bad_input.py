@@ -14,18 +14,18 @@ def _derived(tmp_path, body: str, name="bad.toml"):
 
 
 CASES = [
-    ("[fluid]\nbulk_modulous = \"1.4 GPa\"\n", "fluid.bulk_modulous", "unknown key"),
-    ("[fluid]\nbulk_modulus = \"1.4 GPascal\"\n", "fluid.bulk_modulus", "unknown unit"),
-    ("[fluid]\nbulk_modulus = \"1.4 m/s\"\n", "fluid.bulk_modulus", "cannot be converted"),
-    ("[fluid]\nbulk_modulus = \"abc\"\n", "fluid.bulk_modulus", "cannot read"),
+    ('[fluid]\nbulk_modulous = "1.4 GPa"\n', "fluid.bulk_modulous", "unknown key"),
+    ('[fluid]\nbulk_modulus = "1.4 GPascal"\n', "fluid.bulk_modulus", "unknown unit"),
+    ('[fluid]\nbulk_modulus = "1.4 m/s"\n', "fluid.bulk_modulus", "cannot be converted"),
+    ('[fluid]\nbulk_modulus = "abc"\n', "fluid.bulk_modulus", "cannot read"),
     ("[fluid]\nbulk_modulus = 0\n", "fluid.bulk_modulus", "out of range"),
-    ("[hydraulic_motor]\nvolume = \"-2.4e-4 m^3\"\n", "hydraulic_motor.volume", "out of range"),
-    ("[swashplate]\ninertia = \"-1e-3 kg*m^2\"\n", "swashplate.inertia", "out of range"),
-    ("[swashplate]\nmax_angle = \"30 deg\"\n", "swashplate.max_angle", "out of range"),
+    ('[hydraulic_motor]\nvolume = "-2.4e-4 m^3"\n', "hydraulic_motor.volume", "out of range"),
+    ('[swashplate]\ninertia = "-1e-3 kg*m^2"\n', "swashplate.inertia", "out of range"),
+    ('[swashplate]\nmax_angle = "30 deg"\n', "swashplate.max_angle", "out of range"),
     ("[pump]\nspeed = nan\n", "pump.speed", "not finite"),
     ("[pump]\nspeed = inf\n", "pump.speed", "not finite"),
     ("[swash_controller]\nkp_a = 0.0777\n", "swash_controller.kp_a", "bare number"),
-    ("[amplifier]\nmode = \"torque\"\n", "amplifier.mode", "not a valid choice"),
+    ('[amplifier]\nmode = "torque"\n', "amplifier.mode", "not a valid choice"),
 ]
 
 
@@ -40,7 +40,7 @@ def test_bad_parameter_file(tmp_path, body, key, problem):
 
 
 def test_missing_key_in_a_complete_set(tmp_path, thesis):
-    text = thesis.to_toml().replace('\nvolume = { value = "3e-05 m^3"', '\n#')
+    text = thesis.to_toml().replace('\nvolume = { value = "3e-05 m^3"', "\n#")
     path = tmp_path / "incomplete.toml"
     path.write_text(text)
     with pytest.raises(ParameterError) as e:
@@ -76,7 +76,9 @@ def test_bad_scenario_override(over, key, problem):
 
 def test_bad_scenario_file(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text('[scenario]\nname = "s"\n[command]\ntimes = ["0 s"]\nvalues = ["40 rad/s"]\n[load]\nflywheel = "heavy"\n')
+    path.write_text(
+        '[scenario]\nname = "s"\n[command]\ntimes = ["0 s"]\nvalues = ["40 rad/s"]\n[load]\nflywheel = "heavy"\n'
+    )
     with pytest.raises(ParameterError) as e:
         hr.load_scenario(str(path))
     assert "s.toml" in str(e.value) and "load.flywheel" in str(e.value)

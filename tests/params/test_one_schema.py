@@ -39,6 +39,7 @@ def _section_leaf(key: str) -> tuple[str, str]:
 # ----------------------------------------------------------------------------- the five file kinds
 # each reader writes ``key = value`` into its kind of file and returns (SI value read, the error or None)
 
+
 def read_parameter_file(tmp_path, key, value):
     sec, leaf = _section_leaf(key)
     p = tmp_path / "set.toml"
@@ -49,9 +50,11 @@ def read_parameter_file(tmp_path, key, value):
 def read_scenario_file(tmp_path, key, value):
     sec, leaf = _section_leaf(key)
     p = tmp_path / "scenario.toml"
-    p.write_text('[scenario]\nname = "s"\nduration = "1 s"\n[command]\ntimes = ["0 s", "0.5 s"]\n'
-                 'values = ["40 rad/s", "100 rad/s"]\n'
-                 f'[{sec}]\n{leaf} = {_toml_value(value)}\n')
+    p.write_text(
+        '[scenario]\nname = "s"\nduration = "1 s"\n[command]\ntimes = ["0 s", "0.5 s"]\n'
+        'values = ["40 rad/s", "100 rad/s"]\n'
+        f"[{sec}]\n{leaf} = {_toml_value(value)}\n"
+    )
     sc = hr.load_scenario(str(p))
     return sc.params[key] if key in sc.params.values else {"bypass.enabled": sc.bypass}[key]
 
@@ -79,16 +82,19 @@ def read_experiment_file(tmp_path, key, value):
     p = tmp_path / "experiment.toml"
     p.write_text(EXPERIMENT.format(line=f"{key} = {_toml_value(value)}"))
     e = load_experiment(p)
-    sc = check_scenario_keys(str(p), "rig", e.rig)      # the scenario every run starts from
+    sc = check_scenario_keys(str(p), "rig", e.rig)  # the scenario every run starts from
     return sc.params[key] if key in sc.params.values else {"bypass.enabled": sc.bypass}[key]
 
 
 def read_sweep_axis(tmp_path, key, value):
-    d = {"sweep": {"name": "one-schema", "scenario": "standard-step"},
-         "base": {"scenario.duration": "0.6 s", "command.times": ["0 s", "0.2 s"]},
-         "axes": {key: [value]}, "metrics": {"peak": "peak"}}
+    d = {
+        "sweep": {"name": "one-schema", "scenario": "standard-step"},
+        "base": {"scenario.duration": "0.6 s", "command.times": ["0 s", "0.2 s"]},
+        "axes": {key: [value]},
+        "metrics": {"peak": "peak"},
+    }
     sp = load_sweep(d, where="sweep.toml")
-    bad = check_runs(sp)                                 # the range, as --dry-run and the real run check it
+    bad = check_runs(sp)  # the range, as --dry-run and the real run check it
     if bad:
         raise AssertionError(bad[0][1])
     return sp.axes[0].si[0]
@@ -96,7 +102,7 @@ def read_sweep_axis(tmp_path, key, value):
 
 def read_calibration_bound(tmp_path, key, value):
     p = tmp_path / "targets.toml"
-    if isinstance(value, bool) or value in ("yes", "no", "Yes", "OFF", "maybe"):       # a held value
+    if isinstance(value, bool) or value in ("yes", "no", "Yes", "OFF", "maybe"):  # a held value
         p.write_text(f'[fixed."{key}"]\nvalue = {_toml_value(value)}\nwhy = "test"\n')
         spec = load_targets(p)
         pb = Problem(spec, [FreeParameter("swashplate.viscous", 0.1, 0.6, "test")])
@@ -105,8 +111,13 @@ def read_calibration_bound(tmp_path, key, value):
     return load_targets(p).free[0].lo
 
 
-READERS = {"parameter file": read_parameter_file, "scenario": read_scenario_file, "experiment": read_experiment_file,
-           "sweep axis": read_sweep_axis, "calibration bound": read_calibration_bound}
+READERS = {
+    "parameter file": read_parameter_file,
+    "scenario": read_scenario_file,
+    "experiment": read_experiment_file,
+    "sweep axis": read_sweep_axis,
+    "calibration bound": read_calibration_bound,
+}
 
 
 def _outcome(reader, tmp_path, key, value):
@@ -114,11 +125,11 @@ def _outcome(reader, tmp_path, key, value):
         return ("ok", reader(tmp_path, key, value))
     except ParameterError as exc:
         return ("refused", exc.problem, exc.allowed, str(exc))
-    except AssertionError as exc:                       # a sweep run refused when built (--dry-run)
+    except AssertionError as exc:  # a sweep run refused when built (--dry-run)
         return ("refused-run", str(exc))
 
 
-READ_CASES = [            # key, value as written, SI value read
+READ_CASES = [  # key, value as written, SI value read
     ("relief.rv1_setting", "13.8 MPa", 13.8e6),
     ("relief.rv1_setting", "2000 psi", 2000 * 6894.757293168361),
     ("relief.rv1_setting", 13.8e6, 13.8e6),
@@ -140,13 +151,28 @@ def test_a_value_is_read_the_same_way_in_every_file_kind(tmp_path, kind, key, va
     assert out[1] == (pytest.approx(si, rel=1e-12) if isinstance(si, float) else si)
 
 
-REFUSE_CASES = [          # key, value, words of the problem, the allowed text
-    ("relief.rv1_setting", "13.8 MPascal", "unknown unit 'MPascal'", "a quantity convertible to Pa: a value in (0, 70] MPa"),
-    ("relief.rv1_setting", "13.8 l/min", "cannot be converted to 'Pa'", "a quantity convertible to Pa: a value in (0, 70] MPa"),
+REFUSE_CASES = [  # key, value, words of the problem, the allowed text
+    (
+        "relief.rv1_setting",
+        "13.8 MPascal",
+        "unknown unit 'MPascal'",
+        "a quantity convertible to Pa: a value in (0, 70] MPa",
+    ),
+    (
+        "relief.rv1_setting",
+        "13.8 l/min",
+        "cannot be converted to 'Pa'",
+        "a quantity convertible to Pa: a value in (0, 70] MPa",
+    ),
     ("relief.rv1_setting", "80 MPa", "out of range", "a value in (0, 70] MPa"),
     ("relief.rv1_setting", "inf MPa", "not finite", "a value in (0, 70] MPa"),
     ("relief.rv1_setting", "abc", "cannot read a number", "a quantity convertible to Pa: a value in (0, 70] MPa"),
-    ("amplifier.voltage_limited", "maybe", "expected true or false, got 'maybe'", "true or false (or yes/no, on/off, any case)"),
+    (
+        "amplifier.voltage_limited",
+        "maybe",
+        "expected true or false, got 'maybe'",
+        "true or false (or yes/no, on/off, any case)",
+    ),
 ]
 
 
@@ -161,10 +187,10 @@ def test_a_value_is_refused_the_same_way_in_every_file_kind(tmp_path, key, value
         assert out[0] in ("refused", "refused-run"), (kind, out)
         if out[0] == "refused":
             assert words in out[1] and out[2] == allowed, (kind, out)
-        else:                                            # the sweep's run error: the same text
+        else:  # the sweep's run error: the same text
             assert words in out[1] and f"(allowed: {allowed})" in out[1], (kind, out)
     problems = {out[1] for out in outs.values() if out[0] == "refused"}
-    assert len(problems) == 1, problems                  # word for word, wherever the value was written
+    assert len(problems) == 1, problems  # word for word, wherever the value was written
 
 
 def _high_bound(tmp_path, key, value):
@@ -174,8 +200,10 @@ def _high_bound(tmp_path, key, value):
 
 
 @pytest.mark.parametrize("kind", ["scenario", "experiment", "sweep axis"])
-@pytest.mark.parametrize("value,expected", [("yes", True), ("No", False), ("on", True), ("OFF", False), (True, True),
-                                            ("true", True), ("FALSE", False)])
+@pytest.mark.parametrize(
+    "value,expected",
+    [("yes", True), ("No", False), ("on", True), ("OFF", False), (True, True), ("true", True), ("FALSE", False)],
+)
 def test_scenario_booleans_follow_the_one_rule(tmp_path, kind, value, expected):
     out = _outcome(READERS[kind], tmp_path, "bypass.enabled", value)
     assert out == ("ok", expected)
@@ -191,7 +219,9 @@ def test_a_non_boolean_is_refused_everywhere(tmp_path, value):
 
 
 def test_an_experiment_boolean_field_follows_the_one_rule(tmp_path):
-    text = EXPERIMENT.format(line="").replace("[figures]", "[ripple_check]\nenabled = \"Yes\"\nwindow = [\"1 s\", \"2 s\"]\n[figures]")
+    text = EXPERIMENT.format(line="").replace(
+        "[figures]", '[ripple_check]\nenabled = "Yes"\nwindow = ["1 s", "2 s"]\n[figures]'
+    )
     p = tmp_path / "e.toml"
     p.write_text(text)
     assert load_experiment(p)["ripple_check.enabled"] is True
@@ -296,7 +326,9 @@ def test_a_step_after_the_end_of_the_run_fails_at_load(tmp_path):
     e = ei.value
     assert "standard-step.toml" in e.source and e.key == "scenario.duration"
     assert "command.times" in str(e) and "2 s" in e.problem and "1 s" in e.problem
-    res = runner.invoke(app, ["simulate", "standard-step", "--out", str(tmp_path / "out"), "--set", "scenario.duration=1 s"])
+    res = runner.invoke(
+        app, ["simulate", "standard-step", "--out", str(tmp_path / "out"), "--set", "scenario.duration=1 s"]
+    )
     assert res.exit_code == 2 and "scenario.duration" in res.output and "command" in res.output
 
 
@@ -318,7 +350,11 @@ def test_backpressure_above_the_rv1_setting_names_both_keys():
     with pytest.raises(ParameterError) as ei:
         hr.load_scenario("standard-step", {"relief.rv1_setting": "3 MPa"})
     e = ei.value
-    assert e.key == "relief.rv1_setting" and "load.backpressure = 5.18 MPa" in e.problem and "relief.rv1_setting = 3 MPa" in e.problem
+    assert (
+        e.key == "relief.rv1_setting"
+        and "load.backpressure = 5.18 MPa" in e.problem
+        and "relief.rv1_setting = 3 MPa" in e.problem
+    )
     assert e.allowed == "load.backpressure < relief.rv1_setting"
     with pytest.raises(ParameterError) as ei:
         hr.load_scenario("standard-step", {"load.backpressure": "20.7 MPa"})
@@ -329,17 +365,22 @@ def test_a_speed_command_above_what_the_pump_delivers_is_refused():
     sc = hr.load_scenario("standard-step")
     v = {**sc.params.values, "load.backpressure": sc.backpressure}
     p = sc.params
-    kp = p["pump.speed"] * p["pump.n_pistons"] * p["pump.piston_area"] * p["pump.pitch_radius"] / math.pi   # Eq B.13
-    lim = (kp * math.tan(p["swashplate.max_angle"])
-           - (p["pump.leakage"] + p["hydraulic_motor.leakage"]) * sc.backpressure) / p["hydraulic_motor.displacement"]
+    kp = p["pump.speed"] * p["pump.n_pistons"] * p["pump.piston_area"] * p["pump.pitch_radius"] / math.pi  # Eq B.13
+    lim = (
+        kp * math.tan(p["swashplate.max_angle"]) - (p["pump.leakage"] + p["hydraulic_motor.leakage"]) * sc.backpressure
+    ) / p["hydraulic_motor.displacement"]
     assert max_motor_speed(v) == pytest.approx(lim, rel=1e-12) and 140 < lim < 150
     hr.load_scenario("standard-step", {"command.values": f"40 rad/s,{lim * 0.999} rad/s"})
     with pytest.raises(ParameterError) as ei:
         hr.load_scenario("standard-step", {"command.values": f"40 rad/s,{lim * 1.01} rad/s"})
     e = ei.value
     assert e.key == "command.values" and "pump can deliver" in e.problem and f"{lim:.4g} rad/s" in e.problem
-    assert "hydraulic_motor.displacement" in e.problem and "pump.speed" in e.problem and "swashplate.max_angle" in e.problem
-    with pytest.raises(ParameterError) as ei:         # the set changed: the key given is reported
+    assert (
+        "hydraulic_motor.displacement" in e.problem
+        and "pump.speed" in e.problem
+        and "swashplate.max_angle" in e.problem
+    )
+    with pytest.raises(ParameterError) as ei:  # the set changed: the key given is reported
         hr.load_scenario("standard-step", {"pump.speed": "100 rad/s"})
     assert ei.value.key == "pump.speed" and "command.values" in ei.value.allowed
 
@@ -358,7 +399,7 @@ def test_a_bare_number_on_the_command_line_warns_its_si_unit():
     assert sc.backpressure == 5.18
     with warnings.catch_warnings():
         warnings.simplefilter("error", BareNumberWarning)
-        hr.load_scenario("standard-step", {"load.backpressure": 5.18e6})      # a number (TOML, Python): SI, silent
+        hr.load_scenario("standard-step", {"load.backpressure": 5.18e6})  # a number (TOML, Python): SI, silent
         hr.load_scenario("standard-step", {"load.backpressure": "5.18 MPa"})
     res = runner.invoke(app, ["params", "show", "thesis", "--set", "relief.rv1_setting=20000000"])
     assert res.exit_code == 0
@@ -368,14 +409,18 @@ def test_a_bare_number_on_the_command_line_warns_its_si_unit():
 
 # ----------------------------------------------------------------------------- sweeps
 def test_sweep_dry_run_checks_each_run_as_the_real_run_does(tmp_path):
-    p = _write(tmp_path, "grid.toml", '[sweep]\nname = "g"\nscenario = "standard-step"\n[base]\n'
-               '"scenario.duration" = "0.6 s"\n"command.times" = ["0 s", "0.2 s"]\n'
-               '[axes]\n"load.backpressure" = ["25 MPa"]\n[metrics]\npeak = "peak"\n')
+    p = _write(
+        tmp_path,
+        "grid.toml",
+        '[sweep]\nname = "g"\nscenario = "standard-step"\n[base]\n'
+        '"scenario.duration" = "0.6 s"\n"command.times" = ["0 s", "0.2 s"]\n'
+        '[axes]\n"load.backpressure" = ["25 MPa"]\n[metrics]\npeak = "peak"\n',
+    )
     res = runner.invoke(app, ["sweep", str(p), "--dry-run"])
     assert res.exit_code == 2
     text = " ".join(res.output.split())
     assert "load.backpressure" in text and "out of range" in text and "a value in [0, 20.7] MPa" in text
-    tab = run_sweep(p, tmp_path / "out", workers=0)    # the real run: the same error, recorded
+    tab = run_sweep(p, tmp_path / "out", workers=0)  # the real run: the same error, recorded
     real = tab.column("error").to_pylist()[0]
     assert check_runs(load_sweep(p))[0][1] == real
     assert " ".join(real.split()) in text

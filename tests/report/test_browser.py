@@ -18,8 +18,9 @@ from urllib.parse import unquote
 
 import pytest
 
-pytestmark = pytest.mark.skipif(not (shutil.which("chromium") or shutil.which("chromium-browser")),
-                                reason="chromium is not installed")
+pytestmark = pytest.mark.skipif(
+    not (shutil.which("chromium") or shutil.which("chromium-browser")), reason="chromium is not installed"
+)
 
 PROBE = """<script>
 window.addEventListener('load', function () {
@@ -52,8 +53,9 @@ def probe(report_html, chromium):
     copy = report_html.parent / "report-probe.html"
     copy.write_text(report_html.read_text(encoding="utf-8").replace("</body>", PROBE + "</body>"), encoding="utf-8")
     try:
-        p = chromium("--window-size=1400,1000", "--hide-scrollbars", "--virtual-time-budget=20000", "--dump-dom",
-                         copy.as_uri())
+        p = chromium(
+            "--window-size=1400,1000", "--hide-scrollbars", "--virtual-time-budget=20000", "--dump-dom", copy.as_uri()
+        )
     finally:
         copy.unlink()
     m = re.search(r'<pre id="hydrorig-probe">(.*?)</pre>', p.stdout, re.S)
@@ -80,7 +82,7 @@ def test_every_claim_link_resolves(probe, report_html, both_sets):
     assert probe["dead"] == []
     text = report_html.read_text(encoding="utf-8")
     ids = {r["claim_id"] for r in both_sets.rows}
-    for cid in ids:                                       # every claim has its row and is linked to it
+    for cid in ids:  # every claim has its row and is linked to it
         assert f'id="claim-{cid}"' in text
         assert f'href="#claim-{cid}"' in text
     # the summary's links to claims resolve as well (they are among the in-page links checked above)
@@ -102,8 +104,13 @@ def test_print_shows_every_sets_verdicts(report_html, both_sets, tmp_path, chrom
     if shutil.which("pdftotext") is None:
         pytest.skip("pdftotext (poppler-utils) is not installed")
     pdf = tmp_path / "report.pdf"
-    p = chromium("--no-pdf-header-footer", f"--print-to-pdf={pdf}", "--virtual-time-budget=20000",
-                     report_html.as_uri(), timeout=400)
+    p = chromium(
+        "--no-pdf-header-footer",
+        f"--print-to-pdf={pdf}",
+        "--virtual-time-budget=20000",
+        report_html.as_uri(),
+        timeout=400,
+    )
     assert pdf.exists() and pdf.stat().st_size > 100_000, p.stderr[-2000:]
     txt = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], capture_output=True, text=True, timeout=200).stdout
     lines = txt.splitlines()
@@ -113,7 +120,7 @@ def test_print_shows_every_sets_verdicts(report_html, both_sets, tmp_path, chrom
     for cid in dict.fromkeys(r["claim_id"] for r in both_sets.rows):
         want = [verdict[(s, cid)] for s in sets]
         # the verdict matrix: one line per claim, the id first and every set's verdict last
-        if not any(ln.split()[:1] == [cid] and ln.split()[-len(sets):] == want for ln in lines if ln.strip()):
+        if not any(ln.split()[:1] == [cid] and ln.split()[-len(sets) :] == want for ln in lines if ln.strip()):
             missing.append((cid, want))
     assert not missing, f"printed verdict rows missing or cut off: {missing[:10]}"
     # the claims tables: a row per claim and set, each starting its set's cells with the set's name

@@ -45,9 +45,19 @@ def _judge(cid: str, outcomes: dict):
 
 
 # --------------------------------------------------------------------------- the effect rule
-@pytest.mark.parametrize("sim, verdict", [(1.05, "no"),      # effect +0.05 against +0.20: 75 % off
-                                          (1.16, "yes"), (1.24, "yes"), (1.12, "partly"), (1.29, "partly"),
-                                          (1.31, "no"), (0.98, "no"), (1.0, "no")])   # the sign must match
+@pytest.mark.parametrize(
+    "sim, verdict",
+    [
+        (1.05, "no"),  # effect +0.05 against +0.20: 75 % off
+        (1.16, "yes"),
+        (1.24, "yes"),
+        (1.12, "partly"),
+        (1.29, "partly"),
+        (1.31, "no"),
+        (0.98, "no"),
+        (1.0, "no"),
+    ],
+)  # the sign must match
 def test_a_ratio_near_one_is_judged_on_its_effect(sim, verdict):
     assert verdict_value(sim, 1.2, RATIO)[0] == verdict
     # the plain value rule would call every one of them "yes" (within 25 % of 1.2)
@@ -55,10 +65,10 @@ def test_a_ratio_near_one_is_judged_on_its_effect(sim, verdict):
 
 
 def test_halving_the_overshoot_is_an_effect_of_minus_one_half():
-    assert verdict_value(0.61, 0.5, RATIO)[0] == "yes"       # effect -0.39
-    assert verdict_value(0.70, 0.5, RATIO)[0] == "partly"    # -0.30: 40 % off
-    assert verdict_value(0.80, 0.5, RATIO)[0] == "no"        # -0.20: 60 % off
-    assert verdict_value(1.05, 0.5, RATIO)[0] == "no"        # the bypass adds overshoot: wrong sign
+    assert verdict_value(0.61, 0.5, RATIO)[0] == "yes"  # effect -0.39
+    assert verdict_value(0.70, 0.5, RATIO)[0] == "partly"  # -0.30: 40 % off
+    assert verdict_value(0.80, 0.5, RATIO)[0] == "no"  # -0.20: 60 % off
+    assert verdict_value(1.05, 0.5, RATIO)[0] == "no"  # the bypass adds overshoot: wrong sign
     assert "effect" in verdict_value(0.61, 0.5, RATIO)[1]
 
 
@@ -67,10 +77,10 @@ def test_efficiency_effect_with_the_published_scatter_as_floor():
     assert verdict_value(99.3, 100.0, EFFICIENCY)[0] == "yes"
     assert verdict_value(98.5, 100.0, EFFICIENCY)[0] == "partly"
     assert verdict_value(97.9, 100.0, EFFICIENCY)[0] == "no"
-    assert verdict_value(93.8, 95.0, EFFICIENCY)[0] == "yes"       # effect -6.2 against -5: 24 % off
-    assert verdict_value(97.0, 95.0, EFFICIENCY)[0] == "partly"     # -3 against -5: 40 % off
-    assert verdict_value(99.0, 95.0, EFFICIENCY)[0] == "no"         # -1 against -5
-    assert verdict_value(100.5, 95.0, EFFICIENCY)[0] == "no"        # no loss at all: wrong sign
+    assert verdict_value(93.8, 95.0, EFFICIENCY)[0] == "yes"  # effect -6.2 against -5: 24 % off
+    assert verdict_value(97.0, 95.0, EFFICIENCY)[0] == "partly"  # -3 against -5: 40 % off
+    assert verdict_value(99.0, 95.0, EFFICIENCY)[0] == "no"  # -1 against -5
+    assert verdict_value(100.5, 95.0, EFFICIENCY)[0] == "no"  # no loss at all: wrong sign
     assert C.SCATTER["F58-tr"][0] == 1.0 and C.SCATTER["F54-half"][0] is None
 
 
@@ -79,17 +89,25 @@ def test_the_ratio_claim_over_the_campaign_uses_every_point():
     under the value rule, within 25 % of 1.2)."""
     with_b = Series(P8, np.array([1.07, 1.09, 1.11, 1.05, 1.03, 1.01, 1.01, 0.99]))
     without = Series(P8, np.ones(8))
-    j = _judge("F56-ratio", {"constant-load-campaign": _outcome({"bypass:rms_ripple": with_b,
-                                                                  "no-bypass:rms_ripple": without})})
+    j = _judge(
+        "F56-ratio",
+        {"constant-load-campaign": _outcome({"bypass:rms_ripple": with_b, "no-bypass:rms_ripple": without})},
+    )
     assert j.verdict == "no", j
     ok = Series(P8, np.full(8, 1.21))
-    assert _judge("F56-ratio", {"constant-load-campaign": _outcome({"bypass:rms_ripple": ok,
-                                                                     "no-bypass:rms_ripple": without})}).verdict == "yes"
+    assert (
+        _judge(
+            "F56-ratio",
+            {"constant-load-campaign": _outcome({"bypass:rms_ripple": ok, "no-bypass:rms_ripple": without})},
+        ).verdict
+        == "yes"
+    )
 
 
 # --------------------------------------------------------------------------- no difference
-@pytest.mark.parametrize("diff, verdict", [(0.0, "yes"), (-0.9, "yes"), (1.5, "partly"), (-2.0, "partly"),
-                                           (2.5, "no"), (float("nan"), "no")])
+@pytest.mark.parametrize(
+    "diff, verdict", [(0.0, "yes"), (-0.9, "yes"), (1.5, "partly"), (-2.0, "partly"), (2.5, "no"), (float("nan"), "no")]
+)
 def test_no_difference_is_the_absolute_difference_against_the_tolerance(diff, verdict):
     assert verdict_same(diff, 1.0)[0] == verdict
 
@@ -106,7 +124,7 @@ def test_same_rise_time_claim_uses_the_absolute_difference():
 # --------------------------------------------------------------------------- points, missing values, limit cycles
 def test_points_without_a_value_cap_the_verdict():
     assert verdict_points(["yes"] * 8) == ("yes", verdict_points(["yes"] * 8)[1])
-    assert verdict_points(["yes"] * 3 + [None] * 5)[0] == "partly"     # 3 of 8 points: at most partly
+    assert verdict_points(["yes"] * 3 + [None] * 5)[0] == "partly"  # 3 of 8 points: at most partly
     assert verdict_points(["yes", "no", "no"] + [None] * 5)[0] == "no"
     assert verdict_points([None] * 8)[0] == "no"
 
@@ -132,19 +150,23 @@ def test_a_limit_cycling_point_counts_as_no_for_a_settled_response():
     lc[0] = True
     one = {"no-bypass:rise_time_ms": Series(P8, inside, lc=lc)}
     j = _judge("F55-range", {"constant-load-campaign": _outcome(one)})
-    assert j.verdict == "partly" and "limit cycle at 0 MPa" in j.note, j       # 7 yes, 1 no
+    assert j.verdict == "partly" and "limit cycle at 0 MPa" in j.note, j  # 7 yes, 1 no
     lc5 = np.zeros(8, bool)
     lc5[:5] = True
     five = {"no-bypass:rise_time_ms": Series(P8, inside, lc=lc5)}
-    assert _judge("F55-range", {"constant-load-campaign": _outcome(five)}).verdict == "no"   # 3 yes, 5 no
+    assert _judge("F55-range", {"constant-load-campaign": _outcome(five)}).verdict == "no"  # 3 yes, 5 no
     every = {"no-bypass:rise_time_ms": Series(P8, inside, lc=np.ones(8, bool))}
     j = _judge("F55-range", {"constant-load-campaign": _outcome(every)})
     assert j.verdict == "no" and j.simulated == C.LIMIT_CYCLE
     # a trend of a settled response with one limit-cycling point is no
     tr = {"no-bypass:rise_time_ms": Series(P8, 40 - P8, lc=lc)}
     assert _judge("F55-trend", {"constant-load-campaign": _outcome(tr)}).verdict == "no"
-    assert _judge("F55-trend", {"constant-load-campaign": _outcome(
-        {"no-bypass:rise_time_ms": Series(P8, 40 - P8)})}).verdict == "yes"
+    assert (
+        _judge(
+            "F55-trend", {"constant-load-campaign": _outcome({"no-bypass:rise_time_ms": Series(P8, 40 - P8)})}
+        ).verdict
+        == "yes"
+    )
 
 
 # --------------------------------------------------------------------------- trends by exact permutation p-value
@@ -170,10 +192,10 @@ def test_exact_p_value_is_the_share_of_all_orderings(y):
 def test_four_points_with_rho_08_is_not_yes():
     x = [0.0, 3.45, 6.9, 10.35]
     v, why, rho = verdict_trend(x, [10.0, 20.0, 40.0, 30.0], "increasing")
-    assert rho == pytest.approx(0.8) and v == "partly"            # p = 4/24
+    assert rho == pytest.approx(0.8) and v == "partly"  # p = 4/24
     assert "p = 0.167" in why
-    assert verdict_trend(x, [10.0, 20.0, 30.0, 40.0], "increasing")[0] == "yes"    # p = 1/24
-    assert verdict_trend(x[:3], [10.0, 20.0, 30.0], "increasing")[0] == "no"       # 3 points: no trend
+    assert verdict_trend(x, [10.0, 20.0, 30.0, 40.0], "increasing")[0] == "yes"  # p = 1/24
+    assert verdict_trend(x[:3], [10.0, 20.0, 30.0], "increasing")[0] == "no"  # 3 points: no trend
     assert verdict_trend(x, [40.0, 30.0, 20.0, 10.0], "increasing")[0] == "no"
 
 
@@ -193,13 +215,18 @@ def test_trend_verdict_follows_the_p_value():
 
 # --------------------------------------------------------------------------- simulated values from the model
 def test_schedule_claims_read_the_model_fit_not_the_published_table():
-    mod = {"schedule_model.kp_a": 0.1, "schedule_model.kp_b": 0.2, "schedule_model.ki_a": 3.0, "schedule_model.ki_b": 0.33}
+    mod = {
+        "schedule_model.kp_a": 0.1,
+        "schedule_model.kp_b": 0.2,
+        "schedule_model.ki_a": 3.0,
+        "schedule_model.ki_b": 0.33,
+    }
     o = {"critical-gain-sweep": _outcome({"zn:kp": Series([0, 6.9, 13.8], [0.1, 0.4, 1.6])}, mod)}
     for cid, key in (("E32-a", "kp_a"), ("E32-b", "kp_b"), ("E33-a", "ki_a"), ("E33-b", "ki_b")):
         j = _judge(cid, o)
         assert j.value == pytest.approx(mod[f"schedule_model.{key}"]), cid
     assert _judge("E32-b", o).verdict == "partly" and _judge("E33-b", o).verdict == "partly"
-    with pytest.raises(C.Missing):          # no model fit: not measured, never the published table
+    with pytest.raises(C.Missing):  # no model fit: not measured, never the published table
         _judge("E32-a", {"critical-gain-sweep": _outcome({}, {"schedule_table_3_3.kp_a": 0.0777})})
 
 
@@ -257,8 +284,17 @@ def test_no_predicted_claim_is_a_calibration_target_of_its_set(name):
     targets = _targets(ps)
     assert not predicted & targets, sorted(predicted & targets)
     assert all(bases[c][0] in ("fitted", "derived") for c in targets)
-    for cid in ("E32-a", "E32-b", "E33-a", "E33-b", "F510-pump", "F512-motor", "F43-fail", "T31-k0",
-                *[f"F59-f{k}" for k in range(1, 7)]):
+    for cid in (
+        "E32-a",
+        "E32-b",
+        "E33-a",
+        "E33-b",
+        "F510-pump",
+        "F512-motor",
+        "F43-fail",
+        "T31-k0",
+        *[f"F59-f{k}" for k in range(1, 7)],
+    ):
         assert bases[cid][0] == "derived", (name, cid, bases[cid])
 
 
@@ -276,9 +312,15 @@ def test_the_literal_set_has_nothing_fitted_and_the_calibrated_one_its_targets()
 
 
 def test_a_parameter_chosen_to_give_a_claim_makes_it_derived_and_pinned():
-    ps = hr.load_params("thesis").derive({"pump.leakage": {"value": hr.load_params("thesis")["pump.leakage"],
-                                                          "source": "chosen so the rise time at 6.9 MPa is 17 ms "
-                                                                    "(Figure 3.7)"}}, name="chosen")
+    ps = hr.load_params("thesis").derive(
+        {
+            "pump.leakage": {
+                "value": hr.load_params("thesis")["pump.leakage"],
+                "source": "chosen so the rise time at 6.9 MPa is 17 ms (Figure 3.7)",
+            }
+        },
+        name="chosen",
+    )
     b = claim_bases(ps)
     assert b["F37-6.9"][0] == "derived" and "pump.leakage" in b["F37-6.9"][1]
     assert claim_bases(hr.load_params("thesis"))["F37-6.9"][0] == "predicted"
@@ -304,12 +346,17 @@ def _campaign(pset):
 def test_a_deliberately_wrong_set_scores_lower_on_the_same_predicted_claims():
     cal = hr.load_params("thesis-calibrated")
     g = cal.get
-    wrong = cal.derive({"fluid.bulk_modulus": g("fluid.bulk_modulus") / 2,
-                        "swashplate.coulomb": 2 * g("swashplate.coulomb"), "swashplate.viscous": 2 * g("swashplate.viscous"),
-                        "hydraulic_motor.coulomb": 2 * g("hydraulic_motor.coulomb"),
-                        "hydraulic_motor.viscous": 2 * g("hydraulic_motor.viscous"),
-                        "hydraulic_motor.static_friction": 2 * g("hydraulic_motor.static_friction")},
-                       name="deliberately-wrong")
+    wrong = cal.derive(
+        {
+            "fluid.bulk_modulus": g("fluid.bulk_modulus") / 2,
+            "swashplate.coulomb": 2 * g("swashplate.coulomb"),
+            "swashplate.viscous": 2 * g("swashplate.viscous"),
+            "hydraulic_motor.coulomb": 2 * g("hydraulic_motor.coulomb"),
+            "hydraulic_motor.viscous": 2 * g("hydraulic_motor.viscous"),
+            "hydraulic_motor.static_friction": 2 * g("hydraulic_motor.static_friction"),
+        },
+        name="deliberately-wrong",
+    )
     rw = {r["claim_id"]: r for r in _campaign(wrong)}
     rc = {r["claim_id"]: r for r in _campaign(cal)}
     same = [c for c, r in rw.items() if r["set_basis"] == "predicted" and CLAIMS[c]["experiment"] in SHORT]
@@ -326,8 +373,12 @@ def test_observations_have_a_test_and_a_value_for_a_set():
     rows = C.evaluate_observations({}, "thesis")
     assert [r["obs_id"] for r in rows] == [o[0] for o in C.OBSERVATIONS]
     assert all(r["holds"] == "no" and "not measured" in r["note"] for r in rows)
-    under = {"bypass:percent_overshoot": Series(P8, np.full(8, 20.0)), "no-bypass:percent_overshoot": Series(P8, np.full(8, 40.0)),
-             "bypass:undershoot_percent": Series(P8, np.full(8, 9.0)), "no-bypass:undershoot_percent": Series(P8, np.full(8, 10.0))}
+    under = {
+        "bypass:percent_overshoot": Series(P8, np.full(8, 20.0)),
+        "no-bypass:percent_overshoot": Series(P8, np.full(8, 40.0)),
+        "bypass:undershoot_percent": Series(P8, np.full(8, 9.0)),
+        "no-bypass:undershoot_percent": Series(P8, np.full(8, 10.0)),
+    }
     r = C.evaluate_observations({"constant-load-campaign": _outcome(under)}, "x")[0]
     assert r["holds"] == "yes" and "50 % of the overshoot" in r["note"]
     under["bypass:undershoot_percent"] = Series(P8, np.full(8, 2.0))
@@ -335,8 +386,20 @@ def test_observations_have_a_test_and_a_value_for_a_set():
 
 
 def test_rule_and_basis_texts_state_every_part():
-    for words in ("25 %", "50 %", "effect", "1.05", "no difference", "scatter", "p-value", "at least 4",
-                  "caps the verdict", "limit-cycles counts as \"no\"", "hard stop", "modelled input"):
+    for words in (
+        "25 %",
+        "50 %",
+        "effect",
+        "1.05",
+        "no difference",
+        "scatter",
+        "p-value",
+        "at least 4",
+        "caps the verdict",
+        'limit-cycles counts as "no"',
+        "hard stop",
+        "modelled input",
+    ):
         assert words in C.RULE_TEXT, words
     for words in ("derived", "fitted", "predicted", "interpolation", "headline"):
         assert words in C.BASIS_TEXT, words

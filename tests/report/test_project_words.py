@@ -88,8 +88,11 @@ def test_the_conventions_are_documented_with_anchors():
     cited = set()
     for p in _files():
         if p.suffix in (".py", ".toml", ".csv", ".md"):
-            cited |= set(re.findall(r"docs/conventions\.md, ([a-z][a-z -]*[a-z])", p.read_text(encoding="utf-8",
-                                                                                                 errors="ignore")))
+            cited |= set(
+                re.findall(
+                    r"docs/conventions\.md, ([a-z][a-z -]*[a-z])", p.read_text(encoding="utf-8", errors="ignore")
+                )
+            )
     sections = {m.lower() for m in re.findall(r"^## (.+)$", text, re.M)}
     assert cited and cited <= sections, sorted(cited - sections)
 

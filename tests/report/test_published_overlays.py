@@ -20,8 +20,11 @@ from hydrorig.report.plots import read_meta
 def _claims_of_figure(exp_name: str, fig: str) -> set[str]:
     """Claims of ``exp_name`` whose thesis reference is Figure ``fig`` (or a panel of it)."""
     pat = re.compile(rf"^Figure {re.escape(fig)}(\(|$|\s)")
-    return {c["claim_id"] for c in load_claims()
-            if EXPERIMENT_OF_CLAIM.get(c["experiment"], c["experiment"]) == exp_name and pat.match(c["thesis_ref"])}
+    return {
+        c["claim_id"]
+        for c in load_claims()
+        if EXPERIMENT_OF_CLAIM.get(c["experiment"], c["experiment"]) == exp_name and pat.match(c["thesis_ref"])
+    }
 
 
 def _figure_files(outcome, fig: str) -> list[Path]:
@@ -34,8 +37,12 @@ CASES = [(n, f) for n in shipped_experiments() for f in load_experiment(n).figur
 
 def test_the_experiments_declare_the_figures_with_published_values():
     declared = {(n, f) for n, f in CASES}
-    with_claims = {(EXPERIMENT_OF_CLAIM.get(c["experiment"], c["experiment"]), m.group(1))
-                   for c in load_claims() for m in [re.match(r"^Figure (\d+\.\d+)", c["thesis_ref"])] if m}
+    with_claims = {
+        (EXPERIMENT_OF_CLAIM.get(c["experiment"], c["experiment"]), m.group(1))
+        for c in load_claims()
+        for m in [re.match(r"^Figure (\d+\.\d+)", c["thesis_ref"])]
+        if m
+    }
     assert with_claims <= declared, sorted(with_claims - declared)
 
 
@@ -48,7 +55,7 @@ def test_every_figure_draws_its_published_values(both_sets, exp_name, fig):
         assert files, f"{s}: Figure {fig} of {exp_name} was not drawn"
         drawn = {cid for f in files for cid, _ in read_meta(f)["published"]}
         assert want <= drawn, f"{s}: Figure {fig} does not draw {sorted(want - drawn)}"
-        for f in files:                                  # every figure says what it shows
+        for f in files:  # every figure says what it shows
             meta = read_meta(f)
             assert meta["title"].startswith(f"Figure {fig}")
             assert len(meta["description"]) > 40
@@ -80,13 +87,24 @@ def test_overlays_take_their_numbers_from_the_claims():
 def test_a_drawn_overlay_is_recorded_in_the_png(tmp_path):
     from hydrorig.report.plots import metric_panels
 
-    p = metric_panels(tmp_path / "f.png", [0.0, 1.0, 2.0], [{"ylabel": "rise time (ms)", "overlays": [
-        P.band("F38-range"), P.note("F38-trend", "decreasing")], "curves": [{"label": "x", "y": [20.0, 18.0, 16.0]}]}],
-        xlabel="pressure (MPa)", title="Figure 3.8: test", caption="A test figure.")
+    p = metric_panels(
+        tmp_path / "f.png",
+        [0.0, 1.0, 2.0],
+        [
+            {
+                "ylabel": "rise time (ms)",
+                "overlays": [P.band("F38-range"), P.note("F38-trend", "decreasing")],
+                "curves": [{"label": "x", "y": [20.0, 18.0, 16.0]}],
+            }
+        ],
+        xlabel="pressure (MPa)",
+        title="Figure 3.8: test",
+        caption="A test figure.",
+    )
     meta = read_meta(p)
     assert meta["title"] == "Figure 3.8: test" and meta["description"] == "A test figure."
     assert [c for c, _ in meta["published"]] == ["F38-range", "F38-trend"]
     from PIL import Image
 
     with Image.open(p) as im:
-        assert im.mode == "P"                           # a palette PNG
+        assert im.mode == "P"  # a palette PNG

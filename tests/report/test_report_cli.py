@@ -24,8 +24,10 @@ def test_experiment_run_quick(tmp_path):
 
 def test_bad_experiment_file_one_clear_error(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text('[experiment]\nname = "x"\ntitle = "x"\nthesis = "x"\nchapter = "3"\nprocedure = "model-constants"\n'
-                   '[pump]\nfull_stroke = "20 furlongs"\n')
+    bad.write_text(
+        '[experiment]\nname = "x"\ntitle = "x"\nthesis = "x"\nchapter = "3"\nprocedure = "model-constants"\n'
+        '[pump]\nfull_stroke = "20 furlongs"\n'
+    )
     res = runner.invoke(app, ["experiment", "run", str(bad), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2
     assert str(bad) in res.output and "pump.full_stroke" in res.output
@@ -33,8 +35,21 @@ def test_bad_experiment_file_one_clear_error(tmp_path):
 
 
 def test_reproduce_quick_subset(tmp_path):
-    res = runner.invoke(app, ["reproduce", "--params", "thesis", "--experiment", "model-constants", "--quick",
-                              "--data", "none", "--out", str(tmp_path)])
+    res = runner.invoke(
+        app,
+        [
+            "reproduce",
+            "--params",
+            "thesis",
+            "--experiment",
+            "model-constants",
+            "--quick",
+            "--data",
+            "none",
+            "--out",
+            str(tmp_path),
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert (tmp_path / "report.html").exists() and (tmp_path / "claims.csv").exists()
     assert "thesis" in res.output

@@ -24,8 +24,10 @@ def test_units_beside_simulated_values_and_ranges_low_to_high():
     c = {"kind": "range", "published": "29.8 to 28.8", "low": "28.8", "high": "29.8", "unit": "Hz"}
     assert H.published_html(c) == "28.8 to 29.8 Hz"
     assert H.published_html({"kind": "range", "published": ">30", "low": "30", "high": "", "unit": "%"}) == "> 30 %"
-    assert H.published_html({"kind": "range", "published": "100 +/- 1", "low": "99", "high": "101",
-                             "unit": "rad/s"}) == "100 +/- 1 rad/s (99 to 101)"
+    assert (
+        H.published_html({"kind": "range", "published": "100 +/- 1", "low": "99", "high": "101", "unit": "rad/s"})
+        == "100 +/- 1 rad/s (99 to 101)"
+    )
     assert H.figure_label("figure-3-7_6.9MPa") == "Figure 3.7 (6.9 MPa)"
     assert H.figure_label("figure-4-3_responses") == "Figure 4.3 (time histories)"
 
@@ -38,7 +40,7 @@ def test_the_report_shows_words_not_nonsense_numbers(both_sets, report_html):
             assert r["simulated"] == LIMIT_CYCLE, r
         for v in re.findall(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?", r["simulated"]):
             if r["unit"] == "%":
-                assert abs(float(v)) < 1e4, r                # no "-34402 %" or "3.927e+06 %"
+                assert abs(float(v)) < 1e4, r  # no "-34402 %" or "3.927e+06 %"
                 assert float(v) == 0 or abs(float(v)) > 1e-6, r
     text = report_html.read_text(encoding="utf-8")
     cells = re.findall(r'<td class="num">([^<]*)</td>', text)
@@ -78,7 +80,7 @@ def test_provenance_block(both_sets, report_html):
     assert prov["solver"] and all(g["control_rate"] for g in prov["solver"])
     import hydrorig as hr
 
-    sc = hr.load_scenario("standard-step")          # the plant step the runs use (the engine's default)
+    sc = hr.load_scenario("standard-step")  # the plant step the runs use (the engine's default)
     step = f"{1e3 / (sc.control_rate * sc.substeps):g} ms ({sc.substeps} per sample)"
     assert any(g["plant_step"] == step for g in prov["solver"]), (step, [g["plant_step"] for g in prov["solver"]])
     text = report_html.read_text(encoding="utf-8")

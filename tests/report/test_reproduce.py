@@ -47,7 +47,10 @@ def test_literal_set_verdicts_are_honest(full):
     # the literal model limit-cycles after the Chapter 5 step: those claims are "no", and say why
     assert rows["F54-half"]["verdict"] == "no" and "limit-cycle" in rows["F54-half"]["note"]
     # the schedule coefficients are this model's own fit, not the published table's refit
-    assert rows["E32-b"]["simulated"] != rows["E32-b"]["published"] and "own Ziegler-Nichols designs" in rows["E32-b"]["note"]
+    assert (
+        rows["E32-b"]["simulated"] != rows["E32-b"]["published"]
+        and "own Ziegler-Nichols designs" in rows["E32-b"]["note"]
+    )
     # the literal set has no calibration targets: every claim is derived or predicted, and the headline is the predictions
     assert {r["set_basis"] for r in full.rows} == {"derived", "predicted"}
     assert rows["F512-motor"]["set_basis"] == "derived" and rows["F43-fail"]["set_basis"] == "derived"
@@ -93,10 +96,13 @@ def test_report_opens_in_headless_chromium(full, chromium):
 
 def test_two_sets_give_98_rows_each(tmp_path):
     variant = tmp_path / "stiff.toml"
-    variant.write_text('[meta]\nname = "stiff"\nbase = "thesis"\ndescription = "test variant"\n'
-                       '[fluid]\nbulk_modulus = { value = "1.6e9 Pa", source = "test" }\n')
-    reproduce(tmp_path / "out", ["thesis", str(variant)], experiments=["model-constants", "pump-step"],
-              quick=True, data="csv")
+    variant.write_text(
+        '[meta]\nname = "stiff"\nbase = "thesis"\ndescription = "test variant"\n'
+        '[fluid]\nbulk_modulus = { value = "1.6e9 Pa", source = "test" }\n'
+    )
+    reproduce(
+        tmp_path / "out", ["thesis", str(variant)], experiments=["model-constants", "pump-step"], quick=True, data="csv"
+    )
     cols, rows = _rows(tmp_path / "out" / "claims.csv")
     assert cols == CLAIM_COLUMNS and len(rows) == 196
     for s in ("thesis", "stiff"):
@@ -116,6 +122,7 @@ def test_deviations_of_the_calibrated_set_are_the_ones_its_file_lists():
     from importlib import resources
 
     import hydrorig as hr
+
     text = (resources.files("hydrorig.params") / "data" / "thesis-calibrated.toml").read_text()
     listed = {f"{sec}.{k}" for sec, tab in tomllib.loads(text).items() if sec != "meta" for k in tab}
     dev = hr.load_params("thesis-calibrated").differences(hr.load_params("thesis"))

@@ -21,8 +21,14 @@ def test_overrides_keep_the_given_parameter_set(thesis):
     sc2 = sc.set({"load.backpressure": "6.9 MPa"})
     assert sc2.params["fluid.bulk_modulus"] == pytest.approx(1.0e9)
     assert sc2.backpressure == pytest.approx(6.9e6)
-    r = hr.simulate(sc, overrides={"hydraulic_motor.coulomb": "2.0 N*m", "scenario.duration": "0.1 s",
-                                    "command.times": ["0 s", "0.05 s"]})
+    r = hr.simulate(
+        sc,
+        overrides={
+            "hydraulic_motor.coulomb": "2.0 N*m",
+            "scenario.duration": "0.1 s",
+            "command.times": ["0 s", "0.05 s"],
+        },
+    )
     assert r.scenario.params["fluid.bulk_modulus"] == pytest.approx(1.0e9)
     assert r.scenario.params["hydraulic_motor.coulomb"] == pytest.approx(2.0)
 

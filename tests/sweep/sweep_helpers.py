@@ -32,4 +32,3 @@ def rows(table) -> list[dict]:
     for r in table.to_pylist():
         out.append({k: ("NaN" if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()})
     return out
-

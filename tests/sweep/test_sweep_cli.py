@@ -29,7 +29,7 @@ def test_cli_runs_and_resumes(tmp_path):
     spec.write_text(SPEC)
     out = tmp_path / "out"
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "0", "--quiet"])
-    assert res.exit_code == 1, res.output                  # a run failed: the sweep says so in its status
+    assert res.exit_code == 1, res.output  # a run failed: the sweep says so in its status
     assert "3 runs: 3 run now, 0 already done; 2 ok, 1 failed" in " ".join(res.output.split())
     assert "1 run failed" in res.output
     assert "out of range" in res.output

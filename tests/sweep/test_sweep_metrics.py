@@ -6,13 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from sweep_helpers import SHORT_BASE
 
 import hydrorig as hr
 from hydrorig.analysis import rms_ripple, step_metrics
 from hydrorig.sweep import SweepError, evaluate
 from hydrorig.sweep.metrics import RECIPES, _resolve, _time, _window
-
-from sweep_helpers import SHORT_BASE
 
 
 def test_time_and_window_parsing():
@@ -33,17 +32,26 @@ def test_recipes_match_the_toolkit():
     sc = hr.load_scenario("standard-step", ov)
     r = hr.simulate(sc)
     w = r["motor_speed_rad_s"]
-    res = evaluate("standard-step", [ov], {
-        "rt": "rise_time", "po": "percent_overshoot", "st": {"recipe": "settling_time", "band": 0.05},
-        "po_cmd": {"recipe": "percent_overshoot", "final": "command", "initial": "command"},
-        "rip": {"recipe": "ripple_rms", "window": ["0.4 s", "end"]},
-        "pmax": {"recipe": "max", "column": "pump_pressure_Pa"},
-        "last": {"recipe": "last", "column": "swash_deg"},
-        "qb": {"recipe": "volume", "which": "bypass"},
-        "eta_self": {"recipe": "relative_efficiency", "method": "ratio_of_means",
-                     "reference": {"load.backpressure": "4 MPa"}},
-        "bad": {"recipe": "mean", "window": ["5 s", "6 s"]},
-    })[0]
+    res = evaluate(
+        "standard-step",
+        [ov],
+        {
+            "rt": "rise_time",
+            "po": "percent_overshoot",
+            "st": {"recipe": "settling_time", "band": 0.05},
+            "po_cmd": {"recipe": "percent_overshoot", "final": "command", "initial": "command"},
+            "rip": {"recipe": "ripple_rms", "window": ["0.4 s", "end"]},
+            "pmax": {"recipe": "max", "column": "pump_pressure_Pa"},
+            "last": {"recipe": "last", "column": "swash_deg"},
+            "qb": {"recipe": "volume", "which": "bypass"},
+            "eta_self": {
+                "recipe": "relative_efficiency",
+                "method": "ratio_of_means",
+                "reference": {"load.backpressure": "4 MPa"},
+            },
+            "bad": {"recipe": "mean", "window": ["5 s", "6 s"]},
+        },
+    )[0]
     m = step_metrics(r.t, w, 0.2)
     assert res["status"] == "ok"
     assert res["rt"] == pytest.approx(m.rise_time, nan_ok=True)
@@ -76,10 +84,10 @@ def test_limit_cycle_recipe_on_a_run_with_and_one_without():
     assert lit["lc"] == 1.0 and cal["lc"] == 0.0
     r_lit = hr.simulate("standard-step", params="thesis")
     r_cal = hr.simulate("standard-step", params="thesis-calibrated")
-    late = r_lit.t >= 3.0                                   # the last second, 1 s after the step
+    late = r_lit.t >= 3.0  # the last second, 1 s after the step
     ptp_lit = np.ptp(r_lit["motor_speed_rad_s"][late])
     ptp_cal = np.ptp(r_cal["motor_speed_rad_s"][late])
-    assert ptp_lit > 10.0 and ptp_cal < 0.1                 # rad/s: a cycle, and a settled speed
+    assert ptp_lit > 10.0 and ptp_cal < 0.1  # rad/s: a cycle, and a settled speed
     assert lit["lcf"] == pytest.approx(_zero_crossing_hz(r_lit.t[late], r_lit["motor_speed_rad_s"][late]), rel=0.03)
     assert math.isnan(cal["lcf"])
     assert 0.25 * ptp_lit < lit["lca"] <= 0.5 * ptp_lit and cal["lca"] < 1e-3 * lit["lca"]

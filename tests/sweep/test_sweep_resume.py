@@ -12,10 +12,9 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from sweep_helpers import rows
 
 from hydrorig.sweep import execute_sweep, load_sweep
-
-from sweep_helpers import rows
 
 # 40 runs of 12 s simulated time (about 20 ms each), one run per batch: the sweep takes long
 # enough to be killed after its first part files and well before its end.
@@ -49,15 +48,29 @@ def test_sigkill_then_resume_gives_the_uninterrupted_table(tmp_path):
     spec.write_text(SPEC)
     n = load_sweep(spec).n_runs
     killed = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "hydrorig.cli.main", "sweep", str(spec), "--out", str(killed),
-                             "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "hydrorig.cli.main",
+            "sweep",
+            str(spec),
+            "--out",
+            str(killed),
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
     try:
         t_end = time.monotonic() + 120
         while not _parts(killed) and proc.poll() is None and time.monotonic() < t_end:
             time.sleep(0.002)
         assert proc.poll() is None, "the sweep ended before it could be killed: " + proc.stderr.read().decode()[-2000:]
-        os.killpg(proc.pid, signal.SIGKILL)         # the whole session: main process, fork server, workers
+        os.killpg(proc.pid, signal.SIGKILL)  # the whole session: main process, fork server, workers
     finally:
         proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL

@@ -7,12 +7,11 @@ import math
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from sweep_helpers import SHORT_BASE, rows, small_grid
 
 import hydrorig as hr
 from hydrorig.analysis import relative_efficiency_ratio_of_means, step_metrics
 from hydrorig.sweep import LocalPool, evaluate, execute_sweep, load_sweep, read_results, run_sweep
-
-from sweep_helpers import SHORT_BASE, rows, small_grid
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +30,9 @@ def test_one_worker_table_is_complete_and_right(reference_table, tmp_path):
         assert c in tab.column_names
     assert tab.schema.field("load.backpressure").metadata[b"unit"] == b"Pa"
     r0 = tab.to_pylist()[0]
-    assert r0["load.backpressure"] == 2e6 and r0["load.backpressure.written"] == "2 MPa" and r0["bypass.enabled"] is True
+    assert (
+        r0["load.backpressure"] == 2e6 and r0["load.backpressure.written"] == "2 MPa" and r0["bypass.enabled"] is True
+    )
     # the metrics are the toolkit's, applied to the same run done by hand
     sc = hr.load_scenario("standard-step", {**SHORT_BASE, "load.backpressure": "2 MPa"})
     r = hr.simulate(sc)
@@ -39,8 +40,9 @@ def test_one_worker_table_is_complete_and_right(reference_table, tmp_path):
     assert r0["rise_time"] == pytest.approx(m.rise_time, nan_ok=True, rel=1e-12)
     assert r0["percent_overshoot"] == pytest.approx(m.percent_overshoot, rel=1e-12)
     assert r0["peak_pressure"] == pytest.approx(r["pump_pressure_Pa"].max(), rel=1e-12)
-    rn = hr.simulate(hr.load_scenario("standard-step", {**SHORT_BASE, "load.backpressure": "2 MPa",
-                                                        "bypass.enabled": False}))
+    rn = hr.simulate(
+        hr.load_scenario("standard-step", {**SHORT_BASE, "load.backpressure": "2 MPa", "bypass.enabled": False})
+    )
     eta = relative_efficiency_ratio_of_means(r.t, r["motor_speed_rad_s"], rn["motor_speed_rad_s"], 0.2, 0.601)
     assert r0["eta"] == pytest.approx(eta, rel=1e-12)
     # a run without the bypass is its own reference
@@ -60,8 +62,9 @@ def test_in_process_same_table(reference_table, tmp_path):
 
 def test_dask_local_cluster_same_table(reference_table, tmp_path):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         out = execute_sweep(small_grid(), tmp_path / "dask", scheduler=cluster.scheduler_address, batch=2)
     assert out.stats.backend == "dask" and out.stats.workers == 2
     assert rows(out.table) == rows(reference_table)
@@ -95,8 +98,13 @@ def test_failing_runs_are_recorded_and_the_sweep_goes_on(tmp_path):
 def test_worker_death_is_retried_elsewhere(reference_table, tmp_path):
     # run 3 kills its worker process (SIGKILL) on its first attempt: the worker is replaced, the
     # batch retried, and the table is the one of an undisturbed sweep
-    out = execute_sweep(small_grid(), tmp_path / "die", workers=2, batch=3,
-                        _hooks={"die_on": [3], "die_dir": str(tmp_path), "die_times": 1})
+    out = execute_sweep(
+        small_grid(),
+        tmp_path / "die",
+        workers=2,
+        batch=3,
+        _hooks={"die_on": [3], "die_dir": str(tmp_path), "die_times": 1},
+    )
     assert len(list(tmp_path.glob("died-3-*"))) == 1
     assert out.stats.worker_restarts >= 1
     assert rows(out.table) == rows(reference_table)
@@ -104,8 +112,9 @@ def test_worker_death_is_retried_elsewhere(reference_table, tmp_path):
 
 def test_worker_death_is_bounded(reference_table, tmp_path):
     d = small_grid()
-    out = execute_sweep(d, tmp_path / "die2", workers=2, batch=2,
-                        _hooks={"die_on": [1], "die_dir": str(tmp_path), "die_times": 99})
+    out = execute_sweep(
+        d, tmp_path / "die2", workers=2, batch=2, _hooks={"die_on": [1], "die_dir": str(tmp_path), "die_times": 99}
+    )
     st = out.table.column("status").to_pylist()
     assert st.count("failed") == 1 and st[1] == "failed"
     assert "WorkerDied" in out.table.column("error").to_pylist()[1]
@@ -129,8 +138,13 @@ def test_keep_series(tmp_path):
 
 def test_pool_reuse_and_evaluate():
     with LocalPool(2) as pool:
-        res = evaluate("standard-step", [{**SHORT_BASE, "load.backpressure": f"{p} MPa"} for p in (1, 3, 40)],
-                       ["percent_overshoot", "steady_speed"], pool=pool, batch=1)
+        res = evaluate(
+            "standard-step",
+            [{**SHORT_BASE, "load.backpressure": f"{p} MPa"} for p in (1, 3, 40)],
+            ["percent_overshoot", "steady_speed"],
+            pool=pool,
+            batch=1,
+        )
     assert [r["status"] for r in res] == ["ok", "ok", "failed"]
     serial = evaluate("standard-step", [{**SHORT_BASE, "load.backpressure": "3 MPa"}], ["percent_overshoot"])
     assert serial[0]["percent_overshoot"] == res[1]["percent_overshoot"]

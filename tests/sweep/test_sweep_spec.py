@@ -7,11 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from hydrorig.sweep import SweepError, load_sweep, run_sweep, shipped_sweeps
-from hydrorig.params import ParameterError
-
 from sweep_helpers import small_grid
+
+from hydrorig.params import ParameterError
+from hydrorig.sweep import SweepError, load_sweep, run_sweep, shipped_sweeps
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -42,32 +41,48 @@ def test_shipped_sweeps_load():
     assert load_sweep("bulk-modulus-friction-lhs").n_runs == 64
 
 
-@pytest.mark.parametrize("text, key, words", [
-    (GOOD.replace("load.backpressure", "load.backpresure"), "axes.load.backpresure", "did you mean 'load.backpressure'"),
-    (GOOD + '"fluid.bulk_modulus" = ["1.2 GPa", "3 m"]\n', "axes.fluid.bulk_modulus", "cannot be converted"),
-    (GOOD + '"bypass.enabled" = []\n', "axes.bypass.enabled", "empty axis"),
-    (GOOD + '"scenario.seed" = { start = 0, stop = 5, num = 0 }\n', "axes.scenario.seed", "empty axis"),
-    (GOOD + '"load.flywheel" = [true, "maybe"]\n', "axes.load.flywheel", "true or false"),
-    (GOOD + '"bypass.controller" = ["pid", "pd"]\n', "axes.bypass.controller", "not a valid choice"),
-    (GOOD + '"bypass_controller.kp" = [0.013]\n', "axes.bypass_controller.kp", "bare number"),
-    (GOOD + "[metrics]\nrt = \"rise_tim\"\n", "metrics.rt", "unknown metric recipe"),
-    (GOOD + "[metrics]\nrt = { recipe = \"rise_time\", column = \"speed\" }\n", "metrics.rt.column", "unknown column"),
-    (GOOD + "[metrics]\nm = { recipe = \"mean\", window = [\"1 s\", \"2 m/s\"] }\n", "metrics.m.window", "time"),
-    (GOOD.replace("[sweep]", "[sweep]\nsampels = 4"), "sweep.sampels", "did you mean 'samples'"),
-    (GOOD + "[base]\n\"load.backpressure\" = \"3 MPa\"\n", "axes.load.backpressure", "also set in [base]"),
-    (GOOD + "[base]\n\"solver.substep\" = 3\n", "base.solver.substep", "unknown key"),
-    (GOOD + "[sample]\n\"fluid.bulk_modulus\" = { dist = \"uniform\", low = \"1 GPa\", high = \"2 GPa\" }\n",
-     "sweep.samples", "positive whole number"),
-    (GOOD.replace("[sweep]", "[sweep]\nsampling = \"lhs\"\nsamples = 4") +
-     "[sample]\n\"fluid.bulk_modulus\" = { dist = \"gauss\", mean = \"1 GPa\" }\n", "sample.fluid.bulk_modulus.dist",
-     "unknown distribution"),
-    (GOOD.replace("[sweep]", "[sweep]\nsampling = \"lhs\"\nsamples = 4") +
-     "[sample]\n\"fluid.bulk_modulus\" = { dist = \"uniform\", low = \"2 GPa\", high = \"1 GPa\" }\n",
-     "sample.fluid.bulk_modulus", "low must be below high"),
-    ("[sweep]\nscenario = \"no-such-scenario\"\n", "sweep.scenario", "file not found"),
-    ("[sweep\nscenario = 1", "-", "not valid TOML"),
-    (GOOD + "[extra]\nx = 1\n", "extra", "unknown table"),
-])
+@pytest.mark.parametrize(
+    "text, key, words",
+    [
+        (
+            GOOD.replace("load.backpressure", "load.backpresure"),
+            "axes.load.backpresure",
+            "did you mean 'load.backpressure'",
+        ),
+        (GOOD + '"fluid.bulk_modulus" = ["1.2 GPa", "3 m"]\n', "axes.fluid.bulk_modulus", "cannot be converted"),
+        (GOOD + '"bypass.enabled" = []\n', "axes.bypass.enabled", "empty axis"),
+        (GOOD + '"scenario.seed" = { start = 0, stop = 5, num = 0 }\n', "axes.scenario.seed", "empty axis"),
+        (GOOD + '"load.flywheel" = [true, "maybe"]\n', "axes.load.flywheel", "true or false"),
+        (GOOD + '"bypass.controller" = ["pid", "pd"]\n', "axes.bypass.controller", "not a valid choice"),
+        (GOOD + '"bypass_controller.kp" = [0.013]\n', "axes.bypass_controller.kp", "bare number"),
+        (GOOD + '[metrics]\nrt = "rise_tim"\n', "metrics.rt", "unknown metric recipe"),
+        (GOOD + '[metrics]\nrt = { recipe = "rise_time", column = "speed" }\n', "metrics.rt.column", "unknown column"),
+        (GOOD + '[metrics]\nm = { recipe = "mean", window = ["1 s", "2 m/s"] }\n', "metrics.m.window", "time"),
+        (GOOD.replace("[sweep]", "[sweep]\nsampels = 4"), "sweep.sampels", "did you mean 'samples'"),
+        (GOOD + '[base]\n"load.backpressure" = "3 MPa"\n', "axes.load.backpressure", "also set in [base]"),
+        (GOOD + '[base]\n"solver.substep" = 3\n', "base.solver.substep", "unknown key"),
+        (
+            GOOD + '[sample]\n"fluid.bulk_modulus" = { dist = "uniform", low = "1 GPa", high = "2 GPa" }\n',
+            "sweep.samples",
+            "positive whole number",
+        ),
+        (
+            GOOD.replace("[sweep]", '[sweep]\nsampling = "lhs"\nsamples = 4')
+            + '[sample]\n"fluid.bulk_modulus" = { dist = "gauss", mean = "1 GPa" }\n',
+            "sample.fluid.bulk_modulus.dist",
+            "unknown distribution",
+        ),
+        (
+            GOOD.replace("[sweep]", '[sweep]\nsampling = "lhs"\nsamples = 4')
+            + '[sample]\n"fluid.bulk_modulus" = { dist = "uniform", low = "2 GPa", high = "1 GPa" }\n',
+            "sample.fluid.bulk_modulus",
+            "low must be below high",
+        ),
+        ('[sweep]\nscenario = "no-such-scenario"\n', "sweep.scenario", "file not found"),
+        ("[sweep\nscenario = 1", "-", "not valid TOML"),
+        (GOOD + "[extra]\nx = 1\n", "extra", "unknown table"),
+    ],
+)
 def test_bad_sweep_file_gives_one_clear_error(tmp_path, text, key, words):
     p = _write(tmp_path, text)
     with pytest.raises(SweepError) as ei:
@@ -99,9 +114,11 @@ def test_file_not_found_names_it(tmp_path):
 
 def test_ranges_and_written_values():
     d = small_grid()
-    d["axes"] = {"load.backpressure": {"start": "0 MPa", "stop": "6 MPa", "step": "2 MPa"},
-                 "fluid.bulk_modulus": {"start": "0.5 GPa", "stop": "2 GPa", "num": 3, "spacing": "log"},
-                 "scenario.seed": {"start": 1, "step": 2, "num": 3}}
+    d["axes"] = {
+        "load.backpressure": {"start": "0 MPa", "stop": "6 MPa", "step": "2 MPa"},
+        "fluid.bulk_modulus": {"start": "0.5 GPa", "stop": "2 GPa", "num": 3, "spacing": "log"},
+        "scenario.seed": {"start": 1, "step": 2, "num": 3},
+    }
     sp = load_sweep(d)
     bp, beta, seed = sp.axes
     assert np.allclose(bp.si, [0, 2e6, 4e6, 6e6]) and bp.written == ("0 MPa", "2 MPa", "4 MPa", "6 MPa")
@@ -131,11 +148,15 @@ def test_run_ids_deterministic_and_unit_invariant():
 
 
 def test_lhs_is_seeded_and_stratified():
-    d = {"sweep": {"scenario": "standard-step", "sampling": "lhs", "samples": 20, "seed": 7},
-         "base": dict(small_grid()["base"]),
-         "axes": {"bypass.enabled": [True, False]},
-         "sample": {"fluid.bulk_modulus": {"dist": "uniform", "low": "1 GPa", "high": "2 GPa"},
-                    "swashplate.coulomb": {"dist": "normal", "mean": "0.36 N*m", "std": "0.05 N*m"}}}
+    d = {
+        "sweep": {"scenario": "standard-step", "sampling": "lhs", "samples": 20, "seed": 7},
+        "base": dict(small_grid()["base"]),
+        "axes": {"bypass.enabled": [True, False]},
+        "sample": {
+            "fluid.bulk_modulus": {"dist": "uniform", "low": "1 GPa", "high": "2 GPa"},
+            "swashplate.coulomb": {"dist": "normal", "mean": "0.36 N*m", "std": "0.05 N*m"},
+        },
+    }
     s1, s2 = load_sweep(d), load_sweep(d)
     r1, r2 = s1.runs(), s2.runs()
     assert len(r1) == 40

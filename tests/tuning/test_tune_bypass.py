@@ -2,8 +2,12 @@
 
 import pytest
 
-from hydrorig.tuning import (bypass_critical_gain_linear, bypass_critical_gain_simulated, bypass_designs,
-                             bypass_operating_point)
+from hydrorig.tuning import (
+    bypass_critical_gain_linear,
+    bypass_critical_gain_simulated,
+    bypass_designs,
+    bypass_operating_point,
+)
 
 
 def test_operating_point(pset):
@@ -11,8 +15,8 @@ def test_operating_point(pset):
     r = op.residual()
     ix = op.circuit.state_index
     assert abs(r[ix("line.pressure")]) < 1.0 and abs(r[ix("motor.omega")]) < 1e-6
-    assert op.u[1] > 0                        # the valve is open: the one-sided conditioner is inactive
-    assert op.pressure > 4e6                  # RV2 setting + motor friction and damping
+    assert op.u[1] > 0  # the valve is open: the one-sided conditioner is inactive
+    assert op.pressure > 4e6  # RV2 setting + motor friction and damping
 
 
 def test_linear_and_simulated_agree(pset):

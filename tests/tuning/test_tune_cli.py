@@ -57,7 +57,7 @@ def test_critical_gain_csv(tmp_path):
                 amp[k] = np.ptp(x)
                 up = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
                 freq[k] = (up.size - 1) / (run.t[late][up[-1]] - run.t[late][up[0]]) if up.size > 1 else float("nan")
-            assert amp[0.9] < 0.01 and amp[1.1] > 1.0          # deg: settled, and a sustained oscillation
+            assert amp[0.9] < 0.01 and amp[1.1] > 1.0  # deg: settled, and a sustained oscillation
             assert freq[1.1] == pytest.approx(f, rel=0.1)
     # the measured critical gain of Table 3.1 at 0 MPa, to which the amplifier gain was calibrated
     assert float(rows[0]["kcr"]) == pytest.approx(0.14, rel=0.04)
@@ -96,12 +96,22 @@ def test_zn_default_reproduces_tables(tmp_path):
     t = thesis_table("3.3")
     for i, name in enumerate(t["controller"]):
         pcr = 2 * math.pi * float(t["period_listed_s"][i])
-        check(rows[name], float(t["critical_gain_V_per_deg"][i]), pcr, "PID",
-              (float(t["kp_V_per_deg"][i]), float(t["ki_V_per_deg_s"][i]), float(t["kd_V_s_per_deg"][i])))
+        check(
+            rows[name],
+            float(t["critical_gain_V_per_deg"][i]),
+            pcr,
+            "PID",
+            (float(t["kp_V_per_deg"][i]), float(t["ki_V_per_deg_s"][i]), float(t["kd_V_s_per_deg"][i])),
+        )
     b41 = thesis_table("4.1")
     for i, name in enumerate(b41["controller"]):
-        check(rows[f"bypass {name}"], 0.021, 0.035, name,
-              (float(b41["kp_V_per_rad_s"][i]), float(b41["ki_V_per_rad"][i]), float(b41["kd_V_s2_per_rad"][i])))
+        check(
+            rows[f"bypass {name}"],
+            0.021,
+            0.035,
+            name,
+            (float(b41["kp_V_per_rad_s"][i]), float(b41["ki_V_per_rad"][i]), float(b41["kd_V_s2_per_rad"][i])),
+        )
     assert len(rows) == len(t["controller"]) + len(b41["controller"])
 
 
@@ -123,7 +133,7 @@ def test_schedule_writes_designs_and_toml(tmp_path, pset):
     table = tomllib.loads(toml.read_text())["swash_controller"]
     c = {k: float(v["value"].split()[0]) for k, v in table.items() if k != "kind"}
     assert table["kind"]["value"] == "scheduled"
-    for k, v in c.items():                                   # the printed hand-off is the same schedule
+    for k, v in c.items():  # the printed hand-off is the same schedule
         m = re.search(rf"swash_controller\.{k}=(\S+)", res.output)
         assert m and float(m.group(1)) == pytest.approx(v, rel=1e-9), k
     t = thesis_table("3.3")
@@ -170,8 +180,19 @@ def test_te_and_bypass(tmp_path):
         assert 0 < te < 0.1
         pl = plant_with_te(linearize_pump(pset, float(r["pressure_MPa"]) * 1e6), te)
         assert _radius(pl, float(kcr) / DEG) == pytest.approx(1.0, abs=1e-3), r["pressure_MPa"]
-    res = runner.invoke(app, ["tune", "bypass", "--method", "linearize", "-o", str(tmp_path / "b.csv"),
-                              "--designs-out", str(tmp_path / "bd.csv")])
+    res = runner.invoke(
+        app,
+        [
+            "tune",
+            "bypass",
+            "--method",
+            "linearize",
+            "-o",
+            str(tmp_path / "b.csv"),
+            "--designs-out",
+            str(tmp_path / "bd.csv"),
+        ],
+    )
     assert res.exit_code == 0, res.output
     b = read(tmp_path / "b.csv")
     kcr = float(b[0]["kcr"])

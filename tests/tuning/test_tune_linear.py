@@ -6,16 +6,24 @@ import math
 import numpy as np
 import pytest
 
-from hydrorig.tuning import (LinearPlant, calibrate_amplifier_gain, critical_gain_discrete, critical_gain_linear,
-                             linearize_pump, pump_critical_gain, pump_operating_point)
+from hydrorig.tuning import (
+    LinearPlant,
+    calibrate_amplifier_gain,
+    critical_gain_discrete,
+    critical_gain_linear,
+    linearize_pump,
+    pump_critical_gain,
+    pump_operating_point,
+)
 from hydrorig.tuning.linear import expm, jacobian, stable_range_discrete
 
 DT = 1e-3
 
 
 def lag_plant(tau, delay=0):
-    return LinearPlant(np.array([[-1 / tau]]), np.array([[1 / tau]]), np.array([[1.0]]), np.zeros((1, 1)),
-                       ("x",), "u", "y", DT, delay)
+    return LinearPlant(
+        np.array([[-1 / tau]]), np.array([[1 / tau]]), np.array([[1.0]]), np.zeros((1, 1)), ("x",), "u", "y", DT, delay
+    )
 
 
 def test_first_order_lag_with_zoh_by_hand():
@@ -86,7 +94,7 @@ def test_kcr_at_0_mpa_near_table_3_1(pset):
     # Table 3.1: 0.14 V/deg at 0 MPa, the point amplifier.gain was calibrated on
     cg = pump_critical_gain(pset, 0.0)
     assert cg.kcr_deg == pytest.approx(0.14, rel=0.04)
-    assert 10.0 < cg.freq_hz < 12.5           # Table 3.3 (the thesis's model): 10.6 Hz
+    assert 10.0 < cg.freq_hz < 12.5  # Table 3.3 (the thesis's model): 10.6 Hz
 
 
 def test_kcr_and_frequency_rise_with_pressure(pset):

@@ -30,7 +30,7 @@ def test_sustained_with_noise_and_psd_peak():
 
 
 def test_saturated_clipped_cycle_is_sustained():
-    x = np.clip(sig(0.0, amp=3.0), 6.0, 10.0)      # a limit cycle between stops
+    x = np.clip(sig(0.0, amp=3.0), 6.0, 10.0)  # a limit cycle between stops
     assert classify_oscillation(T, x, 0.5, 3.0).kind == "sustained"
 
 

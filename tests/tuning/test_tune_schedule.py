@@ -26,7 +26,7 @@ def test_fit_of_table_3_3_gives_eqs_3_2_to_3_4_back():
 
 def test_exact_recovery_of_known_curves():
     p = np.linspace(0, 13.8, 7)
-    kp, ki, kd = 0.05 * np.exp(0.2 * p), 3.0 * np.exp(0.1 * p), 1e-5 * p ** 2 - 1e-4 * p + 1e-3
+    kp, ki, kd = 0.05 * np.exp(0.2 * p), 3.0 * np.exp(0.1 * p), 1e-5 * p**2 - 1e-4 * p + 1e-3
     s = fit_schedule(p, kp, ki, kd)
     assert (s.kp_a, s.kp_b, s.ki_a, s.ki_b) == pytest.approx((0.05, 0.2, 3.0, 0.1), rel=1e-9)
     assert (s.kd_c2, s.kd_c1, s.kd_c0) == pytest.approx((1e-5, -1e-4, 1e-3), rel=1e-6)
@@ -42,7 +42,7 @@ def test_handoff_to_the_swashplate_controller(pset):
     for name in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0"):
         assert getattr(back, name) == pytest.approx(getattr(s, name), rel=1e-5)
     for p in (0.0, 6.9, 13.8):
-        kp, ki, kd = scheduled_gains(p * MPA, p2)           # what the engine's controller computes (V/rad)
+        kp, ki, kd = scheduled_gains(p * MPA, p2)  # what the engine's controller computes (V/rad)
         assert kp * DEG == pytest.approx(float(s.kp(p)), rel=1e-5)
         assert ki * DEG == pytest.approx(float(s.ki(p)), rel=1e-5)
         assert kd * DEG == pytest.approx(float(s.kd(p)), rel=1e-4)

@@ -26,7 +26,7 @@ def test_friction_raises_kcr_most_at_low_pressure(pset):
         lin = pump_critical_gain(pset, p * 1e6)
         sim = critical_gain_simulated(pset, p * 1e6, setup, friction=True)
         r[p] = sim.kcr / lin.kcr
-        assert sim.kcr > lin.kcr                       # Coulomb friction stops small oscillations
+        assert sim.kcr > lin.kcr  # Coulomb friction stops small oscillations
     assert r[0.0] > 1.3 and r[13.8] < 1.2 and r[0.0] > r[13.8]
 
 

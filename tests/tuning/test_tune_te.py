@@ -6,8 +6,18 @@ import numpy as np
 import pytest
 
 from hydrorig.params import thesis_table
-from hydrorig.tuning import (EQ31_PRINTED, SimulationSetup, critical_gain_simulated, eq31_vs_table_3_2,
-                             eval_eq31, fit_eq31, identify_te, kcr_of_te, linearize_pump, te_sensitivity)
+from hydrorig.tuning import (
+    EQ31_PRINTED,
+    SimulationSetup,
+    critical_gain_simulated,
+    eq31_vs_table_3_2,
+    eval_eq31,
+    fit_eq31,
+    identify_te,
+    kcr_of_te,
+    linearize_pump,
+    te_sensitivity,
+)
 
 PRESSURES = (0.0, 1.725, 3.45, 6.9, 10.35, 13.8)
 
@@ -20,7 +30,7 @@ def test_round_trip_from_simulated_critical_gains(pset):
     for p in PRESSURES:
         te_true = linearize_pump(known, p * 1e6).op.te
         cg = critical_gain_simulated(known, p * 1e6, setup, friction=False)
-        est = identify_te(pset, p * 1e6, cg.kcr_deg, cg.freq_hz)   # the nominal set: T_e is the unknown
+        est = identify_te(pset, p * 1e6, cg.kcr_deg, cg.freq_hz)  # the nominal set: T_e is the unknown
         if p >= 3.45:
             assert est.te_gain == pytest.approx(te_true, rel=0.05), p
             assert est.te_freq == pytest.approx(te_true, rel=0.05), p
@@ -34,8 +44,9 @@ def test_round_trip_from_simulated_critical_gains(pset):
 
 
 def test_sensitivity_grows_with_pressure(pset):
-    s = [te_sensitivity(linearize_pump(pset, p * 1e6), linearize_pump(pset, p * 1e6).op.te)[0]
-         for p in (0.0, 3.45, 6.9)]
+    s = [
+        te_sensitivity(linearize_pump(pset, p * 1e6), linearize_pump(pset, p * 1e6).op.te)[0] for p in (0.0, 3.45, 6.9)
+    ]
     assert abs(s[0]) < 0.2 < abs(s[1]) < abs(s[2])
 
 
@@ -47,18 +58,18 @@ def test_identification_is_exact_on_the_model(pset):
 
 
 def test_unreachable_gain_gives_nan(pset):
-    est = identify_te(pset, 0.0, 0.01)      # far below anything the model can do at any T_e
+    est = identify_te(pset, 0.0, 0.01)  # far below anything the model can do at any T_e
     assert math.isnan(est.te_gain)
 
 
 def test_eq31_printed_vs_table_3_2():
     d = eq31_vs_table_3_2()
     p = d["pressure_MPa"]
-    assert np.all(np.abs(d["rel_err_eq31"][p <= 6.9]) < 0.05)             # fine at low pressure
+    assert np.all(np.abs(d["rel_err_eq31"][p <= 6.9]) < 0.05)  # fine at low pressure
     at138 = float(eval_eq31(EQ31_PRINTED, 13.8))
-    assert at138 == pytest.approx(0.25e-3, abs=0.02e-3)                    # errata: ~0.24 ms, not 0.94 ms
-    assert float(eval_eq31(EQ31_PRINTED, 14.3)) < 0                        # negative above ~14.2 MPa
-    assert np.all(np.abs(d["rel_err_refit"]) < 0.03)                       # a 5th-order refit is fine
+    assert at138 == pytest.approx(0.25e-3, abs=0.02e-3)  # errata: ~0.24 ms, not 0.94 ms
+    assert float(eval_eq31(EQ31_PRINTED, 14.3)) < 0  # negative above ~14.2 MPa
+    assert np.all(np.abs(d["rel_err_refit"]) < 0.03)  # a 5th-order refit is fine
 
 
 def test_fit_eq31_recovers_a_polynomial():

@@ -24,10 +24,10 @@ def test_table_3_3_pid3_with_2pi_reading():
     pcr = pcr_from_table_3_3(0.0059)
     assert pcr == pytest.approx(0.03707, rel=1e-3)
     d = ziegler_nichols(0.33, pcr, "pid")
-    assert d.kp == pytest.approx(0.20, rel=0.02)           # listed 0.20
-    assert d.ki == pytest.approx(10.56, rel=0.02)          # listed 10.56 (1.2 x 0.33 / 0.03707 = 10.68)
+    assert d.kp == pytest.approx(0.20, rel=0.02)  # listed 0.20
+    assert d.ki == pytest.approx(10.56, rel=0.02)  # listed 10.56 (1.2 x 0.33 / 0.03707 = 10.68)
     assert d.ki == pytest.approx(10.7, abs=0.05)
-    assert d.kd == pytest.approx(0.00092, rel=0.02)        # listed 0.00092
+    assert d.kd == pytest.approx(0.00092, rel=0.02)  # listed 0.00092
     # the literal reading (Pcr = 0.0059 s) is off by 2 pi: Ki 67, Kd 0.00015
     lit = ziegler_nichols(0.33, 0.0059, "pid")
     assert lit.ki / 10.56 == pytest.approx(2 * math.pi, rel=0.03)
@@ -54,8 +54,9 @@ def test_table_4_1_corrected():
     assert list(t["controller"]) == ["P", "PI", "PID"]
 
 
-@pytest.mark.parametrize("kcr,pcr,kind", [(0.0, 1.0, "pid"), (1.0, 0.0, "pid"), (1.0, float("nan"), "pi"),
-                                          (1.0, 1.0, "pd")])
+@pytest.mark.parametrize(
+    "kcr,pcr,kind", [(0.0, 1.0, "pid"), (1.0, 0.0, "pid"), (1.0, float("nan"), "pi"), (1.0, 1.0, "pd")]
+)
 def test_bad_inputs(kcr, pcr, kind):
     with pytest.raises(ValueError):
         ziegler_nichols(kcr, pcr, kind)

@@ -17,7 +17,8 @@ def as_1d(name: str, x, min_len: int = 1) -> np.ndarray:
         i = int(np.argmax(bad))
         raise ValueError(
             f"{name} contains {int(bad.sum())} non-finite value(s) (first at index {i}: "
-            f"{a[i]}); only finite numbers are allowed")
+            f"{a[i]}); only finite numbers are allowed"
+        )
     return a
 
 
@@ -58,11 +59,8 @@ def window_mask(t: np.ndarray, t0: float, t1: float, min_len: int = 1) -> np.nda
     dt = sample_period(t)
     tol = 1e-6 * dt
     if t0 < t[0] - tol or t1 > t[-1] + dt + tol:
-        raise ValueError(
-            f"window [{t0}, {t1}) s is outside the data; allowed is within "
-            f"[{t[0]}, {t[-1] + dt}] s")
+        raise ValueError(f"window [{t0}, {t1}) s is outside the data; allowed is within [{t[0]}, {t[-1] + dt}] s")
     m = (t >= t0 - tol) & (t < t1 - tol)
     if m.sum() < min_len:
-        raise ValueError(
-            f"window [{t0}, {t1}) s holds {int(m.sum())} samples; at least {min_len} needed")
+        raise ValueError(f"window [{t0}, {t1}) s holds {int(m.sum())} samples; at least {min_len} needed")
     return m

@@ -78,9 +78,17 @@ def linear_fit(x, y) -> LinearFit:
     intercept = float(y.mean() - slope * xm)
     res = y - (slope * x + intercept)
     syy = float(np.sum((y - y.mean()) ** 2))
-    r2 = 1.0 - float(np.sum(res ** 2)) / syy if syy > 0 else 1.0
-    return LinearFit(slope, intercept, r2, float(np.max(np.abs(res))),
-                     float(np.sqrt(np.sum(res ** 2) / (x.size - 2))), int(x.size), float(xm), sxx)
+    r2 = 1.0 - float(np.sum(res**2)) / syy if syy > 0 else 1.0
+    return LinearFit(
+        slope,
+        intercept,
+        r2,
+        float(np.max(np.abs(res))),
+        float(np.sqrt(np.sum(res**2) / (x.size - 2))),
+        int(x.size),
+        float(xm),
+        sxx,
+    )
 
 
 def flowmeter_flow(v, v_fs: float, q_fs: float):
@@ -155,5 +163,5 @@ def flowmeter_sqrt_fit(v, q, v_fs: float) -> FlowmeterFit:
     k = float(np.sum(s * q) / np.sum(v))
     res = q - k * s
     sqq = float(np.sum((q - q.mean()) ** 2))
-    r2 = 1.0 - float(np.sum(res ** 2)) / sqq if sqq > 0 else 1.0
+    r2 = 1.0 - float(np.sum(res**2)) / sqq if sqq > 0 else 1.0
     return FlowmeterFit(k * np.sqrt(v_fs), float(v_fs), r2, float(np.max(np.abs(res))))

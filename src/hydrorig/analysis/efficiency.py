@@ -15,8 +15,11 @@ import numpy as np
 from ._checks import as_1d, time_series, window_mask
 
 __all__ = [
-    "relative_efficiency_pointwise", "relative_efficiency_ratio_of_means",
-    "relative_efficiency_flow", "average_over_repeats", "efficiency_windows",
+    "relative_efficiency_pointwise",
+    "relative_efficiency_ratio_of_means",
+    "relative_efficiency_flow",
+    "average_over_repeats",
+    "efficiency_windows",
 ]
 
 
@@ -47,7 +50,8 @@ def relative_efficiency_pointwise(t, w_bypass, w_none, t0: float, t1: float) -> 
     if np.any(b == 0):
         raise ValueError(
             f"w_none is zero at t={tw[np.argmax(b == 0)]} s inside the window, so the pointwise "
-            "ratio is undefined; start the window later or use the ratio of means")
+            "ratio is undefined; start the window later or use the ratio of means"
+        )
     return float(np.mean(a / b))
 
 
@@ -79,8 +83,7 @@ def average_over_repeats(values) -> float:
     return float(np.mean(as_1d("values", values)))
 
 
-def efficiency_windows(t_step: float, transient: float = 0.2,
-                       total: float = 2.0) -> dict[str, tuple[float, float]]:
+def efficiency_windows(t_step: float, transient: float = 0.2, total: float = 2.0) -> dict[str, tuple[float, float]]:
     """The thesis's efficiency windows (Section 5.2.2), in s.
 
     ``transient``: (t_step, t_step + 0.2); ``steady``: (t_step + 0.2, t_step + 2.0);
@@ -90,5 +93,4 @@ def efficiency_windows(t_step: float, transient: float = 0.2,
     if not 0 < transient < total:
         raise ValueError(f"need 0 < transient ({transient} s) < total ({total} s)")
     ts = float(t_step)
-    return {"transient": (ts, ts + transient), "steady": (ts + transient, ts + total),
-            "whole": (ts, ts + total)}
+    return {"transient": (ts, ts + transient), "steady": (ts + transient, ts + total), "whole": (ts, ts + total)}

@@ -25,9 +25,20 @@ import numpy as np
 from ._checks import as_1d, sample_period, time_series, window_mask
 
 __all__ = [
-    "steady_state", "steady_state_window", "rms_ripple", "rise_time", "overshoot",
-    "percent_overshoot", "undershoot", "settling_time", "ripple_band", "StepMetrics", "step_metrics",
-    "LimitCycle", "has_limit_cycle", "zero_crossing_frequency",
+    "steady_state",
+    "steady_state_window",
+    "rms_ripple",
+    "rise_time",
+    "overshoot",
+    "percent_overshoot",
+    "undershoot",
+    "settling_time",
+    "ripple_band",
+    "StepMetrics",
+    "step_metrics",
+    "LimitCycle",
+    "has_limit_cycle",
+    "zero_crossing_frequency",
 ]
 
 
@@ -92,8 +103,7 @@ def _step_setup(t, x, t_step, final, initial, final_window, initial_window):
             initial = float(np.mean(x[:i0][pre]))
     final, initial = float(final), float(initial)
     if not (np.isfinite(final) and np.isfinite(initial)) or final == initial:
-        raise ValueError(
-            f"step increment final - initial = {final} - {initial} must be finite and non-zero")
+        raise ValueError(f"step increment final - initial = {final} - {initial} must be finite and non-zero")
     return t, x, i0, initial, final, (x[i0:] - initial) / (final - initial)
 
 
@@ -108,8 +118,16 @@ def _first_crossing(tt: np.ndarray, r: np.ndarray, level: float) -> float:
     return float(tt[i - 1] + (level - r[i - 1]) / (r[i] - r[i - 1]) * (tt[i] - tt[i - 1]))
 
 
-def rise_time(t, x, t_step: float, final=None, initial=None, method: str = "first-crossing",
-              final_window=None, initial_window=None) -> float:
+def rise_time(
+    t,
+    x,
+    t_step: float,
+    final=None,
+    initial=None,
+    method: str = "first-crossing",
+    final_window=None,
+    initial_window=None,
+) -> float:
     """Rise time (s) after a step at `t_step` (Section 2.5, Figure 2.8).
 
     Parameters
@@ -134,8 +152,7 @@ def rise_time(t, x, t_step: float, final=None, initial=None, method: str = "firs
         Rise time (s), linearly interpolated between samples; NaN if the
         response never crosses the level(s).
     """
-    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
-                                              final_window, initial_window)
+    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial, final_window, initial_window)
     tt = t[i0:]
     if method == "first-crossing":
         return _first_crossing(tt, r, 1.0) - float(t_step)
@@ -148,8 +165,7 @@ def _peak(r):
     return int(np.argmax(r))
 
 
-def overshoot(t, x, t_step: float, final=None, initial=None, final_window=None,
-              initial_window=None) -> float:
+def overshoot(t, x, t_step: float, final=None, initial=None, final_window=None, initial_window=None) -> float:
     """Overshoot (signal units): the peak value minus the steady-state value (Section 2.5).
 
     The peak is the extreme after the step in the step's direction, so the
@@ -168,13 +184,11 @@ def overshoot(t, x, t_step: float, final=None, initial=None, final_window=None,
         Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
         not given (module docstring).
     """
-    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
-                                              final_window, initial_window)
+    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial, final_window, initial_window)
     return float(max(0.0, r[_peak(r)] - 1.0) * (final - initial))
 
 
-def percent_overshoot(t, x, t_step: float, final=None, initial=None, final_window=None,
-                      initial_window=None) -> float:
+def percent_overshoot(t, x, t_step: float, final=None, initial=None, final_window=None, initial_window=None) -> float:
     """Percent overshoot (%): overshoot over the increment final - initial (Section 2.5).
 
     Positive for an increasing and for a decreasing step; 0 without overshoot.
@@ -191,8 +205,7 @@ def percent_overshoot(t, x, t_step: float, final=None, initial=None, final_windo
         Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
         not given (module docstring).
     """
-    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
-                                              final_window, initial_window)
+    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial, final_window, initial_window)
     return float(100.0 * max(0.0, r[_peak(r)] - 1.0))
 
 
@@ -203,12 +216,11 @@ def _undershoot_r(r: np.ndarray) -> float:
     ic = int(above[0])
     back = np.nonzero(r[ic:] < 1.0)[0]
     end = ic + int(back[0]) if back.size else r.size
-    ip = ic + int(np.argmax(r[ic:end]))          # the first peak: max of the first lobe
+    ip = ic + int(np.argmax(r[ic:end]))  # the first peak: max of the first lobe
     return float(100.0 * max(0.0, 1.0 - np.min(r[ip:])))
 
 
-def undershoot(t, x, t_step: float, final=None, initial=None, final_window=None,
-               initial_window=None) -> float:
+def undershoot(t, x, t_step: float, final=None, initial=None, final_window=None, initial_window=None) -> float:
     """Undershoot (%): final value minus the lowest value after the first peak,
     in percent of the increment (docs/conventions.md, undershoot; thesis Figure 3.9).
 
@@ -229,13 +241,13 @@ def undershoot(t, x, t_step: float, final=None, initial=None, final_window=None,
         Windows [s] of the Eq 2.1 means that give ``final`` and ``initial`` when those are
         not given (module docstring).
     """
-    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
-                                              final_window, initial_window)
+    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial, final_window, initial_window)
     return _undershoot_r(r)
 
 
-def settling_time(t, x, t_step: float, final=None, initial=None, band: float = 0.02,
-                  final_window=None, initial_window=None) -> float:
+def settling_time(
+    t, x, t_step: float, final=None, initial=None, band: float = 0.02, final_window=None, initial_window=None
+) -> float:
     """Settling time (s): last time the response is outside ``final +/- band |increment|``.
 
     Measured from the step; interpolated at the last entry into the band. 0 if
@@ -258,8 +270,7 @@ def settling_time(t, x, t_step: float, final=None, initial=None, band: float = 0
     """
     if not 0 < band < 1:
         raise ValueError(f"band={band}; allowed is a fraction 0 < band < 1 (e.g. 0.02)")
-    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
-                                              final_window, initial_window)
+    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial, final_window, initial_window)
     return _settling(t[i0:], r, band) - float(t_step)
 
 
@@ -314,8 +325,9 @@ class StepMetrics:
     peak_time: float
 
 
-def step_metrics(t, x, t_step: float, final=None, initial=None, band: float = 0.02,
-                 final_window=None, initial_window=None) -> StepMetrics:
+def step_metrics(
+    t, x, t_step: float, final=None, initial=None, band: float = 0.02, final_window=None, initial_window=None
+) -> StepMetrics:
     """All Section 2.5 step metrics at once (see the individual functions).
 
     Parameters
@@ -338,8 +350,7 @@ def step_metrics(t, x, t_step: float, final=None, initial=None, band: float = 0.
     """
     if not 0 < band < 1:
         raise ValueError(f"band={band}; allowed is a fraction 0 < band < 1 (e.g. 0.02)")
-    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial,
-                                              final_window, initial_window)
+    t, x, i0, initial, final, r = _step_setup(t, x, t_step, final, initial, final_window, initial_window)
     tt, ts = t[i0:], float(t_step)
     ip = _peak(r)
     po = max(0.0, r[ip] - 1.0)
@@ -350,7 +361,11 @@ def step_metrics(t, x, t_step: float, final=None, initial=None, band: float = 0.
         percent_overshoot=float(100.0 * po),
         undershoot_percent=_undershoot_r(r),
         settling_time=_settling(tt, r, band) - ts,
-        initial=initial, final=final, peak=float(x[i0 + ip]), peak_time=float(tt[ip] - ts))
+        initial=initial,
+        final=final,
+        peak=float(x[i0 + ip]),
+        peak_time=float(tt[ip] - ts),
+    )
 
 
 # --------------------------------------------------------------------- oscillation
@@ -361,7 +376,7 @@ def _rising_crossings(t: np.ndarray, y: np.ndarray, h: float) -> np.ndarray:
     if idx.size < 2:
         return np.empty(0)
     sv = s[idx]
-    k = idx[1:][(sv[:-1] == -1) & (sv[1:] == 1)]       # first sample above +h
+    k = idx[1:][(sv[:-1] == -1) & (sv[1:] == 1)]  # first sample above +h
     return t[k - 1] + (h - y[k - 1]) / (y[k] - y[k - 1]) * (t[k] - t[k - 1])
 
 
@@ -403,9 +418,17 @@ class LimitCycle:
         return self.flag
 
 
-def has_limit_cycle(t, x, t0: float, t1: float, rel_amplitude: float = 0.05,
-                    min_amplitude: float | None = None, decay_tol: float = 0.25,
-                    min_cycles: float = 3.0, min_periodicity: float = 0.5) -> LimitCycle:
+def has_limit_cycle(
+    t,
+    x,
+    t0: float,
+    t1: float,
+    rel_amplitude: float = 0.05,
+    min_amplitude: float | None = None,
+    decay_tol: float = 0.25,
+    min_cycles: float = 3.0,
+    min_periodicity: float = 0.5,
+) -> LimitCycle:
     """Detect a sustained (limit-cycle) oscillation in ``t0 <= t < t1`` (Section 2.5, 5.3).
 
     The window is detrended (linear fit) and split into thirds. A limit cycle
@@ -438,8 +461,14 @@ def has_limit_cycle(t, x, t0: float, t1: float, rel_amplitude: float = 0.05,
     else:
         period = np.nan
     thr = min_amplitude if min_amplitude is not None else rel_amplitude * abs(float(xw.mean()))
-    flag = bool(a_last > 0 and a_last >= thr and np.isfinite(ratio)
-                and 1.0 / (1.0 + decay_tol) <= ratio <= 1.0 + decay_tol
-                and np.isfinite(freq) and freq * (tw[-1] - tw[0]) >= min_cycles
-                and np.isfinite(period) and period >= min_periodicity)
+    flag = bool(
+        a_last > 0
+        and a_last >= thr
+        and np.isfinite(ratio)
+        and 1.0 / (1.0 + decay_tol) <= ratio <= 1.0 + decay_tol
+        and np.isfinite(freq)
+        and freq * (tw[-1] - tw[0]) >= min_cycles
+        and np.isfinite(period)
+        and period >= min_periodicity
+    )
     return LimitCycle(flag, float(a_last), freq, ratio, period)

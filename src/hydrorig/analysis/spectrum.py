@@ -16,8 +16,13 @@ from scipy import signal
 from ._checks import as_1d
 
 __all__ = [
-    "psd_e3", "one_sided_view", "psd_welch", "find_peaks_psd", "PeakAttribution",
-    "attribute_peaks", "SOURCES",
+    "psd_e3",
+    "one_sided_view",
+    "psd_welch",
+    "find_peaks_psd",
+    "PeakAttribution",
+    "attribute_peaks",
+    "SOURCES",
 ]
 
 
@@ -94,8 +99,9 @@ def psd_welch(x, fs: float = 1000.0, nperseg: int = 1024, db: bool = False, **kw
     return f, (_db(p) if db else p)
 
 
-def find_peaks_psd(f, P, n: int = 6, min_prominence_db: float = 3.0, is_db: bool = False,
-                   f_range: tuple[float, float] | None = None):
+def find_peaks_psd(
+    f, P, n: int = 6, min_prominence_db: float = 3.0, is_db: bool = False, f_range: tuple[float, float] | None = None
+):
     """The `n` strongest spectral peaks, via ``scipy.signal.find_peaks`` on the dB curve.
 
     Parameters
@@ -124,7 +130,7 @@ def find_peaks_psd(f, P, n: int = 6, min_prominence_db: float = 3.0, is_db: bool
         raise ValueError("P must be finite and, unless is_db, non-negative")
     if f.size > 3 and np.allclose(P[1:], P[:0:-1], rtol=1e-9, atol=0):
         f, P, pdb = f[: f.size // 2 + 1], P[: f.size // 2 + 1], pdb[: f.size // 2 + 1]
-    if not np.isfinite(pdb).any():          # an all-zero PSD (a perfectly settled signal): no peaks
+    if not np.isfinite(pdb).any():  # an all-zero PSD (a perfectly settled signal): no peaks
         return np.array([]), np.array([])
     pdb = np.where(np.isneginf(pdb), np.min(pdb[np.isfinite(pdb)]) - 100.0, pdb)
     idx, props = signal.find_peaks(pdb, prominence=min_prominence_db)
@@ -137,8 +143,14 @@ def find_peaks_psd(f, P, n: int = 6, min_prominence_db: float = 3.0, is_db: bool
 
 
 #: Source names used by `attribute_peaks` (thesis Section 5.2.3, f1..f6).
-SOURCES = ("motor shaft", "pump shaft", "motor 2nd harmonic", "motor 4th harmonic",
-           "piston passing", "tachometer commutator")
+SOURCES = (
+    "motor shaft",
+    "pump shaft",
+    "motor 2nd harmonic",
+    "motor 4th harmonic",
+    "piston passing",
+    "tachometer commutator",
+)
 
 
 @dataclass(frozen=True)
@@ -151,9 +163,15 @@ class PeakAttribution:
     expected: float
 
 
-def attribute_peaks(peaks_hz, pump_speed_rad_s: float = 183.3, motor_speed_rad_s: float = 100.0,
-                    n_pistons: int = 9, n_commutator: int = 22, tol_hz: float = 1.0,
-                    rel_tol: float = 0.03) -> list[PeakAttribution]:
+def attribute_peaks(
+    peaks_hz,
+    pump_speed_rad_s: float = 183.3,
+    motor_speed_rad_s: float = 100.0,
+    n_pistons: int = 9,
+    n_commutator: int = 22,
+    tol_hz: float = 1.0,
+    rel_tol: float = 0.03,
+) -> list[PeakAttribution]:
     """Name each peak's physical source (thesis Section 5.2.3).
 
     Expected frequencies (Hz), with ``f_m = motor / 2 pi`` and ``f_p = pump / 2 pi``:

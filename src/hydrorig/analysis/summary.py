@@ -37,21 +37,21 @@ class SignalSummary:
     (settling time).
     """
 
-    steady_value: float          #: Eq 2.1 mean over ``steady_window`` (signal units)
-    rms_ripple: float            #: Eq 2.2 over ``steady_window`` (signal units)
-    rise_time: float             #: s, first crossing of the final value after ``t_step``
-    overshoot: float             #: peak minus final value (signal units, sign of the increment)
-    percent_overshoot: float     #: % of the increment
-    undershoot: float            #: final value minus the lowest value after the first peak (signal units, >= 0)
-    undershoot_percent: float    #: the same in % of the increment (Figure 3.9)
-    settling_time: float         #: s, last exit from final +/- ``band`` |increment|
-    t_step: float                #: s, the step time used
-    initial: float               #: Eq 2.1 mean before the step, or the value at the step (signal units)
-    steady_window: tuple[float, float]   #: s, half-open window of the steady value and ripple
-    band: float                  #: settling band used, fraction of |increment| (widened past the ripple)
-    has_step: bool               #: |increment| > 3 RMS ripples
-    peak: float                  #: extreme value after the step in the step's direction (signal units)
-    peak_time: float             #: s from the step
+    steady_value: float  #: Eq 2.1 mean over ``steady_window`` (signal units)
+    rms_ripple: float  #: Eq 2.2 over ``steady_window`` (signal units)
+    rise_time: float  #: s, first crossing of the final value after ``t_step``
+    overshoot: float  #: peak minus final value (signal units, sign of the increment)
+    percent_overshoot: float  #: % of the increment
+    undershoot: float  #: final value minus the lowest value after the first peak (signal units, >= 0)
+    undershoot_percent: float  #: the same in % of the increment (Figure 3.9)
+    settling_time: float  #: s, last exit from final +/- ``band`` |increment|
+    t_step: float  #: s, the step time used
+    initial: float  #: Eq 2.1 mean before the step, or the value at the step (signal units)
+    steady_window: tuple[float, float]  #: s, half-open window of the steady value and ripple
+    band: float  #: settling band used, fraction of |increment| (widened past the ripple)
+    has_step: bool  #: |increment| > 3 RMS ripples
+    peak: float  #: extreme value after the step in the step's direction (signal units)
+    peak_time: float  #: s from the step
 
     @property
     def increment(self) -> float:
@@ -73,7 +73,7 @@ def detect_step(t, x) -> float:
     """
     t, x = time_series(t, "x", x, min_len=4)
     n = x.size
-    final = float(np.mean(x[int(0.75 * n):]))
+    final = float(np.mean(x[int(0.75 * n) :]))
 
     def first_10(level: float) -> int:
         inc = final - level
@@ -102,8 +102,15 @@ def detect_step(t, x) -> float:
     return float(t[int(inside[-1])]) if inside.size else float(t[0])
 
 
-def summarize(t, x, t_step: float | None = None, *, steady_window: tuple[float, float] | None = None,
-              band: float = 0.02, min_step: float = 3.0) -> SignalSummary:
+def summarize(
+    t,
+    x,
+    t_step: float | None = None,
+    *,
+    steady_window: tuple[float, float] | None = None,
+    band: float = 0.02,
+    min_step: float = 3.0,
+) -> SignalSummary:
     """The Section 2.5 metrics of signal ``x`` (signal units) against time ``t`` (s).
 
     Parameters
@@ -150,11 +157,40 @@ def summarize(t, x, t_step: float | None = None, *, steady_window: tuple[float, 
     has_step = bool(abs(inc) > min_step * sig and abs(inc) > 1e-9 * scale)
     nan = float("nan")
     if not has_step:
-        return SignalSummary(xss, sig, nan, nan, nan, nan, nan, nan, ts, initial, (float(w[0]), float(w[1])),
-                             float(band), False, nan, nan)
+        return SignalSummary(
+            xss,
+            sig,
+            nan,
+            nan,
+            nan,
+            nan,
+            nan,
+            nan,
+            ts,
+            initial,
+            (float(w[0]), float(w[1])),
+            float(band),
+            False,
+            nan,
+            nan,
+        )
     b = ripple_band(band, sig, inc)
     m = step_metrics(t, x, ts, final=xss, initial=initial, band=b)
     us = m.undershoot_percent
-    return SignalSummary(xss, sig, m.rise_time, m.overshoot, m.percent_overshoot,
-                         us / 100.0 * abs(inc) if np.isfinite(us) else nan, us, m.settling_time, ts, initial,
-                         (float(w[0]), float(w[1])), b, True, m.peak, m.peak_time)
+    return SignalSummary(
+        xss,
+        sig,
+        m.rise_time,
+        m.overshoot,
+        m.percent_overshoot,
+        us / 100.0 * abs(inc) if np.isfinite(us) else nan,
+        us,
+        m.settling_time,
+        ts,
+        initial,
+        (float(w[0]), float(w[1])),
+        b,
+        True,
+        m.peak,
+        m.peak_time,
+    )

@@ -15,8 +15,9 @@ by hand.  The scenario contributes the values it owns (``load.backpressure``,
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -25,8 +26,12 @@ from . import codegen
 from .definition import CircuitDef, CircuitError, Connection, component_types, load_circuit
 
 #: scenario keys a component parameter may name, and the Scenario attribute that holds each
-SCENARIO_KEYS = {"load.backpressure": "backpressure", "bench.relief_setting": "relief_setting",
-                 "bench.supply_pressure": "supply_pressure", "solver.friction_smoothing": "friction_smoothing"}
+SCENARIO_KEYS = {
+    "load.backpressure": "backpressure",
+    "bench.relief_setting": "relief_setting",
+    "bench.supply_pressure": "supply_pressure",
+    "solver.friction_smoothing": "friction_smoothing",
+}
 SWITCHES = {"bypass.enabled": "bypass"}
 
 
@@ -69,8 +74,9 @@ class Circuit:
         except KeyError:
             if default is not None:
                 return default
-            raise KeyError(f"{self.comps[inst].type} {inst!r} has no parameter {local!r} "
-                           f"(has {', '.join(self.values[inst])})") from None
+            raise KeyError(
+                f"{self.comps[inst].type} {inst!r} has no parameter {local!r} (has {', '.join(self.values[inst])})"
+            ) from None
 
     def has(self, inst: str) -> bool:
         return inst in self.comps
@@ -81,7 +87,7 @@ class Circuit:
     def table_arrays(self) -> tuple[np.ndarray, ...]:
         return tuple(self.tables[k] for k in self.kernel.TABLES)
 
-    def with_values(self, changes: Mapping[str, float]) -> "Circuit":
+    def with_values(self, changes: Mapping[str, float]) -> Circuit:
         """A copy whose parameter vector has ``instance.name`` values replaced (derived values
         are not recomputed: change what the kernel reads)."""
         p = self.p.copy()
@@ -90,19 +96,46 @@ class Circuit:
             p[self.param_names.index(k)] = v
             inst, _, local = k.partition(".")
             vals[inst][local] = float(v)
-        return Circuit(self.definition, self.comps, vals, p, self.param_names, self.tables, self.state_names,
-                       self.state_units, self.frozen, self.friction, self.actuators, self.kernel, self.source)
+        return Circuit(
+            self.definition,
+            self.comps,
+            vals,
+            p,
+            self.param_names,
+            self.tables,
+            self.state_names,
+            self.state_units,
+            self.frozen,
+            self.friction,
+            self.actuators,
+            self.kernel,
+            self.source,
+        )
 
-    def with_tables(self, changes: Mapping[str, np.ndarray]) -> "Circuit":
+    def with_tables(self, changes: Mapping[str, np.ndarray]) -> Circuit:
         """A copy with array parameters (``instance.table``) replaced."""
         t = dict(self.tables)
         t.update({k: np.ascontiguousarray(v, float) for k, v in changes.items()})
-        return Circuit(self.definition, self.comps, self.values, self.p, self.param_names, t, self.state_names,
-                       self.state_units, self.frozen, self.friction, self.actuators, self.kernel, self.source)
+        return Circuit(
+            self.definition,
+            self.comps,
+            self.values,
+            self.p,
+            self.param_names,
+            t,
+            self.state_names,
+            self.state_units,
+            self.frozen,
+            self.friction,
+            self.actuators,
+            self.kernel,
+            self.source,
+        )
 
     # -- generated functions, called from Python (reference integrator, linearisation)
-    def rates(self, x: np.ndarray, u: Mapping[str, float] | None = None,
-              held: Mapping[str, float] | None = None) -> tuple[np.ndarray, dict[str, float]]:
+    def rates(
+        self, x: np.ndarray, u: Mapping[str, float] | None = None, held: Mapping[str, float] | None = None
+    ) -> tuple[np.ndarray, dict[str, float]]:
         """(state rates in ``state_names`` order, observed signals by name) at state ``x`` [SI].
 
         ``u``: actuator and engine inputs by name (``dc``, ``valve``, ``source``, ``q_mult``,
@@ -119,7 +152,7 @@ class Circuit:
     def held_values(self, x: np.ndarray, u: Mapping[str, float] | None = None) -> dict[str, float]:
         k = self.kernel
         out = k.held(self.p, *self.table_arrays(), *map(float, x), *self.input_vector(u))
-        return dict(zip(k.HELD, out[:len(k.HELD)]))
+        return dict(zip(k.HELD, out[: len(k.HELD)]))
 
     def input_vector(self, u: Mapping[str, float] | None) -> list[float]:
         u = dict(u or {})
@@ -195,17 +228,25 @@ def _active(d: CircuitDef, sc, replace: Mapping[str, str]) -> dict[str, str]:
     for i in d.instances:
         if i.optional is not None:
             if i.optional not in SWITCHES:
-                raise CircuitError(d.origin, f"components.{i.name}.optional", f"unknown switch {i.optional!r}",
-                                   ", ".join(SWITCHES))
+                raise CircuitError(
+                    d.origin, f"components.{i.name}.optional", f"unknown switch {i.optional!r}", ", ".join(SWITCHES)
+                )
             if sc is None or not getattr(sc, SWITCHES[i.optional]):
                 continue
         out[i.name] = replace.get(i.name, i.type)
     return out
 
 
-def build(definition: CircuitDef | str, pset, scenario=None, *, friction: str | None = None,
-          frozen: tuple[str, ...] = (), replace: Mapping[str, str] | None = None,
-          actuators: Mapping[str, str] | None = None) -> Circuit:
+def build(
+    definition: CircuitDef | str,
+    pset,
+    scenario=None,
+    *,
+    friction: str | None = None,
+    frozen: tuple[str, ...] = (),
+    replace: Mapping[str, str] | None = None,
+    actuators: Mapping[str, str] | None = None,
+) -> Circuit:
     """Bind ``definition`` to ``pset`` and ``scenario``; generate and compile its kernel.
 
     ``frozen``: parts whose states are held (added to the file's); ``replace``: instance ->
@@ -228,10 +269,19 @@ def build(definition: CircuitDef | str, pset, scenario=None, *, friction: str | 
             conns.append(Connection(src, dst, c.text))
     acts = {k: v for k, v in {**d.actuators, **dict(actuators or {})}.items() if v.split(".")[0] in comps}
     fz = frozenset(f for f in tuple(d.frozen) + tuple(frozen) if f in comps)
-    dd = CircuitDef(d.name, d.description, d.origin, d.instances, tuple(conns), tuple(fz),
-                    {k: v for k, v in d.sensors.items() if v.split(".")[0] in comps}, acts,
-                    {k: v for k, v in d.ripple.items() if v.split(".")[0] in comps},
-                    d.record, d.volumes)
+    dd = CircuitDef(
+        d.name,
+        d.description,
+        d.origin,
+        d.instances,
+        tuple(conns),
+        tuple(fz),
+        {k: v for k, v in d.sensors.items() if v.split(".")[0] in comps},
+        acts,
+        {k: v for k, v in d.ripple.items() if v.split(".")[0] in comps},
+        d.record,
+        d.volumes,
+    )
     from .definition import check_structure
 
     check_structure(dd, comps)
@@ -243,8 +293,12 @@ def build(definition: CircuitDef | str, pset, scenario=None, *, friction: str | 
         for prm in comp.params:
             key = inst.params.get(prm.name, prm.key)
             if key is None:
-                raise CircuitError(d.origin, f"components.{name}.params.{prm.name}", "needs a key",
-                                   f"params = {{ {prm.name} = \"section.key\" }}")
+                raise CircuitError(
+                    d.origin,
+                    f"components.{name}.params.{prm.name}",
+                    "needs a key",
+                    f'params = {{ {prm.name} = "section.key" }}',
+                )
             v[prm.name] = _read(key, pset, scenario, d.origin)
         if comp.derive is not None:
             v.update(comp.derive(v, opts))
@@ -258,9 +312,16 @@ def build(definition: CircuitDef | str, pset, scenario=None, *, friction: str | 
     units = tuple(s.unit for comp in comps.values() for s in comp.states)
     c = Circuit(dd, comps, values, p, names, tables, states, units, fz, fr, acts)
     # the generated source depends only on the structure and the build's choices: generate once
-    key = (d.origin, repr((dd.connections, dd.sensors, dd.ripple, dd.record, dd.volumes)),
-           tuple(active.items()), fz, fr, tuple(sorted(acts.items())), names,
-           tuple((n, tuple(e.fn for e in comp.equations + comp.held)) for n, comp in comps.items()))
+    key = (
+        d.origin,
+        repr((dd.connections, dd.sensors, dd.ripple, dd.record, dd.volumes)),
+        tuple(active.items()),
+        fz,
+        fr,
+        tuple(sorted(acts.items())),
+        names,
+        tuple((n, tuple(e.fn for e in comp.equations + comp.held)) for n, comp in comps.items()),
+    )
     if key not in _KERNELS:
         _KERNELS[key] = codegen.compile_circuit(c)
     c.source, c.kernel = _KERNELS[key]

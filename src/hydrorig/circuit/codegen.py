@@ -51,7 +51,7 @@ def _fname(eq: Equation) -> tuple[str, str]:
 class _Gen:
     """Name resolution over one built circuit."""
 
-    def __init__(self, c: "Circuit"):
+    def __init__(self, c: Circuit):
         self.c = c
         d = c.definition
         self.modules: set[str] = set()
@@ -92,21 +92,27 @@ class _Gen:
         if port is not None and port.direction == "in":
             src = self.driver.get((inst, name), [])
             if port.many:
-                return f"{inst}_{name}"          # a sum, emitted before use
+                return f"{inst}_{name}"  # a sum, emitted before use
             if src:
                 return self.signal_var(*src[0])
             if (inst, name) in self.act:
                 return self.act[(inst, name)]
             if port.default is not None:
                 return repr(float(port.default))
-            return "0.0"                          # a frozen part's open input
+            return "0.0"  # a frozen part's open input
         if f"{inst}_{name}" in held:
             return f"{inst}_{name}"
-        return f"{inst}_{name}"                   # an equation output (checked by the caller)
+        return f"{inst}_{name}"  # an equation output (checked by the caller)
 
     # ---- emission
-    def emit_closure(self, targets: list[str], held: tuple[str, ...], lines: list[str],
-                     done: set[str], extra: dict[str, tuple[str, Equation]] | None = None) -> None:
+    def emit_closure(
+        self,
+        targets: list[str],
+        held: tuple[str, ...],
+        lines: list[str],
+        done: set[str],
+        extra: dict[str, tuple[str, Equation]] | None = None,
+    ) -> None:
         """Emit the equations (and node sums) needed for the variables ``targets``, in order."""
         producers = dict(self.producer)
         producers.update(extra or {})
@@ -163,7 +169,7 @@ def _sum_expr(gen: _Gen, refs: tuple[str, ...]) -> tuple[str, list[str]]:
     return (" + ".join(vs) if vs else "0.0"), vs
 
 
-def circuit_source(c: "Circuit") -> str:
+def circuit_source(c: Circuit) -> str:
     """The Python source of the circuit's functions (module docstring)."""
     gen = _Gen(c)
     comps = c.comps
@@ -189,8 +195,12 @@ def circuit_source(c: "Circuit") -> str:
             if v not in observed and v not in states:
                 observed.append(v)
     # the energy account's power terms of the parts that are not held (components/declare.py)
-    powers = [f"{i}_{o}" for i, comp in comps.items() if comp.powers is not None and i not in c.frozen
-              for o in comp.powers.outputs]
+    powers = [
+        f"{i}_{o}"
+        for i, comp in comps.items()
+        if comp.powers is not None and i not in c.frozen
+        for o in comp.powers.outputs
+    ]
     observed += [p_ for p_ in powers if p_ not in observed]
     gen.emit_closure(observed, held_vars, body, done)
     rhs_src = body
@@ -202,7 +212,9 @@ def circuit_source(c: "Circuit") -> str:
         for a in eq.args:
             v = gen.arg(i, a, ())
             if a not in comp.state_names and a not in comp.param_names:
-                raise ValueError(f"{comp.type} {i!r}: a stored energy may depend on states and parameters only, not {a!r}")
+                raise ValueError(
+                    f"{comp.type} {i!r}: a stored energy may depend on states and parameters only, not {a!r}"
+                )
             args.append(f"{v}_new" if v in new else v)
         mod, fn_ = _fname(eq)
         gen.modules.add(mod)
@@ -241,9 +253,15 @@ def circuit_source(c: "Circuit") -> str:
         args = [gen.arg(i, a, held_vars) for a in eq.args]
         for a in args:
             inst, _, local = a.partition("_")
-            if a not in states and a not in held_vars and local not in comps.get(inst, comps[i]).param_names \
-                    and not a[0].isdigit():
-                raise ValueError(f"{comp.type} {i!r}: end-of-step event needs {a!r}, not a state, parameter or held value")
+            if (
+                a not in states
+                and a not in held_vars
+                and local not in comps.get(inst, comps[i]).param_names
+                and not a[0].isdigit()
+            ):
+                raise ValueError(
+                    f"{comp.type} {i!r}: end-of-step event needs {a!r}, not a state, parameter or held value"
+                )
         mod, fn = _fname(eq)
         gen.modules.add(mod)
         outs = []
@@ -332,40 +350,84 @@ def circuit_source(c: "Circuit") -> str:
         body = loads(lines) + lines
         r = ", ".join(ret)
         ret_line = f"    return ({r},)" if len(ret) == 1 else (f"    return ({r})" if ret else "    return (0.0,)")
-        return (f"@_jit\ndef {name}({', '.join(args)}):\n    \"\"\"{doc}\"\"\"\n" + "\n".join(body) +
-                ("\n" if body else "") + ret_line + "\n")
+        return (
+            f'@_jit\ndef {name}({", ".join(args)}):\n    """{doc}"""\n'
+            + "\n".join(body)
+            + ("\n" if body else "")
+            + ret_line
+            + "\n"
+        )
 
     mods = sorted(gen.modules)
-    head = [f'"""Generated by hydrorig.circuit.codegen from circuit {c.name!r} ({Path(c.definition.origin).name}); '
-            f'friction {c.friction!r}, frozen {sorted(c.frozen)}.  Do not edit."""', "",
-            f"# code fingerprint {fingerprint(mods + [__name__])}", "",
-            "import math", "", "import numpy as np", "from numba import njit", ""]
+    head = [
+        f'"""Generated by hydrorig.circuit.codegen from circuit {c.name!r} ({Path(c.definition.origin).name}); '
+        f'friction {c.friction!r}, frozen {sorted(c.frozen)}.  Do not edit."""',
+        "",
+        f"# code fingerprint {fingerprint(mods + [__name__])}",
+        "",
+        "import math",
+        "",
+        "import numpy as np",
+        "from numba import njit",
+        "",
+    ]
     head += [f"from {m.rsplit('.', 1)[0]} import {m.rsplit('.', 1)[1]} as {m.rsplit('.', 1)[1]}_" for m in mods]
     head += ["", "_jit = njit(cache=True, nogil=True, inline='always')", ""]
     meta = {
-        "NAME": c.name, "STATES": tuple(s.replace("_", ".", 1) for s in states),
-        "INPUTS": INPUTS, "HELD": tuple(h.replace("_", ".", 1) for h in held_vars),
-        "RESETS": tuple(f"{i}.{o}" for i, o in resets), "AFTER": tuple(a.replace("_", ".", 1) for a in after_states),
-        "BOOKS": tuple(b.replace("_", ".", 1) for b in books), "OBSERVED": tuple(o.replace("_", ".", 1) for o in observed),
-        "SENSORS": SENSORS, "INIT": tuple(s.replace("_", ".", 1) for s in init_states),
-        "TABLES": tuple(c.tables), "PARAMS": c.param_names,
+        "NAME": c.name,
+        "STATES": tuple(s.replace("_", ".", 1) for s in states),
+        "INPUTS": INPUTS,
+        "HELD": tuple(h.replace("_", ".", 1) for h in held_vars),
+        "RESETS": tuple(f"{i}.{o}" for i, o in resets),
+        "AFTER": tuple(a.replace("_", ".", 1) for a in after_states),
+        "BOOKS": tuple(b.replace("_", ".", 1) for b in books),
+        "OBSERVED": tuple(o.replace("_", ".", 1) for o in observed),
+        "SENSORS": SENSORS,
+        "INIT": tuple(s.replace("_", ".", 1) for s in init_states),
+        "TABLES": tuple(c.tables),
+        "PARAMS": c.param_names,
         "EVENTS": tuple(m.replace("_", ".", 1) for m in margins),
         "POWERS": tuple(p_.replace("_", ".", 1) for p_ in powers),
         "STORED": tuple(s_.replace("_", ".", 1) for s_ in stored_names),
     }
     head += [f"{k} = {v!r}" for k, v in meta.items()] + ["", ""]
     parts = [
-        fn("rhs", ["p"] + tables + states + inputs + list(held_vars), rhs_src, derivs + observed,
-           "State rates (STATES order), then the OBSERVED signals."),
-        fn("held", ["p"] + tables + states + inputs, hb, held_ret,
-           "Values held over one plant step (HELD), then the states they reset (RESETS)."),
-        fn("after", ["p"] + states + list(held_vars), ab, after_ret,
-           "End-of-step events: the states they set (AFTER), then the volumes they book (BOOKS)."),
+        fn(
+            "rhs",
+            ["p"] + tables + states + inputs + list(held_vars),
+            rhs_src,
+            derivs + observed,
+            "State rates (STATES order), then the OBSERVED signals.",
+        ),
+        fn(
+            "held",
+            ["p"] + tables + states + inputs,
+            hb,
+            held_ret,
+            "Values held over one plant step (HELD), then the states they reset (RESETS).",
+        ),
+        fn(
+            "after",
+            ["p"] + states + list(held_vars),
+            ab,
+            after_ret,
+            "End-of-step events: the states they set (AFTER), then the volumes they book (BOOKS).",
+        ),
         fn("observe", ["p"] + tables + states, ob, sens, "The sensors (SENSORS order; 0 where absent)."),
-        fn("init", ["p"] + tables + states, ib, [f"{s}_0" for s in init_states],
-           "The states that start in equilibrium with their inputs (INIT order)."),
-        fn("events", ["p"] + tables + states + inputs + list(held_vars), eb, margins,
-           "Event margins (EVENTS order): positive until the event."),
+        fn(
+            "init",
+            ["p"] + tables + states,
+            ib,
+            [f"{s}_0" for s in init_states],
+            "The states that start in equilibrium with their inputs (INIT order).",
+        ),
+        fn(
+            "events",
+            ["p"] + tables + states + inputs + list(held_vars),
+            eb,
+            margins,
+            "Event margins (EVENTS order): positive until the event.",
+        ),
         fn("stored", ["p"] + tables + states, sb, stored_names, "Stored energies (STORED order) [J]."),
     ]
     return "\n".join(head) + "\n\n".join(parts)
@@ -440,6 +502,6 @@ def load_module(source: str, stem: str) -> Any:
     return mod
 
 
-def compile_circuit(c: "Circuit") -> tuple[str, Any]:
+def compile_circuit(c: Circuit) -> tuple[str, Any]:
     src = circuit_source(c)
     return src, load_module(src, c.name)

@@ -48,14 +48,25 @@ import subprocess
 import tempfile
 import textwrap
 import weakref
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import numpy as np
 
-__all__ = ["CPrintError", "CCompilerError", "CFunction", "CParam", "translate", "c_source", "c_prelude",
-           "compile_shared", "bind", "MATH_FUNCTIONS"]
+__all__ = [
+    "CPrintError",
+    "CCompilerError",
+    "CFunction",
+    "CParam",
+    "translate",
+    "c_source",
+    "c_prelude",
+    "compile_shared",
+    "bind",
+    "MATH_FUNCTIONS",
+]
 
 
 class CPrintError(ValueError):
@@ -74,21 +85,25 @@ class CCompilerError(RuntimeError):
 
 # --------------------------------------------------------------------------- C vocabulary
 
-_C_KEYWORDS = set("""
+_C_KEYWORDS = set(
+    """
 auto break case char const continue default do double else enum extern float for goto if inline int long
 register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while
 _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic _Noreturn _Static_assert _Thread_local
 bool true false NULL main errno asm typeof
-""".split())
+""".split()
+)
 
-_MATH_H_NAMES = set("""
+_MATH_H_NAMES = set(
+    """
 acos acosh asin asinh atan atan2 atanh cbrt ceil copysign cos cosh erf erfc exp exp2 expm1 fabs fdim floor fma
 fmax fmin fmod frexp hypot ilogb ldexp lgamma llrint llround log log10 log1p log2 logb lrint lround modf nan
 nearbyint nextafter nexttoward pow remainder remquo rint round scalbln scalbn sin sinh sqrt tan tanh tgamma trunc
 j0 j1 jn y0 y1 yn gamma drem finite significand signgam matherr isnan isinf isfinite isnormal signbit fpclassify
 isgreater isgreaterequal isless islessequal islessgreater isunordered NAN INFINITY HUGE_VAL HUGE_VALF HUGE_VALL
 FP_NAN FP_INFINITE FP_ZERO FP_SUBNORMAL FP_NORMAL M_PI M_E double_t float_t abs labs llabs div
-""".split())
+""".split()
+)
 
 _HELPERS: dict[str, str] = {
     "hr_min": "static inline double hr_min(double a, double b) { return b < a ? b : a; }",
@@ -199,21 +214,36 @@ def _math_table() -> dict[int, tuple[str, str, int]]:
     def put(obj: Any, template: str, rtype: str, nargs: int) -> None:
         table[id(obj)] = (template, rtype, nargs)
 
-    for n in ("sqrt exp log tanh sin cos tan atan asin acos sinh cosh asinh acosh atanh log10 log2 log1p "
-              "expm1 fabs erf erfc lgamma").split():
+    for n in (
+        "sqrt exp log tanh sin cos tan atan asin acos sinh cosh asinh acosh atanh log10 log2 log1p "
+        "expm1 fabs erf erfc lgamma"
+    ).split():
         put(getattr(math, n), f"{n}({{0}})", "double", 1)
     put(math.gamma, "tgamma({0})", "double", 1)
     for n in ("atan2", "copysign", "hypot", "fmod"):
         put(getattr(math, n), f"{n}({{0}}, {{1}})", "double", 2)
     for n in ("floor", "ceil", "trunc"):
-        put(getattr(math, n), f"((long long){n}({{0}}))", "int", 1)   # numba: int64 results
+        put(getattr(math, n), f"((long long){n}({{0}}))", "int", 1)  # numba: int64 results
     for n in ("isnan", "isinf", "isfinite"):
         put(getattr(math, n), f"({n}({{0}}) != 0)", "bool", 1)
-    numpy_names = {"sqrt": "sqrt", "exp": "exp", "log": "log", "tanh": "tanh", "sin": "sin", "cos": "cos",
-                   "tan": "tan", "arctan": "atan", "fabs": "fabs", "floor": "floor", "ceil": "ceil",
-                   "log10": "log10", "log1p": "log1p", "expm1": "expm1"}
+    numpy_names = {
+        "sqrt": "sqrt",
+        "exp": "exp",
+        "log": "log",
+        "tanh": "tanh",
+        "sin": "sin",
+        "cos": "cos",
+        "tan": "tan",
+        "arctan": "atan",
+        "fabs": "fabs",
+        "floor": "floor",
+        "ceil": "ceil",
+        "log10": "log10",
+        "log1p": "log1p",
+        "expm1": "expm1",
+    }
     for n, c in numpy_names.items():
-        put(getattr(np, n), f"{c}({{0}})", "double", 1)                 # numpy floor/ceil stay float
+        put(getattr(np, n), f"{c}({{0}})", "double", 1)  # numpy floor/ceil stay float
     for n, c in {"arctan2": "atan2", "copysign": "copysign", "hypot": "hypot"}.items():
         put(getattr(np, n), f"{c}({{0}}, {{1}})", "double", 2)
     for n in ("isnan", "isinf", "isfinite"):
@@ -225,18 +255,53 @@ _MATH = _math_table()
 MATH_FUNCTIONS = tuple(sorted({f"math.{n}" for n in dir(math) if id(getattr(math, n)) in _MATH} | {"math.pow"}))
 
 _CONSTRUCTS = {
-    "ListComp": "list comprehension", "SetComp": "set comprehension", "DictComp": "dict comprehension",
-    "GeneratorExp": "generator expression", "List": "list", "Dict": "dict", "Set": "set", "Tuple": "tuple",
-    "Lambda": "lambda", "JoinedStr": "f-string", "FormattedValue": "f-string", "Starred": "starred expression",
-    "NamedExpr": "assignment expression (:=)", "Await": "await", "Yield": "yield", "YieldFrom": "yield from",
-    "Slice": "slice", "Raise": "raise", "Try": "try", "TryStar": "try", "With": "with", "AsyncWith": "async with",
-    "Assert": "assert", "Import": "import", "ImportFrom": "import", "Global": "global statement",
-    "Nonlocal": "nonlocal statement", "Delete": "del", "FunctionDef": "nested function",
-    "AsyncFunctionDef": "nested function", "ClassDef": "class definition", "Match": "match",
-    "AsyncFor": "async for", "Attribute": "attribute", "Subscript": "subscript", "Call": "call",
-    "BitAnd": "operator &", "BitOr": "operator |", "BitXor": "operator ^", "LShift": "operator <<",
-    "RShift": "operator >>", "MatMult": "operator @", "Invert": "operator ~", "Is": "operator is",
-    "IsNot": "operator is not", "In": "operator in", "NotIn": "operator not in",
+    "ListComp": "list comprehension",
+    "SetComp": "set comprehension",
+    "DictComp": "dict comprehension",
+    "GeneratorExp": "generator expression",
+    "List": "list",
+    "Dict": "dict",
+    "Set": "set",
+    "Tuple": "tuple",
+    "Lambda": "lambda",
+    "JoinedStr": "f-string",
+    "FormattedValue": "f-string",
+    "Starred": "starred expression",
+    "NamedExpr": "assignment expression (:=)",
+    "Await": "await",
+    "Yield": "yield",
+    "YieldFrom": "yield from",
+    "Slice": "slice",
+    "Raise": "raise",
+    "Try": "try",
+    "TryStar": "try",
+    "With": "with",
+    "AsyncWith": "async with",
+    "Assert": "assert",
+    "Import": "import",
+    "ImportFrom": "import",
+    "Global": "global statement",
+    "Nonlocal": "nonlocal statement",
+    "Delete": "del",
+    "FunctionDef": "nested function",
+    "AsyncFunctionDef": "nested function",
+    "ClassDef": "class definition",
+    "Match": "match",
+    "AsyncFor": "async for",
+    "Attribute": "attribute",
+    "Subscript": "subscript",
+    "Call": "call",
+    "BitAnd": "operator &",
+    "BitOr": "operator |",
+    "BitXor": "operator ^",
+    "LShift": "operator <<",
+    "RShift": "operator >>",
+    "MatMult": "operator @",
+    "Invert": "operator ~",
+    "Is": "operator is",
+    "IsNot": "operator is not",
+    "In": "operator in",
+    "NotIn": "operator not in",
 }
 
 _BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*"}
@@ -253,9 +318,9 @@ def _num_literal(value: Any) -> tuple[str, str] | None:
         return ("1" if value else "0"), "bool"
     if isinstance(value, (int, np.integer)):
         v = int(value)
-        if not -(2 ** 63) < v < 2 ** 63:
+        if not -(2**63) < v < 2**63:
             return None
-        text = str(abs(v)) + ("LL" if abs(v) >= 2 ** 31 else "")
+        text = str(abs(v)) + ("LL" if abs(v) >= 2**31 else "")
         return (f"(-{text})" if v < 0 else text), "int"
     if isinstance(value, (float, np.floating)):
         v = float(value)
@@ -263,7 +328,7 @@ def _num_literal(value: Any) -> tuple[str, str] | None:
             return "NAN", "double"
         if math.isinf(v):
             return ("INFINITY" if v > 0 else "(-INFINITY)"), "double"
-        text = repr(v)                        # shortest round-trip repr: exact in C too
+        text = repr(v)  # shortest round-trip repr: exact in C too
         if "." not in text and "e" not in text:
             text += ".0"
         return (f"({text})" if text.startswith("-") else text), "double"
@@ -341,21 +406,24 @@ class _Unit:
         self.active: list[Callable] = []
         self.names: set[str] = set()
 
-    def function(self, obj: Any, arrays: Iterable[str] = (), name: str | None = None,
-                 site: str = "") -> CFunction:
+    def function(self, obj: Any, arrays: Iterable[str] = (), name: str | None = None, site: str = "") -> CFunction:
         f = _py_function(obj)
         if f is None:
             raise CPrintError(f"{site}cannot translate {obj!r}: not a Python function")
         arrays = frozenset(arrays)
         if f in self.active:
-            raise CPrintError(f"{site}recursive call of {f.__qualname__} is not supported",
-                              f.__qualname__, construct="recursion")
+            raise CPrintError(
+                f"{site}recursive call of {f.__qualname__} is not supported", f.__qualname__, construct="recursion"
+            )
         done = self.funcs.get(id(f))
         if done is not None:
             have = {p.name for p in done.params if p.kind == "array"}
             if not arrays <= have:
-                raise CPrintError(f"{site}{f.__qualname__} is called with array arguments in different "
-                                  f"positions ({sorted(arrays)} vs {sorted(have)})", f.__qualname__)
+                raise CPrintError(
+                    f"{site}{f.__qualname__} is called with array arguments in different "
+                    f"positions ({sorted(arrays)} vs {sorted(have)})",
+                    f.__qualname__,
+                )
             if name is not None and name != done.c_name:
                 raise CPrintError(f"{f.__qualname__} is already printed as {done.c_name}")
             return done
@@ -390,9 +458,13 @@ class _FunctionPrinter:
             raise CPrintError(f"{self.qualname}: cannot parse its source ({exc.msg})", self.qualname) from None
         node = tree.body[0] if tree.body else None
         if not isinstance(node, ast.FunctionDef):
-            raise CPrintError(f"{self.qualname}, line {self.first_line}: unsupported construct: "
-                              "only def functions can be translated (not lambdas)", self.qualname,
-                              self.first_line, "lambda")
+            raise CPrintError(
+                f"{self.qualname}, line {self.first_line}: unsupported construct: "
+                "only def functions can be translated (not lambdas)",
+                self.qualname,
+                self.first_line,
+                "lambda",
+            )
         self.node = node
         self.helpers: set[str] = set()
         self.requested_arrays = arrays
@@ -412,8 +484,7 @@ class _FunctionPrinter:
             except Exception:  # pragma: no cover - unparse is total on parsed trees
                 snippet = ""
             snippet = f" `{snippet[:60]}`" if snippet else ""
-        return CPrintError(f"{self.qualname}, line {line}: {what}{snippet}", self.qualname, line,
-                           construct or what)
+        return CPrintError(f"{self.qualname}, line {line}: {what}{snippet}", self.qualname, line, construct or what)
 
     def unsupported(self, node: ast.AST, construct: str | None = None) -> CPrintError:
         c = construct or _CONSTRUCTS.get(type(node).__name__, type(node).__name__)
@@ -424,8 +495,7 @@ class _FunctionPrinter:
         fn = self.node
         a = fn.args
         if a.vararg or a.kwarg or a.kwonlyargs:
-            raise self.err(fn, "unsupported construct: *args, **kwargs or keyword-only parameters",
-                           "parameters")
+            raise self.err(fn, "unsupported construct: *args, **kwargs or keyword-only parameters", "parameters")
         args = a.posonlyargs + a.args
         self.param_names = [x.arg for x in args]
         annotated = {x.arg for x in args if x.annotation is not None and _is_array_annotation(x.annotation)}
@@ -456,19 +526,28 @@ class _FunctionPrinter:
         self.pmap = {p.name: p for p in self.params}
         for n in self.local_names:
             if n in self.arrays:
-                raise self.err(self._first_store(n), f"unsupported construct: assignment to array parameter {n}",
-                               "array assignment")
+                raise self.err(
+                    self._first_store(n),
+                    f"unsupported construct: assignment to array parameter {n}",
+                    "array assignment",
+                )
         self.n_out = self._return_arity(fn)
         self.out_name = self.fresh("out") if self.n_out else "out"
         self.types = self._infer_types(fn)
         body_stmts = fn.body
-        if body_stmts and isinstance(body_stmts[0], ast.Expr) and isinstance(body_stmts[0].value, ast.Constant) \
-                and isinstance(body_stmts[0].value.value, str):
+        if (
+            body_stmts
+            and isinstance(body_stmts[0], ast.Expr)
+            and isinstance(body_stmts[0].value, ast.Constant)
+            and isinstance(body_stmts[0].value.value, str)
+        ):
             body_stmts = body_stmts[1:]
         if not self._terminates(body_stmts):
-            raise self.err(fn.body[-1] if fn.body else fn,
-                           f"unsupported construct: {fn.name} can reach its end without a return",
-                           "missing return")
+            raise self.err(
+                fn.body[-1] if fn.body else fn,
+                f"unsupported construct: {fn.name} can reach its end without a return",
+                "missing return",
+            )
         lines: list[str] = []
         locals_ = [n for n in self.local_names if n not in self.param_names]
         for n in locals_:
@@ -480,8 +559,7 @@ class _FunctionPrinter:
                 lines.append(f"    long long {self.cnames[n]} = 0;")
         for s in body_stmts:
             lines += self.stmt(s, 1)
-        return CFunction(self.func, self.c_name, self.params, self.n_out, lines, self.out_name,
-                         helpers=self.helpers)
+        return CFunction(self.func, self.c_name, self.params, self.n_out, lines, self.out_name, helpers=self.helpers)
 
     def fresh(self, base: str) -> str:
         name = _c_ident(base)
@@ -568,8 +646,11 @@ class _FunctionPrinter:
                     self.array_len.add(node.value.id)
                 if isinstance(node.ctx, ast.Store):
                     self.array_write.add(node.value.id)
-            elif isinstance(node, ast.AugAssign) and isinstance(node.target, ast.Subscript) \
-                    and self.array_name(node.target.value):
+            elif (
+                isinstance(node, ast.AugAssign)
+                and isinstance(node.target, ast.Subscript)
+                and self.array_name(node.target.value)
+            ):
                 self.array_write.add(node.target.value.id)
 
     def bind_args(self, node: ast.Call, pf: Callable) -> tuple[Callable, dict[str, ast.AST]]:
@@ -577,13 +658,15 @@ class _FunctionPrinter:
         sig = inspect.signature(pf)
         params = list(sig.parameters.values())
         if any(p.kind not in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in params):
-            raise self.err(node, f"unsupported construct: {pf.__qualname__} has *args/**kwargs/keyword-only "
-                                 "parameters", "parameters")
+            raise self.err(
+                node,
+                f"unsupported construct: {pf.__qualname__} has *args/**kwargs/keyword-only parameters",
+                "parameters",
+            )
         if any(isinstance(a, ast.Starred) for a in node.args) or any(k.arg is None for k in node.keywords):
             raise self.unsupported(node, "starred arguments")
         if len(node.args) > len(params):
-            raise self.err(node, f"{pf.__qualname__} takes {len(params)} arguments, {len(node.args)} given",
-                           "call")
+            raise self.err(node, f"{pf.__qualname__} takes {len(params)} arguments, {len(node.args)} given", "call")
         bound: dict[str, ast.AST] = {}
         for p, a in zip(params, node.args):
             bound[p.name] = a
@@ -651,8 +734,11 @@ class _FunctionPrinter:
                     if isinstance(t, ast.Name):
                         if n_out:
                             if out.get(t.id, n_out) != n_out:
-                                raise self.err(node, f"unsupported construct: {t.id} holds tuples of different "
-                                                     "lengths", "tuple local")
+                                raise self.err(
+                                    node,
+                                    f"unsupported construct: {t.id} holds tuples of different lengths",
+                                    "tuple local",
+                                )
                             out[t.id] = n_out
                         else:
                             plain.add(t.id)
@@ -661,8 +747,9 @@ class _FunctionPrinter:
         both = (set(out) & plain) | (set(out) & set(self.param_names))
         if both:
             name = sorted(both)[0]
-            raise self.err(self._first_store(name), f"unsupported construct: {name} holds a tuple and a number",
-                           "tuple local")
+            raise self.err(
+                self._first_store(name), f"unsupported construct: {name} holds a tuple and a number", "tuple local"
+            )
         return out
 
     def _infer_types(self, fn: ast.FunctionDef) -> dict[str, str]:
@@ -790,7 +877,7 @@ class _FunctionPrinter:
             return [f"{self.call_user(value, pf, extra=self.cnames[first.id])};"]
         else:
             out.append(self.store(first, self.expr(value)[0]) + ";")
-        for t in rest:   # a = b = x: assign left to right from the first target
+        for t in rest:  # a = b = x: assign left to right from the first target
             if isinstance(t, ast.Tuple) or isinstance(first, ast.Tuple):
                 raise self.unsupported(t, "chained tuple assignment")
             out.append(self.store(t, self.expr(_load(first))[0]) + ";")
@@ -817,16 +904,22 @@ class _FunctionPrinter:
             if pf is not None:
                 cf = self.unit.funcs[id(pf)]
                 if cf.n_out != len(names):
-                    raise self.err(s, f"unsupported construct: unpacking {len(names)} names from "
-                                      f"{pf.__qualname__}, which returns {cf.n_out or 'a scalar'}",
-                                   "tuple assignment")
+                    raise self.err(
+                        s,
+                        f"unsupported construct: unpacking {len(names)} names from "
+                        f"{pf.__qualname__}, which returns {cf.n_out or 'a scalar'}",
+                        "tuple assignment",
+                    )
                 t = self.fresh("res")
                 out = ["{", f"    double {t}[{cf.n_out}];", f"    {self.call_user(value, pf, extra=t)};"]
                 for i, e in enumerate(names):
                     out.append("    " + self.store(e, f"{t}[{i}]") + ";")
                 return out + ["}"]
-        raise self.err(s, "unsupported construct: tuple assignment from something other than a tuple or "
-                          "a tuple-returning call", "tuple assignment")
+        raise self.err(
+            s,
+            "unsupported construct: tuple assignment from something other than a tuple or a tuple-returning call",
+            "tuple assignment",
+        )
 
     def ret(self, s: ast.Return) -> list[str]:
         v = s.value
@@ -855,8 +948,12 @@ class _FunctionPrinter:
         obj = None
         if isinstance(it, ast.Call):
             obj = self._call_target(it)
-        if not (isinstance(it, ast.Call) and (obj is range or getattr(obj, "__name__", "") == "prange")
-                and not it.keywords and 1 <= len(it.args) <= 3):
+        if not (
+            isinstance(it, ast.Call)
+            and (obj is range or getattr(obj, "__name__", "") == "prange")
+            and not it.keywords
+            and 1 <= len(it.args) <= 3
+        ):
             raise self.unsupported(it, "for loop over something other than range(...)")
         args = [self.int_expr(a) for a in it.args]
         start, stop, step = (["0"] + args + ["1"])[:3] if len(args) == 1 else (args + ["1"])[:3]
@@ -905,8 +1002,9 @@ class _FunctionPrinter:
                 if node.id in self.arrays:
                     raise self.err(node, "unsupported construct: array used as a value", "array value")
                 if node.id in self.tuple_locals:
-                    raise self.err(node, "unsupported construct: tuple used as a value (index it with a "
-                                         "constant)", "tuple value")
+                    raise self.err(
+                        node, "unsupported construct: tuple used as a value (index it with a constant)", "tuple value"
+                    )
                 return self.cnames[node.id], self.types.get(node.id, "double")
             return self.global_value(node)
         if isinstance(node, ast.Attribute):
@@ -941,7 +1039,7 @@ class _FunctionPrinter:
             if all(t == "bool" for _, t in vals):
                 op = " && " if isinstance(node.op, ast.And) else " || "
                 return "(" + op.join(c for c, _ in vals) + ")", "bool"
-            code = vals[0][0]                      # Python value semantics: a and b -> b if a else a
+            code = vals[0][0]  # Python value semantics: a and b -> b if a else a
             for c, _ in vals[1:]:
                 code = f"({code} ? {c} : {code})" if isinstance(node.op, ast.And) else f"({code} ? {code} : {c})"
             return code, _unify(*(t for _, t in vals))
@@ -959,8 +1057,9 @@ class _FunctionPrinter:
             raise self.unsupported(node)
         lit = _num_literal(obj)
         if lit is None:
-            raise self.err(node, f"unsupported construct: global of type {type(obj).__name__} used as a value",
-                           "global value")
+            raise self.err(
+                node, f"unsupported construct: global of type {type(obj).__name__} used as a value", "global value"
+            )
         return lit
 
     def subscript(self, node: ast.Subscript) -> tuple[str, str]:
@@ -969,8 +1068,11 @@ class _FunctionPrinter:
             n = self.tuple_locals[v.id]
             c = _const_int(node.slice)
             if c is None or not -n <= c < n:
-                raise self.err(node, "unsupported construct: tuple indexed by something other than a constant "
-                                     "in range", "subscript")
+                raise self.err(
+                    node,
+                    "unsupported construct: tuple indexed by something other than a constant in range",
+                    "subscript",
+                )
             return f"{self.cnames[v.id]}[{c % n}]", "double"
         if isinstance(v, ast.Attribute) and self.array_name(v.value) and v.attr == "shape":
             if _const_int(node.slice) not in (0, -1):
@@ -991,8 +1093,11 @@ class _FunctionPrinter:
         if ok and isinstance(obj, tuple):
             c = _const_int(node.slice)
             if c is None or not -len(obj) <= c < len(obj) or _num_literal(obj[c]) is None:
-                raise self.err(node, "unsupported construct: global tuple indexed by something other than a "
-                                     "constant in range", "subscript")
+                raise self.err(
+                    node,
+                    "unsupported construct: global tuple indexed by something other than a constant in range",
+                    "subscript",
+                )
             return _num_literal(obj[c])
         raise self.unsupported(node, "subscript of something other than an array parameter")
 
@@ -1048,7 +1153,7 @@ class _FunctionPrinter:
             lc = f"((double)({lc}))"
         if rt != "double":
             if _const_int(right) == 2 and isinstance(left, (ast.Name, ast.Constant)):
-                return f"({lc} * {lc})", "double"          # what square-and-multiply gives for x**2
+                return f"({lc} * {lc})", "double"  # what square-and-multiply gives for x**2
             return self.helper("hr_powi", lc, rc), "double"
         e, c = self.const_float(right), self.const_float(left)
         if e is not None:
@@ -1067,7 +1172,7 @@ class _FunctionPrinter:
             if c == 1.0:
                 return "1.0", "double"
             m, k = math.frexp(c)
-            if m == 0.5 and k - 1 != 0 and abs(k - 1) <= 62:       # c = 2**n: exp2(n z)
+            if m == 0.5 and k - 1 != 0 and abs(k - 1) <= 62:  # c = 2**n: exp2(n z)
                 n = k - 1
                 return (f"exp2({rc})" if n == 1 else f"exp2(({rc} * {float(n)!r}))"), "double"
         return f"pow({lc}, {rc})", "double"
@@ -1122,8 +1227,12 @@ class _FunctionPrinter:
             if n != nargs:
                 raise self.err(node, f"{fname}() takes {nargs} argument(s), {n} given", fname)
             return template.format(*(c for c, _ in args)), rtype
-        raise self.err(node, f"unsupported construct: call of {getattr(obj, '__module__', '') or ''}"
-                             f"{'.' if getattr(obj, '__module__', None) else ''}{fname}", "call")
+        raise self.err(
+            node,
+            f"unsupported construct: call of {getattr(obj, '__module__', '') or ''}"
+            f"{'.' if getattr(obj, '__module__', None) else ''}{fname}",
+            "call",
+        )
 
     def helper(self, name: str, *args: str) -> str:
         self.helpers.add(name)
@@ -1138,8 +1247,9 @@ class _FunctionPrinter:
             if p.kind == "array":
                 an = self.array_name(arg)
                 if an is None:
-                    raise self.err(arg, f"unsupported construct: {pf.__qualname__} expects an array for {p.name}",
-                                   "array argument")
+                    raise self.err(
+                        arg, f"unsupported construct: {pf.__qualname__} expects an array for {p.name}", "array argument"
+                    )
                 mine = self.pmap[an]
                 if p.writable and not mine.writable:
                     raise self.err(arg, "writable array passed from a read-only one", "array argument")
@@ -1148,8 +1258,7 @@ class _FunctionPrinter:
                     parts.append(mine.len_name)
             else:
                 if self.array_name(arg):
-                    raise self.err(arg, f"unsupported construct: array passed for scalar {p.name}",
-                                   "array argument")
+                    raise self.err(arg, f"unsupported construct: array passed for scalar {p.name}", "array argument")
                 parts.append(self.expr(arg)[0])
         if extra:
             parts.append(extra)
@@ -1220,9 +1329,10 @@ def c_source(entry: Any, *, name: str | None = None, header: bool = True, arrays
     if header:
         names = [f"{f.py_func.__module__}.{f.py_func.__qualname__}" for f in entries]
         what = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
-        parts.append(f"/* C99 translation of {what} (hydrorig.circuit.cprint).\n"
-                     "   Compile without -ffast-math and with -ffp-contract=off to keep IEEE semantics. */\n"
-                     + _PRELUDE_INCLUDES)
+        parts.append(
+            f"/* C99 translation of {what} (hydrorig.circuit.cprint).\n"
+            "   Compile without -ffast-math and with -ffp-contract=off to keep IEEE semantics. */\n" + _PRELUDE_INCLUDES
+        )
         used = set().union(*(f.helpers for f in funcs))
         parts += [_guarded(h) + "\n" for h in _HELPERS if h in used]
     parts += [f.code() for f in funcs]
@@ -1233,8 +1343,9 @@ def _find_compiler() -> str:
     for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
         if cand and shutil.which(cand):
             return shutil.which(cand)  # type: ignore[return-value]
-    raise CCompilerError("no C compiler found (looked for $CC, cc, gcc, clang on PATH); "
-                         "install one, e.g. `apt-get install gcc`")
+    raise CCompilerError(
+        "no C compiler found (looked for $CC, cc, gcc, clang on PATH); install one, e.g. `apt-get install gcc`"
+    )
 
 
 def compile_shared(source: str, path: str | os.PathLike | None = None) -> ctypes.CDLL:

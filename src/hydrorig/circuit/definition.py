@@ -25,10 +25,11 @@ from __future__ import annotations
 import functools
 import importlib
 import pkgutil
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..components.declare import Component, Options
 from ..params import ParameterError
@@ -96,8 +97,9 @@ class CircuitDef:
 
 
 def shipped_circuits() -> list[str]:
-    return sorted(p.name[:-5] for p in resources.files("hydrorig.circuit").joinpath("data").iterdir()
-                  if p.name.endswith(".toml"))
+    return sorted(
+        p.name[:-5] for p in resources.files("hydrorig.circuit").joinpath("data").iterdir() if p.name.endswith(".toml")
+    )
 
 
 def _split_ref(where: str, ctx: str, ref: str) -> tuple[str, str]:
@@ -142,8 +144,12 @@ def _load(name_or_path: str | Path, p: Path) -> CircuitDef:
     if not _is_file_ref(p):
         names = shipped_circuits()
         if str(name_or_path) not in names:
-            raise CircuitError("circuit", "scenario.circuit", f"unknown circuit {str(name_or_path)!r}",
-                               ", ".join(names) + ", or a circuit TOML file")
+            raise CircuitError(
+                "circuit",
+                "scenario.circuit",
+                f"unknown circuit {str(name_or_path)!r}",
+                ", ".join(names) + ", or a circuit TOML file",
+            )
         res = resources.files("hydrorig.circuit").joinpath("data", f"{name_or_path}.toml")
         with resources.as_file(res) as f:
             return parse_circuit(read_toml(f, "circuit file", "a circuit TOML file", CircuitError), str(f))
@@ -156,12 +162,58 @@ import re
 _NAME = re.compile(r"^[a-z][a-z0-9]*$")
 _TABLE_KEY = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 #: names the generated engine loop uses for itself (an instance may not be called so)
-_RESERVED = {"in", "sw", "by", "s", "en", "vol", "book", "eb", "ea", "out", "buf", "rec", "err", "p", "k", "j", "r",
-             "t", "a", "b", "c", "d", "o", "f", "g0", "g1", "hs", "ev", "dt", "h2", "h6", "hh", "rem", "tau", "te",
-             "zc", "zs", "rip", "cmdx", "math", "np", "ripple"}
+_RESERVED = {
+    "in",
+    "sw",
+    "by",
+    "s",
+    "en",
+    "vol",
+    "book",
+    "eb",
+    "ea",
+    "out",
+    "buf",
+    "rec",
+    "err",
+    "p",
+    "k",
+    "j",
+    "r",
+    "t",
+    "a",
+    "b",
+    "c",
+    "d",
+    "o",
+    "f",
+    "g0",
+    "g1",
+    "hs",
+    "ev",
+    "dt",
+    "h2",
+    "h6",
+    "hh",
+    "rem",
+    "tau",
+    "te",
+    "zc",
+    "zs",
+    "rip",
+    "cmdx",
+    "math",
+    "np",
+    "ripple",
+}
 SENSOR_KINDS = {"angle": "angle", "pressure": "pressure", "speed": "speed", "valve_flow": "flow"}
-RIPPLE_KINDS = {"flow_factor": ("factor", "in"), "torque": ("torque", "in"), "shaft_angle": ("angle", "state"),
-                "shaft_speed": ("speed", "state"), "pressure": ("pressure", "state")}
+RIPPLE_KINDS = {
+    "flow_factor": ("factor", "in"),
+    "torque": ("torque", "in"),
+    "shaft_angle": ("angle", "state"),
+    "shaft_speed": ("speed", "state"),
+    "pressure": ("pressure", "state"),
+}
 
 
 def parse_circuit(raw: dict[str, Any], where: str) -> CircuitDef:
@@ -184,25 +236,36 @@ def parse_circuit(raw: dict[str, Any], where: str) -> CircuitDef:
     inst = []
     for name in comps:
         if not _NAME.match(name) or keyword.iskeyword(name) or name in _RESERVED:
-            raise CircuitError(where, f"components.{name}", "not a usable instance name",
-                               "lower-case letters and digits, starting with a letter, no underscore; not "
-                               + ", ".join(sorted(_RESERVED)))
+            raise CircuitError(
+                where,
+                f"components.{name}",
+                "not a usable instance name",
+                "lower-case letters and digits, starting with a letter, no underscore; not "
+                + ", ".join(sorted(_RESERVED)),
+            )
     for table in ("record", "volumes"):
         for key in raw.get(table, {}):
             if not _TABLE_KEY.match(key):
-                raise CircuitError(where, f"{table}.{key}", "not a usable name",
-                                   "letters, digits and underscores, starting with a letter")
+                raise CircuitError(
+                    where,
+                    f"{table}.{key}",
+                    "not a usable name",
+                    "letters, digits and underscores, starting with a letter",
+                )
     for name, v in comps.items():
         if isinstance(v, str):
             v = {"type": v}
         if not isinstance(v, dict) or "type" not in v:
-            raise CircuitError(where, f"components.{name}", f"{v!r} is not a component", "a type name or { type = ... }")
+            raise CircuitError(
+                where, f"components.{name}", f"{v!r} is not a component", "a type name or { type = ... }"
+            )
         for k in v:
             if k not in ("type", "params", "optional"):
                 raise CircuitError(where, f"components.{name}.{k}", "unknown key", "type, params, optional")
         if v["type"] not in types:
-            raise CircuitError(where, f"components.{name}", f"unknown component type {v['type']!r}",
-                               ", ".join(sorted(types)))
+            raise CircuitError(
+                where, f"components.{name}", f"unknown component type {v['type']!r}", ", ".join(sorted(types))
+            )
         prm = {}
         for pk, pv in (v.get("params") or {}).items():
             prm[pk] = tuple(pv) if isinstance(pv, list) else str(pv)
@@ -215,15 +278,31 @@ def parse_circuit(raw: dict[str, Any], where: str) -> CircuitDef:
         src = tuple(_split_ref(where, text, s) for s in lhs.split(","))
         dst = tuple(_split_ref(where, text, s) for s in rhs.split(","))
         conns.append(Connection(src, dst, text.strip()))
-    d = CircuitDef(str(head["name"]), str(head.get("description", "")), where, tuple(inst), tuple(conns),
-                   tuple(head.get("frozen", ())),
-                   dict(raw.get("sensors", {})), dict(raw.get("actuators", {})), dict(raw.get("ripple", {})),
-                   {k: ((_sum(where, f"record.{k}", v["signal"]), str(v.get("unit", ""))) if isinstance(v, dict)
-                        else (_sum(where, f"record.{k}", v), ""))
-                    for k, v in raw.get("record", {}).items()},
-                   {k: _sum(where, f"volumes.{k}", v) for k, v in raw.get("volumes", {}).items()})
-    for k, allowed_keys, table in (("sensors", SENSORS, d.sensors), ("actuators", ACTUATORS, d.actuators),
-                                   ("ripple", RIPPLE, d.ripple)):
+    d = CircuitDef(
+        str(head["name"]),
+        str(head.get("description", "")),
+        where,
+        tuple(inst),
+        tuple(conns),
+        tuple(head.get("frozen", ())),
+        dict(raw.get("sensors", {})),
+        dict(raw.get("actuators", {})),
+        dict(raw.get("ripple", {})),
+        {
+            k: (
+                (_sum(where, f"record.{k}", v["signal"]), str(v.get("unit", "")))
+                if isinstance(v, dict)
+                else (_sum(where, f"record.{k}", v), "")
+            )
+            for k, v in raw.get("record", {}).items()
+        },
+        {k: _sum(where, f"volumes.{k}", v) for k, v in raw.get("volumes", {}).items()},
+    )
+    for k, allowed_keys, table in (
+        ("sensors", SENSORS, d.sensors),
+        ("actuators", ACTUATORS, d.actuators),
+        ("ripple", RIPPLE, d.ripple),
+    ):
         for key, ref in table.items():
             if key not in allowed_keys:
                 raise CircuitError(where, f"{k}.{key}", "unknown", ", ".join(allowed_keys))
@@ -254,46 +333,83 @@ def check_structure(d: CircuitDef, comps: dict[str, Component]) -> None:
     for c in d.connections:
         kinds = set()
         if len(c.sources) > 1 and len(c.targets) > 1:
-            raise CircuitError(where, c.text, "several outputs to several inputs", "one output to many inputs, or many outputs to one 'many' input")
+            raise CircuitError(
+                where,
+                c.text,
+                "several outputs to several inputs",
+                "one output to many inputs, or many outputs to one 'many' input",
+            )
         for inst, port in c.sources + c.targets:
             if inst not in comps:
                 raise CircuitError(where, c.text, f"no component {inst!r}", ", ".join(comps))
             if comps[inst].port(port) is None:
-                raise CircuitError(where, c.text, f"{comps[inst].type} {inst!r} has no port {port!r}",
-                                   ", ".join(p.name for p in comps[inst].ports))
+                raise CircuitError(
+                    where,
+                    c.text,
+                    f"{comps[inst].type} {inst!r} has no port {port!r}",
+                    ", ".join(p.name for p in comps[inst].ports),
+                )
         for inst, port in c.sources:
             pt = comps[inst].port(port)
             if pt.direction != "out":
-                raise CircuitError(where, c.text, f"{inst}.{port} is an input, not an output",
-                                   "outputs: " + ", ".join(p.name for p in comps[inst].ports if p.direction == "out"))
+                raise CircuitError(
+                    where,
+                    c.text,
+                    f"{inst}.{port} is an input, not an output",
+                    "outputs: " + ", ".join(p.name for p in comps[inst].ports if p.direction == "out"),
+                )
             kinds.add(pt.kind)
         for inst, port in c.targets:
             pt = comps[inst].port(port)
             if pt.direction != "in":
-                raise CircuitError(where, c.text, f"{inst}.{port} is an output, not an input",
-                                   "inputs: " + ", ".join(p.name for p in comps[inst].ports if p.direction == "in"))
+                raise CircuitError(
+                    where,
+                    c.text,
+                    f"{inst}.{port} is an output, not an input",
+                    "inputs: " + ", ".join(p.name for p in comps[inst].ports if p.direction == "in"),
+                )
             if len(c.sources) > 1 and not pt.many:
-                raise CircuitError(where, c.text, f"{inst}.{port} takes one output, not a sum", "a 'many' input (a node's q_in/q_out)")
+                raise CircuitError(
+                    where, c.text, f"{inst}.{port} takes one output, not a sum", "a 'many' input (a node's q_in/q_out)"
+                )
             kinds.add(pt.kind)
             if (inst, port) in driven and not pt.many:
-                raise CircuitError(where, c.text, f"{inst}.{port} is already driven by {driven[(inst, port)]!r}",
-                                   "one output per input")
+                raise CircuitError(
+                    where,
+                    c.text,
+                    f"{inst}.{port} is already driven by {driven[(inst, port)]!r}",
+                    "one output per input",
+                )
             for src in c.sources:
                 if (src, (inst, port)) in summed:
-                    raise CircuitError(where, c.text, f"{src[0]}.{src[1]} is summed into {inst}.{port} twice",
-                                       "each flow once")
+                    raise CircuitError(
+                        where, c.text, f"{src[0]}.{src[1]} is summed into {inst}.{port} twice", "each flow once"
+                    )
                 summed.add((src, (inst, port)))
             driven[(inst, port)] = c.text
         if len(kinds) > 1:
-            raise CircuitError(where, c.text, f"joins ports of different kinds ({', '.join(sorted(kinds))})", "ports of one kind")
-    actuated = {tuple(v.split(".")) for v in d.actuators.values()} | {tuple(v.split(".")) for k, v in d.ripple.items()
-                                                                      if k in ("flow_factor", "torque")}
+            raise CircuitError(
+                where, c.text, f"joins ports of different kinds ({', '.join(sorted(kinds))})", "ports of one kind"
+            )
+    actuated = {tuple(v.split(".")) for v in d.actuators.values()} | {
+        tuple(v.split(".")) for k, v in d.ripple.items() if k in ("flow_factor", "torque")
+    }
     for name, comp in comps.items():
         for pt in comp.ports:
-            if pt.direction == "in" and (name, pt.name) not in driven and pt.default is None \
-                    and (name, pt.name) not in actuated and not pt.many and name not in d.frozen:
-                raise CircuitError(where, f"{name}.{pt.name}", f"input of {comp.type} {name!r} is not connected",
-                                   "connect it ('x.out -> " + f"{name}.{pt.name}') or drive it from [actuators]")
+            if (
+                pt.direction == "in"
+                and (name, pt.name) not in driven
+                and pt.default is None
+                and (name, pt.name) not in actuated
+                and not pt.many
+                and name not in d.frozen
+            ):
+                raise CircuitError(
+                    where,
+                    f"{name}.{pt.name}",
+                    f"input of {comp.type} {name!r} is not connected",
+                    "connect it ('x.out -> " + f"{name}.{pt.name}') or drive it from [actuators]",
+                )
     for table, refs in (("sensors", d.sensors), ("actuators", d.actuators), ("ripple", d.ripple)):
         for key, ref in refs.items():
             inst, port = ref.split(".")
@@ -302,20 +418,36 @@ def check_structure(d: CircuitDef, comps: dict[str, Component]) -> None:
             comp = comps[inst]
             pt = comp.port(port)
             if pt is None and port not in comp.state_names:
-                raise CircuitError(where, f"{table}.{key}", f"{comp.type} {inst!r} has no port {port!r}",
-                                   ", ".join(p.name for p in comp.ports))
+                raise CircuitError(
+                    where,
+                    f"{table}.{key}",
+                    f"{comp.type} {inst!r} has no port {port!r}",
+                    ", ".join(p.name for p in comp.ports),
+                )
             if table == "sensors":
                 want = SENSOR_KINDS[key]
                 if pt is None or pt.direction != "out" or pt.kind != want:
-                    raise CircuitError(where, f"sensors.{key}", f"{ref!r} is not an output of kind {want!r}",
-                                       f"an output port of kind {want!r}")
+                    raise CircuitError(
+                        where,
+                        f"sensors.{key}",
+                        f"{ref!r} is not an output of kind {want!r}",
+                        f"an output port of kind {want!r}",
+                    )
             elif table == "ripple":
                 want, where_ = RIPPLE_KINDS[key]
                 if where_ == "in" and (pt is None or pt.direction != "in" or pt.kind != want):
-                    raise CircuitError(where, f"ripple.{key}", f"{ref!r} is not an input of kind {want!r}",
-                                       f"an input port of kind {want!r} with a default")
+                    raise CircuitError(
+                        where,
+                        f"ripple.{key}",
+                        f"{ref!r} is not an input of kind {want!r}",
+                        f"an input port of kind {want!r} with a default",
+                    )
                 if where_ == "in" and (inst, port) in driven:
-                    raise CircuitError(where, f"ripple.{key}", f"{ref!r} is already driven by {driven[(inst, port)]!r}",
-                                       "an input left open for the ripple")
+                    raise CircuitError(
+                        where,
+                        f"ripple.{key}",
+                        f"{ref!r} is already driven by {driven[(inst, port)]!r}",
+                        "an input left open for the ripple",
+                    )
                 if where_ == "state" and port not in comp.state_names:
                     raise CircuitError(where, f"ripple.{key}", f"{ref!r} is not a state", f"a state ({want})")

@@ -25,18 +25,23 @@ from .build import Circuit
 
 @dataclass(frozen=True)
 class SteadyState:
-    theta: float      # rad
-    pressure: float   # Pa
-    omega: float      # rad/s
-    current: float    # A
-    u_dc: float       # V, DC motor command that holds it
+    theta: float  # rad
+    pressure: float  # Pa
+    omega: float  # rad/s
+    current: float  # A
+    u_dc: float  # V, DC motor command that holds it
     spool: float = 0.0  # m^3/s, the bypass valve's opening
 
     def vector(self, c: Circuit) -> np.ndarray:
         """The circuit's state vector at this steady state (the others zero, then in equilibrium)."""
         x = c.zero_state()
-        for name, v in (("plate.theta", self.theta), ("drive.i", self.current), ("line.pressure", self.pressure),
-                        ("motor.omega", self.omega), ("bypass.spool", self.spool)):
+        for name, v in (
+            ("plate.theta", self.theta),
+            ("drive.i", self.current),
+            ("line.pressure", self.pressure),
+            ("motor.omega", self.omega),
+            ("bypass.spool", self.spool),
+        ):
             if name in c.state_names:
                 x[c.state_index(name)] = v
         return c.initial_states(x)
@@ -47,7 +52,7 @@ def _hold(c: Circuit, theta: float, pressure: float) -> tuple[float, float]:
         return 0.0, 0.0
     v = c.value
     i = (v("plate.s1") + v("plate.s2") * theta - (v("plate.kp1") - v("plate.kp2") * theta) * pressure) / v("drive.kt")
-    if "drive.te_grid" in c.tables:                  # current-mode amplifier
+    if "drive.te_grid" in c.tables:  # current-mode amplifier
         return i, i / v("drive.gain")
     return i, v("drive.r") * i / v("drive.kv")
 

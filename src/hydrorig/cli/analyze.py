@@ -24,14 +24,23 @@ from rich.table import Table
 from .common import cli_command, console, err_console, user_errors
 
 #: the keys of ``--json`` (SI; ``percent_overshoot`` in percent; null where undefined)
-JSON_KEYS = ("steady_value", "rms_ripple", "rise_time_s", "overshoot", "percent_overshoot", "undershoot",
-             "settling_time_s")
+JSON_KEYS = (
+    "steady_value",
+    "rms_ripple",
+    "rise_time_s",
+    "overshoot",
+    "percent_overshoot",
+    "undershoot",
+    "settling_time_s",
+)
 
-STEP_HELP = ("step time in s.  Default: detected from the signal: the last sample at its initial level "
-             "(within the band its pre-step noise and ripple fill) before it moves towards its final value "
-             "(the mean of the last 25 % of the log); the start of the log when the signal is already moving "
-             "there.  Detection lands at or just after the true step; give the command's time when known "
-             "(--step-at 2 for the Chapter 5 standard step)")
+STEP_HELP = (
+    "step time in s.  Default: detected from the signal: the last sample at its initial level "
+    "(within the band its pre-step noise and ripple fill) before it moves towards its final value "
+    "(the mean of the last 25 % of the log); the start of the log when the signal is already moving "
+    "there.  Detection lands at or just after the true step; give the command's time when known "
+    "(--step-at 2 for the Chapter 5 standard step)"
+)
 
 
 def end_effect_samples(fs: float, fc: float) -> int:
@@ -48,7 +57,9 @@ def _parse_window(text: str | None) -> tuple[float, float] | None:
     try:
         t0, t1 = (float(p) for p in parts)
     except ValueError:
-        raise typer.BadParameter(f"{text!r}: expected two times in s, T0,T1 (e.g. 2.2,4)", param_hint="--steady") from None
+        raise typer.BadParameter(
+            f"{text!r}: expected two times in s, T0,T1 (e.g. 2.2,4)", param_hint="--steady"
+        ) from None
     if not t0 < t1:
         raise typer.BadParameter(f"{text!r}: need T0 < T1", param_hint="--steady")
     return t0, t1
@@ -85,29 +96,63 @@ def read_signal(file: Path, signal: str, time: str | None = None, units: str | N
 
 @cli_command({"out": "dir"})
 def analyze_cmd(
-    file: Path = typer.Argument(..., help="log to analyse: CSV (header row; units in brackets allowed, "
-                                "'speed \\[rpm]') or NI TDMS"),
-    signal: str = typer.Option(..., "--signal", "-s", help="column to analyse: COLUMN or COLUMN\\[unit]; TDMS: "
-                               "'Group/Channel', or the channel name alone when unique"),
-    time: Optional[str] = typer.Option(None, "--time", "-t", help="time column, COLUMN or COLUMN\\[unit] (default: a "
-                                       "column t, t_s, time, time_s or Time; in TDMS the channel's waveform timing, "
-                                       "wf_increment and wf_start_offset)"),
+    file: Path = typer.Argument(
+        ..., help="log to analyse: CSV (header row; units in brackets allowed, 'speed \\[rpm]') or NI TDMS"
+    ),
+    signal: str = typer.Option(
+        ...,
+        "--signal",
+        "-s",
+        help="column to analyse: COLUMN or COLUMN\\[unit]; TDMS: "
+        "'Group/Channel', or the channel name alone when unique",
+    ),
+    time: Optional[str] = typer.Option(
+        None,
+        "--time",
+        "-t",
+        help="time column, COLUMN or COLUMN\\[unit] (default: a "
+        "column t, t_s, time, time_s or Time; in TDMS the channel's waveform timing, "
+        "wf_increment and wf_start_offset)",
+    ),
     step_at: Optional[float] = typer.Option(None, "--step-at", help=STEP_HELP),
-    units: Optional[str] = typer.Option(None, "--units", "-u", help="unit the signal was logged in (rpm, deg, MPa, bar, "
-                                        "l/min, gpm, V, ...), converted to SI (rad/s, rad, Pa, m^3/s, ...); default: the "
-                                        "header's or the channel's unit_string, else SI"),
-    json_: bool = typer.Option(False, "--json", help="print one JSON object (SI; percent_overshoot in percent; null "
-                               "where undefined) instead of the table"),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="folder for the PSD and step-response figures (two PNG files; created if missing; an existing file is refused)"),
-    lowpass_hz: Optional[float] = typer.Option(None, "--lowpass", help="zero-phase low-pass the signal at this cut-off "
-                                               "(Hz) before the metrics (4th-order Butterworth, forward and backward; "
-                                               "the thesis filtered the speed at 250 Hz, Section 5.2.1); the last "
-                                               "3/HZ seconds of the filtered log, spoilt by the filter's end effect, "
-                                               "are left out"),
-    band: float = typer.Option(0.02, "--band", help="settling band, fraction of the increment (widened to 3 RMS "
-                               "ripples where the ripple is larger)"),
-    steady: Optional[str] = typer.Option(None, "--steady", help="window T0,T1 (s) of the steady value and ripple "
-                                         "(default: the last 25 % of the log after the step)"),
+    units: Optional[str] = typer.Option(
+        None,
+        "--units",
+        "-u",
+        help="unit the signal was logged in (rpm, deg, MPa, bar, "
+        "l/min, gpm, V, ...), converted to SI (rad/s, rad, Pa, m^3/s, ...); default: the "
+        "header's or the channel's unit_string, else SI",
+    ),
+    json_: bool = typer.Option(
+        False,
+        "--json",
+        help="print one JSON object (SI; percent_overshoot in percent; null where undefined) instead of the table",
+    ),
+    out: Optional[Path] = typer.Option(
+        None,
+        "--out",
+        "-o",
+        help="folder for the PSD and step-response figures (two PNG files; created if missing; an existing file is refused)",
+    ),
+    lowpass_hz: Optional[float] = typer.Option(
+        None,
+        "--lowpass",
+        help="zero-phase low-pass the signal at this cut-off "
+        "(Hz) before the metrics (4th-order Butterworth, forward and backward; "
+        "the thesis filtered the speed at 250 Hz, Section 5.2.1); the last "
+        "3/HZ seconds of the filtered log, spoilt by the filter's end effect, "
+        "are left out",
+    ),
+    band: float = typer.Option(
+        0.02,
+        "--band",
+        help="settling band, fraction of the increment (widened to 3 RMS ripples where the ripple is larger)",
+    ),
+    steady: Optional[str] = typer.Option(
+        None,
+        "--steady",
+        help="window T0,T1 (s) of the steady value and ripple (default: the last 25 % of the log after the step)",
+    ),
 ) -> None:
     """Section 2.5 metrics of one signal of a measured or simulated log (CSV or NI TDMS).
 
@@ -134,8 +179,13 @@ def analyze_cmd(
         x = x_raw
         if lowpass_hz is not None:
             if float(dts.max()) > 1.01 * float(dts.min()):
-                raise DataError(label, log.sources["t"], f"--lowpass needs uniformly sampled data; the sample period "
-                                f"varies from {dts.min():.6g} s to {dts.max():.6g} s", "a constant sample period")
+                raise DataError(
+                    label,
+                    log.sources["t"],
+                    f"--lowpass needs uniformly sampled data; the sample period "
+                    f"varies from {dts.min():.6g} s to {dts.max():.6g} s",
+                    "a constant sample period",
+                )
             try:
                 x = lowpass(x_raw, fs, lowpass_hz)
             except ValueError as exc:
@@ -152,25 +202,49 @@ def analyze_cmd(
         if out is not None:
             figures = write_figures(out, file, column, si, t, x_raw, x, s, fs, lowpass_hz)
 
-    values = {"steady_value": s.steady_value, "rms_ripple": s.rms_ripple, "rise_time_s": s.rise_time,
-              "overshoot": s.overshoot, "percent_overshoot": s.percent_overshoot, "undershoot": s.undershoot,
-              "settling_time_s": s.settling_time}
+    values = {
+        "steady_value": s.steady_value,
+        "rms_ripple": s.rms_ripple,
+        "rise_time_s": s.rise_time,
+        "overshoot": s.overshoot,
+        "percent_overshoot": s.percent_overshoot,
+        "undershoot": s.undershoot,
+        "settling_time_s": s.settling_time,
+    }
     if json_:
         typer.echo(json.dumps({k: _json_value(values[k]) for k in JSON_KEYS}))
         for p in figures:
             err_console.print(f"wrote {escape(str(p))}", soft_wrap=True)
         return
-    how = "given with --step-at" if step_at is not None else ("detected" if s.t_step > t[0] else "start of the log (detected)")
+    how = (
+        "given with --step-at"
+        if step_at is not None
+        else ("detected" if s.t_step > t[0] else "start of the log (detected)")
+    )
     unit_note = (f"logged in {spec.unit}, " if spec.unit else "") + f"in {si or 'plain numbers'}"
     console.print(f"file: {escape(str(file))}", soft_wrap=True)
-    console.print(f"signal: {escape(column)} ({escape(unit_note)}); time: {escape(log.sources['t'])}; "
-                  f"{log.n} samples at {fs:.6g} Hz "
-                  f"({log['t'][0]:.6g} to {log['t'][-1]:.6g} s)", soft_wrap=True)
-    console.print("low-pass: " + (f"zero-phase 4th-order Butterworth at {lowpass_hz:g} Hz (Section 5.2.1); the "
-                                  f"last {end_effect_samples(fs, lowpass_hz)} samples (the filter's end effect) left "
-                                  "out" if lowpass_hz is not None else "none"), soft_wrap=True)
-    console.print(f"step at {s.t_step:.6g} s ({how}); initial value {_fmt(s.initial, 6)} {si}; steady window "
-                  f"[{s.steady_window[0]:.6g}, {s.steady_window[1]:.6g}) s", soft_wrap=True)
+    console.print(
+        f"signal: {escape(column)} ({escape(unit_note)}); time: {escape(log.sources['t'])}; "
+        f"{log.n} samples at {fs:.6g} Hz "
+        f"({log['t'][0]:.6g} to {log['t'][-1]:.6g} s)",
+        soft_wrap=True,
+    )
+    console.print(
+        "low-pass: "
+        + (
+            f"zero-phase 4th-order Butterworth at {lowpass_hz:g} Hz (Section 5.2.1); the "
+            f"last {end_effect_samples(fs, lowpass_hz)} samples (the filter's end effect) left "
+            "out"
+            if lowpass_hz is not None
+            else "none"
+        ),
+        soft_wrap=True,
+    )
+    console.print(
+        f"step at {s.t_step:.6g} s ({how}); initial value {_fmt(s.initial, 6)} {si}; steady window "
+        f"[{s.steady_window[0]:.6g}, {s.steady_window[1]:.6g}) s",
+        soft_wrap=True,
+    )
     u = si or "-"
     tab = Table(title=f"{escape(file.name)}: {escape(column)} (the thesis's Section 2.5 definitions, SI)")
     for c in ("metric", "value", "unit", "definition"):
@@ -181,20 +255,32 @@ def analyze_cmd(
     tab.add_row("rise time", _fmt(s.rise_time), "s", "Section 2.5: step to the first crossing of the final value")
     tab.add_row("overshoot", _fmt(s.overshoot), u, "Section 2.5: peak minus final value")
     tab.add_row("percent overshoot", _fmt(s.percent_overshoot), "%", "Section 2.5: overshoot / increment")
-    tab.add_row("undershoot", _fmt(s.undershoot), u, f"Figure 3.9: final minus lowest after the first peak "
-                f"({_fmt(s.undershoot_percent, 4)} % of the increment)")
-    tab.add_row("settling time", _fmt(s.settling_time), "s", f"Section 2.5: last exit from final +/- {pct:.3g} % "
-                "of the increment")
+    tab.add_row(
+        "undershoot",
+        _fmt(s.undershoot),
+        u,
+        f"Figure 3.9: final minus lowest after the first peak ({_fmt(s.undershoot_percent, 4)} % of the increment)",
+    )
+    tab.add_row(
+        "settling time",
+        _fmt(s.settling_time),
+        "s",
+        f"Section 2.5: last exit from final +/- {pct:.3g} % of the increment",
+    )
     console.print(tab)
     if not s.has_step:
-        console.print(f"no step: the increment {_fmt(s.increment, 4)} {si} is within 3 RMS ripples; the step "
-                      "metrics are undefined", soft_wrap=True)
+        console.print(
+            f"no step: the increment {_fmt(s.increment, 4)} {si} is within 3 RMS ripples; the step "
+            "metrics are undefined",
+            soft_wrap=True,
+        )
     for p in figures:
         console.print(f"wrote {escape(str(p))}", soft_wrap=True)
 
 
-def write_figures(out: Path, file: Path, column: str, unit: str, t, x_raw, x, s, fs: float,
-                  lowpass_hz: float | None) -> list[Path]:
+def write_figures(
+    out: Path, file: Path, column: str, unit: str, t, x_raw, x, s, fs: float, lowpass_hz: float | None
+) -> list[Path]:
     """The PSD (Eq E.3 over the steady window) and the step response, PNG, written atomically;
     titled with the file and the column."""
     from matplotlib.figure import Figure
@@ -225,17 +311,39 @@ def write_figures(out: Path, file: Path, column: str, unit: str, t, x_raw, x, s,
         ax.axhline(s.steady_value, color="C2", ls="--", lw=0.8, label="steady value (Eq 2.1)")
         if s.has_step:
             half = s.band * abs(s.increment)
-            ax.axhspan(s.steady_value - half, s.steady_value + half, color="C2", alpha=0.12,
-                       label=f"settling band +/- {100 * s.band:.3g} %")
+            ax.axhspan(
+                s.steady_value - half,
+                s.steady_value + half,
+                color="C2",
+                alpha=0.12,
+                label=f"settling band +/- {100 * s.band:.3g} %",
+            )
             if math.isfinite(s.rise_time):
-                ax.plot([s.t_step + s.rise_time], [s.steady_value], "o", color="C3", ms=4,
-                        label=f"rise time {s.rise_time * 1e3:.4g} ms")
+                ax.plot(
+                    [s.t_step + s.rise_time],
+                    [s.steady_value],
+                    "o",
+                    color="C3",
+                    ms=4,
+                    label=f"rise time {s.rise_time * 1e3:.4g} ms",
+                )
             if s.percent_overshoot > 0:
-                ax.plot([s.t_step + s.peak_time], [s.peak], "v", color="C1", ms=5,
-                        label=f"overshoot {s.percent_overshoot:.3g} %")
+                ax.plot(
+                    [s.t_step + s.peak_time],
+                    [s.peak],
+                    "v",
+                    color="C1",
+                    ms=5,
+                    label=f"overshoot {s.percent_overshoot:.3g} %",
+                )
             if math.isfinite(s.settling_time):
-                ax.axvline(s.t_step + s.settling_time, color="C2", ls=":", lw=0.8,
-                           label=f"settled at {s.settling_time * 1e3:.4g} ms")
+                ax.axvline(
+                    s.t_step + s.settling_time,
+                    color="C2",
+                    ls=":",
+                    lw=0.8,
+                    label=f"settled at {s.settling_time * 1e3:.4g} ms",
+                )
         ax.set_ylabel(f"{column} ({u})")
         ax.grid(alpha=0.3)
         if k == 1:
@@ -266,8 +374,9 @@ def write_figures(out: Path, file: Path, column: str, unit: str, t, x_raw, x, s,
         ax.plot(f1[1:], pdb[1:], lw=0.8)
         fp, pp = find_peaks_psd(f, pxx, n=6)
         for fk, pk in zip(fp, pp):
-            ax.annotate(f"{fk:.3g} Hz", (fk, 10.0 * math.log10(pk)), fontsize=7, xytext=(3, 3),
-                        textcoords="offset points")
+            ax.annotate(
+                f"{fk:.3g} Hz", (fk, 10.0 * math.log10(pk)), fontsize=7, xytext=(3, 3), textcoords="offset points"
+            )
         sub = f"PSD (Eq E.3), N = L = {n} samples of [{s.steady_window[0]:.4g}, {s.steady_window[1]:.4g}) s at {fs:.4g} Hz"
     else:
         sub = "PSD (Eq E.3): too few steady samples"

@@ -20,14 +20,23 @@ from rich.table import Table
 from .common import cli_command, console, user_errors
 
 
-@cli_command({"out": "file", "report": "file"}, examples={"out": "calibrated.toml", "report": "summary.json"},
-             interrupted="the calibration stopped; {out} was not written; rerun the same command (a smaller --maxiter or "
-                         "--popsize runs shorter)")
+@cli_command(
+    {"out": "file", "report": "file"},
+    examples={"out": "calibrated.toml", "report": "summary.json"},
+    interrupted="the calibration stopped; {out} was not written; rerun the same command (a smaller --maxiter or "
+    "--popsize runs shorter)",
+)
 def calibrate_cmd(
     targets: Path = typer.Option(..., "--targets", "-t", help="targets file (TOML, docs/identify.md)"),
-    free: Optional[list[str]] = typer.Option(None, "--free", help="KEY\\[lo:hi] free parameter, repeatable, e.g. "
-                                             "'fluid.bulk_modulus\\[0.5 GPa:1.45 GPa]' (log scale: 'KEY\\[log:lo:hi]')"),
-    out: Path = typer.Option(..., "--out", "-o", help="parameter-set TOML file to write (one file; an existing folder is refused)"),
+    free: Optional[list[str]] = typer.Option(
+        None,
+        "--free",
+        help="KEY\\[lo:hi] free parameter, repeatable, e.g. "
+        "'fluid.bulk_modulus\\[0.5 GPa:1.45 GPa]' (log scale: 'KEY\\[log:lo:hi]')",
+    ),
+    out: Path = typer.Option(
+        ..., "--out", "-o", help="parameter-set TOML file to write (one file; an existing folder is refused)"
+    ),
     name: str = typer.Option("", help="\\[meta] name of the set (default: the file's stem)"),
     workers: int = typer.Option(0, "--workers", "-j", help="worker processes (0: the cores, at most 2)"),
     maxiter: Optional[int] = typer.Option(None, help="generations of the global stage (default: the targets file's)"),
@@ -35,7 +44,9 @@ def calibrate_cmd(
     seed: Optional[int] = typer.Option(None, help="seed of the global stage"),
     no_local: bool = typer.Option(False, "--no-local", help="skip the local (least-squares) stage"),
     start: Optional[str] = typer.Option(None, help="start from this set's values of the free parameters"),
-    report: Optional[Path] = typer.Option(None, "--report", help="also write a JSON summary to this file (one file; an existing folder is refused)"),
+    report: Optional[Path] = typer.Option(
+        None, "--report", help="also write a JSON summary to this file (one file; an existing folder is refused)"
+    ),
 ) -> None:
     """Fit free parameters to targets (global then local stage, parallel evaluations); write the set."""
     from ..identify.calibrate import load_targets, parse_free
@@ -47,7 +58,9 @@ def calibrate_cmd(
         for f in free or []:
             fp = parse_free(f)
             old = next((x for x in frees if x.key == fp.key), None)
-            frees = [x for x in frees if x.key != fp.key] + [fp if not old or fp.why else type(fp)(fp.key, fp.lo, fp.hi, old.why, fp.log)]
+            frees = [x for x in frees if x.key != fp.key] + [
+                fp if not old or fp.why else type(fp)(fp.key, fp.lo, fp.hi, old.why, fp.log)
+            ]
         start_set = load_params(start) if start else None
         res = _run(spec, frees, workers, maxiter, popsize, seed, not no_local, start_set)
         stem = name or out.stem
@@ -58,15 +71,21 @@ def calibrate_cmd(
             for ln in out.read_text().splitlines():
                 if not ln.startswith("#"):
                     break
-                if ln.startswith("# calibrated with hydrorig calibrate") or ln.startswith("# misfit") or ln.startswith("# held out"):
+                if (
+                    ln.startswith("# calibrated with hydrorig calibrate")
+                    or ln.startswith("# misfit")
+                    or ln.startswith("# held out")
+                ):
                     continue
                 lines.append(ln)
             header = "\n".join(lines)
         from ..io import atomic_write_text
 
-        atomic_write_text(out, res.to_toml(stem, spec.description or f"calibrated by hydrorig calibrate against {targets.name}",
-                                           header))
-        load_params(str(out))   # the written set loads
+        atomic_write_text(
+            out,
+            res.to_toml(stem, spec.description or f"calibrated by hydrorig calibrate against {targets.name}", header),
+        )
+        load_params(str(out))  # the written set loads
     _print(res)
     console.print(f"wrote {out}")
     if report is not None:
@@ -90,10 +109,24 @@ def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
 
         def on_eval(n, best):
             if task["id"] is not None:
-                bar.update(task["id"], advance=n, description=f"{bar.tasks[task['id']].description.split(' [')[0]} [best {best:.4g}]")
+                bar.update(
+                    task["id"],
+                    advance=n,
+                    description=f"{bar.tasks[task['id']].description.split(' [')[0]} [best {best:.4g}]",
+                )
 
-        return calibrate(spec, frees, workers=workers or None, maxiter=maxiter, popsize=popsize, seed=seed, local=local,
-                         start=start, progress=on_eval, on_stage=on_stage)
+        return calibrate(
+            spec,
+            frees,
+            workers=workers or None,
+            maxiter=maxiter,
+            popsize=popsize,
+            seed=seed,
+            local=local,
+            start=start,
+            progress=on_eval,
+            on_stage=on_stage,
+        )
 
 
 def _print(res) -> None:
@@ -104,10 +137,18 @@ def _print(res) -> None:
     p = res.problem
     for f in p.free:
         s = sens.get(f.key)
-        t.add_row(f.key, p.base.display(f.key), res.pset.display(f.key), f.bounds_text,
-                  f"{s.misfit_minus:.4g} / {s.misfit_plus:.4g}" if s else "-", ", ".join(k for k, _ in (s.top if s else [])[:3]))
+        t.add_row(
+            f.key,
+            p.base.display(f.key),
+            res.pset.display(f.key),
+            f.bounds_text,
+            f"{s.misfit_minus:.4g} / {s.misfit_plus:.4g}" if s else "-",
+            ", ".join(k for k, _ in (s.top if s else [])[:3]),
+        )
     console.print(t)
-    console.print(f"misfit at the fit: {res.after.misfit:.4g} (a minimum along a parameter when both neighbours are higher)")
+    console.print(
+        f"misfit at the fit: {res.after.misfit:.4g} (a minimum along a parameter when both neighbours are higher)"
+    )
     b, a, lit = res.before, res.after, res.literal or res.before
     m = Table(title="misfit and claims agreement ('yes' / judged)")
     for c in ("", f"{p.spec.base} (literal)", "start", "after"):
@@ -124,8 +165,13 @@ def _print(res) -> None:
             if any(n for _, n in rows):
                 m.add_row(f"held-out claims, {basis or 'all'}", *(f"{y}/{n}" for y, n in rows))
     console.print(m)
-    console.print(f"{res.evaluations} evaluations in {res.seconds:.0f} s; stages: "
-                  + ", ".join(f"{s['stage']} {s['misfit']:.4g}" for s in res.stages))
-    worst = sorted(a.terms, key=lambda x: -x.weight * x.residual ** 2)[:8]
+    console.print(
+        f"{res.evaluations} evaluations in {res.seconds:.0f} s; stages: "
+        + ", ".join(f"{s['stage']} {s['misfit']:.4g}" for s in res.stages)
+    )
+    worst = sorted(a.terms, key=lambda x: -x.weight * x.residual**2)[:8]
     if worst:
-        console.print("largest remaining residuals: " + ", ".join(f"{x.name} {x.residual:.2f} ({x.verdict or 'metric'})" for x in worst))
+        console.print(
+            "largest remaining residuals: "
+            + ", ".join(f"{x.name} {x.residual:.2f} ({x.verdict or 'metric'})" for x in worst)
+        )

@@ -7,10 +7,11 @@ import inspect
 import os
 import shutil
 import sys
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any
 
 import typer
 from rich.console import Console
@@ -22,9 +23,11 @@ err_console = Console(stderr=True)
 
 
 #: what ``--set`` accepts, for the options' help
-SET_HELP = ('override a key, units allowed: --set load.backpressure="6.9 MPa"; a list comma-separated: '
-            '--set command.values="40 rad/s,100 rad/s" (or a TOML list); booleans true/false, yes/no, on/off; '
-            'a bare number is SI (docs/keys.md)')
+SET_HELP = (
+    'override a key, units allowed: --set load.backpressure="6.9 MPa"; a list comma-separated: '
+    '--set command.values="40 rad/s,100 rad/s" (or a TOML list); booleans true/false, yes/no, on/off; '
+    "a bare number is SI (docs/keys.md)"
+)
 
 
 def parse_sets(items: list[str] | None) -> dict[str, str]:
@@ -33,7 +36,7 @@ def parse_sets(items: list[str] | None) -> dict[str, str]:
     out: dict[str, str] = {}
     for item in items or []:
         if "=" not in item:
-            raise typer.BadParameter(f"--set {item!r}: expected KEY=VALUE, e.g. load.backpressure=\"6.9 MPa\"")
+            raise typer.BadParameter(f'--set {item!r}: expected KEY=VALUE, e.g. load.backpressure="6.9 MPa"')
         k, v = item.split("=", 1)
         out[k.strip()] = v.strip().strip('"').strip("'")
     return out
@@ -47,8 +50,11 @@ def parse_formats(option: str, text: str, allowed: tuple[str, ...], none: bool =
         return []
     bad = [s for s in items if s not in allowed]
     if bad or not items:
-        raise typer.BadParameter(f"{option} {text!r}: allowed is a comma-separated list of "
-                                 + ", ".join(allowed) + (" (or none)" if none else ""))
+        raise typer.BadParameter(
+            f"{option} {text!r}: allowed is a comma-separated list of "
+            + ", ".join(allowed)
+            + (" (or none)" if none else "")
+        )
     return list(dict.fromkeys(items))
 
 
@@ -91,8 +97,15 @@ def user_errors() -> Iterator[None]:
 
 
 def progress() -> Progress:
-    return Progress(TextColumn("[progress.description]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeElapsedColumn(), TimeRemainingColumn(), console=err_console, transient=not sys.stderr.isatty())
+    return Progress(
+        TextColumn("[progress.description]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=not sys.stderr.isatty(),
+    )
 
 
 # --------------------------------------------------------------------------- output paths
@@ -119,8 +132,10 @@ def check_output(path: Path, kind: str, option: str = "--out", example: str = ""
         raise ValueError(f"output kind {kind!r}; allowed: {', '.join(OUTPUT_KINDS)}")
     path = Path(path)
     if kind == "dir" and path.exists() and not path.is_dir():
-        raise OutputError(f"{option} {path}: is a file; this command writes several files into a folder: "
-                          "give a folder (new or existing)")
+        raise OutputError(
+            f"{option} {path}: is a file; this command writes several files into a folder: "
+            "give a folder (new or existing)"
+        )
     if kind == "file" and path.is_dir():
         hint = f" (e.g. {path / example})" if example else ""
         raise OutputError(f"{option} {path}: is a folder; this command writes one file: give a file name{hint}")
@@ -143,7 +158,7 @@ class _Target:
     option: str
     existed: bool = False
     before: set[str] = field(default_factory=set)
-    created: list[Path] = field(default_factory=list)      # folders above (and, for "dir", the folder) made by the run
+    created: list[Path] = field(default_factory=list)  # folders above (and, for "dir", the folder) made by the run
 
     def snapshot(self) -> None:
         from ..io.atomic import remove_stale_temps
@@ -193,7 +208,7 @@ class _Target:
                     rm(folder / entry)
         elif self.created:
             rm(self.path)
-            for d in reversed(self.created):     # the folders made for it, if nothing else is in them
+            for d in reversed(self.created):  # the folders made for it, if nothing else is in them
                 try:
                     for entry in os.listdir(d):
                         if _temp_of(entry, self.path.name):
@@ -235,10 +250,14 @@ def _option_name(fn: Callable, param: str) -> str:
     return decls[0] if decls else "--" + param.replace("_", "-")
 
 
-def cli_command(outputs: dict[str, str] | None = None, *,
-                interrupted: str = "nothing was written; rerun the same command",
-                cleanup: bool | Callable[[Path], bool] = True, examples: dict[str, str] | None = None,
-                extra: Callable[[dict], list[tuple[Path, str, str]]] | None = None) -> Callable:
+def cli_command(
+    outputs: dict[str, str] | None = None,
+    *,
+    interrupted: str = "nothing was written; rerun the same command",
+    cleanup: bool | Callable[[Path], bool] = True,
+    examples: dict[str, str] | None = None,
+    extra: Callable[[dict], list[tuple[Path, str, str]]] | None = None,
+) -> Callable:
     """Wrap a command function: one rule for its output paths, Ctrl-C and write errors.
 
     ``outputs`` maps the function's parameters to ``"dir"`` or ``"file"`` (see
@@ -260,8 +279,9 @@ def cli_command(outputs: dict[str, str] | None = None, *,
         def wrapper(*args, **kwargs):
             from rich.markup import escape
 
-            targets = [_Target(Path(kwargs[p]), kind, options[p]) for p, kind in outputs.items()
-                       if kwargs.get(p) is not None]
+            targets = [
+                _Target(Path(kwargs[p]), kind, options[p]) for p, kind in outputs.items() if kwargs.get(p) is not None
+            ]
             try:
                 if extra is not None:
                     targets += [_Target(Path(p), kind, opt) for p, kind, opt in extra(kwargs)]

@@ -11,8 +11,9 @@ from .common import console, err_console, user_errors
 
 def dashboard_cmd(
     port: int = typer.Option(5006, "--port", help="port on 127.0.0.1"),
-    params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file to start with "
-                                         "(default: thesis-calibrated)"),
+    params: Optional[str] = typer.Option(
+        None, "--params", help="parameter set name or TOML file to start with (default: thesis-calibrated)"
+    ),
     no_browser: bool = typer.Option(False, "--no-browser", help="do not open the page in the web browser"),
 ) -> None:
     """Serve a live virtual rig on http://127.0.0.1:PORT/ : change a field, see the run (Ctrl+C stops it)."""
@@ -26,8 +27,10 @@ def dashboard_cmd(
     try:
         from ..dashboard import app  # noqa: F401  (the web library)
     except ImportError as exc:
-        err_console.print(f"[bold red]error:[/] the dashboard needs Panel and Bokeh ({exc}); "
-                          "install them with: pip install \"hydrorig[dashboard]\"")
+        err_console.print(
+            f"[bold red]error:[/] the dashboard needs Panel and Bokeh ({exc}); "
+            'install them with: pip install "hydrorig[dashboard]"'
+        )
         raise typer.Exit(2) from None
     from ..dashboard import serve
 

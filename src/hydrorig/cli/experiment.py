@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+
 import typer
 from rich.table import Table
 
@@ -43,18 +44,34 @@ def _summary(o) -> Table:
     return t
 
 
-@cli_command({"out": "dir"}, interrupted="stopped; its partial output in {out} was removed; rerun the same command "
-             "(--quick for the shortened version)")
+@cli_command(
+    {"out": "dir"},
+    interrupted="stopped; its partial output in {out} was removed; rerun the same command "
+    "(--quick for the shortened version)",
+)
 def run_cmd(
-    name: str = typer.Argument(..., help="shipped experiment (see `hydrorig experiment list`) or an experiment TOML file"),
-    params: str = typer.Option("thesis-calibrated", "--params",
-                               help="parameter set name or TOML file (thesis: Appendix C literally, which limit-cycles "
-                                    "after the Chapter 5 step)"),
-    out: Path = typer.Option(Path("out/experiments"), "--out", "-o", help="folder to write into: a subfolder NAME with several files "
-                                                                                  "(created if missing; an existing file is refused)"),
+    name: str = typer.Argument(
+        ..., help="shipped experiment (see `hydrorig experiment list`) or an experiment TOML file"
+    ),
+    params: str = typer.Option(
+        "thesis-calibrated",
+        "--params",
+        help="parameter set name or TOML file (thesis: Appendix C literally, which limit-cycles "
+        "after the Chapter 5 step)",
+    ),
+    out: Path = typer.Option(
+        Path("out/experiments"),
+        "--out",
+        "-o",
+        help="folder to write into: a subfolder NAME with several files "
+        "(created if missing; an existing file is refused)",
+    ),
     quick: bool = typer.Option(False, "--quick", help="the file's shortened [quick] version"),
-    data: str = typer.Option("parquet", "--data", help="time series of every run: parquet, csv, mat (MATLAB), "
-                             "several comma-separated (csv,mat) or none"),
+    data: str = typer.Option(
+        "parquet",
+        "--data",
+        help="time series of every run: parquet, csv, mat (MATLAB), several comma-separated (csv,mat) or none",
+    ),
     figures: bool = typer.Option(True, help="write the PNG figures"),
 ) -> None:
     """Run one experiment: metrics.csv, thesis-style figures and every run's time series in OUT/NAME."""
@@ -73,16 +90,20 @@ def run_cmd(
         check_output(dest, "dir", "--out")
         with progress() as bar:
             task = bar.add_task(f"{exp.name} ({pset.name})", total=plan_steps(exp, quick))
-            o = run_experiment(exp, pset, dest, quick=quick, data=data, figures=figures,
-                               advance=lambda n: bar.advance(task, n))
+            o = run_experiment(
+                exp, pset, dest, quick=quick, data=data, figures=figures, advance=lambda n: bar.advance(task, n)
+            )
     console.print(f"parameter set: [bold]{o.params}[/]")
     console.print(_summary(o))
     for n in o.notes:
         console.print(f"[dim]- {n}[/]")
     if o.failed_runs:
         console.print(f"[yellow]{o.failed_runs} run(s) left the physical domain; first: {o.errors[0][:200]}[/]")
-    console.print(f"wrote {dest / 'metrics.csv'}, {len(o.figures)} figure(s)" +
-                  (f", {len(o.data_files)} time series" if o.data_files else "") + "  (* = limit cycle)")
+    console.print(
+        f"wrote {dest / 'metrics.csv'}, {len(o.figures)} figure(s)"
+        + (f", {len(o.data_files)} time series" if o.data_files else "")
+        + "  (* = limit cycle)"
+    )
 
 
 app.command("run")(run_cmd)

@@ -21,22 +21,41 @@ from rich.table import Table
 
 from .common import cli_command, console, parse_sets, progress, user_errors
 
-app = typer.Typer(help="Identify model parameters from test data: swashplate friction, pressure torques, "
-                       "motor friction, sensor calibrations.", no_args_is_help=True)
+app = typer.Typer(
+    help="Identify model parameters from test data: swashplate friction, pressure torques, "
+    "motor friction, sensor calibrations.",
+    no_args_is_help=True,
+)
 
 FILES = typer.Argument(None, help="rig logs (CSV or TDMS); none with --simulate")
-MAP = typer.Option(None, "--map", "-m", help="FIELD=COLUMN\\[unit]*factor or FIELD=COLUMN\\[V]@KIND (through the --sensors "
-                                             "calibration of KIND), repeatable (e.g. angle=RVIT\\[deg], angle=RVIT\\[V]@angle)")
-SENSORS = typer.Option(None, "--sensors", help="\\[sensors.KIND] fragment of 'hydrorig identify sensor' for the @KIND "
-                                               "items of --map, repeatable")
+MAP = typer.Option(
+    None,
+    "--map",
+    "-m",
+    help="FIELD=COLUMN\\[unit]*factor or FIELD=COLUMN\\[V]@KIND (through the --sensors "
+    "calibration of KIND), repeatable (e.g. angle=RVIT\\[deg], angle=RVIT\\[V]@angle)",
+)
+SENSORS = typer.Option(
+    None,
+    "--sensors",
+    help="\\[sensors.KIND] fragment of 'hydrorig identify sensor' for the @KIND items of --map, repeatable",
+)
 OUT = typer.Option(None, "--out", "-o", help="TOML fragment file to write (one file; an existing folder is refused)")
-FIG = typer.Option(None, "--figure", help="fit-versus-data PNG file (default: beside --out, with .png; one file; "
-                                          "an existing folder is refused)")
+FIG = typer.Option(
+    None,
+    "--figure",
+    help="fit-versus-data PNG file (default: beside --out, with .png; one file; an existing folder is refused)",
+)
 SIM = typer.Option(False, "--simulate", help="make the test data on the virtual rig first")
 PARAMS = typer.Option("thesis", "--params", help="set the virtual rig runs with (--simulate)")
-SETS = typer.Option(None, "--set", help="KEY=VALUE overrides of that set (--simulate), e.g. swashplate.coulomb=\"0.4 N*m\"")
-DATA_OUT = typer.Option(None, "--data-out", help="folder for the simulated logs (several CSV files; created if missing; "
-                                                  "an existing file is refused)")
+SETS = typer.Option(
+    None, "--set", help='KEY=VALUE overrides of that set (--simulate), e.g. swashplate.coulomb="0.4 N*m"'
+)
+DATA_OUT = typer.Option(
+    None,
+    "--data-out",
+    help="folder for the simulated logs (several CSV files; created if missing; an existing file is refused)",
+)
 SEED = typer.Option(0, "--seed", help="seed of the simulated sensor noise")
 NOISE = typer.Option(1.0, "--noise", help="sensor scatter relative to Appendix A (0: ideal sensors)")
 BASE = typer.Option("thesis", "--base", help="\\[meta] base of the fragment ('' for none)")
@@ -50,9 +69,12 @@ def _default_figure(kw: dict) -> list:
 
 
 #: the output rule of every identify command
-OUTPUTS = cli_command({"out": "file", "figure": "file", "data_out": "dir"}, extra=_default_figure,
-                      examples={"out": "fragment.toml", "figure": "fit.png"},
-                      interrupted="stopped; nothing was written; rerun the same command")
+OUTPUTS = cli_command(
+    {"out": "file", "figure": "file", "data_out": "dir"},
+    extra=_default_figure,
+    examples={"out": "fragment.toml", "figure": "fit.png"},
+    interrupted="stopped; nothing was written; rerun the same command",
+)
 
 
 def _figure(fig: Optional[Path], out: Optional[Path], stem: str) -> Optional[Path]:
@@ -88,8 +110,13 @@ def _make(what: str, fn, params: str, sets, seed: int, noise: float, data_out: O
 
     with progress() as bar:
         task = bar.add_task(f"virtual rig: {what}", total=None)
-        logs = fn(params, measurement=Measurement(seed=seed, scale=noise), overrides=parse_sets(sets) or None,
-                  out_dir=data_out, **kw)
+        logs = fn(
+            params,
+            measurement=Measurement(seed=seed, scale=noise),
+            overrides=parse_sets(sets) or None,
+            out_dir=data_out,
+            **kw,
+        )
         bar.update(task, total=1, completed=1)
     return logs
 
@@ -116,19 +143,41 @@ def _need(files, simulate: bool) -> None:
 
 @app.command("swashplate-friction")
 @OUTPUTS
-def friction_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
-                 out: Optional[Path] = OUT,
-                 figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
-                 data_out: Optional[Path] = DATA_OUT, seed: int = SEED, noise: float = NOISE, base: str = BASE,
-                 speeds: str = typer.Option("2,5,10,20,40", help="ramp speeds (deg/s) of the simulated test"),
-                 window: str = typer.Option("4,16", help="angle window (deg) used for Eq B.20")) -> None:
+def friction_cmd(
+    files: Optional[list[Path]] = FILES,
+    map: Optional[list[str]] = MAP,
+    sensors: Optional[list[Path]] = SENSORS,
+    out: Optional[Path] = OUT,
+    figure: Optional[Path] = FIG,
+    simulate: bool = SIM,
+    params: str = PARAMS,
+    set: Optional[list[str]] = SETS,
+    data_out: Optional[Path] = DATA_OUT,
+    seed: int = SEED,
+    noise: float = NOISE,
+    base: str = BASE,
+    speeds: str = typer.Option("2,5,10,20,40", help="ramp speeds (deg/s) of the simulated test"),
+    window: str = typer.Option("4,16", help="angle window (deg) used for Eq B.20"),
+) -> None:
     """T_fc and B_p from forward/backward ramps at several speeds (Appendix B.4.1, Eq B.20)."""
     from ..identify import FRICTION_FIELDS, friction_test, identify_swashplate_friction
 
     _need(files, simulate)
     with user_errors():
-        logs = (_make("friction ramps", friction_test, params, set, seed, noise, data_out,
-                      speeds=[float(s) for s in speeds.split(",")]) if simulate else [])
+        logs = (
+            _make(
+                "friction ramps",
+                friction_test,
+                params,
+                set,
+                seed,
+                noise,
+                data_out,
+                speeds=[float(s) for s in speeds.split(",")],
+            )
+            if simulate
+            else []
+        )
         logs += _read(files or [], FRICTION_FIELDS, map, sensors=sensors)
         lo, hi = (float(x) for x in window.split(","))
         ident = identify_swashplate_friction(logs, window=(lo, hi), figure=_figure(figure, out, "friction"))
@@ -137,12 +186,24 @@ def friction_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] =
 
 @app.command("pressure-torque")
 @OUTPUTS
-def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
-                 out: Optional[Path] = OUT,
-                 figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
-                 data_out: Optional[Path] = DATA_OUT, seed: int = SEED, noise: float = NOISE, base: str = BASE,
-                 friction: Optional[Path] = typer.Option(None, help="fragment of swashplate-friction (default: Appendix C's T_fc 0.36, B_p 0.28)"),
-                 min_pressure: float = typer.Option(0.0, help="leave out points below this pressure (MPa)")) -> None:
+def pressure_cmd(
+    files: Optional[list[Path]] = FILES,
+    map: Optional[list[str]] = MAP,
+    sensors: Optional[list[Path]] = SENSORS,
+    out: Optional[Path] = OUT,
+    figure: Optional[Path] = FIG,
+    simulate: bool = SIM,
+    params: str = PARAMS,
+    set: Optional[list[str]] = SETS,
+    data_out: Optional[Path] = DATA_OUT,
+    seed: int = SEED,
+    noise: float = NOISE,
+    base: str = BASE,
+    friction: Optional[Path] = typer.Option(
+        None, help="fragment of swashplate-friction (default: Appendix C's T_fc 0.36, B_p 0.28)"
+    ),
+    min_pressure: float = typer.Option(0.0, help="leave out points below this pressure (MPa)"),
+) -> None:
     """S_1, S_2, K_p1, K_p2 from 1 deg/s ramps at relief settings 0-7.6 MPa (Appendix B.4.2, Eqs B.21-B.23)."""
     from ..identify import FRICTION_FIELDS, fragment_overrides, identify_pressure_torque, pressure_torque_test
     from ..params import load
@@ -156,25 +217,40 @@ def pressure_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] =
         fr = (p["swashplate.coulomb"], p["swashplate.viscous"] + p["dc_motor.viscous"])
         logs = _make("pressure ramps", pressure_torque_test, params, set, seed, noise, data_out) if simulate else []
         logs += _read(files or [], FRICTION_FIELDS, map, sensors=sensors)
-        ident = identify_pressure_torque(logs, friction=fr, min_pressure=min_pressure * 1e6,
-                                         figure=_figure(figure, out, "pressure-torque"))
+        ident = identify_pressure_torque(
+            logs, friction=fr, min_pressure=min_pressure * 1e6, figure=_figure(figure, out, "pressure-torque")
+        )
     _finish(ident, out, base, "Pressure and rotation torques")
 
 
 @app.command("motor-friction")
 @OUTPUTS
-def motor_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP, sensors: Optional[list[Path]] = SENSORS,
-              out: Optional[Path] = OUT,
-              figure: Optional[Path] = FIG, simulate: bool = SIM, params: str = PARAMS, set: Optional[list[str]] = SETS,
-              data_out: Optional[Path] = DATA_OUT, seed: int = SEED, noise: float = NOISE, base: str = BASE,
-              displacement: float = typer.Option(2.38e-6, help="motor displacement D_m (m^3/rad)"),
-              cycles: int = typer.Option(3, help="open/close cycles of the simulated test (step 6)")) -> None:
+def motor_cmd(
+    files: Optional[list[Path]] = FILES,
+    map: Optional[list[str]] = MAP,
+    sensors: Optional[list[Path]] = SENSORS,
+    out: Optional[Path] = OUT,
+    figure: Optional[Path] = FIG,
+    simulate: bool = SIM,
+    params: str = PARAMS,
+    set: Optional[list[str]] = SETS,
+    data_out: Optional[Path] = DATA_OUT,
+    seed: int = SEED,
+    noise: float = NOISE,
+    base: str = BASE,
+    displacement: float = typer.Option(2.38e-6, help="motor displacement D_m (m^3/rad)"),
+    cycles: int = typer.Option(3, help="open/close cycles of the simulated test (step 6)"),
+) -> None:
     """T_sm, T_fm and B_m from the needle-valve pressure-speed test with hysteresis (Section D.2, Figure D.3)."""
     from ..identify import MOTOR_FIELDS, identify_motor_friction, motor_friction_test
 
     _need(files, simulate)
     with user_errors():
-        logs = _make("needle-valve test", motor_friction_test, params, set, seed, noise, data_out, cycles=cycles) if simulate else []
+        logs = (
+            _make("needle-valve test", motor_friction_test, params, set, seed, noise, data_out, cycles=cycles)
+            if simulate
+            else []
+        )
         logs += _read(files or [], MOTOR_FIELDS, map, optional=("opening",), sensors=sensors)
         ident = identify_motor_friction(logs, displacement=displacement, figure=_figure(figure, out, "motor-friction"))
     _finish(ident, out, base, "Hydraulic motor friction")
@@ -182,12 +258,21 @@ def motor_cmd(files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MA
 
 @app.command("sensor")
 @OUTPUTS
-def sensor_cmd(kind: str = typer.Argument(..., help="daq-input, daq-output, angle, pressure, tachometer, flowmeter, current, torque-constant"),
-               files: Optional[list[Path]] = FILES, map: Optional[list[str]] = MAP,
-               sensors: Optional[list[Path]] = SENSORS, out: Optional[Path] = OUT,
-               figure: Optional[Path] = FIG, simulate: bool = SIM, seed: int = SEED, noise: float = NOISE,
-               data_out: Optional[Path] = DATA_OUT,
-               v_fs: float = typer.Option(10.0, "--vfs", help="flow meter full-scale voltage V_fs (Eq A.1)")) -> None:
+def sensor_cmd(
+    kind: str = typer.Argument(
+        ..., help="daq-input, daq-output, angle, pressure, tachometer, flowmeter, current, torque-constant"
+    ),
+    files: Optional[list[Path]] = FILES,
+    map: Optional[list[str]] = MAP,
+    sensors: Optional[list[Path]] = SENSORS,
+    out: Optional[Path] = OUT,
+    figure: Optional[Path] = FIG,
+    simulate: bool = SIM,
+    seed: int = SEED,
+    noise: float = NOISE,
+    data_out: Optional[Path] = DATA_OUT,
+    v_fs: float = typer.Option(10.0, "--vfs", help="flow meter full-scale voltage V_fs (Eq A.1)"),
+) -> None:
     """Calibration line with its error band, or the flow meter's Eq A.1 (Appendix A)."""
     from ..identify import SENSOR_KINDS, identify_sensor, sensor_calibration_test, sensor_fragment
     from ..identify.sensors import CAL_FIELDS

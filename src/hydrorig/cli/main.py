@@ -6,19 +6,22 @@ import typer
 
 from . import experiment as experiment_cli
 from . import export as export_cli
-from .analyze import analyze_cmd
 from . import identify as identify_cli
-from .calibrate import calibrate_cmd
-from .dashboard import dashboard_cmd
 from . import params as params_cli
 from . import tune as tune_cli
+from .analyze import analyze_cmd
+from .calibrate import calibrate_cmd
+from .dashboard import dashboard_cmd
 from .reproduce import reproduce_cmd
 from .simulate import simulate_cmd
 from .standard import standard_cmd
 from .sweep import sweep_cmd
 
-app = typer.Typer(help="hydrorig: a virtual test rig for the thesis's pump-controlled hydraulic drive.",
-                  no_args_is_help=True, add_completion=False)
+app = typer.Typer(
+    help="hydrorig: a virtual test rig for the thesis's pump-controlled hydraulic drive.",
+    no_args_is_help=True,
+    add_completion=False,
+)
 app.command("simulate")(simulate_cmd)
 app.command("standard-test")(standard_cmd)
 app.add_typer(params_cli.app, name="params")

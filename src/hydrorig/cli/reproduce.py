@@ -11,16 +11,30 @@ from rich.table import Table
 from .common import cli_command, console, progress, user_errors
 
 
-@cli_command({"out": "dir"}, interrupted="the queued experiments were cancelled and no report was written to {out}; "
-             "rerun the same command to start again (--experiment NAME runs only some)")
+@cli_command(
+    {"out": "dir"},
+    interrupted="the queued experiments were cancelled and no report was written to {out}; "
+    "rerun the same command to start again (--experiment NAME runs only some)",
+)
 def reproduce_cmd(
-    out: Path = typer.Option(Path("out/report"), "--out", "-o", help="folder to write report.html, claims.csv "
-                                       "and the data into (several files; created if missing; an existing file is refused)"),
-    params: Optional[list[str]] = typer.Option(None, "--params", help="parameter set(s) (repeat the option; default: all shipped)"),
-    experiment: Optional[list[str]] = typer.Option(None, "--experiment", help="only these experiments (repeatable; default: all)"),
+    out: Path = typer.Option(
+        Path("out/report"),
+        "--out",
+        "-o",
+        help="folder to write report.html, claims.csv "
+        "and the data into (several files; created if missing; an existing file is refused)",
+    ),
+    params: Optional[list[str]] = typer.Option(
+        None, "--params", help="parameter set(s) (repeat the option; default: all shipped)"
+    ),
+    experiment: Optional[list[str]] = typer.Option(
+        None, "--experiment", help="only these experiments (repeatable; default: all)"
+    ),
     quick: bool = typer.Option(False, "--quick", help="shortened experiments (a smoke test, not a reproduction)"),
     data: str = typer.Option("parquet", "--data", help="time series of every run: parquet, csv or none"),
-    jobs: int = typer.Option(0, "--jobs", "-j", min=0, help="worker processes running experiments in parallel (0: one per core)"),
+    jobs: int = typer.Option(
+        0, "--jobs", "-j", min=0, help="worker processes running experiments in parallel (0: one per core)"
+    ),
 ) -> None:
     """Run every experiment for every parameter set; write report.html (self-contained) and claims.csv."""
     from ..params import shipped_sets
@@ -36,10 +50,17 @@ def reproduce_cmd(
     with user_errors():
         with progress() as bar:
             task = bar.add_task("reproduce", total=1)
-            res = reproduce(out, sets, experiments=experiment or None, quick=quick, data=data, jobs=jobs,
-                            on_start=lambda n: bar.update(task, total=n),
-                            advance=lambda n: bar.advance(task, n),
-                            describe=lambda d: bar.update(task, description=d))
+            res = reproduce(
+                out,
+                sets,
+                experiments=experiment or None,
+                quick=quick,
+                data=data,
+                jobs=jobs,
+                on_start=lambda n: bar.update(task, total=n),
+                advance=lambda n: bar.advance(task, n),
+                describe=lambda d: bar.update(task, description=d),
+            )
     t = Table(title=f"claims judged (rule: see report.html); {res.wall_s:.1f} s")
     for c in ("parameter set", "yes", "partly", "no", "experiments failed"):
         t.add_column(c)

@@ -15,15 +15,27 @@ FORMATS = ("csv", "parquet", "mat")
 @cli_command({"out": "dir"}, interrupted="stopped; its partial output in {out} was removed; rerun the same command")
 def simulate_cmd(
     scenario: str = typer.Argument(..., help="shipped scenario name (see `hydrorig scenarios`) or a TOML file"),
-    out: Path = typer.Option(Path("out"), "--out", "-o", help="folder to write the data and plot into "
-                                                                  "(several files; created if missing; an existing file is refused)"),
+    out: Path = typer.Option(
+        Path("out"),
+        "--out",
+        "-o",
+        help="folder to write the data and plot into (several files; created if missing; an existing file is refused)",
+    ),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-    params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the scenario's; "
-                                         "the shipped scenarios use thesis-calibrated; --params thesis for Appendix C literally)"),
+    params: Optional[str] = typer.Option(
+        None,
+        "--params",
+        help="parameter set name or TOML file (replaces the scenario's; "
+        "the shipped scenarios use thesis-calibrated; --params thesis for Appendix C literally)",
+    ),
     plot: bool = typer.Option(True, help="write a PNG plot"),
-    format_: str = typer.Option("csv,parquet", "--format", "-f",
-                                help="data files to write, comma-separated: csv, parquet, mat (MATLAB: one variable per "
-                                     "column, a units struct, a columns cell array)"),
+    format_: str = typer.Option(
+        "csv,parquet",
+        "--format",
+        "-f",
+        help="data files to write, comma-separated: csv, parquet, mat (MATLAB: one variable per "
+        "column, a units struct, a columns cell array)",
+    ),
     parquet: bool = typer.Option(True, hidden=True, help="--no-parquet: leave Parquet out of --format"),
 ) -> None:
     """Run one scenario; write <name>.csv, <name>.parquet (and <name>.mat with --format ...,mat) and <name>.png to OUT."""
@@ -50,7 +62,14 @@ def simulate_cmd(
         console.print(f"wrote {out / stem}{written[0]}" + "".join(f", {w}" for w in written[1:]))
     ts = sc.command_times
     # the summary line needs a step: a profile may hold its first value (the dashboard exports such files)
-    if len(ts) > 1 and sc.circuit == "full" and sc.command_kind == "speed" and sc.command_values[1] != sc.command_values[0]:
+    if (
+        len(ts) > 1
+        and sc.circuit == "full"
+        and sc.command_kind == "speed"
+        and sc.command_values[1] != sc.command_values[0]
+    ):
         m = step_metrics(r.t, r["motor_speed_rad_s"], ts[1], final=sc.command_values[1], initial=sc.command_values[0])
-        console.print(f"motor speed ({sc.params.name}): rise time {m.rise_time * 1e3:.1f} ms, "
-                      f"overshoot {m.percent_overshoot:.1f} %, final {r['motor_speed_rad_s'][-1]:.2f} rad/s")
+        console.print(
+            f"motor speed ({sc.params.name}): rise time {m.rise_time * 1e3:.1f} ms, "
+            f"overshoot {m.percent_overshoot:.1f} %, final {r['motor_speed_rad_s'][-1]:.2f} rad/s"
+        )

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator, Optional
+from typing import Optional
 
 import typer
 
@@ -21,7 +22,6 @@ def user_errors() -> Iterator[None]:
     from rich.markup import escape
 
     from ..params import ParameterError
-
     from .common import one_line_warnings
 
     try:
@@ -40,24 +40,46 @@ def _nothing_finished(out: Path) -> bool:
 @cli_command({"out": "dir"}, cleanup=_nothing_finished)
 def sweep_cmd(
     spec: Optional[str] = typer.Argument(None, help="sweep TOML file or a shipped sweep (see --list)"),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="result folder (several files; created if missing, an existing "
-                                     "file is refused); rerun into it to resume"),
-    workers: Optional[int] = typer.Option(None, "--workers", "-w", help="local worker processes (default: all cores; 0: this process)"),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786"),
-    params: Optional[str] = typer.Option(None, "--params", help="parameter set name or TOML file (replaces the sweep's; "
-                                         "the shipped sweeps and scenarios use thesis-calibrated, thesis is Appendix C literally)"),
+    out: Optional[Path] = typer.Option(
+        None,
+        "--out",
+        "-o",
+        help="result folder (several files; created if missing, an existing file is refused); rerun into it to resume",
+    ),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", "-w", help="local worker processes (default: all cores; 0: this process)"
+    ),
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786"
+    ),
+    params: Optional[str] = typer.Option(
+        None,
+        "--params",
+        help="parameter set name or TOML file (replaces the sweep's; "
+        "the shipped sweeps and scenarios use thesis-calibrated, thesis is Appendix C literally)",
+    ),
     batch: Optional[int] = typer.Option(None, "--batch", help="runs per task (default: automatic)"),
     retry_failed: bool = typer.Option(False, "--retry-failed", help="redo runs recorded as failed"),
-    keep_series: Optional[bool] = typer.Option(None, "--keep-series/--no-keep-series", help="keep each run's time series in OUT/series/"),
-    series_format: Optional[str] = typer.Option(None, "--series-format",
-                                                help="files of the kept series, comma-separated: parquet (default), csv, "
-                                                     "mat (MATLAB: one variable per column, a units struct)"),
-    dry_run: bool = typer.Option(False, "--dry-run", help="validate the file and every run (each key's range, the "
-                                 "relations between keys: the errors the real run would record), list the runs, run nothing"),
+    keep_series: Optional[bool] = typer.Option(
+        None, "--keep-series/--no-keep-series", help="keep each run's time series in OUT/series/"
+    ),
+    series_format: Optional[str] = typer.Option(
+        None,
+        "--series-format",
+        help="files of the kept series, comma-separated: parquet (default), csv, "
+        "mat (MATLAB: one variable per column, a units struct)",
+    ),
+    dry_run: bool = typer.Option(
+        False,
+        "--dry-run",
+        help="validate the file and every run (each key's range, the "
+        "relations between keys: the errors the real run would record), list the runs, run nothing",
+    ),
     list_: bool = typer.Option(False, "--list", help="list the shipped sweep files"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
-    force: bool = typer.Option(False, "--force", help="run into a folder that holds another sweep's results "
-                               "(its results.parquet is replaced)"),
+    force: bool = typer.Option(
+        False, "--force", help="run into a folder that holds another sweep's results (its results.parquet is replaced)"
+    ),
 ) -> None:
     """Run the sweep SPEC into OUT: one row per run in OUT/results.parquet (inputs, metrics,
     status, error). Finished runs are kept as they finish (OUT/runs/); rerunning the same
@@ -78,8 +100,10 @@ def sweep_cmd(
         sp = load_sweep(spec, params=params)
     if dry_run:
         runs = sp.runs()
-        console.print(f"sweep [bold]{sp.name}[/]: {len(runs)} runs of scenario {sp.base.name!r} "
-                      f"(parameter set {sp.base.params.name!r}); metrics: {', '.join(m.name for m in sp.metrics)}")
+        console.print(
+            f"sweep [bold]{sp.name}[/]: {len(runs)} runs of scenario {sp.base.name!r} "
+            f"(parameter set {sp.base.params.name!r}); metrics: {', '.join(m.name for m in sp.metrics)}"
+        )
         for r in runs[:10]:
             console.print(f"  {r.index:5d} {r.run_id}  " + ", ".join(f"{k} = {v}" for k, v in r.written.items()))
         if len(runs) > 10:
@@ -95,8 +119,11 @@ def sweep_cmd(
         if len(bad) > 10:
             err_console.print(f"  ... and {len(bad) - 10} more invalid runs")
         if bad:
-            err_console.print(f"[bold red]error:[/] {len(bad)} of {len(runs)} runs are invalid (the real run records "
-                              f"them as failed); first: {escape(bad[0][1])}", soft_wrap=True)
+            err_console.print(
+                f"[bold red]error:[/] {len(bad)} of {len(runs)} runs are invalid (the real run records "
+                f"them as failed); first: {escape(bad[0][1])}",
+                soft_wrap=True,
+            )
             raise typer.Exit(2)
         return
     if out is None:
@@ -107,26 +134,42 @@ def sweep_cmd(
     if other is not None and other != sp.name and not force:
         from rich.markup import escape
 
-        err_console.print(f"[bold red]error:[/] --out {escape(str(out))}: holds the results of sweep {escape(repr(other))}, "
-                          f"not {escape(repr(sp.name))}; give another folder, or --force to replace its results.parquet",
-                          soft_wrap=True)
+        err_console.print(
+            f"[bold red]error:[/] --out {escape(str(out))}: holds the results of sweep {escape(repr(other))}, "
+            f"not {escape(repr(sp.name))}; give another folder, or --force to replace its results.parquet",
+            soft_wrap=True,
+        )
         raise typer.Exit(2)
     try:
         with user_errors():
-            res = execute_sweep(sp, out, workers, scheduler, batch=batch, retry_failed=retry_failed,
-                                keep_series=keep_series, series_format=series_format, progress=not quiet)
+            res = execute_sweep(
+                sp,
+                out,
+                workers,
+                scheduler,
+                batch=batch,
+                retry_failed=retry_failed,
+                keep_series=keep_series,
+                series_format=series_format,
+                progress=not quiet,
+            )
     except KeyboardInterrupt:
-        err_console.print(f"[yellow]interrupted[/]: finished runs are saved in {out / 'runs'}; "
-                          "rerun the same command to resume")
+        err_console.print(
+            f"[yellow]interrupted[/]: finished runs are saved in {out / 'runs'}; rerun the same command to resume"
+        )
         raise typer.Exit(130)
     s = res.stats
-    console.print(f"sweep [bold]{s.name}[/] (parameter set [bold]{sp.base.params.name}[/]): {s.total} runs: {s.new} run now, {s.reused} already done; "
-                  f"{s.ok} ok, [red]{s.failed} failed[/]")
+    console.print(
+        f"sweep [bold]{s.name}[/] (parameter set [bold]{sp.base.params.name}[/]): {s.total} runs: {s.new} run now, {s.reused} already done; "
+        f"{s.ok} ok, [red]{s.failed} failed[/]"
+    )
     if s.new:
-        console.print(f"  {s.wall_s:.1f} s wall ({s.startup_s:.1f} s starting {s.workers} {s.backend} "
-                      f"worker{'s' if s.workers != 1 else ''}, then {s.throughput:.1f} runs/s; "
-                      f"{s.batches} batches of up to {s.batch_size})"
-                      + (f"; {s.worker_restarts} worker restarts" if s.worker_restarts else ""))
+        console.print(
+            f"  {s.wall_s:.1f} s wall ({s.startup_s:.1f} s starting {s.workers} {s.backend} "
+            f"worker{'s' if s.workers != 1 else ''}, then {s.throughput:.1f} runs/s; "
+            f"{s.batches} batches of up to {s.batch_size})"
+            + (f"; {s.worker_restarts} worker restarts" if s.worker_restarts else "")
+        )
     from rich.markup import escape
 
     for e in s.errors[:5]:
@@ -135,6 +178,8 @@ def sweep_cmd(
         console.print(f"  ... {s.failed - 5} more failed runs: see the error column")
     console.print(f"results: {Path(out) / 'results.parquet'}")
     if s.failed:
-        console.print(f"[red]{s.failed} run{'s' if s.failed != 1 else ''} failed[/] (the error column says why; "
-                      "--retry-failed redoes them)")
+        console.print(
+            f"[red]{s.failed} run{'s' if s.failed != 1 else ''} failed[/] (the error column says why; "
+            "--retry-failed redoes them)"
+        )
         raise typer.Exit(1)

@@ -19,13 +19,38 @@ from rich.table import Table
 
 from .common import cli_command, console, parse_sets, progress, user_errors
 
-app = typer.Typer(help="Controller design: critical gain, Ziegler-Nichols, gain schedules, Te(P), bypass.",
-                  no_args_is_help=True)
+app = typer.Typer(
+    help="Controller design: critical gain, Ziegler-Nichols, gain schedules, Te(P), bypass.", no_args_is_help=True
+)
 
-CRITICAL_COLUMNS = ["pressure_MPa", "method", "kcr", "freq_Hz", "kcr_thesis", "freq_Hz_thesis",
-                    "kcr_unit", "node_pressure_MPa", "te_ms", "kcr_table_3_3", "freq_Hz_table_3_3", "runs"]
-DESIGN_COLUMNS = ["pressure_MPa", "kp", "ki", "kd", "controller", "source", "kcr", "pcr_s",
-                  "kp_thesis", "ki_thesis", "kd_thesis", "gain_units"]
+CRITICAL_COLUMNS = [
+    "pressure_MPa",
+    "method",
+    "kcr",
+    "freq_Hz",
+    "kcr_thesis",
+    "freq_Hz_thesis",
+    "kcr_unit",
+    "node_pressure_MPa",
+    "te_ms",
+    "kcr_table_3_3",
+    "freq_Hz_table_3_3",
+    "runs",
+]
+DESIGN_COLUMNS = [
+    "pressure_MPa",
+    "kp",
+    "ki",
+    "kd",
+    "controller",
+    "source",
+    "kcr",
+    "pcr_s",
+    "kp_thesis",
+    "ki_thesis",
+    "kd_thesis",
+    "gain_units",
+]
 SWASH_UNITS = "V/deg, V/(deg*s), V*s/deg"
 BYPASS_UNITS = "V/(rad/s), V/rad, V*s^2/rad"
 #: the output rule in the options' help, and the Ctrl-C message
@@ -88,9 +113,17 @@ def _angle(text: str) -> float:
         raise typer.BadParameter(f"{exc} (e.g. '8 deg')", param_hint="--angle") from None
 
 
-def critical_gain_rows(pset, pressures_mpa: list[float], methods: list[str], *, friction: bool = True,
-                       angle: float | None = None, rtol: float = 0.01, step_deg: float = 4.0,
-                       callback=None) -> list[dict]:
+def critical_gain_rows(
+    pset,
+    pressures_mpa: list[float],
+    methods: list[str],
+    *,
+    friction: bool = True,
+    angle: float | None = None,
+    rtol: float = 0.01,
+    step_deg: float = 4.0,
+    callback=None,
+) -> list[dict]:
     """Critical gains of the pump loop at each pressure by each method, as CSV rows."""
     from ..tuning import DEFAULT_ANGLE, SimulationSetup, critical_gain_simulated, pump_critical_gain
     from ..tuning.reference import table_3_1_at, table_3_3_at
@@ -109,13 +142,23 @@ def critical_gain_rows(pset, pressures_mpa: list[float], methods: list[str], *, 
             else:
                 cg = pump_critical_gain(pset, p * 1e6, ang, sampled=(m == "linearize"))
                 label = m
-            rows.append({"pressure_MPa": p, "method": label, "kcr": cg.kcr_deg, "freq_Hz": cg.freq_hz,
-                         "kcr_thesis": kt, "freq_Hz_thesis": ft, "kcr_unit": "V/deg",
-                         "node_pressure_MPa": cg.info.get("node_pressure_Pa", math.nan) / 1e6,
-                         "te_ms": cg.info.get("te_s", math.nan) * 1e3,
-                         "kcr_table_3_3": t33["kcr"] if t33 else math.nan,
-                         "freq_Hz_table_3_3": t33["freq_Hz"] if t33 else math.nan,
-                         "runs": cg.info.get("runs", ""), "_cg": cg})
+            rows.append(
+                {
+                    "pressure_MPa": p,
+                    "method": label,
+                    "kcr": cg.kcr_deg,
+                    "freq_Hz": cg.freq_hz,
+                    "kcr_thesis": kt,
+                    "freq_Hz_thesis": ft,
+                    "kcr_unit": "V/deg",
+                    "node_pressure_MPa": cg.info.get("node_pressure_Pa", math.nan) / 1e6,
+                    "te_ms": cg.info.get("te_s", math.nan) * 1e3,
+                    "kcr_table_3_3": t33["kcr"] if t33 else math.nan,
+                    "freq_Hz_table_3_3": t33["freq_Hz"] if t33 else math.nan,
+                    "runs": cg.info.get("runs", ""),
+                    "_cg": cg,
+                }
+            )
             if callback:
                 callback()
     return rows
@@ -123,13 +166,30 @@ def critical_gain_rows(pset, pressures_mpa: list[float], methods: list[str], *, 
 
 def _critical_table(rows: list[dict], title: str) -> Table:
     t = Table(title=title)
-    for c in ("P (MPa)", "method", "Kcr (V/deg)", "Table 3.1", "diff", "f (Hz)", "Table 3.1 (Hz)", "diff",
-              "Table 3.3 f (Hz)"):
+    for c in (
+        "P (MPa)",
+        "method",
+        "Kcr (V/deg)",
+        "Table 3.1",
+        "diff",
+        "f (Hz)",
+        "Table 3.1 (Hz)",
+        "diff",
+        "Table 3.3 f (Hz)",
+    ):
         t.add_column(c, justify="right")
     for r in rows:
-        t.add_row(_f(r["pressure_MPa"], ".4g"), r["method"], _f(r["kcr"], ".4f"), _f(r["kcr_thesis"], ".3g"),
-                  _pct(r["kcr"], r["kcr_thesis"]), _f(r["freq_Hz"], ".1f"), _f(r["freq_Hz_thesis"], ".1f"),
-                  _pct(r["freq_Hz"], r["freq_Hz_thesis"]), _f(r["freq_Hz_table_3_3"], ".1f"))
+        t.add_row(
+            _f(r["pressure_MPa"], ".4g"),
+            r["method"],
+            _f(r["kcr"], ".4f"),
+            _f(r["kcr_thesis"], ".3g"),
+            _pct(r["kcr"], r["kcr_thesis"]),
+            _f(r["freq_Hz"], ".1f"),
+            _f(r["freq_Hz_thesis"], ".1f"),
+            _pct(r["freq_Hz"], r["freq_Hz_thesis"]),
+            _f(r["freq_Hz_table_3_3"], ".1f"),
+        )
     return t
 
 
@@ -138,33 +198,50 @@ def _critical_table(rows: list[dict], title: str) -> Table:
 @cli_command({"out": "file"}, interrupted=NOT_WRITTEN, examples={"out": "critical-gain.csv"})
 def critical_gain_cmd(
     pressures: str = typer.Option("0:13.8:1.725", "--pressures", help="MPa: start:stop:step or a comma list"),
-    method: str = typer.Option("both", "--method",
-                               help="simulate | linearize (1 kHz ZOH) | continuous (no sample-and-hold) | both | all"),
+    method: str = typer.Option(
+        "both", "--method", help="simulate | linearize (1 kHz ZOH) | continuous (no sample-and-hold) | both | all"
+    ),
     params: str = typer.Option("thesis", "--params", help="parameter set name or TOML file"),
     set_: Optional[list[str]] = typer.Option(None, "--set", help="override a parameter, KEY=VALUE with unit"),
     friction: bool = typer.Option(True, "--friction/--no-friction", help="simulate with the yoke's Coulomb friction"),
     angle: str = typer.Option("8 deg", "--angle", help="operating angle (the step is centred on it)"),
     step: float = typer.Option(4.0, "--step-deg", help="simulated command step [deg]"),
     rtol: float = typer.Option(0.01, "--rtol", help="bisection tolerance on the gain (relative)"),
-    out: Path = typer.Option(Path("out/tune/critical-gain.csv"), "--out", "-o",
-                             help="CSV file to write (" + ONE_FILE + ")"),
+    out: Path = typer.Option(
+        Path("out/tune/critical-gain.csv"), "--out", "-o", help="CSV file to write (" + ONE_FILE + ")"
+    ),
 ) -> None:
     """Critical gain and frequency of the swashplate P loop vs pressure (Section 3.1.2, Table 3.1)."""
     methods = {"both": ["linearize", "simulate"], "all": ["linearize", "continuous", "simulate"]}.get(method, [method])
     for m in methods:
         if m not in ("simulate", "linearize", "continuous"):
-            raise typer.BadParameter(f"{m!r}; allowed: simulate, linearize, continuous, both, all", param_hint="--method")
+            raise typer.BadParameter(
+                f"{m!r}; allowed: simulate, linearize, continuous, both, all", param_hint="--method"
+            )
     ps = _pressures(pressures)
     ang = _angle(angle)
     with user_errors():
         pset = _pset(params, set_)
         with progress() as bar:
             task = bar.add_task("critical gain", total=len(ps) * len(methods))
-            rows = critical_gain_rows(pset, ps, methods, friction=friction, angle=ang, rtol=rtol, step_deg=step,
-                                      callback=lambda: bar.advance(task))
-    console.print(_critical_table(rows, f"Critical gain of the swashplate P loop ({pset.name}; amplifier "
-                                        f"{pset['amplifier.gain']:.4g} A/V; Table 3.1 measured, Table 3.3 the "
-                                        "thesis's model, f = 1/(2 pi x listed))"))
+            rows = critical_gain_rows(
+                pset,
+                ps,
+                methods,
+                friction=friction,
+                angle=ang,
+                rtol=rtol,
+                step_deg=step,
+                callback=lambda: bar.advance(task),
+            )
+    console.print(
+        _critical_table(
+            rows,
+            f"Critical gain of the swashplate P loop ({pset.name}; amplifier "
+            f"{pset['amplifier.gain']:.4g} A/V; Table 3.1 measured, Table 3.3 the "
+            "thesis's model, f = 1/(2 pi x listed))",
+        )
+    )
     _write_csv(out, CRITICAL_COLUMNS, rows)
     console.print(f"wrote {out}")
 
@@ -175,8 +252,9 @@ def critical_gain_cmd(
 def zn_cmd(
     kcr: Optional[float] = typer.Option(None, "--kcr", help="critical gain (thesis units)"),
     pcr: Optional[float] = typer.Option(None, "--pcr", help="critical period [s]"),
-    pressures: Optional[str] = typer.Option(None, "--pressures",
-                                            help="design on the model at these pressures (MPa) instead"),
+    pressures: Optional[str] = typer.Option(
+        None, "--pressures", help="design on the model at these pressures (MPa) instead"
+    ),
     method: str = typer.Option("linearize", "--method", help="simulate | linearize | continuous (with --pressures)"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
@@ -197,15 +275,39 @@ def zn_cmd(
 
     def add(label, d, thesis, units, source):
         kp_t, ki_t, kd_t = thesis
-        rows.append({"pressure_MPa": d.pressure / 1e6 if math.isfinite(d.pressure) else math.nan, "kp": d.kp,
-                     "ki": d.ki, "kd": d.kd, "controller": label, "source": source, "kcr": d.kcr, "pcr_s": d.pcr,
-                     "kp_thesis": kp_t, "ki_thesis": ki_t, "kd_thesis": kd_t, "gain_units": units})
-        t.add_row(label, _f(rows[-1]["pressure_MPa"], ".4g"), _f(d.kcr, ".4g"), _f(d.pcr, ".4g"), _f(d.kp, ".4g"),
-                  _f(kp_t, ".4g"), _f(d.ki, ".4g"), _f(ki_t, ".4g"), _f(d.kd, ".3g"), _f(kd_t, ".3g"), units)
+        rows.append(
+            {
+                "pressure_MPa": d.pressure / 1e6 if math.isfinite(d.pressure) else math.nan,
+                "kp": d.kp,
+                "ki": d.ki,
+                "kd": d.kd,
+                "controller": label,
+                "source": source,
+                "kcr": d.kcr,
+                "pcr_s": d.pcr,
+                "kp_thesis": kp_t,
+                "ki_thesis": ki_t,
+                "kd_thesis": kd_t,
+                "gain_units": units,
+            }
+        )
+        t.add_row(
+            label,
+            _f(rows[-1]["pressure_MPa"], ".4g"),
+            _f(d.kcr, ".4g"),
+            _f(d.pcr, ".4g"),
+            _f(d.kp, ".4g"),
+            _f(kp_t, ".4g"),
+            _f(d.ki, ".4g"),
+            _f(ki_t, ".4g"),
+            _f(d.kd, ".3g"),
+            _f(kd_t, ".3g"),
+            units,
+        )
 
     nan3 = (math.nan, math.nan, math.nan)
     with user_errors():
-        pset = _pset(params, set_)      # checked even where unused: a bad --params or --set is an error, not ignored
+        pset = _pset(params, set_)  # checked even where unused: a bad --params or --set is an error, not ignored
         if kcr is not None or pcr is not None:
             if kcr is None or pcr is None:
                 raise typer.BadParameter("give both --kcr and --pcr")
@@ -228,13 +330,22 @@ def zn_cmd(
                 add(f"PID ({method})", d, (t33["kp"], t33["ki"], t33["kd"]) if t33 else nan3, SWASH_UNITS, method)
         else:
             for row, d in table_3_3_designs():
-                add(row["controller"], d, (row["kp_V_per_deg"], row["ki_V_per_deg_s"], row["kd_V_s_per_deg"]),
-                    SWASH_UNITS, "Table 3.3, Pcr = 2 pi x listed")
+                add(
+                    row["controller"],
+                    d,
+                    (row["kp_V_per_deg"], row["ki_V_per_deg_s"], row["kd_V_s_per_deg"]),
+                    SWASH_UNITS,
+                    "Table 3.3, Pcr = 2 pi x listed",
+                )
             for row, d in table_4_1_designs():
                 d = d.__class__(**{**d.__dict__, "pressure": 4e6})
-                add(f"bypass {row['controller']}", d,
-                    (row["kp_V_per_rad_s"], row["ki_V_per_rad"], row["kd_V_s2_per_rad"]), BYPASS_UNITS,
-                    "Table 4.1, Kcr 0.021, Pcr 0.035 s")
+                add(
+                    f"bypass {row['controller']}",
+                    d,
+                    (row["kp_V_per_rad_s"], row["ki_V_per_rad"], row["kd_V_s2_per_rad"]),
+                    BYPASS_UNITS,
+                    "Table 4.1, Kcr 0.021, Pcr 0.035 s",
+                )
     console.print(t)
     _write_csv(out, DESIGN_COLUMNS, rows)
     console.print(f"wrote {out}")
@@ -242,17 +353,24 @@ def zn_cmd(
 
 # --------------------------------------------------------------------------- schedule
 @app.command("schedule")
-@cli_command({"out": "file", "toml_out": "file"}, interrupted=NOT_WRITTEN,
-             examples={"out": "schedule.csv", "toml_out": "schedule.toml"})
+@cli_command(
+    {"out": "file", "toml_out": "file"},
+    interrupted=NOT_WRITTEN,
+    examples={"out": "schedule.csv", "toml_out": "schedule.toml"},
+)
 def schedule_cmd(
-    source: str = typer.Option("table-3.3", "--from",
-                               help="table-3.3 (fit the thesis's designs) | linearize | continuous | simulate"),
+    source: str = typer.Option(
+        "table-3.3", "--from", help="table-3.3 (fit the thesis's designs) | linearize | continuous | simulate"
+    ),
     pressures: str = typer.Option("0:13.8:3.45", "--pressures", help="design pressures, MPa (model sources)"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
     out: Path = typer.Option(Path("out/tune/schedule.csv"), "--out", "-o", help="designs CSV file (" + ONE_FILE + ")"),
-    toml_out: Optional[Path] = typer.Option(None, "--toml", help="also write the \\[swash_controller] table to this TOML "
-                                            "file (one file; an existing folder is refused)"),
+    toml_out: Optional[Path] = typer.Option(
+        None,
+        "--toml",
+        help="also write the \\[swash_controller] table to this TOML file (one file; an existing folder is refused)",
+    ),
 ) -> None:
     """Fit Eqs 3.2-3.4 to PID designs over pressure and hand the schedule to the swashplate
     controller (prints the parameter-set overrides; --toml writes them)."""
@@ -263,15 +381,23 @@ def schedule_cmd(
 
     rows: list[dict] = []
     with user_errors():
-        pset = _pset(params, set_)      # checked even where unused (--from table-3.3)
+        pset = _pset(params, set_)  # checked even where unused (--from table-3.3)
         if source == "table-3.3":
             tb = thesis_table("3.3")
             x = list(tb["pressure_MPa"])
             sch = fit_schedule(x, tb["kp_V_per_deg"], tb["ki_V_per_deg_s"], tb["kd_V_s_per_deg"], "fit of Table 3.3")
             for i, p in enumerate(x):
-                rows.append({"pressure_MPa": p, "kp": tb["kp_V_per_deg"][i], "ki": tb["ki_V_per_deg_s"][i],
-                             "kd": tb["kd_V_s_per_deg"][i], "controller": tb["controller"][i], "source": "Table 3.3",
-                             "gain_units": SWASH_UNITS})
+                rows.append(
+                    {
+                        "pressure_MPa": p,
+                        "kp": tb["kp_V_per_deg"][i],
+                        "ki": tb["ki_V_per_deg_s"][i],
+                        "kd": tb["kd_V_s_per_deg"][i],
+                        "controller": tb["controller"][i],
+                        "source": "Table 3.3",
+                        "gain_units": SWASH_UNITS,
+                    }
+                )
         elif source in ("linearize", "continuous", "simulate"):
             x = _pressures(pressures)
             with progress() as bar:
@@ -280,19 +406,40 @@ def schedule_cmd(
             designs, sch = design_schedule([r["_cg"] for r in crit], "pid", f"ZN on the {source}d model ({pset.name})")
             for d in designs:
                 t33 = table_3_3_at(d.pressure / 1e6)
-                rows.append({"pressure_MPa": d.pressure / 1e6, "kp": d.kp, "ki": d.ki, "kd": d.kd, "controller": "PID",
-                             "source": source, "kcr": d.kcr, "pcr_s": d.pcr, "gain_units": SWASH_UNITS,
-                             "kp_thesis": t33["kp"] if t33 else math.nan, "ki_thesis": t33["ki"] if t33 else math.nan,
-                             "kd_thesis": t33["kd"] if t33 else math.nan})
+                rows.append(
+                    {
+                        "pressure_MPa": d.pressure / 1e6,
+                        "kp": d.kp,
+                        "ki": d.ki,
+                        "kd": d.kd,
+                        "controller": "PID",
+                        "source": source,
+                        "kcr": d.kcr,
+                        "pcr_s": d.pcr,
+                        "gain_units": SWASH_UNITS,
+                        "kp_thesis": t33["kp"] if t33 else math.nan,
+                        "ki_thesis": t33["ki"] if t33 else math.nan,
+                        "kd_thesis": t33["kd"] if t33 else math.nan,
+                    }
+                )
             x = [d.pressure / 1e6 for d in designs]
         else:
-            raise typer.BadParameter(f"{source!r}; allowed: table-3.3, linearize, continuous, simulate", param_hint="--from")
+            raise typer.BadParameter(
+                f"{source!r}; allowed: table-3.3, linearize, continuous, simulate", param_hint="--from"
+            )
     th = thesis_schedule()
     t = Table(title=f"Schedule fit ({sch.source}) against Eqs 3.2-3.4")
     for c in ("coefficient", "fit", "Eqs 3.2-3.4"):
         t.add_column(c, justify="right")
-    for name, unit in (("kp_a", "V/deg"), ("kp_b", "1/MPa"), ("ki_a", "V/(deg s)"), ("ki_b", "1/MPa"),
-                       ("kd_c2", "V s/(deg MPa^2)"), ("kd_c1", "V s/(deg MPa)"), ("kd_c0", "V s/deg")):
+    for name, unit in (
+        ("kp_a", "V/deg"),
+        ("kp_b", "1/MPa"),
+        ("ki_a", "V/(deg s)"),
+        ("ki_b", "1/MPa"),
+        ("kd_c2", "V s/(deg MPa^2)"),
+        ("kd_c1", "V s/(deg MPa)"),
+        ("kd_c0", "V s/deg"),
+    ):
         t.add_row(f"{name} [{unit}]", _f(getattr(sch, name), ".4g"), _f(getattr(th, name), ".4g"))
     console.print(t)
     diff = compare_curves(sch, th, x)
@@ -300,9 +447,18 @@ def schedule_cmd(
     for c in ("P (MPa)", "Kp fit", "Eq 3.2", "diff", "Ki fit", "Eq 3.3", "diff", "Kd fit", "Eq 3.4", "diff"):
         t2.add_column(c, justify="right")
     for i, p in enumerate(x):
-        t2.add_row(_f(p, ".4g"), _f(float(sch.kp(p)), ".4g"), _f(float(th.kp(p)), ".4g"), f"{100 * diff['kp'][i]:+.1f} %",
-                   _f(float(sch.ki(p)), ".4g"), _f(float(th.ki(p)), ".4g"), f"{100 * diff['ki'][i]:+.1f} %",
-                   _f(float(sch.kd(p)), ".3g"), _f(float(th.kd(p)), ".3g"), f"{100 * diff['kd'][i]:+.1f} %")
+        t2.add_row(
+            _f(p, ".4g"),
+            _f(float(sch.kp(p)), ".4g"),
+            _f(float(th.kp(p)), ".4g"),
+            f"{100 * diff['kp'][i]:+.1f} %",
+            _f(float(sch.ki(p)), ".4g"),
+            _f(float(th.ki(p)), ".4g"),
+            f"{100 * diff['ki'][i]:+.1f} %",
+            _f(float(sch.kd(p)), ".3g"),
+            _f(float(th.kd(p)), ".3g"),
+            f"{100 * diff['kd'][i]:+.1f} %",
+        )
     console.print(t2)
     console.print("[bold]hand-off to the swashplate controller[/] (parameter-set overrides, --set KEY=VALUE):")
     for k, v in sch.overrides().items():
@@ -318,8 +474,9 @@ def schedule_cmd(
 @app.command("te")
 @cli_command({"out": "file"}, interrupted=NOT_WRITTEN, examples={"out": "te.csv"})
 def te_cmd(
-    data: Optional[Path] = typer.Option(None, "--data", help="CSV with pressure_MPa, kcr [V/deg], freq_Hz "
-                                                             "(default: Table 3.1)"),
+    data: Optional[Path] = typer.Option(
+        None, "--data", help="CSV with pressure_MPa, kcr [V/deg], freq_Hz (default: Table 3.1)"
+    ),
     sampled: bool = typer.Option(True, "--sampled/--continuous", help="model loop with the 1 kHz ZOH, or continuous"),
     calibrate: bool = typer.Option(False, "--calibrate", help="first recalibrate amplifier.gain on the first point"),
     params: str = typer.Option("thesis", "--params"),
@@ -341,8 +498,10 @@ def te_cmd(
             P, K, F = _read_critical_csv(data)
         if calibrate:
             g = calibrate_amplifier_gain(pset, K[0], P[0] * 1e6, sampled=sampled)
-            console.print(f"amplifier.gain recalibrated on ({P[0]:g} MPa, {K[0]:g} V/deg): "
-                          f"{pset['amplifier.gain']:.4g} -> {g:.4g} A/V")
+            console.print(
+                f"amplifier.gain recalibrated on ({P[0]:g} MPa, {K[0]:g} V/deg): "
+                f"{pset['amplifier.gain']:.4g} -> {g:.4g} A/V"
+            )
             pset = pset.derive({"amplifier.gain": g})
         est = []
         with progress() as bar:
@@ -353,39 +512,97 @@ def te_cmd(
     te_ok = [e.te_gain for e in est]
     coeffs = fit_eq31(P, te_ok) if sum(math.isfinite(v) for v in te_ok) >= 2 else None
     rows = []
-    t = Table(title=f"T_e identified from critical gains ({'1 kHz sampled' if sampled else 'continuous'} "
-                    f"linearised loop, {pset.name}, amplifier {pset['amplifier.gain']:.4g} A/V) vs Table 3.2")
-    for c in ("P (MPa)", "Kcr", "f (Hz)", "Te gain (ms)", "Table 3.2", "diff", "Te freq (ms)", "Te both (ms)",
-              "dlnKcr/dlnTe", "Eq 3.1 printed (ms)", "Eq 3.1 refit (ms)"):
+    t = Table(
+        title=f"T_e identified from critical gains ({'1 kHz sampled' if sampled else 'continuous'} "
+        f"linearised loop, {pset.name}, amplifier {pset['amplifier.gain']:.4g} A/V) vs Table 3.2"
+    )
+    for c in (
+        "P (MPa)",
+        "Kcr",
+        "f (Hz)",
+        "Te gain (ms)",
+        "Table 3.2",
+        "diff",
+        "Te freq (ms)",
+        "Te both (ms)",
+        "dlnKcr/dlnTe",
+        "Eq 3.1 printed (ms)",
+        "Eq 3.1 refit (ms)",
+    ):
         t.add_column(c, justify="right")
     for e in est:
         p = e.pressure / 1e6
         tt = table_3_2_at(p)
         pr = float(eval_eq31(EQ31_PRINTED, p))
         rf = float(eval_eq31(coeffs, p)) if coeffs is not None else math.nan
-        rows.append({"pressure_MPa": p, "kcr": e.kcr, "freq_Hz": e.freq_hz, "te_gain_s": e.te_gain,
-                     "te_freq_s": e.te_freq, "te_both_s": e.te_both, "te_thesis_s": tt, "te_eq31_printed_s": pr,
-                     "te_eq31_refit_s": rf, "sens_gain": e.sens_gain, "sens_freq": e.sens_freq,
-                     "kcr_model_at_te_both": e.kcr_model, "freq_model_at_te_both": e.freq_model,
-                     "method": "linearize" if sampled else "continuous"})
-        t.add_row(_f(p, ".4g"), _f(e.kcr, ".3g"), _f(e.freq_hz, ".3g"), _f(e.te_gain * 1e3, ".3f"),
-                  _f(tt * 1e3, ".3f"), _pct(e.te_gain, tt), _f(e.te_freq * 1e3, ".3f"), _f(e.te_both * 1e3, ".3f"),
-                  _f(e.sens_gain, "+.2f"), _f(pr * 1e3, ".3f"), _f(rf * 1e3, ".3f"))
+        rows.append(
+            {
+                "pressure_MPa": p,
+                "kcr": e.kcr,
+                "freq_Hz": e.freq_hz,
+                "te_gain_s": e.te_gain,
+                "te_freq_s": e.te_freq,
+                "te_both_s": e.te_both,
+                "te_thesis_s": tt,
+                "te_eq31_printed_s": pr,
+                "te_eq31_refit_s": rf,
+                "sens_gain": e.sens_gain,
+                "sens_freq": e.sens_freq,
+                "kcr_model_at_te_both": e.kcr_model,
+                "freq_model_at_te_both": e.freq_model,
+                "method": "linearize" if sampled else "continuous",
+            }
+        )
+        t.add_row(
+            _f(p, ".4g"),
+            _f(e.kcr, ".3g"),
+            _f(e.freq_hz, ".3g"),
+            _f(e.te_gain * 1e3, ".3f"),
+            _f(tt * 1e3, ".3f"),
+            _pct(e.te_gain, tt),
+            _f(e.te_freq * 1e3, ".3f"),
+            _f(e.te_both * 1e3, ".3f"),
+            _f(e.sens_gain, "+.2f"),
+            _f(pr * 1e3, ".3f"),
+            _f(rf * 1e3, ".3f"),
+        )
     console.print(t)
     if coeffs is not None:
-        console.print("Eq 3.1 form fitted to the identified T_e (P in MPa, T_e in s): "
-                      + " ".join(f"{c:+.3e} P^{len(coeffs) - 1 - i}" for i, c in enumerate(coeffs)))
+        console.print(
+            "Eq 3.1 form fitted to the identified T_e (P in MPa, T_e in s): "
+            + " ".join(f"{c:+.3e} P^{len(coeffs) - 1 - i}" for i, c in enumerate(coeffs))
+        )
     cmp = eq31_vs_table_3_2()
     t3 = Table(title="Printed Eq 3.1 vs Table 3.2 (docs/conventions.md, errata), and a 5th-order refit of Table 3.2")
     for c in ("P (MPa)", "Table 3.2 (ms)", "Eq 3.1 (ms)", "diff", "refit (ms)", "diff", "refit, 3 s.f. (ms)"):
         t3.add_column(c, justify="right")
     for i, p in enumerate(cmp["pressure_MPa"]):
-        t3.add_row(_f(float(p), ".4g"), _f(1e3 * cmp["te_table_s"][i], ".3f"), _f(1e3 * cmp["te_eq31_s"][i], ".3f"),
-                   f"{100 * cmp['rel_err_eq31'][i]:+.0f} %", _f(1e3 * cmp["te_refit_s"][i], ".3f"),
-                   f"{100 * cmp['rel_err_refit'][i]:+.1f} %", _f(1e3 * cmp["te_refit_rounded_s"][i], ".3f"))
+        t3.add_row(
+            _f(float(p), ".4g"),
+            _f(1e3 * cmp["te_table_s"][i], ".3f"),
+            _f(1e3 * cmp["te_eq31_s"][i], ".3f"),
+            f"{100 * cmp['rel_err_eq31'][i]:+.0f} %",
+            _f(1e3 * cmp["te_refit_s"][i], ".3f"),
+            f"{100 * cmp['rel_err_refit'][i]:+.1f} %",
+            _f(1e3 * cmp["te_refit_rounded_s"][i], ".3f"),
+        )
     console.print(t3)
-    cols = ["pressure_MPa", "kcr", "freq_Hz", "te_gain_s", "te_thesis_s", "te_freq_s", "te_both_s", "te_eq31_printed_s",
-            "te_eq31_refit_s", "sens_gain", "sens_freq", "kcr_model_at_te_both", "freq_model_at_te_both", "method"]
+    cols = [
+        "pressure_MPa",
+        "kcr",
+        "freq_Hz",
+        "te_gain_s",
+        "te_thesis_s",
+        "te_freq_s",
+        "te_both_s",
+        "te_eq31_printed_s",
+        "te_eq31_refit_s",
+        "sens_gain",
+        "sens_freq",
+        "kcr_model_at_te_both",
+        "freq_model_at_te_both",
+        "method",
+    ]
     _write_csv(out, cols, rows)
     console.print(f"wrote {out}")
 
@@ -400,8 +617,12 @@ def _read_critical_csv(path: Path) -> tuple[list[float], list[float], list[float
         raise ParameterError(str(path), "-", "file not found", "a CSV with pressure_MPa, kcr, freq_Hz") from None
     need = ("pressure_MPa", "kcr")
     if not rows or any(c not in rows[0] for c in need):
-        raise ParameterError(str(path), ",".join(need), "missing columns",
-                             "columns pressure_MPa, kcr [V/deg] and optionally freq_Hz (e.g. a critical-gain CSV)")
+        raise ParameterError(
+            str(path),
+            ",".join(need),
+            "missing columns",
+            "columns pressure_MPa, kcr [V/deg] and optionally freq_Hz (e.g. a critical-gain CSV)",
+        )
     P, K, F = [], [], []
     for i, r in enumerate(rows):
         try:
@@ -409,15 +630,19 @@ def _read_critical_csv(path: Path) -> tuple[list[float], list[float], list[float
             K.append(float(r["kcr"]))
             F.append(float(r["freq_Hz"]) if r.get("freq_Hz") not in (None, "") else math.nan)
         except ValueError:
-            raise ParameterError(str(path), f"row {i + 2}", "not a number", "numeric pressure_MPa, kcr, freq_Hz") from None
+            raise ParameterError(
+                str(path), f"row {i + 2}", "not a number", "numeric pressure_MPa, kcr, freq_Hz"
+            ) from None
     return P, K, F
 
 
 # --------------------------------------------------------------------------- bypass
 @app.command("bypass")
-@cli_command({"out": "file", "designs_out": "file"},
-             interrupted="stopped; {out} and {designs_out} were not written; rerun the same command",
-             examples={"out": "bypass.csv", "designs_out": "bypass-designs.csv"})
+@cli_command(
+    {"out": "file", "designs_out": "file"},
+    interrupted="stopped; {out} and {designs_out} were not written; rerun the same command",
+    examples={"out": "bypass.csv", "designs_out": "bypass-designs.csv"},
+)
 def bypass_cmd(
     backpressure: str = typer.Option("4 MPa", "--backpressure", help="RV2 setting (Section 4.3.1: 4 MPa)"),
     speed: str = typer.Option("100 rad/s", "--speed", help="motor speed at the operating point"),
@@ -425,10 +650,12 @@ def bypass_cmd(
     method: str = typer.Option("both", "--method", help="linearize | simulate | continuous | both"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
-    out: Path = typer.Option(Path("out/tune/bypass.csv"), "--out", "-o",
-                             help="critical-gain CSV file (" + ONE_FILE + ")"),
-    designs_out: Path = typer.Option(Path("out/tune/bypass-designs.csv"), "--designs-out",
-                                     help="designs CSV file (" + ONE_FILE + ")"),
+    out: Path = typer.Option(
+        Path("out/tune/bypass.csv"), "--out", "-o", help="critical-gain CSV file (" + ONE_FILE + ")"
+    ),
+    designs_out: Path = typer.Option(
+        Path("out/tune/bypass-designs.csv"), "--designs-out", help="designs CSV file (" + ONE_FILE + ")"
+    ),
 ) -> None:
     """Bypass valve loop (Section 4.3.1): Kcr, Pcr at 4 MPa, pump at full stroke; P, PI, PID vs Table 4.1."""
     from ..tuning import bypass_critical_gain_linear, bypass_critical_gain_simulated, bypass_designs, zn_all
@@ -442,8 +669,11 @@ def bypass_cmd(
     except UnitError as exc:
         raise typer.BadParameter(str(exc)) from None
     methods = ["linearize", "simulate"] if method == "both" else [method]
-    labels = {"linearize": "linearize (pump held)", "continuous": "continuous (pump held)",
-              "simulate": "simulate (flow source)"}
+    labels = {
+        "linearize": "linearize (pump held)",
+        "continuous": "continuous (pump held)",
+        "simulate": "simulate (flow source)",
+    }
     rows, drows = [], []
     with user_errors():
         pset = _pset(params, set_)
@@ -461,16 +691,36 @@ def bypass_cmd(
                     bar.advance(task)
         except ValueError as exc:
             raise typer.BadParameter(str(exc)) from None
-    t = Table(title=f"Bypass loop critical gain ({pset.name}; {bp / 1e6:g} MPa backpressure, {w:g} rad/s, "
-                    "pump held; Table 4.1 corrected: Kcr 0.021, Pcr 0.035 s)")
+    t = Table(
+        title=f"Bypass loop critical gain ({pset.name}; {bp / 1e6:g} MPa backpressure, {w:g} rad/s, "
+        "pump held; Table 4.1 corrected: Kcr 0.021, Pcr 0.035 s)"
+    )
     for c in ("method", "Kcr (V/(rad/s))", "thesis", "diff", "Pcr (s)", "thesis", "diff", "f (Hz)"):
         t.add_column(c, justify="right")
     for m, cg in zip(methods, cgs):
-        rows.append({"pressure_MPa": bp / 1e6, "method": labels.get(m, m), "kcr": cg.kcr, "freq_Hz": cg.freq_hz,
-                     "kcr_thesis": TABLE_4_1_KCR, "freq_Hz_thesis": 1.0 / TABLE_4_1_PCR, "kcr_unit": "V/(rad/s)",
-                     "node_pressure_MPa": cg.info.get("node_pressure_Pa", math.nan) / 1e6, "runs": cg.info.get("runs", "")})
-        t.add_row(labels.get(m, m), _f(cg.kcr, ".4g"), "0.021", _pct(cg.kcr, TABLE_4_1_KCR), _f(cg.pcr, ".4g"), "0.035",
-                  _pct(cg.pcr, TABLE_4_1_PCR), _f(cg.freq_hz, ".3g"))
+        rows.append(
+            {
+                "pressure_MPa": bp / 1e6,
+                "method": labels.get(m, m),
+                "kcr": cg.kcr,
+                "freq_Hz": cg.freq_hz,
+                "kcr_thesis": TABLE_4_1_KCR,
+                "freq_Hz_thesis": 1.0 / TABLE_4_1_PCR,
+                "kcr_unit": "V/(rad/s)",
+                "node_pressure_MPa": cg.info.get("node_pressure_Pa", math.nan) / 1e6,
+                "runs": cg.info.get("runs", ""),
+            }
+        )
+        t.add_row(
+            labels.get(m, m),
+            _f(cg.kcr, ".4g"),
+            "0.021",
+            _pct(cg.kcr, TABLE_4_1_KCR),
+            _f(cg.pcr, ".4g"),
+            "0.035",
+            _pct(cg.pcr, TABLE_4_1_PCR),
+            _f(cg.freq_hz, ".3g"),
+        )
     console.print(t)
     t2 = Table(title="Bypass designs (Table 4.1 rules): model beside the thesis (corrected)")
     for c in ("source", "controller", "Kp", "thesis", "Ki", "thesis", "Kd", "thesis"):
@@ -481,16 +731,38 @@ def bypass_cmd(
             continue
         for d in bypass_designs(cg):
             th = thesis[d.kind]
-            drows.append({"pressure_MPa": bp / 1e6, "kp": d.kp, "ki": d.ki, "kd": d.kd, "controller": d.kind.upper(),
-                          "source": m, "kcr": d.kcr, "pcr_s": d.pcr, "kp_thesis": th.kp, "ki_thesis": th.ki,
-                          "kd_thesis": th.kd, "gain_units": BYPASS_UNITS})
+            drows.append(
+                {
+                    "pressure_MPa": bp / 1e6,
+                    "kp": d.kp,
+                    "ki": d.ki,
+                    "kd": d.kd,
+                    "controller": d.kind.upper(),
+                    "source": m,
+                    "kcr": d.kcr,
+                    "pcr_s": d.pcr,
+                    "kp_thesis": th.kp,
+                    "ki_thesis": th.ki,
+                    "kd_thesis": th.kd,
+                    "gain_units": BYPASS_UNITS,
+                }
+            )
             has_i, has_d = d.kind != "p", d.kind == "pid"
-            t2.add_row(labels.get(m, m), d.kind.upper(), _f(d.kp, ".3g"), _f(th.kp, ".3g"),
-                       _f(d.ki, ".3g") if has_i else "-", _f(th.ki, ".3g") if has_i else "-",
-                       _f(d.kd, ".3g") if has_d else "-", _f(th.kd, ".3g") if has_d else "-")
+            t2.add_row(
+                labels.get(m, m),
+                d.kind.upper(),
+                _f(d.kp, ".3g"),
+                _f(th.kp, ".3g"),
+                _f(d.ki, ".3g") if has_i else "-",
+                _f(th.ki, ".3g") if has_i else "-",
+                _f(d.kd, ".3g") if has_d else "-",
+                _f(th.kd, ".3g") if has_d else "-",
+            )
     console.print(t2)
-    console.print("Hand a design to the bypass controller with e.g. --set bypass_controller.kp=\"<Kp> V/(rad/s)\" "
-                  "--set bypass_controller.ki=\"<Ki> V/rad\" --set bypass_controller.kd=\"<Kd> V*s^2/rad\"")
+    console.print(
+        'Hand a design to the bypass controller with e.g. --set bypass_controller.kp="<Kp> V/(rad/s)" '
+        '--set bypass_controller.ki="<Ki> V/rad" --set bypass_controller.kd="<Kd> V*s^2/rad"'
+    )
     _write_csv(out, CRITICAL_COLUMNS, rows)
     _write_csv(designs_out, DESIGN_COLUMNS, drows)
     console.print(f"wrote {out} and {designs_out}")
@@ -503,8 +775,9 @@ def inertial_cmd(
     pressures: str = typer.Option("0,3.45,6.9", "--pressures", help="backpressures, MPa (Section 5.3: 0, 3.45, 6.9)"),
     params: str = typer.Option("thesis", "--params"),
     set_: Optional[list[str]] = typer.Option(None, "--set"),
-    out: Path = typer.Option(Path("out/tune/inertial.csv"), "--out", "-o",
-                             help="designs and checks CSV file (" + ONE_FILE + ")"),
+    out: Path = typer.Option(
+        Path("out/tune/inertial.csv"), "--out", "-o", help="designs and checks CSV file (" + ONE_FILE + ")"
+    ),
 ) -> None:
     """Inertial-load redesign (Section 5.3): limit-cycle modes with the flywheel, ZN on each mode,
     each design checked on the Chapter 5 step (thesis: 30 Hz design failed, 11 Hz worked)."""
@@ -519,10 +792,23 @@ def inertial_cmd(
             for p in ps:
                 results.append(redesign(pset, p * 1e6))
                 bar.advance(task)
-    t = Table(title=f"Inertial load (flywheel {pset['hydraulic_motor.flywheel_inertia']:.4g} kg m^2), step 40 -> 100 "
-                    f"rad/s ({pset.name}); thesis: modes 30 Hz (swashplate) and 11 Hz (motor), the 11 Hz design works")
-    for c in ("P (MPa)", "probe Kcr (V/deg)", "speed peaks (Hz)", "swash peaks (Hz)", "controller", "Kp", "Ki", "Kd",
-              "limit cycle", "amplitude (rad/s)", "f (Hz)"):
+    t = Table(
+        title=f"Inertial load (flywheel {pset['hydraulic_motor.flywheel_inertia']:.4g} kg m^2), step 40 -> 100 "
+        f"rad/s ({pset.name}); thesis: modes 30 Hz (swashplate) and 11 Hz (motor), the 11 Hz design works"
+    )
+    for c in (
+        "P (MPa)",
+        "probe Kcr (V/deg)",
+        "speed peaks (Hz)",
+        "swash peaks (Hz)",
+        "controller",
+        "Kp",
+        "Ki",
+        "Kd",
+        "limit cycle",
+        "amplitude (rad/s)",
+        "f (Hz)",
+    ):
         t.add_column(c, justify="right")
     rows = []
     for p, (probe, checks) in zip(ps, results):
@@ -531,15 +817,54 @@ def inertial_cmd(
         note = " (cycles at every gain)" if probe.cycles_at_every_gain else ""
         for c in checks:
             d = c.design
-            rows.append({"pressure_MPa": p, "kp": d.kp if d else math.nan, "ki": d.ki if d else math.nan,
-                         "kd": d.kd if d else math.nan, "controller": c.label, "probe_kcr": probe.kcr,
-                         "limit_cycle": c.limit_cycle, "amplitude_rad_s": c.amplitude, "freq_Hz": c.frequency,
-                         "mean_speed_rad_s": c.mean_speed, "speed_peaks_Hz": sp, "swash_peaks_Hz": sw,
-                         "cycles_at_every_gain": probe.cycles_at_every_gain})
-            t.add_row(_f(p, ".4g"), _f(probe.kcr, ".3g") + note, sp, sw, c.label, _f(d.kp if d else math.nan, ".3g"),
-                      _f(d.ki if d else math.nan, ".3g"), _f(d.kd if d else math.nan, ".3g"),
-                      "yes" if c.limit_cycle else "no", _f(c.amplitude, ".3g"), _f(c.frequency, ".3g"))
+            rows.append(
+                {
+                    "pressure_MPa": p,
+                    "kp": d.kp if d else math.nan,
+                    "ki": d.ki if d else math.nan,
+                    "kd": d.kd if d else math.nan,
+                    "controller": c.label,
+                    "probe_kcr": probe.kcr,
+                    "limit_cycle": c.limit_cycle,
+                    "amplitude_rad_s": c.amplitude,
+                    "freq_Hz": c.frequency,
+                    "mean_speed_rad_s": c.mean_speed,
+                    "speed_peaks_Hz": sp,
+                    "swash_peaks_Hz": sw,
+                    "cycles_at_every_gain": probe.cycles_at_every_gain,
+                }
+            )
+            t.add_row(
+                _f(p, ".4g"),
+                _f(probe.kcr, ".3g") + note,
+                sp,
+                sw,
+                c.label,
+                _f(d.kp if d else math.nan, ".3g"),
+                _f(d.ki if d else math.nan, ".3g"),
+                _f(d.kd if d else math.nan, ".3g"),
+                "yes" if c.limit_cycle else "no",
+                _f(c.amplitude, ".3g"),
+                _f(c.frequency, ".3g"),
+            )
     console.print(t)
-    _write_csv(out, ["pressure_MPa", "kp", "ki", "kd", "controller", "probe_kcr", "limit_cycle", "amplitude_rad_s",
-                     "freq_Hz", "mean_speed_rad_s", "speed_peaks_Hz", "swash_peaks_Hz", "cycles_at_every_gain"], rows)
+    _write_csv(
+        out,
+        [
+            "pressure_MPa",
+            "kp",
+            "ki",
+            "kd",
+            "controller",
+            "probe_kcr",
+            "limit_cycle",
+            "amplitude_rad_s",
+            "freq_Hz",
+            "mean_speed_rad_s",
+            "speed_peaks_Hz",
+            "swash_peaks_Hz",
+            "cycles_at_every_gain",
+        ],
+        rows,
+    )
     console.print(f"wrote {out}")

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 from .servo_valve import sqrt_drop
@@ -77,7 +76,7 @@ def gas_energy(v_f: float, p_0: float, v_0: float, n: float) -> float:
     p_0 V_0^n ((V_0 - V_f)^(1-n) - V_0^(1-n)) / (n - 1), or p_0 V_0 ln(V_0/(V_0 - V_f)) for n = 1."""
     if n == 1.0:
         return p_0 * v_0 * math.log(v_0 / (v_0 - v_f))
-    return p_0 * v_0 ** n * ((v_0 - v_f) ** (1.0 - n) - v_0 ** (1.0 - n)) / (n - 1.0)
+    return p_0 * v_0**n * ((v_0 - v_f) ** (1.0 - n) - v_0 ** (1.0 - n)) / (n - 1.0)
 
 
 def _derive(v, o):
@@ -102,33 +101,83 @@ def declare(opts: Options) -> Component:
         Param("density", "fluid.density", "kg/m^3", "oil density rho"),
         Param("dp_lam", "accumulator.laminar_drop", "Pa", "laminar below"),
     )
-    return Component("accumulator", __doc__, params, (State("v_f", "m^3", "stored oil volume"),),
-                     (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
-                     (Equation(gas_pressure, ("p_gas",)), Equation(port_flow, ("d_v_f", "q"))), (),
-                     Equation(empty_floor, ("v_f", "v_clip")), books=("v_clip",),
-                     records=(Record("q", "m^3/s"), Record("v_f", "m^3"), Record("p_gas", "Pa")),
-                     derive=_derive, derived=(Param("k_or", None, "m^3/(s*Pa^0.5)"),),
-                     initial=Equation(equilibrium, ("v_f",)), stiffness=_stiffness,
-                     events=Equation(event_margin, ("m_empty",)), powers=Equation(orifice_loss, ("loss_orifice",)),
-                     stored=Equation(gas_energy, ("e_gas",)))
+    return Component(
+        "accumulator",
+        __doc__,
+        params,
+        (State("v_f", "m^3", "stored oil volume"),),
+        (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
+        (Equation(gas_pressure, ("p_gas",)), Equation(port_flow, ("d_v_f", "q"))),
+        (),
+        Equation(empty_floor, ("v_f", "v_clip")),
+        books=("v_clip",),
+        records=(Record("q", "m^3/s"), Record("v_f", "m^3"), Record("p_gas", "Pa")),
+        derive=_derive,
+        derived=(Param("k_or", None, "m^3/(s*Pa^0.5)"),),
+        initial=Equation(equilibrium, ("v_f",)),
+        stiffness=_stiffness,
+        events=Equation(event_margin, ("m_empty",)),
+        powers=Equation(orifice_loss, ("loss_orifice",)),
+        stored=Equation(gas_energy, ("e_gas",)),
+    )
 
 
 def parameter_specs() -> list[dict]:
     """The parameter-set keys this component adds: key, SI unit, symbol, meaning, bounds, the
     unit shown to users."""
     return [
-        dict(key="accumulator.precharge_pressure", unit="Pa", symbol="p_0", meaning="gas precharge pressure",
-             lo=1e5, hi=50e6, edge_unit="MPa"),
-        dict(key="accumulator.volume", unit="m^3", symbol="V_0", meaning="shell (gas) volume", lo=1e-6, hi=1.0,
-             edge_unit="l"),
-        dict(key="accumulator.polytropic_index", unit="", symbol="n", meaning="polytropic index of the gas",
-             lo=1.0, hi=1.67),
-        dict(key="accumulator.discharge_coefficient", unit="", symbol="C_d",
-             meaning="port orifice discharge coefficient", lo=0.1, hi=1.0),
-        dict(key="accumulator.port_diameter", unit="m", symbol="d", meaning="port orifice diameter", lo=1e-4,
-             hi=0.1, edge_unit="mm"),
-        dict(key="accumulator.laminar_drop", unit="Pa", symbol="dp_lam", meaning="port laminar below this drop",
-             lo=1.0, hi=5e6, edge_unit="MPa"),
+        dict(
+            key="accumulator.precharge_pressure",
+            unit="Pa",
+            symbol="p_0",
+            meaning="gas precharge pressure",
+            lo=1e5,
+            hi=50e6,
+            edge_unit="MPa",
+        ),
+        dict(
+            key="accumulator.volume",
+            unit="m^3",
+            symbol="V_0",
+            meaning="shell (gas) volume",
+            lo=1e-6,
+            hi=1.0,
+            edge_unit="l",
+        ),
+        dict(
+            key="accumulator.polytropic_index",
+            unit="",
+            symbol="n",
+            meaning="polytropic index of the gas",
+            lo=1.0,
+            hi=1.67,
+        ),
+        dict(
+            key="accumulator.discharge_coefficient",
+            unit="",
+            symbol="C_d",
+            meaning="port orifice discharge coefficient",
+            lo=0.1,
+            hi=1.0,
+        ),
+        dict(
+            key="accumulator.port_diameter",
+            unit="m",
+            symbol="d",
+            meaning="port orifice diameter",
+            lo=1e-4,
+            hi=0.1,
+            edge_unit="mm",
+        ),
+        dict(
+            key="accumulator.laminar_drop",
+            unit="Pa",
+            symbol="dp_lam",
+            meaning="port laminar below this drop",
+            lo=1.0,
+            hi=5e6,
+            edge_unit="MPa",
+        ),
         dict(key="fluid.density", unit="kg/m^3", symbol="rho", meaning="oil density", lo=500.0, hi=1500.0),
     ]
 

@@ -22,8 +22,9 @@ EQ31 = (-2.52e-7, 1.15e-5, -2.07e-4, 1.89e-3, -9.61e-3, 0.026)
 TE_FLOOR = 1.0e-4  # s; Eq 3.1 turns negative above ~14.2 MPa (docs/conventions.md, errata)
 
 
-def transfer_function_b6(resistance: float, inductance: float, kt: float, kb: float, inertia: float,
-                         viscous: float) -> tuple[float, float, float]:
+def transfer_function_b6(
+    resistance: float, inductance: float, kt: float, kb: float, inertia: float, viscous: float
+) -> tuple[float, float, float]:
     """Coefficients (num, a1, a0) of theta/V = num / (s (s^2 + a1 s + a0)) (Eqs B.5, B.6).
 
     T_e = L/R, T_m = J_d R/(K_b K_t), gamma = B_d R/(K_b K_t); dividing B.5 by T_e T_m.
@@ -108,8 +109,18 @@ def current_rate_amplified(u: float, i: float, inv_te: float, gain: float, i_max
 
 
 @jit
-def current_rate_amplified_limited(u: float, i: float, omega: float, inv_te: float, gain: float, i_max: float,
-                                   r: float, kb: float, v_max: float, inv_l: float) -> float:
+def current_rate_amplified_limited(
+    u: float,
+    i: float,
+    omega: float,
+    inv_te: float,
+    gain: float,
+    i_max: float,
+    r: float,
+    kb: float,
+    v_max: float,
+    inv_l: float,
+) -> float:
     """di/dt [A/s] behind the current-mode amplifier, within the supply limit of Eq B.1:
     R i + L di/dt + K_b omega within +-V_max (dc_motor.clip_by_supply with 1/L precomputed)."""
     didt = current_rate_current_mode(u, i, inv_te, gain, i_max)
@@ -118,16 +129,18 @@ def current_rate_amplified_limited(u: float, i: float, omega: float, inv_te: flo
 
 
 @jit
-def current_rate_voltage_amplifier(u: float, i: float, omega: float, kv: float, r: float, l: float, kb: float,
-                                   v_max: float) -> float:
+def current_rate_voltage_amplifier(
+    u: float, i: float, omega: float, kv: float, r: float, l: float, kb: float, v_max: float
+) -> float:
     """di/dt [A/s] behind a voltage amplifier V = clip(K_v u, +-V_max) (Eqs B.1, B.2)."""
     v = min(max(kv * u, -v_max), v_max)
     return current_rate_voltage_mode(v, i, omega, r, l, kb)
 
 
 @jit
-def current_rate_voltage_amplifier_limited(u: float, i: float, omega: float, kv: float, r: float, l: float,
-                                           kb: float, v_max: float, inv_l: float) -> float:
+def current_rate_voltage_amplifier_limited(
+    u: float, i: float, omega: float, kv: float, r: float, l: float, kb: float, v_max: float, inv_l: float
+) -> float:
     """As current_rate_voltage_amplifier, then the supply limit of Eq B.1."""
     v = min(max(kv * u, -v_max), v_max)
     didt = current_rate_voltage_mode(v, i, omega, r, l, kb)
@@ -136,7 +149,9 @@ def current_rate_voltage_amplifier_limited(u: float, i: float, omega: float, kv:
 
 
 @jit
-def power_terms(i: float, d_i: float, omega: float, r: float, l: float, kb: float, kt: float) -> tuple[float, float, float]:
+def power_terms(
+    i: float, d_i: float, omega: float, r: float, l: float, kb: float, kt: float
+) -> tuple[float, float, float]:
     """(electrical input V i, winding loss R i^2, conversion loss (K_b - K_t) i omega) [W]; the
     winding voltage V = R i + L di/dt + K_b omega (Eq B.1).  The amplifier's own losses are not
     modelled (no data): the account starts at its output."""
@@ -174,7 +189,7 @@ def _te_grid(model: str, scale: float) -> np.ndarray:
 
 
 TE_GRID_STEP = 0.05e6  # Pa
-TE_GRID_MAX = 13.8e6   # Pa; held constant above (Table 3.2's range)
+TE_GRID_MAX = 13.8e6  # Pa; held constant above (Table 3.2's range)
 
 
 def declare(opts: Options) -> Component:
@@ -215,16 +230,29 @@ def declare(opts: Options) -> Component:
     if current:
         # T_e(P) at the pressure of each evaluation (a smooth function of the state)
         eqs += (Equation(inverse_time_constant, ("inv_te",)),)
+
     def stiffness(v, ctx):
         # the current lag's shortest T_e (the grid's smallest value) must be resolved too
         return [float(np.min(te_grid(opts.params)))] if current else [v["l"] / v["r"]]
 
-    return Component("dc_motor", __doc__, params, (State("i", "A"),), ports,
-                     eqs, held, None, powers=Equation(power_terms, ("in_electric", "loss_winding", "loss_conversion")),
-                     stored=Equation(stored_energy, ("e_magnetic",)),
-                     records=(Record("i", "A"),), tables=("te_grid",) if current else (),
-                     derive=lambda v, o: {"inv_l": 1.0 / v["l"]}, derived=(Param("inv_l", None, "1/H"),),
-                     make_tables=lambda o: {"te_grid": te_grid(o.params)}, stiffness=stiffness)
+    return Component(
+        "dc_motor",
+        __doc__,
+        params,
+        (State("i", "A"),),
+        ports,
+        eqs,
+        held,
+        None,
+        powers=Equation(power_terms, ("in_electric", "loss_winding", "loss_conversion")),
+        stored=Equation(stored_energy, ("e_magnetic",)),
+        records=(Record("i", "A"),),
+        tables=("te_grid",) if current else (),
+        derive=lambda v, o: {"inv_l": 1.0 / v["l"]},
+        derived=(Param("inv_l", None, "1/H"),),
+        make_tables=lambda o: {"te_grid": te_grid(o.params)},
+        stiffness=stiffness,
+    )
 
 
 COMPONENTS = {"dc_motor": declare}

@@ -43,8 +43,9 @@ scipy reference integrator, the linearisation and the C export.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 KINDS = ("pressure", "flow", "torque", "angle", "speed", "command", "factor")
 
@@ -71,11 +72,11 @@ class State:
 class Port:
     name: str
     kind: str
-    direction: str                    # "in" or "out"
+    direction: str  # "in" or "out"
     unit: str = ""
-    default: float | None = None      # inputs only: value when left open
-    many: bool = False                # inputs only: sums every connected output
-    state: str | None = None          # outputs only: the port is this state
+    default: float | None = None  # inputs only: value when left open
+    many: bool = False  # inputs only: sums every connected output
+    state: str | None = None  # outputs only: the port is this state
     doc: str = ""
 
 
@@ -113,18 +114,20 @@ class Component:
     equations: tuple[Equation, ...] = ()
     held: tuple[Equation, ...] = ()
     after: Equation | None = None
-    books: tuple[str, ...] = ()                 # extra outputs of ``after``: volumes booked [m^3]
+    books: tuple[str, ...] = ()  # extra outputs of ``after``: volumes booked [m^3]
     records: tuple[Record, ...] = ()
-    tables: tuple[str, ...] = ()                # array parameters (a grid), passed to the kernel by name
+    tables: tuple[str, ...] = ()  # array parameters (a grid), passed to the kernel by name
     derive: Callable[[Mapping[str, float], Any], Mapping[str, float]] | None = None
-    derived: tuple[Param, ...] = ()             # constants ``derive`` returns (name, unit, doc)
+    derived: tuple[Param, ...] = ()  # constants ``derive`` returns (name, unit, doc)
     make_tables: Callable[[Any], Mapping[str, Any]] | None = None
-    initial: Equation | None = None             # states in equilibrium with the inputs at t = 0
+    initial: Equation | None = None  # states in equilibrium with the inputs at t = 0
     stiffness: Callable[[Mapping[str, float], Any], Sequence[float]] | None = None
-    idle: Callable[[Mapping[str, float]], bool] | None = None   # True: its states are inert (the linearisation drops them)
-    events: Equation | None = None              # margins > 0 until an event; a step is split where one reaches 0
-    powers: Equation | None = None              # power terms [W] of the energy account: in_*, out_*, loss_*
-    stored: Equation | None = None              # energies stored in the part's states [J]: e_*
+    idle: Callable[[Mapping[str, float]], bool] | None = (
+        None  # True: its states are inert (the linearisation drops them)
+    )
+    events: Equation | None = None  # margins > 0 until an event; a step is split where one reaches 0
+    powers: Equation | None = None  # power terms [W] of the energy account: in_*, out_*, loss_*
+    stored: Equation | None = None  # energies stored in the part's states [J]: e_*
 
     def port(self, name: str) -> Port | None:
         for p in self.ports:

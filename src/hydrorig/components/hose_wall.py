@@ -12,7 +12,6 @@ hydraulic mode.  At t = 0 the wall is in equilibrium with the pressure, V_w = C_
 
 from __future__ import annotations
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
@@ -55,16 +54,22 @@ def _stiffness(v, ctx):
 
 def declare(opts: Options) -> Component:
     """The wall's stored volume V_w and the flow it takes from its node."""
-    return Component("hose_wall", __doc__,
-                     (Param("c_w", "line.wall_compliance", "m^3/Pa", "C_w"),
-                      Param("tau", "line.wall_lag", "s", "tau_w")),
-                     (State("v", "m^3", "stored volume V_w"),),
-                     (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
-                     (Equation(creep, ("d_v", "q")),), records=(Record("q", "m^3/s"), Record("v", "m^3")),
-                     derive=lambda v, o: {"inv_tau": 1.0 / v["tau"]}, derived=(Param("inv_tau", None, "1/s"),),
-                     initial=Equation(equilibrium, ("v",)), stiffness=_stiffness,
-                     idle=lambda v: v["c_w"] == 0.0, powers=Equation(hysteresis_loss, ("loss_hysteresis",)),
-                     stored=Equation(stored_energy, ("e_elastic",)))
+    return Component(
+        "hose_wall",
+        __doc__,
+        (Param("c_w", "line.wall_compliance", "m^3/Pa", "C_w"), Param("tau", "line.wall_lag", "s", "tau_w")),
+        (State("v", "m^3", "stored volume V_w"),),
+        (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
+        (Equation(creep, ("d_v", "q")),),
+        records=(Record("q", "m^3/s"), Record("v", "m^3")),
+        derive=lambda v, o: {"inv_tau": 1.0 / v["tau"]},
+        derived=(Param("inv_tau", None, "1/s"),),
+        initial=Equation(equilibrium, ("v",)),
+        stiffness=_stiffness,
+        idle=lambda v: v["c_w"] == 0.0,
+        powers=Equation(hysteresis_loss, ("loss_hysteresis",)),
+        stored=Equation(stored_energy, ("e_elastic",)),
+    )
 
 
 COMPONENTS = {"hose_wall": declare}

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
@@ -36,8 +35,9 @@ def torque_without_friction(p: float, p_out: float, omega: float, dm: float, bm:
 
 
 @jit
-def rates_exact(omega: float, p_in: float, p_out: float, t_rip: float, mode: float, dm: float, bm: float,
-                t_fm: float, inv_j: float) -> tuple[float, float]:
+def rates_exact(
+    omega: float, p_in: float, p_out: float, t_rip: float, mode: float, dm: float, bm: float, t_fm: float, inv_j: float
+) -> tuple[float, float]:
     """(angle', omega') [rad/s, rad/s^2] with the friction mode held over the step (Eq D.7);
     ``t_rip`` [N m] the ripple torque (components/ripple.py).  Stuck (mode 0): omega' = 0."""
     t_m = torque_without_friction(p_in, p_out, omega, dm, bm) + t_rip
@@ -47,8 +47,9 @@ def rates_exact(omega: float, p_in: float, p_out: float, t_rip: float, mode: flo
 
 
 @jit
-def rates_tanh(omega: float, p_in: float, p_out: float, t_rip: float, dm: float, bm: float, t_fm: float,
-               eps: float, inv_j: float) -> tuple[float, float]:
+def rates_tanh(
+    omega: float, p_in: float, p_out: float, t_rip: float, dm: float, bm: float, t_fm: float, eps: float, inv_j: float
+) -> tuple[float, float]:
     """(angle', omega') with Coulomb friction regularised as T_fm tanh(omega/eps)."""
     t_m = torque_without_friction(p_in, p_out, omega, dm, bm) + t_rip
     return omega, (t_m - t_fm * math.tanh(omega / eps)) * inv_j
@@ -85,16 +86,18 @@ def event_margins(omega: float, p_in: float, p_hold: float, mode: float, dm: flo
 
 
 @jit
-def power_terms_exact(omega: float, p_in: float, t_rip: float, mode: float, bm: float, t_fm: float,
-                      c_m: float) -> tuple[float, float, float, float]:
+def power_terms_exact(
+    omega: float, p_in: float, t_rip: float, mode: float, bm: float, t_fm: float, c_m: float
+) -> tuple[float, float, float, float]:
     """(ripple torque's power, viscous loss B_m omega^2, Coulomb loss T_fm |omega|, leakage loss
     C_m P^2) [W] (Eqs D.6, D.7)."""
     return t_rip * omega, bm * omega * omega, mode * t_fm * omega, c_m * p_in * p_in
 
 
 @jit
-def power_terms_tanh(omega: float, p_in: float, t_rip: float, bm: float, t_fm: float, c_m: float,
-                     eps: float) -> tuple[float, float, float, float]:
+def power_terms_tanh(
+    omega: float, p_in: float, t_rip: float, bm: float, t_fm: float, c_m: float, eps: float
+) -> tuple[float, float, float, float]:
     """As power_terms_exact with the regularised Coulomb friction."""
     return t_rip * omega, bm * omega * omega, t_fm * math.tanh(omega / eps) * omega, c_m * p_in * p_in
 
@@ -117,7 +120,7 @@ def _stiffness(v, ctx):
         out.append(v["j"] * v["eps"] / max(slope, 1e-12))
     k = ctx.peer("p_out", "k", 0.0)
     if k > 0.0:
-        out.append(v["j"] * k / v["dm"] ** 2)     # speed through the load valve's override slope
+        out.append(v["j"] * k / v["dm"] ** 2)  # speed through the load valve's override slope
     return out
 
 
@@ -135,7 +138,8 @@ def declare(opts: Options) -> Component:
     )
     derived = (Param("inv_j", None, "1/(kg*m^2)"), Param("t_s", None, "N*m"), Param("j", None, "kg*m^2"))
     ports = (
-        Port("p_in", "pressure", "in", "Pa"), Port("p_out", "pressure", "in", "Pa", doc="outlet (RV2 or tank)"),
+        Port("p_in", "pressure", "in", "Pa"),
+        Port("p_out", "pressure", "in", "Pa", doc="outlet (RV2 or tank)"),
         Port("p_hold", "pressure", "in", "Pa", doc="what the outlet holds at rest"),
         Port("t_rip", "torque", "in", "N*m", default=0.0, doc="ripple torque (engine)"),
         Port("q", "flow", "out", "m^3/s", doc="displacement flow D_m omega"),
@@ -153,14 +157,26 @@ def declare(opts: Options) -> Component:
         eqs.append(Equation(rates_exact, ("d_angle", "d_omega")))
         held = (Equation(friction_mode, ("mode",)),)
         after = Equation(end_of_step_exact, ("omega",))
-    return Component("hydraulic_motor", __doc__, params, (State("omega", "rad/s"), State("angle", "rad")), ports,
-                     tuple(eqs), held, after, records=(Record("omega", "rad/s"), Record("angle", "rad"),
-                                                       Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
-                     derive=_derive, derived=derived, stiffness=_stiffness,
-                     events=Equation(event_margins, ("m_slide", "m_stick")) if opts.friction != "tanh" else None,
-                     powers=Equation(power_terms_tanh if opts.friction == "tanh" else power_terms_exact,
-                                     ("in_ripple_torque", "loss_viscous", "loss_coulomb", "loss_leakage")),
-                     stored=Equation(stored_energy, ("e_kinetic",)))
+    return Component(
+        "hydraulic_motor",
+        __doc__,
+        params,
+        (State("omega", "rad/s"), State("angle", "rad")),
+        ports,
+        tuple(eqs),
+        held,
+        after,
+        records=(Record("omega", "rad/s"), Record("angle", "rad"), Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
+        derive=_derive,
+        derived=derived,
+        stiffness=_stiffness,
+        events=Equation(event_margins, ("m_slide", "m_stick")) if opts.friction != "tanh" else None,
+        powers=Equation(
+            power_terms_tanh if opts.friction == "tanh" else power_terms_exact,
+            ("in_ripple_torque", "loss_viscous", "loss_coulomb", "loss_leakage"),
+        ),
+        stored=Equation(stored_energy, ("e_kinetic",)),
+    )
 
 
 COMPONENTS = {"hydraulic_motor": declare}

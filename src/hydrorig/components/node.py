@@ -7,7 +7,6 @@ at zero and books the missing volume as cavitation flow.
 
 from __future__ import annotations
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
@@ -53,18 +52,30 @@ def stored_energy(pressure: float, cap: float) -> float:
 
 def declare(opts: Options) -> Component:
     """A pressure node: one pressure over a volume of oil (the circuit names the volumes)."""
-    params = (Param("volume", None, "m^3", "the volumes lumped on the node (the circuit names their keys)"),
-              Param("beta", "fluid.bulk_modulus", "Pa", "effective bulk modulus beta_e"))
-    return Component("node", __doc__, params, (State("pressure", "Pa"),),
-                     (Port("q_in", "flow", "in", "m^3/s", many=True, doc="flows into the node"),
-                      Port("q_out", "flow", "in", "m^3/s", many=True, doc="flows out of the node"),
-                      Port("p", "pressure", "out", "Pa")),
-                     (Equation(rate, ("d_pressure",)), Equation(floor, ("p",))), (),
-                     Equation(cavitation_floor, ("pressure", "v_cav")), books=("v_cav",),
-                     records=(Record("pressure", "Pa"),),
-                     derive=lambda v, o: {"gain": v["beta"] / v["volume"], "cap": v["volume"] / v["beta"]},
-                     derived=(Param("gain", None, "Pa/m^3"), Param("cap", None, "m^3/Pa")),
-                     events=Equation(event_margin, ("m_floor",)), stored=Equation(stored_energy, ("e_compression",)))
+    params = (
+        Param("volume", None, "m^3", "the volumes lumped on the node (the circuit names their keys)"),
+        Param("beta", "fluid.bulk_modulus", "Pa", "effective bulk modulus beta_e"),
+    )
+    return Component(
+        "node",
+        __doc__,
+        params,
+        (State("pressure", "Pa"),),
+        (
+            Port("q_in", "flow", "in", "m^3/s", many=True, doc="flows into the node"),
+            Port("q_out", "flow", "in", "m^3/s", many=True, doc="flows out of the node"),
+            Port("p", "pressure", "out", "Pa"),
+        ),
+        (Equation(rate, ("d_pressure",)), Equation(floor, ("p",))),
+        (),
+        Equation(cavitation_floor, ("pressure", "v_cav")),
+        books=("v_cav",),
+        records=(Record("pressure", "Pa"),),
+        derive=lambda v, o: {"gain": v["beta"] / v["volume"], "cap": v["volume"] / v["beta"]},
+        derived=(Param("gain", None, "Pa/m^3"), Param("cap", None, "m^3/Pa")),
+        events=Equation(event_margin, ("m_floor",)),
+        stored=Equation(stored_energy, ("e_compression",)),
+    )
 
 
 COMPONENTS = {"node": declare}

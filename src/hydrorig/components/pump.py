@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record
 
@@ -53,16 +52,24 @@ def declare(opts: Options) -> Component:
         Param("pitch_radius", "pump.pitch_radius", "m", "R_p"),
         Param("c_tp", "pump.leakage", "m^3/(s*Pa)", "C_tp (Eq B.15)"),
     )
-    return Component("pump", __doc__, params, (),
-                     (Port("theta", "angle", "in", "rad"), Port("p", "pressure", "in", "Pa"),
-                      Port("q_mult", "factor", "in", "1", default=1.0, doc="ripple factor (engine)"),
-                      Port("q", "flow", "out", "m^3/s"), Port("q_leak", "flow", "out", "m^3/s")),
-                     (Equation(delivered_flow, ("q",)), Equation(leakage, ("q_leak",))),
-                     records=(Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
-                     derive=lambda v, o: {"kq": flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"],
-                                                                 v["pitch_radius"])},
-                     derived=(Param("kq", None, "m^3/s", "K_p (Eq B.13)"),),
-                     powers=Equation(power_terms, ("in_shaft", "loss_leakage")))
+    return Component(
+        "pump",
+        __doc__,
+        params,
+        (),
+        (
+            Port("theta", "angle", "in", "rad"),
+            Port("p", "pressure", "in", "Pa"),
+            Port("q_mult", "factor", "in", "1", default=1.0, doc="ripple factor (engine)"),
+            Port("q", "flow", "out", "m^3/s"),
+            Port("q_leak", "flow", "out", "m^3/s"),
+        ),
+        (Equation(delivered_flow, ("q",)), Equation(leakage, ("q_leak",))),
+        records=(Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
+        derive=lambda v, o: {"kq": flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"], v["pitch_radius"])},
+        derived=(Param("kq", None, "m^3/s", "K_p (Eq B.13)"),),
+        powers=Equation(power_terms, ("in_shaft", "loss_leakage")),
+    )
 
 
 COMPONENTS = {"pump": declare}

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record
 
@@ -85,19 +84,29 @@ def declare(opts: Options) -> Component:
 
     The circuit names the key of its setting (``params = { setting = "relief.rv1_setting" }``).
     """
-    return Component("relief_valve", __doc__, (Param("setting", None, "Pa", "cracking pressure"),) + _COMMON, (),
-                     (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
-                     (Equation(flow, ("q",)),), records=(Record("q", "m^3/s"),), derive=_derive_k,
-                     derived=(Param("k", None, "m^3/(s*Pa)"), Param("resistance", None, "Pa*s/m^3")),
-                     stiffness=_stiffness_node, powers=Equation(valve_loss, ("loss_relief",)))
+    return Component(
+        "relief_valve",
+        __doc__,
+        (Param("setting", None, "Pa", "cracking pressure"),) + _COMMON,
+        (),
+        (Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
+        (Equation(flow, ("q",)),),
+        records=(Record("q", "m^3/s"),),
+        derive=_derive_k,
+        derived=(Param("k", None, "m^3/(s*Pa)"), Param("resistance", None, "Pa*s/m^3")),
+        stiffness=_stiffness_node,
+        powers=Equation(valve_loss, ("loss_relief",)),
+    )
 
 
 def declare_load(opts: Options) -> Component:
     """RV2 at the motor outlet (Section 5.1.3): the pressure it makes at the motor's flow."""
     params = (Param("setting", "load.backpressure", "Pa", "the load: RV2's setting"),) + _COMMON
     if opts.friction == "tanh":
-        params += (Param("dm", "hydraulic_motor.displacement", "m^3/rad", "flow scale of the smoothing"),
-                   Param("eps", "solver.friction_smoothing", "rad/s", "tanh width"))
+        params += (
+            Param("dm", "hydraulic_motor.displacement", "m^3/rad", "flow scale of the smoothing"),
+            Param("eps", "solver.friction_smoothing", "rad/s", "tanh width"),
+        )
         eq = Equation(load_outlet_pressure_tanh, ("p",))
     else:
         eq = Equation(outlet_pressure, ("p",))
@@ -111,11 +120,17 @@ def declare_load(opts: Options) -> Component:
     derived = (Param("k", None, "m^3/(s*Pa)"), Param("resistance", None, "Pa*s/m^3"))
     if opts.friction == "tanh":
         derived += (Param("q_eps", None, "m^3/s"),)
-    return Component("load_relief", declare_load.__doc__, params, (),
-                     (Port("q", "flow", "in", "m^3/s"), Port("p", "pressure", "out", "Pa"),
-                      Port("p_hold", "pressure", "out", "Pa")),
-                     (eq, Equation(held_pressure, ("p_hold",))), derive=derive, derived=derived,
-                     powers=Equation(load_power, ("out_load",)))
+    return Component(
+        "load_relief",
+        declare_load.__doc__,
+        params,
+        (),
+        (Port("q", "flow", "in", "m^3/s"), Port("p", "pressure", "out", "Pa"), Port("p_hold", "pressure", "out", "Pa")),
+        (eq, Equation(held_pressure, ("p_hold",))),
+        derive=derive,
+        derived=derived,
+        powers=Equation(load_power, ("out_load",)),
+    )
 
 
 @jit
@@ -126,9 +141,14 @@ def zero() -> float:
 
 def declare_tank(opts: Options) -> Component:
     """The tank line: zero pressure, holds nothing."""
-    return Component("tank", declare_tank.__doc__, (), (),
-                     (Port("p", "pressure", "out", "Pa"), Port("p_hold", "pressure", "out", "Pa")),
-                     (Equation(zero, ("p",)), Equation(zero, ("p_hold",))))
+    return Component(
+        "tank",
+        declare_tank.__doc__,
+        (),
+        (),
+        (Port("p", "pressure", "out", "Pa"), Port("p_hold", "pressure", "out", "Pa")),
+        (Equation(zero, ("p",)), Equation(zero, ("p_hold",))),
+    )
 
 
 COMPONENTS = {"relief_valve": declare, "load_relief": declare_load, "tank": declare_tank}

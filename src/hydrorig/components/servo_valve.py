@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
@@ -61,8 +60,19 @@ def bypass_flow(q: float, p: float, inv_sqrt_rated: float, dp_lam: float) -> flo
 
 
 @jit
-def spool_rates(spool: float, spool_rate: float, u: float, p: float, ka: float, i_rated: float, kq: float,
-                wn: float, zeta: float, p_min: float, inv_span: float) -> tuple[float, float]:
+def spool_rates(
+    spool: float,
+    spool_rate: float,
+    u: float,
+    p: float,
+    ka: float,
+    i_rated: float,
+    kq: float,
+    wn: float,
+    zeta: float,
+    p_min: float,
+    inv_span: float,
+) -> tuple[float, float]:
     """(q', q'') of the spool's flow-equivalent opening (Eqs D.2, D.3), on the pilot's clock."""
     ic = coil_current(u, ka, i_rated)
     f = pilot_factor(p, p_min, inv_span)
@@ -95,15 +105,21 @@ def declare(opts: Options) -> Component:
         Param("dp_lam", "servo_valve.laminar_drop", "Pa", "laminar below"),
     )
     derived = (Param("inv_sqrt_rated", None, "Pa^-0.5"), Param("inv_span", None, "1/Pa"))
-    return Component("servo_valve", __doc__, params,
-                     (State("spool", "m^3/s", "flow-equivalent opening"), State("spool_rate", "m^3/s^2")),
-                     (Port("u", "command", "in", "V"), Port("p", "pressure", "in", "Pa"),
-                      Port("q", "flow", "out", "m^3/s")),
-                     (Equation(spool_rates, ("d_spool", "d_spool_rate")), Equation(flow, ("q",))),
-                     records=(Record("q", "m^3/s"), Record("spool", "m^3/s")),
-                     derive=lambda v, o: {"inv_sqrt_rated": 1.0 / math.sqrt(v["rated_drop"]),
-                                          "inv_span": 1.0 / (v["p_full"] - v["p_min"])},
-                     derived=derived, powers=Equation(bypass_loss, ("loss_bypass",)))
+    return Component(
+        "servo_valve",
+        __doc__,
+        params,
+        (State("spool", "m^3/s", "flow-equivalent opening"), State("spool_rate", "m^3/s^2")),
+        (Port("u", "command", "in", "V"), Port("p", "pressure", "in", "Pa"), Port("q", "flow", "out", "m^3/s")),
+        (Equation(spool_rates, ("d_spool", "d_spool_rate")), Equation(flow, ("q",))),
+        records=(Record("q", "m^3/s"), Record("spool", "m^3/s")),
+        derive=lambda v, o: {
+            "inv_sqrt_rated": 1.0 / math.sqrt(v["rated_drop"]),
+            "inv_span": 1.0 / (v["p_full"] - v["p_min"]),
+        },
+        derived=derived,
+        powers=Equation(bypass_loss, ("loss_bypass",)),
+    )
 
 
 COMPONENTS = {"servo_valve": declare}

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record
 from .pump import flow_coefficient, leakage
@@ -55,35 +54,57 @@ def declare_needle(opts: Options) -> Component:
         Param("p_supply", "bench.supply_pressure", "Pa", "supply held by the relief valve"),
         Param("dp_lam", "servo_valve.laminar_drop", "Pa", "laminar below"),
         Param("speed", "pump.speed", "rad/s", "for the pump's maximum flow"),
-        Param("n_pistons", "pump.n_pistons", "1", ""), Param("piston_area", "pump.piston_area", "m^2", ""),
-        Param("pitch_radius", "pump.pitch_radius", "m", ""), Param("th_max", "swashplate.max_angle", "rad", ""),
+        Param("n_pistons", "pump.n_pistons", "1", ""),
+        Param("piston_area", "pump.piston_area", "m^2", ""),
+        Param("pitch_radius", "pump.pitch_radius", "m", ""),
+        Param("th_max", "swashplate.max_angle", "rad", ""),
     )
-    return Component("needle_valve", declare_needle.__doc__, params, (),
-                     (Port("u", "command", "in", "1", doc="opening 0-1"), Port("p", "pressure", "in", "Pa"),
-                      Port("q", "flow", "out", "m^3/s")),
-                     (Equation(needle_flow, ("q",)),), records=(Record("q", "m^3/s"),),
-                     derive=_needle_derive, derived=(Param("q_max", None, "m^3/s"), Param("c_n", None, "m^3/(s*Pa^0.5)")),
-                     powers=Equation(needle_powers, ("in_supply", "loss_needle")))
+    return Component(
+        "needle_valve",
+        declare_needle.__doc__,
+        params,
+        (),
+        (
+            Port("u", "command", "in", "1", doc="opening 0-1"),
+            Port("p", "pressure", "in", "Pa"),
+            Port("q", "flow", "out", "m^3/s"),
+        ),
+        (Equation(needle_flow, ("q",)),),
+        records=(Record("q", "m^3/s"),),
+        derive=_needle_derive,
+        derived=(Param("q_max", None, "m^3/s"), Param("c_n", None, "m^3/(s*Pa^0.5)")),
+        powers=Equation(needle_powers, ("in_supply", "loss_needle")),
+    )
 
 
 def declare_prescribed(opts: Options) -> Component:
     """Prescribed pump flow (Section 4.3.2) with the pump's leakage."""
-    params = (Param("c_tp", "pump.leakage", "m^3/(s*Pa)", "C_tp"),
-              Param("c_m", "hydraulic_motor.leakage", "m^3/(s*Pa)", "C_m"),
-              Param("speed", "pump.speed", "rad/s", "the replaced pump's, for its K_p"),
-              Param("n_pistons", "pump.n_pistons", "1", ""), Param("piston_area", "pump.piston_area", "m^2", ""),
-              Param("pitch_radius", "pump.pitch_radius", "m", ""))
-    return Component("flow_source", declare_prescribed.__doc__, params, (),
-                     (Port("u", "command", "in", "m^3/s", doc="motor flow to deliver"),
-                      Port("p", "pressure", "in", "Pa"),
-                      Port("q_mult", "factor", "in", "1", default=1.0, doc="ripple factor (engine)"),
-                      Port("q", "flow", "out", "m^3/s"), Port("q_leak", "flow", "out", "m^3/s")),
-                     (Equation(prescribed_flow, ("q",)), Equation(leakage, ("q_leak",))),
-                     records=(Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
-                     derive=lambda v, o: {"kq": flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"],
-                                                                 v["pitch_radius"])},
-                     derived=(Param("kq", None, "m^3/s", "K_p of the replaced pump (the held yoke's flow)"),),
-                     powers=Equation(source_powers, ("in_source", "loss_leakage")))
+    params = (
+        Param("c_tp", "pump.leakage", "m^3/(s*Pa)", "C_tp"),
+        Param("c_m", "hydraulic_motor.leakage", "m^3/(s*Pa)", "C_m"),
+        Param("speed", "pump.speed", "rad/s", "the replaced pump's, for its K_p"),
+        Param("n_pistons", "pump.n_pistons", "1", ""),
+        Param("piston_area", "pump.piston_area", "m^2", ""),
+        Param("pitch_radius", "pump.pitch_radius", "m", ""),
+    )
+    return Component(
+        "flow_source",
+        declare_prescribed.__doc__,
+        params,
+        (),
+        (
+            Port("u", "command", "in", "m^3/s", doc="motor flow to deliver"),
+            Port("p", "pressure", "in", "Pa"),
+            Port("q_mult", "factor", "in", "1", default=1.0, doc="ripple factor (engine)"),
+            Port("q", "flow", "out", "m^3/s"),
+            Port("q_leak", "flow", "out", "m^3/s"),
+        ),
+        (Equation(prescribed_flow, ("q",)), Equation(leakage, ("q_leak",))),
+        records=(Record("q", "m^3/s"), Record("q_leak", "m^3/s")),
+        derive=lambda v, o: {"kq": flow_coefficient(v["speed"], v["n_pistons"], v["piston_area"], v["pitch_radius"])},
+        derived=(Param("kq", None, "m^3/s", "K_p of the replaced pump (the held yoke's flow)"),),
+        powers=Equation(source_powers, ("in_source", "loss_leakage")),
+    )
 
 
 COMPONENTS = {"needle_valve": declare_needle, "flow_source": declare_prescribed}

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 
-from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
 
@@ -31,22 +30,36 @@ def rotation_torque(theta: float, s1: float, s2: float) -> float:
 
 
 @jit
-def applied_torque(current: float, p: float, theta: float, kt: float, s1: float, s2: float,
-                   kp1: float, kp2: float) -> float:
+def applied_torque(
+    current: float, p: float, theta: float, kt: float, s1: float, s2: float, kp1: float, kp2: float
+) -> float:
     """Every torque on the yoke except friction and damping: K_t i + T_p + T_r [N m] (Eq B.3, B.7)."""
     return kt * current + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2)
 
 
 @jit
-def yoke_torque(theta: float, omega: float, torque: float, p: float, s1: float, s2: float, kp1: float, kp2: float,
-                b: float) -> float:
+def yoke_torque(
+    theta: float, omega: float, torque: float, p: float, s1: float, s2: float, kp1: float, kp2: float, b: float
+) -> float:
     """Every torque on the yoke but Coulomb friction: T_d + T_p + T_r - B omega [N m] (Eqs B.8, B.10, B.11)."""
     return torque + pressure_torque(p, theta, kp1, kp2) + rotation_torque(theta, s1, s2) - b * omega
 
 
 @jit
-def rates_exact(theta: float, omega: float, torque: float, p: float, mode: float, s1: float, s2: float,
-                kp1: float, kp2: float, b: float, t_fc: float, inv_j: float) -> tuple[float, float]:
+def rates_exact(
+    theta: float,
+    omega: float,
+    torque: float,
+    p: float,
+    mode: float,
+    s1: float,
+    s2: float,
+    kp1: float,
+    kp2: float,
+    b: float,
+    t_fc: float,
+    inv_j: float,
+) -> tuple[float, float]:
     """(theta', omega') [rad/s, rad/s^2] with the friction mode held over the step (Eq B.8):
     J omega' = T_d + T_p + T_r - B omega - mode T_fc; stuck (mode 0): both zero."""
     t_ext = yoke_torque(theta, omega, torque, p, s1, s2, kp1, kp2, b)
@@ -56,16 +69,40 @@ def rates_exact(theta: float, omega: float, torque: float, p: float, mode: float
 
 
 @jit
-def rates_tanh(theta: float, omega: float, torque: float, p: float, s1: float, s2: float,
-               kp1: float, kp2: float, b: float, t_fc: float, eps: float, inv_j: float) -> tuple[float, float]:
+def rates_tanh(
+    theta: float,
+    omega: float,
+    torque: float,
+    p: float,
+    s1: float,
+    s2: float,
+    kp1: float,
+    kp2: float,
+    b: float,
+    t_fc: float,
+    eps: float,
+    inv_j: float,
+) -> tuple[float, float]:
     """(theta', omega') with Coulomb friction regularised as T_fc tanh(omega/eps) (Eq B.9)."""
     t_ext = yoke_torque(theta, omega, torque, p, s1, s2, kp1, kp2, b)
     return omega, (t_ext - t_fc * math.tanh(omega / eps)) * inv_j
 
 
 @jit
-def friction_mode(theta: float, omega: float, torque: float, p: float, s1: float, s2: float, kp1: float,
-                  kp2: float, b: float, t_fc: float, th_min: float, th_max: float) -> tuple[float, float]:
+def friction_mode(
+    theta: float,
+    omega: float,
+    torque: float,
+    p: float,
+    s1: float,
+    s2: float,
+    kp1: float,
+    kp2: float,
+    b: float,
+    t_fc: float,
+    th_min: float,
+    th_max: float,
+) -> tuple[float, float]:
     """(mode, omega) for the next plant step: +1/-1 sliding, 0 stuck or pinned at a stop
     (Karnopp-style: at rest the yoke breaks away only when the driving torque exceeds T_fc);
     a stuck yoke's speed is zero."""
@@ -108,9 +145,21 @@ def end_of_step_stops(theta: float, omega: float, th_min: float, th_max: float) 
 
 
 @jit
-def event_margins(theta: float, omega: float, torque: float, p: float, mode: float, s1: float, s2: float,
-                  kp1: float, kp2: float, b: float, t_fc: float, th_min: float,
-                  th_max: float) -> tuple[float, float, float, float]:
+def event_margins(
+    theta: float,
+    omega: float,
+    torque: float,
+    p: float,
+    mode: float,
+    s1: float,
+    s2: float,
+    kp1: float,
+    kp2: float,
+    b: float,
+    t_fc: float,
+    th_min: float,
+    th_max: float,
+) -> tuple[float, float, float, float]:
     """(slide, upper stop, lower stop, break-away) margins: the slide's speed in its direction,
     the distances to the stops, and how far the torque on a stuck yoke is from T_fc."""
     slide = omega * mode if mode != 0.0 else 1.0
@@ -122,8 +171,9 @@ def event_margins(theta: float, omega: float, torque: float, p: float, mode: flo
 
 
 @jit
-def power_terms_exact(theta: float, omega: float, p: float, mode: float, kp1: float, kp2: float, b: float,
-                      t_fc: float) -> tuple[float, float, float]:
+def power_terms_exact(
+    theta: float, omega: float, p: float, mode: float, kp1: float, kp2: float, b: float, t_fc: float
+) -> tuple[float, float, float]:
     """(pressure torque's power T_p omega, viscous loss B omega^2, Coulomb loss T_fc |omega|) [W]:
     the pressure torque of Eq B.10 acts on the yoke without a counterpart in the pump's flow
     equation, so its work enters the account as an input."""
@@ -131,8 +181,9 @@ def power_terms_exact(theta: float, omega: float, p: float, mode: float, kp1: fl
 
 
 @jit
-def power_terms_tanh(theta: float, omega: float, p: float, kp1: float, kp2: float, b: float, t_fc: float,
-                     eps: float) -> tuple[float, float, float]:
+def power_terms_tanh(
+    theta: float, omega: float, p: float, kp1: float, kp2: float, b: float, t_fc: float, eps: float
+) -> tuple[float, float, float]:
     """As power_terms_exact with the regularised Coulomb friction."""
     return pressure_torque(p, theta, kp1, kp2) * omega, b * omega * omega, t_fc * math.tanh(omega / eps) * omega
 
@@ -144,8 +195,11 @@ def stored_energy(theta: float, omega: float, j: float, s1: float, s2: float) ->
 
 
 def _derive(v, opts):
-    return {"inv_j": 1.0 / v["j"], "kp1": v["kp1_table"] * v["pressure_torque_scale"],
-            "kp2": v["kp2_table"] * v["pressure_torque_scale"]}
+    return {
+        "inv_j": 1.0 / v["j"],
+        "kp1": v["kp1_table"] * v["pressure_torque_scale"],
+        "kp2": v["kp2_table"] * v["pressure_torque_scale"],
+    }
 
 
 def _stiffness(v, ctx):
@@ -184,14 +238,28 @@ def declare(opts: Options) -> Component:
         eqs = (Equation(rates_exact, ("d_theta", "d_omega")),)
         held = (Equation(friction_mode, ("mode", "omega")),)
         after = Equation(end_of_step_exact, ("theta", "omega"))
-    return Component("swashplate", __doc__, params, (State("theta", "rad"), State("omega", "rad/s")), ports,
-                     eqs, held, after, records=(Record("theta", "rad"), Record("omega", "rad/s")),
-                     derive=_derive, derived=derived, stiffness=_stiffness,
-                     events=Equation(event_margins, ("m_slide", "m_upper", "m_lower", "m_stick"))
-                     if opts.friction != "tanh" else None,
-                     powers=Equation(power_terms_tanh if opts.friction == "tanh" else power_terms_exact,
-                                     ("in_pressure_torque", "loss_viscous", "loss_coulomb")),
-                     stored=Equation(stored_energy, ("e_kinetic", "e_rotation_torque")))
+    return Component(
+        "swashplate",
+        __doc__,
+        params,
+        (State("theta", "rad"), State("omega", "rad/s")),
+        ports,
+        eqs,
+        held,
+        after,
+        records=(Record("theta", "rad"), Record("omega", "rad/s")),
+        derive=_derive,
+        derived=derived,
+        stiffness=_stiffness,
+        events=Equation(event_margins, ("m_slide", "m_upper", "m_lower", "m_stick"))
+        if opts.friction != "tanh"
+        else None,
+        powers=Equation(
+            power_terms_tanh if opts.friction == "tanh" else power_terms_exact,
+            ("in_pressure_torque", "loss_viscous", "loss_coulomb"),
+        ),
+        stored=Equation(stored_energy, ("e_kinetic", "e_rotation_torque")),
+    )
 
 
 COMPONENTS = {"swashplate": declare}

@@ -19,8 +19,20 @@ from .pid import PID_STATES, pid_update
 
 
 @jit
-def resettable_step(w_cmd: float, w_meas: float, kp: float, ki: float, kd: float, tf: float, umax: float,
-                    dt: float, i: float, e_prev: float, d: float, started: float):
+def resettable_step(
+    w_cmd: float,
+    w_meas: float,
+    kp: float,
+    ki: float,
+    kd: float,
+    tf: float,
+    umax: float,
+    dt: float,
+    i: float,
+    e_prev: float,
+    d: float,
+    started: float,
+):
     """Bypass PID with the resettable integrator of Figure 4.9 and the one-sided conditioner."""
     e = w_meas - w_cmd
     if e <= 0.0:
@@ -32,16 +44,40 @@ def resettable_step(w_cmd: float, w_meas: float, kp: float, ki: float, kd: float
 
 
 @jit
-def plain_step(w_cmd: float, w_meas: float, kp: float, ki: float, kd: float, tf: float, umax: float,
-               dt: float, i: float, e_prev: float, d: float, started: float):
+def plain_step(
+    w_cmd: float,
+    w_meas: float,
+    kp: float,
+    ki: float,
+    kd: float,
+    tf: float,
+    umax: float,
+    dt: float,
+    i: float,
+    e_prev: float,
+    d: float,
+    started: float,
+):
     """Plain P / PI / PID on the overshoot, through the one-sided conditioner (Figure 4.5)."""
     u, i, e_prev, d, started = pid_update(kp, ki, kd, tf, umax, w_meas - w_cmd, dt, i, e_prev, d, started)
     return max(u, 0.0), i, e_prev, d, started
 
 
 @jit
-def flow_step(q_cmd: float, q_meas: float, kp: float, ki: float, kd: float, tf: float, umax: float,
-              dt: float, i: float, e_prev: float, d: float, started: float):
+def flow_step(
+    q_cmd: float,
+    q_meas: float,
+    kp: float,
+    ki: float,
+    kd: float,
+    tf: float,
+    umax: float,
+    dt: float,
+    i: float,
+    e_prev: float,
+    d: float,
+    started: float,
+):
     """The valve bench's flow PID: flow error [m^3/s] to valve command [V]."""
     return pid_update(kp, ki, kd, tf, umax, q_cmd - q_meas, dt, i, e_prev, d, started)
 
@@ -52,7 +88,10 @@ def shut(dt: float):
     return (0.0,)
 
 
-_COMMON = (Param("tf", "bypass_controller.derivative_filter", "s"), Param("umax", "bypass_controller.output_limit", "V"))
+_COMMON = (
+    Param("tf", "bypass_controller.derivative_filter", "s"),
+    Param("umax", "bypass_controller.output_limit", "V"),
+)
 _KP = Param("kp", "bypass_controller.kp", "V/(rad/s)")
 _KI = Param("ki", "bypass_controller.ki", "V/rad")
 _KD = Param("kd", "bypass_controller.kd", "V*s^2/rad")
@@ -60,8 +99,10 @@ _KD = Param("kd", "bypass_controller.kd", "V*s^2/rad")
 
 def _make(kind: str, step, gains: tuple[Param, ...], fixed: dict, doc: str):
     def declare(opts: ControllerOptions) -> Controller:
-        return Controller("bypass", kind, doc, gains + _COMMON, PID_STATES, step, fixed=fixed,
-                          records={"bypass_integrator_V": "i"})
+        return Controller(
+            "bypass", kind, doc, gains + _COMMON, PID_STATES, step, fixed=fixed, records={"bypass_integrator_V": "i"}
+        )
+
     declare.__doc__ = doc
     return declare
 
@@ -69,15 +110,34 @@ def _make(kind: str, step, gains: tuple[Param, ...], fixed: dict, doc: str):
 def declare_flow(opts: ControllerOptions) -> Controller:
     """Flow PID of the valve bench (gains from the scenario's bench.flow_kp/ki/kd [V/(m^3/s), V/m^3,
     V s^2/m^3]; derivative filter bench.flow_derivative_filter, else the set's)."""
+
     def derive(v, o):
         sc = o.scenario
         kp, ki, kd = sc.flow_gains
         tf = v["tf_set"] if math.isnan(sc.flow_filter) else sc.flow_filter
         return {"kp": kp, "ki": ki, "kd": kd, "tf": tf}
-    params = (Param("tf_set", "bypass_controller.derivative_filter", "s"), Param("umax", "bypass_controller.output_limit", "V"))
-    derived = (Param("kp", None, "V/(m^3/s)"), Param("ki", None, "V/m^3"), Param("kd", None, "V*s^2/m^3"), Param("tf", None, "s"))
-    return Controller("bypass", "flow-pid", declare_flow.__doc__, params, PID_STATES, flow_step, derive=derive,
-                      derived=derived, records={"bypass_integrator_V": "i"})
+
+    params = (
+        Param("tf_set", "bypass_controller.derivative_filter", "s"),
+        Param("umax", "bypass_controller.output_limit", "V"),
+    )
+    derived = (
+        Param("kp", None, "V/(m^3/s)"),
+        Param("ki", None, "V/m^3"),
+        Param("kd", None, "V*s^2/m^3"),
+        Param("tf", None, "s"),
+    )
+    return Controller(
+        "bypass",
+        "flow-pid",
+        declare_flow.__doc__,
+        params,
+        PID_STATES,
+        flow_step,
+        derive=derive,
+        derived=derived,
+        records={"bypass_integrator_V": "i"},
+    )
 
 
 def declare_none(opts: ControllerOptions) -> Controller:
@@ -86,8 +146,12 @@ def declare_none(opts: ControllerOptions) -> Controller:
 
 
 CONTROLLERS = {
-    ("bypass", "resettable-pid"): _make("resettable-pid", resettable_step, (_KP, _KI, _KD), {}, "Resettable PID (Figure 4.9)."),
-    ("bypass", "resettable-pi"): _make("resettable-pi", resettable_step, (_KP, _KI), {"kd": 0.0}, "Resettable PI (Figure 4.9)."),
+    ("bypass", "resettable-pid"): _make(
+        "resettable-pid", resettable_step, (_KP, _KI, _KD), {}, "Resettable PID (Figure 4.9)."
+    ),
+    ("bypass", "resettable-pi"): _make(
+        "resettable-pi", resettable_step, (_KP, _KI), {"kd": 0.0}, "Resettable PI (Figure 4.9)."
+    ),
     ("bypass", "pid"): _make("pid", plain_step, (_KP, _KI, _KD), {}, "Plain PID on the overshoot (Table 4.1)."),
     ("bypass", "pi"): _make("pi", plain_step, (_KP, _KI), {"kd": 0.0}, "Plain PI on the overshoot (Table 4.1)."),
     ("bypass", "p"): _make("p", plain_step, (_KP,), {"ki": 0.0, "kd": 0.0}, "Plain P on the overshoot (Table 4.1)."),

@@ -22,8 +22,9 @@ from __future__ import annotations
 import functools
 import importlib
 import pkgutil
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from ..components.declare import Equation, Param
 
@@ -99,8 +100,10 @@ def _allow_kind(role: str, kind: str) -> None:
     from ..scenarios.loader import SCENARIO_KEYS
     from ..schema.keys import register as register_key
 
-    for table, name, family in ((SPECS, f"{role}_controller.kind", "parameter"),
-                                (SCENARIO_KEYS, "bypass.controller" if role == "bypass" else None, "scenario")):
+    for table, name, family in (
+        (SPECS, f"{role}_controller.kind", "parameter"),
+        (SCENARIO_KEYS, "bypass.controller" if role == "bypass" else None, "scenario"),
+    ):
         if name is None or name not in table:
             continue
         k = table[name]
@@ -118,11 +121,14 @@ def declare_controller(role: str, kind: str, opts: ControllerOptions) -> Control
     if (role, kind) not in types:
         raise ValueError(f"no {role} controller of kind {kind!r} (kinds: {', '.join(kinds(role))})")
     c = types[(role, kind)](opts)
-    bad = [a for a in c.args if a not in SIGNALS[role] and a not in c.constant_names and a not in c.states
-           and a != "dt"]
+    bad = [
+        a for a in c.args if a not in SIGNALS[role] and a not in c.constant_names and a not in c.states and a != "dt"
+    ]
     if bad:
-        raise ValueError(f"{role} controller {kind!r}: step arguments {bad} are not signals "
-                         f"({', '.join(SIGNALS[role])}), parameters, states or dt")
+        raise ValueError(
+            f"{role} controller {kind!r}: step arguments {bad} are not signals "
+            f"({', '.join(SIGNALS[role])}), parameters, states or dt"
+        )
     return c
 
 

@@ -14,8 +14,7 @@ from ..components._jit import jit
 
 
 @jit
-def angle_for_speed_c(omega: float, p: float, kq: float, ct: float, dm: float, th_min: float,
-                      th_max: float) -> float:
+def angle_for_speed_c(omega: float, p: float, kq: float, ct: float, dm: float, th_min: float, th_max: float) -> float:
     """Swashplate angle [rad] that delivers motor speed omega [rad/s] at pressure p [Pa] (Eq D.10)."""
     th = math.atan((dm * omega + ct * max(p, 0.0)) / kq)
     return min(max(th, th_min), th_max)
@@ -25,7 +24,16 @@ def angle_for_speed(omega: float, pressure: float, pset) -> float:
     """Eq D.10 for parameter set ``pset``: angle [rad] for speed [rad/s] at pressure [Pa]."""
     from ..components.pump import flow_coefficient
 
-    kq = flow_coefficient(pset["pump.speed"], pset["pump.n_pistons"], pset["pump.piston_area"], pset["pump.pitch_radius"])
+    kq = flow_coefficient(
+        pset["pump.speed"], pset["pump.n_pistons"], pset["pump.piston_area"], pset["pump.pitch_radius"]
+    )
     ct = pset["pump.leakage"] + pset["hydraulic_motor.leakage"]
-    return angle_for_speed_c(omega, pressure, kq, ct, pset["hydraulic_motor.displacement"],
-                             pset["swashplate.min_angle"], pset["swashplate.max_angle"])
+    return angle_for_speed_c(
+        omega,
+        pressure,
+        kq,
+        ct,
+        pset["hydraulic_motor.displacement"],
+        pset["swashplate.min_angle"],
+        pset["swashplate.max_angle"],
+    )

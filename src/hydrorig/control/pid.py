@@ -19,8 +19,19 @@ from .declare import Controller, ControllerOptions
 
 
 @jit
-def pid_update(kp: float, ki: float, kd: float, tf: float, umax: float, e: float, dt: float,
-               i: float, e_prev: float, d: float, started: float) -> tuple[float, float, float, float, float]:
+def pid_update(
+    kp: float,
+    ki: float,
+    kd: float,
+    tf: float,
+    umax: float,
+    e: float,
+    dt: float,
+    i: float,
+    e_prev: float,
+    d: float,
+    started: float,
+) -> tuple[float, float, float, float, float]:
     """One PID sample: (u, I, e_prev, D, started) from the previous (I, e_prev, D, started)."""
     if started == 0.0:
         e_prev = e
@@ -43,17 +54,33 @@ PID_STATES = ("i", "e_prev", "d", "started")
 
 
 @jit
-def swash_pid_step(th_cmd: float, th_meas: float, kp: float, ki: float, kd: float, tf: float, umax: float,
-                   dt: float, i: float, e_prev: float, d: float, started: float):
+def swash_pid_step(
+    th_cmd: float,
+    th_meas: float,
+    kp: float,
+    ki: float,
+    kd: float,
+    tf: float,
+    umax: float,
+    dt: float,
+    i: float,
+    e_prev: float,
+    d: float,
+    started: float,
+):
     """Angle error [rad] to DC motor command [V] with fixed gains (Eq 2.6)."""
     return pid_update(kp, ki, kd, tf, umax, th_cmd - th_meas, dt, i, e_prev, d, started)
 
 
 def declare_swash_pid(opts: ControllerOptions) -> Controller:
     """Fixed-gain swashplate PID (gains in V/rad inside; files in V/deg)."""
-    params = (Param("kp", "swash_controller.kp", "V/rad"), Param("ki", "swash_controller.ki", "V/(rad*s)"),
-              Param("kd", "swash_controller.kd", "V*s/rad"),
-              Param("tf", "swash_controller.derivative_filter", "s"), Param("umax", "swash_controller.output_limit", "V"))
+    params = (
+        Param("kp", "swash_controller.kp", "V/rad"),
+        Param("ki", "swash_controller.ki", "V/(rad*s)"),
+        Param("kd", "swash_controller.kd", "V*s/rad"),
+        Param("tf", "swash_controller.derivative_filter", "s"),
+        Param("umax", "swash_controller.output_limit", "V"),
+    )
     return Controller("swash", "pid", declare_swash_pid.__doc__, params, PID_STATES, swash_pid_step, hold="i")
 
 

@@ -44,7 +44,7 @@ except Exception:  # pragma: no cover - a Panel without it
 WARM = threading.Event()
 _POOL: Any = None
 _POOL_LOCK = threading.Lock()
-_STOPPED = threading.Event()                 # set when the server stops: no new rig process after it
+_STOPPED = threading.Event()  # set when the server stops: no new rig process after it
 
 
 def rig() -> Any:
@@ -58,8 +58,12 @@ def rig() -> Any:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
-            _POOL = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                        initializer=M.follow_parent, initargs=(os.getpid(),))
+            _POOL = ProcessPoolExecutor(
+                max_workers=1,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=M.follow_parent,
+                initargs=(os.getpid(),),
+            )
         return _POOL
 
 
@@ -75,6 +79,7 @@ def submit(fn, *args) -> Any:
             _POOL = None
         return rig().submit(fn, *args)
 
+
 COLORS = ("#1f77b4", "#444444", "#2ca02c", "#d62728", "#9467bd")
 PIN = "#b5b5b5"
 
@@ -89,9 +94,18 @@ ERR_STYLE = "color:#b03a2e;font-size:12px;font-family:sans-serif"
 
 
 def _field_label(fid: str) -> str:
-    return {"kp_a": "Kp = a exp(b P): a", "kp_b": "Kp: b", "ki_a": "Ki = a exp(b P): a", "ki_b": "Ki: b",
-            "kd_c2": "Kd = c2 P² + c1 P + c0: c2", "kd_c1": "Kd: c1", "kd_c0": "Kd: c0",
-            "bypass_kp": "Kp", "bypass_ki": "Ki", "bypass_kd": "Kd"}.get(fid, fid)
+    return {
+        "kp_a": "Kp = a exp(b P): a",
+        "kp_b": "Kp: b",
+        "ki_a": "Ki = a exp(b P): a",
+        "ki_b": "Ki: b",
+        "kd_c2": "Kd = c2 P² + c1 P + c0: c2",
+        "kd_c1": "Kd: c1",
+        "kd_c0": "Kd: c0",
+        "bypass_kp": "Kp",
+        "bypass_ki": "Ki",
+        "bypass_kd": "Kd",
+    }.get(fid, fid)
 
 
 class Dashboard:
@@ -104,7 +118,7 @@ class Dashboard:
         self.pinned: M.Run | None = None
         self.window: tuple[float, float] | None = None
         self.runs = 0
-        self._want = 0            # the newest form's number
+        self._want = 0  # the newest form's number
         self._busy = False
         self._quiet = False
         self._last_apply = 0.0
@@ -123,10 +137,10 @@ class Dashboard:
         self.layout = self._layout()
         self._want += 1
         fut = submit(M.compute, self.form(), None)
-        try:                                  # the page comes up with its first run drawn ...
+        try:  # the page comes up with its first run drawn ...
             fut.result(timeout=1.5 if WARM.is_set() else 0.05)
             self._done(self._want, fut)
-        except Exception:                     # ... or, while the engine compiles, the page first
+        except Exception:  # ... or, while the engine compiles, the page first
             self.status.object = "compiling the engine's kernels for the first run (once per installation)…"
             self._busy = True
             n = self._want
@@ -141,8 +155,9 @@ class Dashboard:
     def _w(self, fid: str, widget: Any) -> Any:
         widget.css_classes = [f"hr-f-{fid}"]
         self.fields[fid] = widget
-        self.errors[fid] = pn.pane.HTML("", css_classes=["hr-err", f"hr-err-{fid}"], visible=False,
-                                        sizing_mode="stretch_width", margin=(0, 10))
+        self.errors[fid] = pn.pane.HTML(
+            "", css_classes=["hr-err", f"hr-err-{fid}"], visible=False, sizing_mode="stretch_width", margin=(0, 10)
+        )
         widget.param.watch(partial(self._changed, fid), "value")
         return widget
 
@@ -156,13 +171,21 @@ class Dashboard:
         sets = {s: s for s in self.shipped}
         sets["TOML file…"] = "file"
         self._w("params", w.Select(name="parameter set", options=sets, value="file" if params_file else params_name))
-        self._w("params_file", w.TextInput(name="parameter-set file (TOML)", value=params_file or "",
-                                           placeholder="/path/to/set.toml"))
+        self._w(
+            "params_file",
+            w.TextInput(name="parameter-set file (TOML)", value=params_file or "", placeholder="/path/to/set.toml"),
+        )
         self._w("circuit", w.Select(name="circuit", options=list(M.CIRCUITS), value=form["circuit"]))
-        self._w("scenario", w.Select(name="scenario", options={v[0]: k for k, v in M.TEMPLATES.items()},
-                                     value=form["scenario"]))
-        self._w("cmd_kind", w.Select(name="what the command drives (command.kind)", options=list(M.COMMAND_KINDS),
-                                     value=form["cmd_kind"]))
+        self._w(
+            "scenario",
+            w.Select(name="scenario", options={v[0]: k for k, v in M.TEMPLATES.items()}, value=form["scenario"]),
+        )
+        self._w(
+            "cmd_kind",
+            w.Select(
+                name="what the command drives (command.kind)", options=list(M.COMMAND_KINDS), value=form["cmd_kind"]
+            ),
+        )
         self._w("cmd_from", w.TextInput(name="step from", value=str(form["cmd_from"])))
         self._w("cmd_to", w.TextInput(name="step to", value=str(form["cmd_to"])))
         self._w("cmd_at", w.TextInput(name="step at", value=str(form["cmd_at"])))
@@ -170,27 +193,59 @@ class Dashboard:
         self._w("sine_amplitude", w.TextInput(name="sine amplitude", value=str(form["sine_amplitude"])))
         self._w("sine_frequency", w.TextInput(name="sine frequency", value=str(form["sine_frequency"])))
         self._w("sine_start", w.TextInput(name="sine start", value=str(form["sine_start"])))
-        self._w("points", w.TextAreaInput(name="command points: TIME, VALUE per line", value=str(form["points"]),
-                                          height=120))
-        self._w("interpolation", w.Select(name="between points", options=["linear", "step"], value=form["interpolation"]))
+        self._w(
+            "points",
+            w.TextAreaInput(name="command points: TIME, VALUE per line", value=str(form["points"]), height=120),
+        )
+        self._w(
+            "interpolation", w.Select(name="between points", options=["linear", "step"], value=form["interpolation"])
+        )
         self._w("duration", w.TextInput(name="duration", value=str(form["duration"])))
         key, label = M.PRESSURE.get(form["circuit"], M.PRESSURE_FULL)
-        self._w("pressure", w.EditableFloatSlider(name=label, start=0.0, end=20.7, step=0.01, value=float(form["pressure"]),
-                                                  fixed_start=0.0, fixed_end=20.7, format="0.00"))
+        self._w(
+            "pressure",
+            w.EditableFloatSlider(
+                name=label,
+                start=0.0,
+                end=20.7,
+                step=0.01,
+                value=float(form["pressure"]),
+                fixed_start=0.0,
+                fixed_end=20.7,
+                format="0.00",
+            ),
+        )
         self._w("flywheel", w.Checkbox(name="flywheel on the motor shaft", value=bool(form["flywheel"])))
         self._w("ripple", w.Checkbox(name="ripple and noise sources", value=bool(form["ripple"])))
         self._w("seed", w.IntInput(name="ripple seed", value=int(form["seed"]), start=0))
         for fid in M.PARAM_FIELDS:
             self._w(fid, w.TextInput(name=_field_label(fid), value=str(form[fid])))
         self._w("bypass", w.Checkbox(name="bypass flow control on", value=bool(form["bypass"])))
-        self._w("bypass_controller", w.Select(name="bypass controller (default: the set's kind)",
-                                              options=list(M.BYPASS_KINDS), value=form["bypass_controller"]))
-        self._w("bypass_setpoint", w.TextInput(name="set-point (flow-source and angle protocols)",
-                                               value=str(form["bypass_setpoint"])))
-        self._w("overrides", w.TextAreaInput(name="any key: KEY=VALUE per line (as --set)", value="", height=90,
-                                             placeholder='fluid.bulk_modulus=1.2 GPa\nhydraulic_motor.coulomb=0.5 N*m'))
-        self._w("substeps", w.IntInput(name="plant steps per control period", value=int(form["substeps"]), start=1,
-                                       end=10000))
+        self._w(
+            "bypass_controller",
+            w.Select(
+                name="bypass controller (default: the set's kind)",
+                options=list(M.BYPASS_KINDS),
+                value=form["bypass_controller"],
+            ),
+        )
+        self._w(
+            "bypass_setpoint",
+            w.TextInput(name="set-point (flow-source and angle protocols)", value=str(form["bypass_setpoint"])),
+        )
+        self._w(
+            "overrides",
+            w.TextAreaInput(
+                name="any key: KEY=VALUE per line (as --set)",
+                value="",
+                height=90,
+                placeholder="fluid.bulk_modulus=1.2 GPa\nhydraulic_motor.coulomb=0.5 N*m",
+            ),
+        )
+        self._w(
+            "substeps",
+            w.IntInput(name="plant steps per control period", value=int(form["substeps"]), start=1, end=10000),
+        )
         self._w("control_rate", w.TextInput(name="control rate", value=str(form["control_rate"])))
         self.pin_button = w.Button(name="Pin this run", button_type="primary", css_classes=["hr-pin"], width=130)
         self.unpin_button = w.Button(name="Clear pin", css_classes=["hr-unpin"], width=100)
@@ -198,24 +253,60 @@ class Dashboard:
         self.unpin_button.on_click(self._unpin)
         dl = dict(button_type="light", width=150, margin=(4, 6))
         self.downloads = {
-            "csv": w.FileDownload(callback=partial(self._export_run, "csv"), filename="dashboard-run.csv",
-                                  label="Data: CSV", css_classes=["hr-dl-csv"], **dl),
-            "parquet": w.FileDownload(callback=partial(self._export_run, "parquet"), filename="dashboard-run.parquet",
-                                      label="Data: Parquet", css_classes=["hr-dl-parquet"], **dl),
-            "mat": w.FileDownload(callback=partial(self._export_run, "mat"), filename="dashboard-run.mat",
-                                  label="Data: MAT", css_classes=["hr-dl-mat"], **dl),
-            "png": w.FileDownload(callback=self._export_png, filename="dashboard-figure.png", label="Figure: PNG",
-                                  css_classes=["hr-dl-png"], **dl),
-            "params": w.FileDownload(callback=self._export_params, filename=X.PARAMS_FILE, label="Parameter set: TOML",
-                                     css_classes=["hr-dl-params"], **dl),
-            "scenario": w.FileDownload(callback=self._export_scenario, filename="dashboard-standard-step.toml",
-                                       label="Scenario: TOML", css_classes=["hr-dl-scenario"], **dl),
+            "csv": w.FileDownload(
+                callback=partial(self._export_run, "csv"),
+                filename="dashboard-run.csv",
+                label="Data: CSV",
+                css_classes=["hr-dl-csv"],
+                **dl,
+            ),
+            "parquet": w.FileDownload(
+                callback=partial(self._export_run, "parquet"),
+                filename="dashboard-run.parquet",
+                label="Data: Parquet",
+                css_classes=["hr-dl-parquet"],
+                **dl,
+            ),
+            "mat": w.FileDownload(
+                callback=partial(self._export_run, "mat"),
+                filename="dashboard-run.mat",
+                label="Data: MAT",
+                css_classes=["hr-dl-mat"],
+                **dl,
+            ),
+            "png": w.FileDownload(
+                callback=self._export_png,
+                filename="dashboard-figure.png",
+                label="Figure: PNG",
+                css_classes=["hr-dl-png"],
+                **dl,
+            ),
+            "params": w.FileDownload(
+                callback=self._export_params,
+                filename=X.PARAMS_FILE,
+                label="Parameter set: TOML",
+                css_classes=["hr-dl-params"],
+                **dl,
+            ),
+            "scenario": w.FileDownload(
+                callback=self._export_scenario,
+                filename="dashboard-standard-step.toml",
+                label="Scenario: TOML",
+                css_classes=["hr-dl-scenario"],
+                **dl,
+            ),
         }
         # fixed heights: a new run changes their text, never the page's layout
-        self.status = pn.pane.HTML("starting…", css_classes=["hr-status"], sizing_mode="stretch_width", height=24,
-                                   styles={"font-size": "12px", "color": "#555"})
-        self.problem = pn.pane.HTML("", css_classes=["hr-problem"], visible=False, sizing_mode="stretch_width",
-                                    styles={"color": "#b03a2e"})
+        self.status = pn.pane.HTML(
+            "starting…",
+            css_classes=["hr-status"],
+            sizing_mode="stretch_width",
+            height=24,
+            styles={"font-size": "12px", "color": "#555"},
+        )
+        self.problem = pn.pane.HTML(
+            "", css_classes=["hr-problem"], visible=False, sizing_mode="stretch_width", styles={"color": "#b03a2e"}
+        )
 
     # ------------------------------------------------------------------ views
     def _build_views(self) -> None:
@@ -224,21 +315,37 @@ class Dashboard:
         self.y_ranges: dict[str, Range1d] = {}
         cursor = Span(dimension="height", line_color="#888", line_dash="dashed", line_width=1)
         empty = M.plot_source(None)
-        self.source = ColumnDataSource(dict(empty), name="hr-src")       # every time plot's data, one time column
-        self.pin_source = ColumnDataSource(dict(empty), name="hr-pin")   # the pinned run, drawn grey
+        self.source = ColumnDataSource(dict(empty), name="hr-src")  # every time plot's data, one time column
+        self.pin_source = ColumnDataSource(dict(empty), name="hr-pin")  # the pinned run, drawn grey
         figs = []
         for pid, ylabel, series in M.PLOTS:
             yr = Range1d(start=0.0, end=1.0, name=f"hr-y-{pid}")
-            f = figure(height=165, sizing_mode="stretch_width", x_range=self.x_range, y_range=yr,
-                       tools="xpan,xwheel_zoom,box_zoom,reset,save", active_scroll="xwheel_zoom",
-                       y_axis_label=ylabel, toolbar_location="right", output_backend="canvas")
+            f = figure(
+                height=165,
+                sizing_mode="stretch_width",
+                x_range=self.x_range,
+                y_range=yr,
+                tools="xpan,xwheel_zoom,box_zoom,reset,save",
+                active_scroll="xwheel_zoom",
+                y_axis_label=ylabel,
+                toolbar_location="right",
+                output_backend="canvas",
+            )
             f.add_tools(CrosshairTool(overlay=cursor))
             for col, _, _ in series:
                 f.line("t", col, source=self.pin_source, color=PIN, line_width=1.6, name=f"hr-pinline-{pid}-{col}")
             for n, (col, _, label) in enumerate(series):
                 dash = "dashed" if col.endswith("cmd_rad_s") or col.endswith("cmd_deg") else "solid"
-                f.line("t", col, source=self.source, color=COLORS[n % len(COLORS)], line_width=1.5,
-                       line_dash=dash, legend_label=label, name=f"hr-line-{pid}-{col}")
+                f.line(
+                    "t",
+                    col,
+                    source=self.source,
+                    color=COLORS[n % len(COLORS)],
+                    line_width=1.5,
+                    line_dash=dash,
+                    legend_label=label,
+                    name=f"hr-line-{pid}-{col}",
+                )
             f.legend.location = "top_right"
             f.legend.click_policy = "hide"
             f.legend.label_text_font_size = "9pt"
@@ -251,22 +358,37 @@ class Dashboard:
             figs.append(f)
         figs[-1].xaxis.axis_label = "t [s]"
         figs[0].on_event(RangesUpdate, self._on_range)  # type: ignore[arg-type]
-        self.grid = gridplot([[f] for f in figs], merge_tools=True, toolbar_location="right", sizing_mode="stretch_width")
-        pf = figure(height=230, sizing_mode="stretch_width", x_axis_label="f [Hz]", y_axis_label="PSD [dB/Hz]",
-                    tools="pan,wheel_zoom,box_zoom,reset,save", title="PSD (Eq E.3, mean removed, dB/Hz) of the measured signal: the steady part after the step "
-                          "(without a step, the record's second half); grey: the pinned run",
-                    x_range=Range1d(start=0.0, end=500.0, name="hr-psd-x"),
-                    y_range=Range1d(start=-120.0, end=0.0, name="hr-psd-y"))
+        self.grid = gridplot(
+            [[f] for f in figs], merge_tools=True, toolbar_location="right", sizing_mode="stretch_width"
+        )
+        pf = figure(
+            height=230,
+            sizing_mode="stretch_width",
+            x_axis_label="f [Hz]",
+            y_axis_label="PSD [dB/Hz]",
+            tools="pan,wheel_zoom,box_zoom,reset,save",
+            title="PSD (Eq E.3, mean removed, dB/Hz) of the measured signal: the steady part after the step "
+            "(without a step, the record's second half); grey: the pinned run",
+            x_range=Range1d(start=0.0, end=500.0, name="hr-psd-x"),
+            y_range=Range1d(start=-120.0, end=0.0, name="hr-psd-y"),
+        )
         self.psd_src = ColumnDataSource({"f": [], "p": []}, name="hr-src-psd")
         self.psd_pin = ColumnDataSource({"f": [], "p": []}, name="hr-pin-psd")
         pf.line("f", "p", source=self.psd_pin, color=PIN, line_width=1.4)
         pf.line("f", "p", source=self.psd_src, color=COLORS[0], line_width=1.4)
         pf.add_tools(HoverTool(tooltips=[("f", "$x{0.0} Hz"), ("PSD", "$y{0.0} dB/Hz")]))
         self.psd_fig = pf
-        self.schematic = pn.pane.HTML(schematic_svg("full", None), css_classes=["hr-schematic-pane"], width=610,
-                                      height=292, margin=(0, 5))
-        self.metrics = pn.pane.HTML("", css_classes=["hr-metrics"], sizing_mode="stretch_width", min_width=380,
-                                    height=425, styles={"overflow-y": "auto"})
+        self.schematic = pn.pane.HTML(
+            schematic_svg("full", None), css_classes=["hr-schematic-pane"], width=610, height=292, margin=(0, 5)
+        )
+        self.metrics = pn.pane.HTML(
+            "",
+            css_classes=["hr-metrics"],
+            sizing_mode="stretch_width",
+            min_width=380,
+            height=425,
+            styles={"overflow-y": "auto"},
+        )
 
     def _layout(self) -> pn.viewable.Viewable:
         r = self._row
@@ -274,28 +396,64 @@ class Dashboard:
         side = pn.Column(
             pn.pane.HTML("<b style='font-size:17px'>hydrorig virtual rig</b>", margin=(6, 10, 0, 10)),
             pn.Card(r("params"), r("params_file"), r("circuit"), r("scenario"), title="Run", **card),
-            pn.Card(r("cmd_kind"), r("cmd_from"), r("cmd_to"), r("cmd_at"), r("cmd_base"), r("sine_amplitude"),
-                    r("sine_frequency"), r("sine_start"), r("points"), r("interpolation"), r("duration"),
-                    title="Command", **card),
+            pn.Card(
+                r("cmd_kind"),
+                r("cmd_from"),
+                r("cmd_to"),
+                r("cmd_at"),
+                r("cmd_base"),
+                r("sine_amplitude"),
+                r("sine_frequency"),
+                r("sine_start"),
+                r("points"),
+                r("interpolation"),
+                r("duration"),
+                title="Command",
+                **card,
+            ),
             pn.Card(r("pressure"), r("flywheel"), r("ripple"), r("seed"), title="Load and switches", **card),
-            pn.Card(*[r(f) for f in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0")],
-                    title="Swashplate schedule (Eqs 3.2-3.4)", **card),
-            pn.Card(r("bypass"), r("bypass_controller"), r("bypass_kp"), r("bypass_ki"), r("bypass_kd"),
-                    r("bypass_setpoint"), title="Bypass valve controller", **card),
+            pn.Card(
+                *[r(f) for f in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0")],
+                title="Swashplate schedule (Eqs 3.2-3.4)",
+                **card,
+            ),
+            pn.Card(
+                r("bypass"),
+                r("bypass_controller"),
+                r("bypass_kp"),
+                r("bypass_ki"),
+                r("bypass_kd"),
+                r("bypass_setpoint"),
+                title="Bypass valve controller",
+                **card,
+            ),
             pn.Card(r("overrides"), title="Any parameter or scenario key", **card),
             pn.Card(r("substeps"), r("control_rate"), title="Solver", collapsed=True, **card),
-            width=350, margin=(0, 6, 0, 0), scroll=False,
+            width=350,
+            margin=(0, 6, 0, 0),
+            scroll=False,
         )
         exports = pn.Row(*self.downloads.values(), sizing_mode="stretch_width", margin=(0, 0))
         main = pn.Column(
-            pn.Row(pn.Column(self.schematic, pn.Row(self.pin_button, self.unpin_button), self.status, self.problem,
-                             width=620, margin=0),
-                   self.metrics, sizing_mode="stretch_width"),
+            pn.Row(
+                pn.Column(
+                    self.schematic,
+                    pn.Row(self.pin_button, self.unpin_button),
+                    self.status,
+                    self.problem,
+                    width=620,
+                    margin=0,
+                ),
+                self.metrics,
+                sizing_mode="stretch_width",
+            ),
             pn.pane.Bokeh(self.grid, sizing_mode="stretch_width"),
             pn.pane.Bokeh(self.psd_fig, sizing_mode="stretch_width"),
-            pn.pane.HTML("<b>Export</b> (full resolution; the TOML files re-run with "
-                         "<code>hydrorig simulate SCENARIO.toml --params dashboard-params.toml</code>)",
-                         margin=(4, 10, 0, 10)),
+            pn.pane.HTML(
+                "<b>Export</b> (full resolution; the TOML files re-run with "
+                "<code>hydrorig simulate SCENARIO.toml --params dashboard-params.toml</code>)",
+                margin=(4, 10, 0, 10),
+            ),
             exports,
             sizing_mode="stretch_width",
         )
@@ -350,11 +508,12 @@ class Dashboard:
                         self._quiet = False
         elif fid in ("params", "params_file"):
             try:
-                pset = self.sets.load(self.sets.ref(self.form()),
-                                      "params_file" if self.fields["params"].value == "file" else "params")
+                pset = self.sets.load(
+                    self.sets.ref(self.form()), "params_file" if self.fields["params"].value == "file" else "params"
+                )
                 self._set(M.param_form(pset))
             except M.FieldError:
-                pass                          # the run reports it beside the field
+                pass  # the run reports it beside the field
         self._sync_visibility()
         self.request()
 
@@ -369,7 +528,7 @@ class Dashboard:
         self._busy = True
         try:
             fut = submit(M.compute, self.form(), self.window)
-        except Exception as exc:              # no rig process could be had: say so, keep the page
+        except Exception as exc:  # no rig process could be had: say so, keep the page
             self._busy = False
             self._show_error(None, f"the rig's process could not run: {type(exc).__name__}: {exc}")
             return
@@ -390,20 +549,22 @@ class Dashboard:
         self._busy = False
         try:
             kind, payload = fut.result()
-        except Exception as exc:              # the rig's process died: the next run starts a new one
+        except Exception as exc:  # the rig's process died: the next run starts a new one
             kind, payload = "internal", f"{type(exc).__name__}: {exc}"
         superseded = n < self._want
         if superseded:
-            self._start()                     # the newest form next; this result is dropped ...
+            self._start()  # the newest form next; this result is dropped ...
             if time.perf_counter() - self._last_apply < 0.25 or kind != "ok":
-                return                        # ... unless the page has shown nothing for a while (a long drag)
-        with self._hold():                    # every change of the page in one message
+                return  # ... unless the page has shown nothing for a while (a long drag)
+        with self._hold():  # every change of the page in one message
             if kind == "ok":
                 self._apply(*payload)
             elif kind == "field":
                 self._show_error(*payload)
             else:
-                self._show_error(None, f"{'simulation failed' if kind == 'simulation' else 'internal error'}: {payload}")
+                self._show_error(
+                    None, f"{'simulation failed' if kind == 'simulation' else 'internal error'}: {payload}"
+                )
 
     def _hold(self):
         if self.doc is None:
@@ -417,7 +578,7 @@ class Dashboard:
             if f != fid and e.visible:
                 e.visible, e.object = False, ""
         if fid is not None and fid in self.errors:
-            if not self.fields[fid].visible:      # a hidden field's key: say it where it can be seen
+            if not self.fields[fid].visible:  # a hidden field's key: say it where it can be seen
                 fid = "overrides"
             e = self.errors[fid]
             e.object = f"<span class='msg' data-field='{fid}' style='{ERR_STYLE}'>{_esc(message)}</span>"
@@ -426,8 +587,9 @@ class Dashboard:
         else:
             self.problem.object = f"<span class='msg' style='{ERR_STYLE}'>{_esc(message)}</span>"
             self.problem.visible = True
-        self.status.object = (f"<span data-run='{self.runs}'>not run: the last good run (#{self.runs}) stays on the "
-                              f"page</span>")
+        self.status.object = (
+            f"<span data-run='{self.runs}'>not run: the last good run (#{self.runs}) stays on the page</span>"
+        )
 
     def _apply(self, run: M.Run, prepared: dict[str, Any], window) -> None:
         t0 = time.perf_counter()
@@ -442,7 +604,7 @@ class Dashboard:
             self.problem.visible, self.problem.object = False, ""
         t = run.t
         if old is not None and (old.t[0], old.t[-1]) != (t[0], t[-1]):
-            self.window = None                # another duration: the zoom goes
+            self.window = None  # another duration: the zoom goes
         if self.window is None:
             self._set_range(self.x_range, float(t[0]), float(t[-1]))
         self.source.data = prepared["plot"] if window == self.window else M.plot_source(run, self.window)
@@ -457,9 +619,11 @@ class Dashboard:
         sc = run.built.scenario
         self.downloads["scenario"].filename = f"{sc.name}.toml"
         tm = run.timings
-        self.status.object = (f"<span data-run='{self.runs}'>run #{self.runs} · {_esc(sc.params.name)} · "
-                              f"{_esc(sc.circuit)} · simulate {tm['simulate_ms']:.1f} ms · "
-                              f"server {tm['compute_ms'] + 1e3 * (time.perf_counter() - t0):.1f} ms</span>")
+        self.status.object = (
+            f"<span data-run='{self.runs}'>run #{self.runs} · {_esc(sc.params.name)} · "
+            f"{_esc(sc.circuit)} · simulate {tm['simulate_ms']:.1f} ms · "
+            f"server {tm['compute_ms'] + 1e3 * (time.perf_counter() - t0):.1f} ms</span>"
+        )
         self._last_apply = time.perf_counter()
 
     @staticmethod
@@ -488,7 +652,7 @@ class Dashboard:
         window = None if (x0 <= t[0] and x1 >= t[-1]) else (x0, x1)
         if window == self.window:
             return
-        self.window = window                  # the visible part again at full resolution
+        self.window = window  # the visible part again at full resolution
         with self._hold():
             self.source.data = M.plot_source(self.current, window)
             if self.pinned is not None:
@@ -561,7 +725,7 @@ def metrics_table(run: M.Run, pinned: M.Run | None = None) -> str:
     def row(key: str, name: str, scale: float = 1.0, u: str = "", digits: int = 4) -> None:
         cells = []
         for n, r in runs:
-            raw = r.metrics.get(key, float("nan"))           # data-value: the number in SI (fractions, %)
+            raw = r.metrics.get(key, float("nan"))  # data-value: the number in SI (fractions, %)
             v = raw * scale
             attr = f" data-metric='{key}' data-value='{raw!r}'" if n == "this run" else f" data-pinned='{key}'"
             cells.append(f"<td{attr}>{M.fmt(v, u, digits)}</td>")
@@ -588,9 +752,12 @@ def metrics_table(run: M.Run, pinned: M.Run | None = None) -> str:
     sec("spectrum")
     row("psd_peak_hz", "strongest PSD peak", 1, "Hz", 4)
     row("psd_peak_db", "its level", 1, "dB/Hz", 3)
-    caption = (f"<div style='font-size:11px;color:#666'>parameter set {_esc(sc.params.name)}; "
-               f"circuit {_esc(sc.circuit)}; bypass {'on' if sc.bypass else 'off'}"
-               + (f"; pinned: {_esc(pinned.built.scenario.params.name)}" if pinned is not None else "") + "</div>")
+    caption = (
+        f"<div style='font-size:11px;color:#666'>parameter set {_esc(sc.params.name)}; "
+        f"circuit {_esc(sc.circuit)}; bypass {'on' if sc.bypass else 'off'}"
+        + (f"; pinned: {_esc(pinned.built.scenario.params.name)}" if pinned is not None else "")
+        + "</div>"
+    )
     return f"{TABLE_CSS}<table>{''.join(rows)}</table>{caption}"
 
 
@@ -599,19 +766,34 @@ def make_app(params: str | None = None) -> pn.viewable.Viewable:
     return Dashboard(params).layout
 
 
-def serve(port: int = 5006, params: str | None = None, open_browser: bool = True, address: str = "127.0.0.1",
-          warm: bool = True) -> None:
+def serve(
+    port: int = 5006,
+    params: str | None = None,
+    open_browser: bool = True,
+    address: str = "127.0.0.1",
+    warm: bool = True,
+) -> None:
     """Serve the dashboard on ``address:port`` until interrupted; open it in the browser."""
     import webbrowser
 
     if warm:
         submit(M.warm_up).add_done_callback(lambda f: WARM.set())
     origins = [f"{address}:{port}", f"localhost:{port}", f"127.0.0.1:{port}"]
+
     def page() -> pn.viewable.Viewable:
         return make_app(params)
 
-    server = pn.serve({"/": page}, port=port, address=address, websocket_origin=origins,
-                      show=False, start=False, title="hydrorig dashboard", verbose=False, liveness=True)
+    server = pn.serve(
+        {"/": page},
+        port=port,
+        address=address,
+        websocket_origin=origins,
+        show=False,
+        start=False,
+        title="hydrorig dashboard",
+        verbose=False,
+        liveness=True,
+    )
     url = f"http://{address}:{port}/"
     print(f"hydrorig dashboard at {url} (Ctrl+C stops it; {url}liveness answers once it serves)", flush=True)
     if open_browser:
@@ -619,12 +801,12 @@ def serve(port: int = 5006, params: str | None = None, open_browser: bool = True
     server.start()
     import signal
 
-    def stop(*_):                             # SIGTERM stops the loop as Ctrl+C does, and the rig with it
+    def stop(*_):  # SIGTERM stops the loop as Ctrl+C does, and the rig with it
         server.io_loop.add_callback_from_signal(server.io_loop.stop)
 
     try:
         signal.signal(signal.SIGTERM, stop)
-    except ValueError:                        # not the main thread
+    except ValueError:  # not the main thread
         pass
     try:
         server.io_loop.start()

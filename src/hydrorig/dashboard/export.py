@@ -60,8 +60,11 @@ def scenario_toml(built: Built, params_file: str = PARAMS_FILE) -> str:
     raw = scenario_raw(built.base_file)
     raw.update(scen)
     raw["scenario.params"] = params_file
-    lines = [f"# Written by the hydrorig dashboard: the shipped scenario {built.base_file!r} with the page's settings.",
-             f"# Re-run with:  hydrorig simulate {built.scenario.name}.toml --params {params_file}", ""]
+    lines = [
+        f"# Written by the hydrorig dashboard: the shipped scenario {built.base_file!r} with the page's settings.",
+        f"# Re-run with:  hydrorig simulate {built.scenario.name}.toml --params {params_file}",
+        "",
+    ]
     for sec, items in _sections(raw, first=("scenario",)):
         lines.append(f"[{sec}]")
         lines += [f"{leaf} = {_toml(v)}" for leaf, v in items]
@@ -72,13 +75,20 @@ def scenario_toml(built: Built, params_file: str = PARAMS_FILE) -> str:
 def params_toml(built: Built, name: str = "dashboard-params") -> str:
     """The run's parameter set: its base and the values the page changed (each with its source)."""
     _, par = split_overrides(built)
-    lines = [f"# Written by the hydrorig dashboard: {built.base_ref!r} with {len(par)} value(s) changed on the page.",
-             "[meta]", f"name = {_toml(name)}", f"base = {_toml(built.base_ref)}",
-             f"description = {_toml('derived on the hydrorig dashboard from ' + built.base_ref)}", ""]
+    lines = [
+        f"# Written by the hydrorig dashboard: {built.base_ref!r} with {len(par)} value(s) changed on the page.",
+        "[meta]",
+        f"name = {_toml(name)}",
+        f"base = {_toml(built.base_ref)}",
+        f"description = {_toml('derived on the hydrorig dashboard from ' + built.base_ref)}",
+        "",
+    ]
     for sec, items in _sections(par):
         lines.append(f"[{sec}]")
-        lines += [f"{leaf} = {{ value = {_toml(str(v) if not isinstance(v, bool) else v)}, source = {_toml(SOURCE)} }}"
-                  for leaf, v in items]
+        lines += [
+            f"{leaf} = {{ value = {_toml(str(v) if not isinstance(v, bool) else v)}, source = {_toml(SOURCE)} }}"
+            for leaf, v in items
+        ]
         lines.append("")
     return "\n".join(lines)
 

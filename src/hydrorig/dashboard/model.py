@@ -49,21 +49,34 @@ TEMPLATES: dict[str, tuple[str, str, str]] = {
 }
 
 #: the schedule coefficients of Eqs 3.2-3.4 and the bypass controller's gains (parameter keys)
-SCHEDULE_KEYS = ("swash_controller.kp_a", "swash_controller.kp_b", "swash_controller.ki_a", "swash_controller.ki_b",
-                 "swash_controller.kd_c2", "swash_controller.kd_c1", "swash_controller.kd_c0")
+SCHEDULE_KEYS = (
+    "swash_controller.kp_a",
+    "swash_controller.kp_b",
+    "swash_controller.ki_a",
+    "swash_controller.ki_b",
+    "swash_controller.kd_c2",
+    "swash_controller.kd_c1",
+    "swash_controller.kd_c0",
+)
 BYPASS_GAIN_KEYS = ("bypass_controller.kp", "bypass_controller.ki", "bypass_controller.kd")
-PARAM_FIELDS = {k.replace("swash_controller.", "").replace("bypass_controller.", "bypass_"): k
-                for k in SCHEDULE_KEYS + BYPASS_GAIN_KEYS}
+PARAM_FIELDS = {
+    k.replace("swash_controller.", "").replace("bypass_controller.", "bypass_"): k
+    for k in SCHEDULE_KEYS + BYPASS_GAIN_KEYS
+}
 
 #: what the pressure slider sets, by circuit: (key, label)
-PRESSURE = {"pump-relief": ("bench.relief_setting", "relief setting [MPa]"),
-            "valve-bench": ("bench.relief_setting", "supply relief setting [MPa]"),
-            "motor-needle": ("bench.supply_pressure", "supply pressure [MPa]")}
+PRESSURE = {
+    "pump-relief": ("bench.relief_setting", "relief setting [MPa]"),
+    "valve-bench": ("bench.relief_setting", "supply relief setting [MPa]"),
+    "motor-needle": ("bench.supply_pressure", "supply pressure [MPa]"),
+}
 PRESSURE_FULL = ("load.backpressure", "backpressure, RV2 [MPa]")
 
 #: the signal measured by Section 2.5 and shown in the PSD, by circuit: column, label, unit, scale
-PRIMARY = {"pump-relief": ("swash_deg", "swashplate angle", "deg", 1.0),
-           "valve-bench": ("bypass_flow_m3_s", "valve flow", "l/min", 6e4)}
+PRIMARY = {
+    "pump-relief": ("swash_deg", "swashplate angle", "deg", 1.0),
+    "valve-bench": ("bypass_flow_m3_s", "valve flow", "l/min", 6e4),
+}
 PRIMARY_FULL = ("motor_speed_rad_s", "motor speed", "rad/s", 1.0)
 
 #: the time plots: id, y label, series (column, scale, legend)
@@ -71,11 +84,22 @@ PLOTS: tuple[tuple[str, str, tuple[tuple[str, float, str], ...]], ...] = (
     ("speed", "speed [rad/s]", (("motor_speed_rad_s", 1.0, "motor speed"), ("speed_cmd_rad_s", 1.0, "command"))),
     ("angle", "swashplate [deg]", (("swash_deg", 1.0, "angle"), ("swash_cmd_deg", 1.0, "command"))),
     ("pressure", "pressure [MPa]", (("pump_pressure_Pa", 1e-6, "pump pressure"),)),
-    ("flow", "flow [l/min]", (("pump_flow_m3_s", 6e4, "pump"), ("motor_flow_m3_s", 6e4, "motor"),
-                              ("bypass_flow_m3_s", 6e4, "bypass"), ("relief_flow_m3_s", 6e4, "relief RV1"),
-                              ("leak_flow_m3_s", 6e4, "leakage"))),
-    ("electric", "current [A] / command [V]", (("dc_current_A", 1.0, "DC current [A]"),
-                                               ("valve_cmd", 1.0, "valve command [V]"))),
+    (
+        "flow",
+        "flow [l/min]",
+        (
+            ("pump_flow_m3_s", 6e4, "pump"),
+            ("motor_flow_m3_s", 6e4, "motor"),
+            ("bypass_flow_m3_s", 6e4, "bypass"),
+            ("relief_flow_m3_s", 6e4, "relief RV1"),
+            ("leak_flow_m3_s", 6e4, "leakage"),
+        ),
+    ),
+    (
+        "electric",
+        "current [A] / command [V]",
+        (("dc_current_A", 1.0, "DC current [A]"), ("valve_cmd", 1.0, "valve command [V]")),
+    ),
 )
 SERIES = tuple(s for _, _, ss in PLOTS for s in ss)
 
@@ -134,23 +158,58 @@ def circuit_defaults(circuit: str) -> dict[str, Any]:
     if fam == "pump-relief":
         raw = scenario_raw("pump-step")
         ts, vs = raw["command.times"], raw["command.values"]
-        return {"cmd_from": vs[0], "cmd_to": vs[1], "cmd_at": ts[1], "cmd_base": vs[1], "duration": raw["scenario.duration"],
-                "points": "0 s, 2 deg\n0.3 s, 2 deg\n0.5 s, 14 deg\n0.8 s, 8 deg", "pressure": _mpa(raw["bench.relief_setting"], 6.9),
-                "sine_amplitude": "2 deg", "sine_frequency": "5 Hz", "sine_start": "0.2 s"}
+        return {
+            "cmd_from": vs[0],
+            "cmd_to": vs[1],
+            "cmd_at": ts[1],
+            "cmd_base": vs[1],
+            "duration": raw["scenario.duration"],
+            "points": "0 s, 2 deg\n0.3 s, 2 deg\n0.5 s, 14 deg\n0.8 s, 8 deg",
+            "pressure": _mpa(raw["bench.relief_setting"], 6.9),
+            "sine_amplitude": "2 deg",
+            "sine_frequency": "5 Hz",
+            "sine_start": "0.2 s",
+        }
     if fam == "valve-bench":
-        return {"cmd_from": "0 l/min", "cmd_to": "15.1 l/min", "cmd_at": "0.1 s", "cmd_base": "10 l/min", "duration": "0.6 s",
-                "points": "0 s, 0 l/min\n0.1 s, 0 l/min\n0.3 s, 15 l/min\n0.5 s, 5 l/min", "pressure": 6.9,
-                "sine_amplitude": "3 l/min", "sine_frequency": "5 Hz", "sine_start": "0.1 s"}
+        return {
+            "cmd_from": "0 l/min",
+            "cmd_to": "15.1 l/min",
+            "cmd_at": "0.1 s",
+            "cmd_base": "10 l/min",
+            "duration": "0.6 s",
+            "points": "0 s, 0 l/min\n0.1 s, 0 l/min\n0.3 s, 15 l/min\n0.5 s, 5 l/min",
+            "pressure": 6.9,
+            "sine_amplitude": "3 l/min",
+            "sine_frequency": "5 Hz",
+            "sine_start": "0.1 s",
+        }
     if fam == "motor-needle":
-        return {"cmd_from": "0", "cmd_to": "0.05", "cmd_at": "0.1 s", "cmd_base": "0.05", "duration": "1 s",
-                "points": "0 s, 0\n0.1 s, 0\n0.5 s, 0.05\n0.9 s, 0.02", "pressure": 13.8,
-                "sine_amplitude": "0.01", "sine_frequency": "5 Hz", "sine_start": "0.2 s"}
+        return {
+            "cmd_from": "0",
+            "cmd_to": "0.05",
+            "cmd_at": "0.1 s",
+            "cmd_base": "0.05",
+            "duration": "1 s",
+            "points": "0 s, 0\n0.1 s, 0\n0.5 s, 0.05\n0.9 s, 0.02",
+            "pressure": 13.8,
+            "sine_amplitude": "0.01",
+            "sine_frequency": "5 Hz",
+            "sine_start": "0.2 s",
+        }
     raw = scenario_raw("standard-step")
     ts, vs = raw["command.times"], raw["command.values"]
-    return {"cmd_from": vs[0], "cmd_to": vs[1], "cmd_at": ts[1], "cmd_base": "102 rad/s", "duration": raw["scenario.duration"],
-            "points": "0 s, 40 rad/s\n1 s, 60 rad/s\n1.5 s, 100 rad/s\n2.5 s, 100 rad/s\n3 s, 60 rad/s",
-            "pressure": _mpa(raw["load.backpressure"], 5.18),
-            "sine_amplitude": "-10 rad/s", "sine_frequency": "5 Hz", "sine_start": "0 s"}
+    return {
+        "cmd_from": vs[0],
+        "cmd_to": vs[1],
+        "cmd_at": ts[1],
+        "cmd_base": "102 rad/s",
+        "duration": raw["scenario.duration"],
+        "points": "0 s, 40 rad/s\n1 s, 60 rad/s\n1.5 s, 100 rad/s\n2.5 s, 100 rad/s\n3 s, 60 rad/s",
+        "pressure": _mpa(raw["load.backpressure"], 5.18),
+        "sine_amplitude": "-10 rad/s",
+        "sine_frequency": "5 Hz",
+        "sine_start": "0 s",
+    }
 
 
 #: keys a bench needs to do anything (the valve bench's flow loop; a plain PI that holds the command)
@@ -163,10 +222,16 @@ def base_defaults(base: str) -> dict[str, Any]:
     key = (base, _scenario_file(base).stat().st_mtime)
     if key not in _BASE:
         sc = hr.load_scenario(base)
-        _BASE[key] = {"flywheel": bool(sc.flywheel), "ripple": bool(sc.ripple), "seed": int(sc.seed),
-                      "bypass": bool(sc.bypass), "bypass_controller": sc.bypass_controller,
-                      "bypass_setpoint": f"{sc.bypass_setpoint:g} rad/s", "substeps": int(sc.substeps),
-                      "control_rate": f"{sc.control_rate:g} Hz"}
+        _BASE[key] = {
+            "flywheel": bool(sc.flywheel),
+            "ripple": bool(sc.ripple),
+            "seed": int(sc.seed),
+            "bypass": bool(sc.bypass),
+            "bypass_controller": sc.bypass_controller,
+            "bypass_setpoint": f"{sc.bypass_setpoint:g} rad/s",
+            "substeps": int(sc.substeps),
+            "control_rate": f"{sc.control_rate:g} Hz",
+        }
     return dict(_BASE[key])
 
 
@@ -178,7 +243,9 @@ def template_form(template: str, params: hr.ParameterSet | None = None) -> dict[
     f: dict[str, Any] = {"scenario": template, "circuit": circuit, "cmd_kind": "default", "interpolation": "step"}
     f.update(circuit_defaults(circuit))
     f.update(base_defaults(base))
-    if template == "sine-disturbance":     # Section 4.3.2: the pump as a flow source, 4 MPa (docs/conventions.md, bypass input)
+    if (
+        template == "sine-disturbance"
+    ):  # Section 4.3.2: the pump as a flow source, 4 MPa (docs/conventions.md, bypass input)
         f.update({"cmd_kind": "source-speed", "pressure": 4.0, "duration": "1 s", "bypass": True})
     if template == "profile":
         f.update({"interpolation": "linear"})
@@ -213,7 +280,7 @@ def parse_overrides(text: str) -> dict[str, str]:
     items = [ln.strip() for ln in str(text or "").splitlines() if ln.strip() and not ln.strip().startswith("#")]
     try:
         return parse_sets(items)
-    except Exception as exc:          # typer.BadParameter: the --set message
+    except Exception as exc:  # typer.BadParameter: the --set message
         raise FieldError("overrides", getattr(exc, "message", None) or str(exc)) from None
 
 
@@ -222,9 +289,9 @@ class Built:
     """A form turned into a run: the scenario, the set it derives from and the overrides."""
 
     scenario: hr.Scenario
-    base_ref: str                      # the set's name or its file's absolute path
-    base_file: str                     # the shipped scenario the overrides apply to
-    overrides: dict[str, Any]          # scenario and parameter keys, as the loader reads them
+    base_ref: str  # the set's name or its file's absolute path
+    base_file: str  # the shipped scenario the overrides apply to
+    overrides: dict[str, Any]  # scenario and parameter keys, as the loader reads them
     form: dict[str, Any]
 
 
@@ -277,9 +344,16 @@ def compose(form: Mapping[str, Any], pset: hr.ParameterSet) -> tuple[str, dict[s
         put(key, value, "circuit")
     # the switches and the solver: only what differs from the shipped scenario (its own defaults stand)
     dflt = base_defaults(base)
-    for key, fid in (("load.flywheel", "flywheel"), ("ripple.enabled", "ripple"), ("bypass.enabled", "bypass"),
-                     ("bypass.controller", "bypass_controller"), ("bypass.setpoint", "bypass_setpoint"),
-                     ("scenario.seed", "seed"), ("solver.substeps", "substeps"), ("solver.control_rate", "control_rate")):
+    for key, fid in (
+        ("load.flywheel", "flywheel"),
+        ("ripple.enabled", "ripple"),
+        ("bypass.enabled", "bypass"),
+        ("bypass.controller", "bypass_controller"),
+        ("bypass.setpoint", "bypass_setpoint"),
+        ("scenario.seed", "seed"),
+        ("solver.substeps", "substeps"),
+        ("solver.control_rate", "control_rate"),
+    ):
         v = form.get(fid, dflt[fid])
         v = v.strip() if isinstance(v, str) else v
         if v != dflt[fid]:
@@ -304,7 +378,7 @@ def compose(form: Mapping[str, Any], pset: hr.ParameterSet) -> tuple[str, dict[s
     shown = param_form(pset)
     for fid, key in PARAM_FIELDS.items():
         text = str(form.get(fid, shown[fid])).strip()
-        if text != shown[fid]:                      # only what the user changed derives the set
+        if text != shown[fid]:  # only what the user changed derives the set
             put(key, text, fid)
     for key, value in parse_overrides(form.get("overrides", "")).items():
         put(key, value, "overrides")
@@ -314,7 +388,7 @@ def compose(form: Mapping[str, Any], pset: hr.ParameterSet) -> tuple[str, dict[s
 def _field_of(exc: hr.ParameterError, ov: Mapping[str, Any], src: Mapping[str, str]) -> str:
     key = getattr(exc, "key", "")
     fid = src.get(key)
-    if fid is None:       # a key no field sets (a file's, or one a consistency check names)
+    if fid is None:  # a key no field sets (a file's, or one a consistency check names)
         return "overrides" if "overrides" in src.values() else "scenario"
     if key == "command.values" and fid == "cmd_to":
         first = ov[key][0] if ov.get(key) else None
@@ -342,11 +416,11 @@ class Run:
 
     built: Built
     result: hr.Result
-    paired: bool                        # the same run without the bypass ran (the relative efficiency)
+    paired: bool  # the same run without the bypass ran (the relative efficiency)
     metrics: dict[str, float]
     psd: tuple[np.ndarray, np.ndarray]
     end: dict[str, float]
-    series: dict[str, np.ndarray]       # display-unit columns of SERIES
+    series: dict[str, np.ndarray]  # display-unit columns of SERIES
     primary: tuple[str, str, str, float]
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -392,24 +466,50 @@ def analyse(built: Built, r: hr.Result, paired: hr.Result | None) -> tuple[dict[
     m: dict[str, float] = {}
     try:
         s = summarize(t, x, ts if ts is not None else float(t[0]))
-        m.update(steady=s.steady_value, ripple=s.rms_ripple, rise_time=s.rise_time, overshoot=s.overshoot,
-                 percent_overshoot=s.percent_overshoot, undershoot=s.undershoot_percent, settling_time=s.settling_time,
-                 peak=s.peak, initial=s.initial, t_step=s.t_step)
+        m.update(
+            steady=s.steady_value,
+            ripple=s.rms_ripple,
+            rise_time=s.rise_time,
+            overshoot=s.overshoot,
+            percent_overshoot=s.percent_overshoot,
+            undershoot=s.undershoot_percent,
+            settling_time=s.settling_time,
+            peak=s.peak,
+            initial=s.initial,
+            t_step=s.t_step,
+        )
     except ValueError:
-        m.update({k: math.nan for k in ("steady", "ripple", "rise_time", "overshoot", "percent_overshoot",
-                                         "undershoot", "settling_time", "peak", "initial", "t_step")})
+        m.update(
+            {
+                k: math.nan
+                for k in (
+                    "steady",
+                    "ripple",
+                    "rise_time",
+                    "overshoot",
+                    "percent_overshoot",
+                    "undershoot",
+                    "settling_time",
+                    "peak",
+                    "initial",
+                    "t_step",
+                )
+            }
+        )
     t0 = ts if ts is not None else float(t[0])
     if family(sc.circuit) == "full":
         win = efficiency_windows(t0)
         for name, (a, b) in win.items():
             m[f"eta_flow_{name}"] = _safe(relative_efficiency_flow, t, r["motor_flow_m3_s"], r["pump_flow_m3_s"], a, b)
             if paired is not None:
-                m[f"eta_rel_{name}"] = _safe(relative_efficiency_pointwise, t, r["motor_speed_rad_s"],
-                                             paired["motor_speed_rad_s"], a, b)
+                m[f"eta_rel_{name}"] = _safe(
+                    relative_efficiency_pointwise, t, r["motor_speed_rad_s"], paired["motor_speed_rad_s"], a, b
+                )
         if paired is not None:
             a, b = win["whole"]
-            m["eta_rel_means"] = _safe(relative_efficiency_ratio_of_means, t, r["motor_speed_rad_s"],
-                                       paired["motor_speed_rad_s"], a, b)
+            m["eta_rel_means"] = _safe(
+                relative_efficiency_ratio_of_means, t, r["motor_speed_rad_s"], paired["motor_speed_rad_s"], a, b
+            )
     # PSD (Eq E.3) of the primary signal: the steady part after the step (docs/conventions.md, psd)
     fs = float(sc.control_rate)
     seg = x[t >= t0 + 0.2] if ts is not None else x[t >= t[0] + 0.5 * (t[-1] - t[0])]
@@ -419,7 +519,7 @@ def analyse(built: Built, r: hr.Result, paired: hr.Result | None) -> tuple[dict[
     try:
         f, p = psd_e3(seg, fs=fs, n=n, db=True)
         f, p = one_sided_view(f, p)
-        f, p = f[1:], np.where(np.isfinite(p[1:]), p[1:], np.nan)     # the mean is removed: no DC bin
+        f, p = f[1:], np.where(np.isfinite(p[1:]), p[1:], np.nan)  # the mean is removed: no DC bin
     except ValueError:
         f, p = np.zeros(0), np.zeros(0)
     if f.size > 2 and np.isfinite(p).any():
@@ -451,8 +551,17 @@ def run(form: Mapping[str, Any], sets: Sets) -> Run:
     metrics, psd, end = analyse(built, r, paired)
     series = series_of(r)
     t3 = time.perf_counter()
-    return Run(built, r, paired is not None, metrics, psd, end, series, PRIMARY.get(built.scenario.circuit, PRIMARY_FULL),
-               {"build_ms": 1e3 * (t1 - t0), "simulate_ms": 1e3 * (t2 - t1), "analyse_ms": 1e3 * (t3 - t2)})
+    return Run(
+        built,
+        r,
+        paired is not None,
+        metrics,
+        psd,
+        end,
+        series,
+        PRIMARY.get(built.scenario.circuit, PRIMARY_FULL),
+        {"build_ms": 1e3 * (t1 - t0), "simulate_ms": 1e3 * (t2 - t1), "analyse_ms": 1e3 * (t3 - t2)},
+    )
 
 
 # --------------------------------------------------------------------------- what the page draws
@@ -463,7 +572,7 @@ def _buckets(y: np.ndarray, a: int, b: int, k: int) -> tuple[np.ndarray, np.ndar
     m = n // k
     firsts, seconds = [], []
     if m:
-        seg = y[a:a + m * k].reshape(m, k)
+        seg = y[a : a + m * k].reshape(m, k)
         off = a + np.arange(m, dtype=np.int64) * k
         i1, i2 = off + np.argmin(seg, axis=1), off + np.argmax(seg, axis=1)
         firsts.append(np.minimum(i1, i2))
@@ -484,8 +593,9 @@ def _edges(t: np.ndarray, a: int, b: int, k: int) -> np.ndarray:
     return np.stack([t[starts], t[ends]], axis=1).ravel()
 
 
-def decimate(t: np.ndarray, ys: Mapping[str, np.ndarray], window: tuple[float, float] | None = None,
-             buckets: int = BUCKETS) -> dict[str, np.ndarray]:
+def decimate(
+    t: np.ndarray, ys: Mapping[str, np.ndarray], window: tuple[float, float] | None = None, buckets: int = BUCKETS
+) -> dict[str, np.ndarray]:
     """Min-max decimation of every series onto one shared time column ``t``.
 
     The record is cut into ``buckets`` buckets; each bucket gives two points, at its first and
@@ -512,7 +622,7 @@ def decimate(t: np.ndarray, ys: Mapping[str, np.ndarray], window: tuple[float, f
     for a, b, k in spans:
         if b <= a:
             continue
-        if k <= 2:                                  # every sample
+        if k <= 2:  # every sample
             xs.append(t[a:b])
             for c, y in ys.items():
                 parts[c].append(np.asarray(y)[a:b])
@@ -573,11 +683,16 @@ def draw(r: Run, window: tuple[float, float] | None) -> dict[str, Any]:
 
     sc = r.built.scenario
     pkey = PRESSURE.get(sc.circuit, PRESSURE_FULL)[0]
-    pval = {"load.backpressure": sc.backpressure, "bench.relief_setting": sc.relief_setting,
-            "bench.supply_pressure": sc.supply_pressure}[pkey] / 1e6
-    return {"plot": plot_source(r, window),
-            "svg": schematic_svg(sc.circuit, r.end, bypass=sc.bypass, flywheel=sc.flywheel, pressure_value=pval),
-            "psd": {"f": r.psd[0], "p": r.psd[1]}}
+    pval = {
+        "load.backpressure": sc.backpressure,
+        "bench.relief_setting": sc.relief_setting,
+        "bench.supply_pressure": sc.supply_pressure,
+    }[pkey] / 1e6
+    return {
+        "plot": plot_source(r, window),
+        "svg": schematic_svg(sc.circuit, r.end, bypass=sc.bypass, flywheel=sc.flywheel, pressure_value=pval),
+        "psd": {"f": r.psd[0], "p": r.psd[1]},
+    }
 
 
 def compute(form: Mapping[str, Any], window: tuple[float, float] | None = None) -> tuple[str, Any]:

@@ -41,11 +41,21 @@ def _lpm(q: float | None) -> str:
     return _n(None if q is None else q * 6e4) + " l/min"
 
 
-def _text(x: float, y: float, s: str, size: int = 11, anchor: str = "middle", color: str = INK, cls: str = "",
-          weight: str = "normal") -> str:
+def _text(
+    x: float,
+    y: float,
+    s: str,
+    size: int = 11,
+    anchor: str = "middle",
+    color: str = INK,
+    cls: str = "",
+    weight: str = "normal",
+) -> str:
     c = f' class="{cls}"' if cls else ""
-    return (f'<text x="{x:.0f}" y="{y:.0f}" font-size="{size}" text-anchor="{anchor}" fill="{color}" '
-            f'font-weight="{weight}"{c}>{escape(s)}</text>')
+    return (
+        f'<text x="{x:.0f}" y="{y:.0f}" font-size="{size}" text-anchor="{anchor}" fill="{color}" '
+        f'font-weight="{weight}"{c}>{escape(s)}</text>'
+    )
 
 
 def _line(pts: list[tuple[float, float]], color: str = INK, width: float = 2.0, dash: str = "") -> str:
@@ -87,22 +97,35 @@ def _servo(x: float, y: float, is_open: bool, present: bool) -> str:
     color = GREEN if (present and is_open) else (GREY if not present else INK)
     dash = "" if present else ' stroke-dasharray="4 3"'
     s = f'<g class="hr-valve hr-valve-{"open" if is_open and present else "closed"}">'
-    s += (f'<rect x="{x - 30}" y="{y - 16}" width="60" height="32" fill="white" stroke="{color}" '
-          f'stroke-width="1.8"{dash}/>')
+    s += (
+        f'<rect x="{x - 30}" y="{y - 16}" width="60" height="32" fill="white" stroke="{color}" '
+        f'stroke-width="1.8"{dash}/>'
+    )
     s += _line([(x, y - 16), (x, y + 16)], color, 1.2)
     if is_open and present:
         s += _line([(x - 15, y - 16), (x - 15, y + 16)], color, 2.2)
         s += f'<polygon points="{x - 15},{y + 12} {x - 20},{y + 2} {x - 10},{y + 2}" fill="{color}"/>'
     else:
-        s += _line([(x - 15, y - 16), (x - 15, y - 4)], color, 1.6) + _line([(x - 21, y - 4), (x - 9, y - 4)], color, 1.6)
-        s += _line([(x - 15, y + 16), (x - 15, y + 4)], color, 1.6) + _line([(x - 21, y + 4), (x - 9, y + 4)], color, 1.6)
+        s += _line([(x - 15, y - 16), (x - 15, y - 4)], color, 1.6) + _line(
+            [(x - 21, y - 4), (x - 9, y - 4)], color, 1.6
+        )
+        s += _line([(x - 15, y + 16), (x - 15, y + 4)], color, 1.6) + _line(
+            [(x - 21, y + 4), (x - 9, y + 4)], color, 1.6
+        )
     s += _line([(x + 8, y - 10), (x + 22, y + 10)], color, 1.0) + _line([(x + 22, y - 10), (x + 8, y + 10)], color, 1.0)
     s += "</g>"
     return s
 
 
-def schematic_svg(circuit: str, end: Mapping[str, float] | None, *, bypass: bool = True, flywheel: bool = False,
-                  pressure_value: float | None = None, width: int = 600) -> str:
+def schematic_svg(
+    circuit: str,
+    end: Mapping[str, float] | None,
+    *,
+    bypass: bool = True,
+    flywheel: bool = False,
+    pressure_value: float | None = None,
+    width: int = 600,
+) -> str:
     """The schematic of ``circuit`` with the end-of-run values ``end`` (result columns, SI), drawn
     in a 640 x 300 box scaled to ``width`` pixels."""
     types = _types(circuit)
@@ -112,24 +135,35 @@ def schematic_svg(circuit: str, end: Mapping[str, float] | None, *, bypass: bool
     has_pump = "pump" in kinds
     has_motor = "hydraulic_motor" in kinds
     has_bypass_slot = "servo_valve" in kinds
-    servo_is_test = has_bypass_slot and not has_motor          # the valve bench's valve under test
+    servo_is_test = has_bypass_slot and not has_motor  # the valve bench's valve under test
     bypass_present = has_bypass_slot and (bypass or servo_is_test)
     has_bench_relief = types.get("relief") == "relief_valve"
     has_acc = "accumulator" in kinds
     has_needle = "needle_valve" in kinds
     W, H = 640, 300
     y_line, y_tank = 62, 282
-    p = [f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {H}" width="{width}" '
-         f'height="{round(width * H / W)}" class="hr-schematic" data-circuit="{escape(circuit)}" '
-         f'font-family="sans-serif">',
-         f'<rect x="0" y="0" width="{W}" height="{H}" fill="#fbfbfb" stroke="#ddd"/>']
+    p = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {H}" width="{width}" '
+        f'height="{round(width * H / W)}" class="hr-schematic" data-circuit="{escape(circuit)}" '
+        f'font-family="sans-serif">',
+        f'<rect x="0" y="0" width="{W}" height="{H}" fill="#fbfbfb" stroke="#ddd"/>',
+    ]
     pres = g("pump_pressure_Pa")
     x_src, x_rv1, x_servo, x_load = 100, 250, 360, 490
     right = x_load + 10 if (has_motor or has_bench_relief) else x_servo + 10
     p.append(_line([(x_src, y_line), (right, y_line)], BLUE, 3))
     p.append(f'<circle cx="{x_src + 75}" cy="{y_line}" r="4" fill="{BLUE}"/>')
-    p.append(_text(x_src + 75, y_line - 14, f"P = {_n(None if pres is None else pres / 1e6)} MPa", 14, color=BLUE,
-                   cls="hr-v-pressure", weight="bold"))
+    p.append(
+        _text(
+            x_src + 75,
+            y_line - 14,
+            f"P = {_n(None if pres is None else pres / 1e6)} MPa",
+            14,
+            color=BLUE,
+            cls="hr-v-pressure",
+            weight="bold",
+        )
+    )
     if has_pump:
         y_p = 150
         p.append(_line([(x_src, y_p - 24), (x_src, y_line)], BLUE, 3))
@@ -144,8 +178,10 @@ def schematic_svg(circuit: str, end: Mapping[str, float] | None, *, bypass: bool
         p.append(_text(26, y_p + 4, "M", 11))
         if "dc_motor" in kinds:
             y_d = 214
-            p.append(f'<rect x="10" y="{y_d - 14}" width="44" height="28" rx="4" fill="white" '
-                     f'stroke="{INK}" stroke-width="1.6"/>')
+            p.append(
+                f'<rect x="10" y="{y_d - 14}" width="44" height="28" rx="4" fill="white" '
+                f'stroke="{INK}" stroke-width="1.6"/>'
+            )
             p.append(_text(32, y_d + 4, "DC", 11))
             p.append(_line([(54, y_d - 6), (x_src - 16, y_p + 18)], INK, 1.2, "3 2"))
             p.append(_text(10, y_d + 32, f"θ = {_n(g('swash_deg'))} deg", 11, "start", cls="hr-v-angle"))
@@ -157,15 +193,19 @@ def schematic_svg(circuit: str, end: Mapping[str, float] | None, *, bypass: bool
         p.append(_text(x_src, y_p + 4, "Ps", 11))
         p.append(_text(x_src - 26, y_p + 4, "supply", 11, "end"))
         xn = x_src + 40
-        p.append(f'<path d="M{xn - 8},{y_line - 12} Q{xn},{y_line} {xn - 8},{y_line + 12} M{xn + 8},{y_line - 12} '
-                 f'Q{xn},{y_line} {xn + 8},{y_line + 12}" fill="none" stroke="{INK}" stroke-width="1.6"/>')
+        p.append(
+            f'<path d="M{xn - 8},{y_line - 12} Q{xn},{y_line} {xn - 8},{y_line + 12} M{xn + 8},{y_line - 12} '
+            f'Q{xn},{y_line} {xn + 8},{y_line + 12}" fill="none" stroke="{INK}" stroke-width="1.6"/>'
+        )
         p.append(_text(xn, y_line + 28, "needle", 10))
         p.append(_text(xn, y_line + 42, f"Q = {_lpm(g('pump_flow_m3_s'))}", 10, cls="hr-v-pump-flow"))
     if has_acc:
         xs = x_src + 85
         p.append(_line([(xs, y_line), (xs, 130)], BLUE, 2.4))
-        p.append(f'<rect x="{xs - 12}" y="130" width="24" height="56" rx="12" fill="white" stroke="{INK}" '
-                 f'stroke-width="1.8"/>')
+        p.append(
+            f'<rect x="{xs - 12}" y="130" width="24" height="56" rx="12" fill="white" stroke="{INK}" '
+            f'stroke-width="1.8"/>'
+        )
         p.append(_line([(xs - 12, 158), (xs + 12, 158)], INK, 1.2))
         p.append(_text(xs, 204, "accumulator", 10))
         if g("accumulator_flow_m3_s") is not None:
@@ -189,8 +229,18 @@ def schematic_svg(circuit: str, end: Mapping[str, float] | None, *, bypass: bool
         p.append(_text(xs, yv - 26, "servo valve (under test)" if servo_is_test else "bypass servo valve", 11))
         if bypass_present:
             state = "open" if is_open else "closed"
-            p.append(_text(xs + 36, yv + 4, state, 12, "start", GREEN if is_open else RED, cls="hr-v-valve-state",
-                           weight="bold"))
+            p.append(
+                _text(
+                    xs + 36,
+                    yv + 4,
+                    state,
+                    12,
+                    "start",
+                    GREEN if is_open else RED,
+                    cls="hr-v-valve-state",
+                    weight="bold",
+                )
+            )
             p.append(_text(xs + 36, yv + 32, f"Q = {_lpm(q)}", 10, "start", cls="hr-v-bypass-flow"))
             p.append(_text(xs + 36, yv + 46, f"u = {_n(u)} V", 10, "start", cls="hr-v-valve-cmd"))
             mx = g("bypass_flow_max_m3_s")
@@ -208,16 +258,34 @@ def schematic_svg(circuit: str, end: Mapping[str, float] | None, *, bypass: bool
             p.append(f'<rect x="{xs + 40}" y="{ym - 20}" width="9" height="40" fill="#555" class="hr-flywheel"/>')
             x_lab = xs + 56
         p.append(_text(xs - 30, ym - 24, "motor", 11, "end"))
-        p.append(_text(x_lab, ym - 8, f"ω = {_n(g('motor_speed_rad_s'))} rad/s", 13, "start", BLUE, cls="hr-v-speed",
-                       weight="bold"))
+        p.append(
+            _text(
+                x_lab,
+                ym - 8,
+                f"ω = {_n(g('motor_speed_rad_s'))} rad/s",
+                13,
+                "start",
+                BLUE,
+                cls="hr-v-speed",
+                weight="bold",
+            )
+        )
         p.append(_text(x_lab, ym + 10, f"Q = {_lpm(g('motor_flow_m3_s'))}", 10, "start", cls="hr-v-motor-flow"))
         yv = 218
         if "load_relief" in kinds:
             p.append(_line([(xs, ym + 24), (xs, yv - 16)], INK, 1.8))
             p.append(_relief(xs, yv))
             p.append(_line([(xs, yv + 16), (xs, y_tank - 10)], INK, 1.6) + _tank(xs, y_tank))
-            p.append(_text(xs + 42, yv + 4, f"RV2 {_n(pressure_value)} MPa" if pressure_value is not None else "RV2",
-                           11, "start", cls="hr-v-rv2"))
+            p.append(
+                _text(
+                    xs + 42,
+                    yv + 4,
+                    f"RV2 {_n(pressure_value)} MPa" if pressure_value is not None else "RV2",
+                    11,
+                    "start",
+                    cls="hr-v-rv2",
+                )
+            )
         else:
             p.append(_line([(xs, ym + 24), (xs, y_tank - 10)], INK, 1.6) + _tank(xs, y_tank))
     elif has_bench_relief:
@@ -225,8 +293,15 @@ def schematic_svg(circuit: str, end: Mapping[str, float] | None, *, bypass: bool
         p.append(_line([(xs, y_line), (xs, yv - 16)], BLUE, 2.4))
         p.append(_relief(xs, yv))
         p.append(_line([(xs, yv + 16), (xs, y_tank - 10)], INK, 1.6) + _tank(xs, y_tank))
-        p.append(_text(xs, yv - 26, f"relief {_n(pressure_value)} MPa" if pressure_value is not None else "relief", 11,
-                       cls="hr-v-bench-relief"))
+        p.append(
+            _text(
+                xs,
+                yv - 26,
+                f"relief {_n(pressure_value)} MPa" if pressure_value is not None else "relief",
+                11,
+                cls="hr-v-bench-relief",
+            )
+        )
     p.append(_text(W - 8, 18, f"circuit: {circuit}", 11, "end", GREY))
     p.append(_text(8, 18, "end-of-run values", 11, "start", GREY))
     p.append("</svg>")

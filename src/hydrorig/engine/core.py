@@ -28,19 +28,72 @@ from .protocols import Protocol
 P_LIMIT = 60e6  # Pa: above this the run is stopped as unphysical (RV1 is set at 20.7 MPa)
 
 #: slots of the ripple array (components/ripple.py; engine/simulate.ripple_arrays fills them)
-RIPPLE_SLOTS = ("on", "a1_0", "a1_1", "a9_0", "a9_1", "m1_0", "m1_1", "m2_0", "m2_1", "m4_0", "m4_1", "comm",
-                "nbars", "p1c", "p1s", "p9c", "p9s", "rot1c", "rot1s", "rot9c", "rot9s", "phm1c", "phm1s",
-                "phm2c", "phm2s", "phm4c", "phm4s", "phcomm", "dm")
+RIPPLE_SLOTS = (
+    "on",
+    "a1_0",
+    "a1_1",
+    "a9_0",
+    "a9_1",
+    "m1_0",
+    "m1_1",
+    "m2_0",
+    "m2_1",
+    "m4_0",
+    "m4_1",
+    "comm",
+    "nbars",
+    "p1c",
+    "p1s",
+    "p9c",
+    "p9s",
+    "rot1c",
+    "rot1s",
+    "rot9c",
+    "rot9s",
+    "phm1c",
+    "phm1s",
+    "phm2c",
+    "phm2s",
+    "phm4c",
+    "phm4s",
+    "phcomm",
+    "dm",
+)
 #: slots of the command-extras array: the sine, the bypass set-point, the feedforward's constants
-COMMAND_SLOTS = ("sine_amp", "sine_freq", "sine_t0", "bypass_setpoint", "ff_kq", "ff_ct", "ff_dm", "ff_th_lo",
-                 "ff_th_hi", "ff_pnom")
+COMMAND_SLOTS = (
+    "sine_amp",
+    "sine_freq",
+    "sine_t0",
+    "bypass_setpoint",
+    "ff_kq",
+    "ff_ct",
+    "ff_dm",
+    "ff_th_lo",
+    "ff_th_hi",
+    "ff_pnom",
+)
 #: columns the engine itself records (the circuit's [record] table gives the rest)
-ENGINE_COLUMNS = {"t_s": "t", "swash_cmd_deg": "th_cmd * (180.0 / math.pi)", "speed_cmd_rad_s": "w_cmd",
-                  "cavitation_flow_m3_s": "book_period / dt_c", "valve_cmd": "u_v", "dc_cmd_V": "u_dc",
-                  "bypass_integrator_V": "by_integrator", "motor_speed_meas_rad_s": "w_meas"}
+ENGINE_COLUMNS = {
+    "t_s": "t",
+    "swash_cmd_deg": "th_cmd * (180.0 / math.pi)",
+    "speed_cmd_rad_s": "w_cmd",
+    "cavitation_flow_m3_s": "book_period / dt_c",
+    "valve_cmd": "u_v",
+    "dc_cmd_V": "u_dc",
+    "bypass_integrator_V": "by_integrator",
+    "motor_speed_meas_rad_s": "w_meas",
+}
 #: what the loop hands each controller for the signals of its role (control/declare.SIGNALS)
-SIGNAL_VARS = {"th_cmd": "th_cmd", "th_meas": "s_angle", "p_meas": "s_pressure", "w_cmd": "w_cmd",
-               "w_meas": "w_meas", "q_cmd": "q_cmd", "q_meas": "s_valve_flow", "dt": "dt_c"}
+SIGNAL_VARS = {
+    "th_cmd": "th_cmd",
+    "th_meas": "s_angle",
+    "p_meas": "s_pressure",
+    "w_cmd": "w_cmd",
+    "w_meas": "w_meas",
+    "q_cmd": "q_cmd",
+    "q_meas": "s_valve_flow",
+    "dt": "dt_c",
+}
 PREFIX = {"swash": "sw", "bypass": "by"}
 
 
@@ -67,8 +120,8 @@ def _controller_lines(b, indent: str) -> tuple[list[str], list[str], str, set[st
 
 
 MAX_SPLITS = 3  # event locations per plant step
-AIM = 1.001     # fraction of the linearly estimated crossing a split ends at (just past it, so the
-                # event is reached and its end-of-step rule applies there)
+AIM = 1.001  # fraction of the linearly estimated crossing a split ends at (just past it, so the
+# event is reached and its end-of-step rule applies there)
 
 
 def rk4_source(c: Circuit) -> str:
@@ -84,12 +137,14 @@ def rk4_source(c: Circuit) -> str:
     live = [s for s, inst in zip(st, (x.split(".")[0] for x in k.STATES)) if inst not in c.frozen]
     obs = [o.replace(".", "_", 1) for o in k.OBSERVED]
     d = c.definition
-    L = [f"@njit(cache=True, nogil=True, inline='always')",
-         f"def rk4(p{tabs}, {', '.join(st)}, {inputs}{H}, h):",
-         '    """One RK4 step of size h: new states, then the integrated [volumes] flows."""',
-         "    h2 = 0.5 * h",
-         "    h6 = h / 6.0",
-         f"    a = rhs(p{tabs}, {', '.join(st)}, {inputs}{H})"]
+    L = [
+        "@njit(cache=True, nogil=True, inline='always')",
+        f"def rk4(p{tabs}, {', '.join(st)}, {inputs}{H}, h):",
+        '    """One RK4 step of size h: new states, then the integrated [volumes] flows."""',
+        "    h2 = 0.5 * h",
+        "    h6 = h / 6.0",
+        f"    a = rhs(p{tabs}, {', '.join(st)}, {inputs}{H})",
+    ]
     for stage, prev, step in (("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
         args = ", ".join(f"{s} + {step} * {prev}[{i}]" if s in live else s for i, s in enumerate(st))
         L.append(f"    {stage} = rhs(p{tabs}, {args}, {inputs}{H})")
@@ -104,15 +159,21 @@ def rk4_source(c: Circuit) -> str:
             continue
         g = {x: " + ".join(f"{x}[{i}]" for i in idx) for x in "abcd"}
         out.append(f"h6 * (({g['a']}) + 2.0 * (({g['b']}) + ({g['c']})) + ({g['d']}))")
-    for pw in k.POWERS:                     # the energy account's terms, with the same weights
+    for pw in k.POWERS:  # the energy account's terms, with the same weights
         j = nst + obs.index(pw.replace(".", "_", 1))
         out.append(f"h6 * (a[{j}] + 2.0 * (b[{j}] + c[{j}]) + d[{j}])")
     L.append(f"    return ({', '.join(out)},)")
     return "\n".join(L) + "\n"
 
 
-def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controllers: dict | None = None,
-                ff_nominal: bool = False, locate_events: bool = True) -> str:
+def loop_source(
+    c: Circuit,
+    proto: Protocol,
+    columns: tuple[str, ...],
+    controllers: dict | None = None,
+    ff_nominal: bool = False,
+    locate_events: bool = True,
+) -> str:
     """Python source of ``run(...)`` for circuit ``c`` under ``proto`` with the bound
     ``controllers`` (role -> control.loops.BoundController), recording ``columns``."""
     controllers = controllers or {}
@@ -184,8 +245,10 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
     a(f"        s_angle, s_pressure, s_speed, s_valve_flow = observe(p{T}, {S})")
     a("        w_meas = s_speed")
     a("        if r_on:")
-    a(f"            w_meas += ({_r('comm')} * {shaft_speed} * math.cos({_r('nbars')} * {shaft_angle} + {_r('phcomm')})"
-      " + meas_noise[k])")
+    a(
+        f"            w_meas += ({_r('comm')} * {shaft_speed} * math.cos({_r('nbars')} * {shaft_angle} + {_r('phcomm')})"
+        " + meas_noise[k])"
+    )
     a(f"            zc, zs = math.cos({shaft_angle}), math.sin({shaft_angle})")
     # ---- the protocol's controllers
     a("        w_cmd = math.nan")
@@ -206,8 +269,10 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
         a(f"        w_cmd = {_x('bypass_setpoint')}")
     if proto.feedforward:
         a(f"        p_ff = {_x('ff_pnom')}" if ff_nominal else "        p_ff = s_pressure")
-        a(f"        th_cmd = angle_for_speed_c(w_cmd, p_ff, {_x('ff_kq')}, {_x('ff_ct')}, {_x('ff_dm')}, "
-          f"{_x('ff_th_lo')}, {_x('ff_th_hi')})")
+        a(
+            f"        th_cmd = angle_for_speed_c(w_cmd, p_ff, {_x('ff_kq')}, {_x('ff_ct')}, {_x('ff_dm')}, "
+            f"{_x('ff_th_lo')}, {_x('ff_th_hi')})"
+        )
     for role, var in (("swash", "u_new"), ("bypass", "v_new")):
         if role in controllers:
             _, call, out, _ = _controller_lines(controllers[role], "        ")
@@ -277,9 +342,15 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
         a(f"                          + ripple.amplitude({_r('a9_0')}, {_r('a9_1')}, pc_) * p9c)")
         a("                z2c, z2s = zc * zc - zs * zs, 2.0 * zc * zs")
         a("                z4c, z4s = z2c * z2c - z2s * z2s, 2.0 * z2c * z2s")
-        a(f"                t_rip = pc_ * {_r('dm')} * (ripple.amplitude({_r('m1_0')}, {_r('m1_1')}, pc_) * (zc * {_r('phm1c')} - zs * {_r('phm1s')})")
-        a(f"                    + ripple.amplitude({_r('m2_0')}, {_r('m2_1')}, pc_) * (z2c * {_r('phm2c')} - z2s * {_r('phm2s')})")
-        a(f"                    + ripple.amplitude({_r('m4_0')}, {_r('m4_1')}, pc_) * (z4c * {_r('phm4c')} - z4s * {_r('phm4s')}))")
+        a(
+            f"                t_rip = pc_ * {_r('dm')} * (ripple.amplitude({_r('m1_0')}, {_r('m1_1')}, pc_) * (zc * {_r('phm1c')} - zs * {_r('phm1s')})"
+        )
+        a(
+            f"                    + ripple.amplitude({_r('m2_0')}, {_r('m2_1')}, pc_) * (z2c * {_r('phm2c')} - z2s * {_r('phm2s')})"
+        )
+        a(
+            f"                    + ripple.amplitude({_r('m4_0')}, {_r('m4_1')}, pc_) * (z4c * {_r('phm4c')} - z4s * {_r('phm4s')}))"
+        )
         a(f"                p1c, p1s = ripple.rotate(p1c, p1s, {_r('rot1c')}, {_r('rot1s')})")
         a(f"                p9c, p9s = ripple.rotate(p9c, p9s, {_r('rot9c')}, {_r('rot9s')})")
         a(f"                cr, sr = ripple.small_rotation({shaft_speed} * dt)")
@@ -360,34 +431,63 @@ def loop_source(c: Circuit, proto: Protocol, columns: tuple[str, ...], controlle
         a(f"    vol[{len(vols) + i}] = book_{b}")
     for i, pw in enumerate(pws):
         a(f"    vol[{len(vols) + len(books) + i}] = en_{pw}")
-    for i, s_ in enumerate(st):                 # the final state (for the energy account)
+    for i, s_ in enumerate(st):  # the final state (for the energy account)
         a(f"    err[{i + 1}] = {s_}")
     a("    return 0")
-    head = ["import math", "", "import numpy as np", "from numba import njit", "",
-            "from hydrorig.components import ripple",
-            "from hydrorig.control.feedforward import angle_for_speed_c",
-            *[(f"from {m.rsplit('.', 1)[0]} import {m.rsplit('.', 1)[1]} as {m.rsplit('.', 1)[1]}_" if "." in m
-               else f"import {m} as {m}_") for m in sorted(cmods)],
-            f"from {k.__name__} import after, events, held, observe, rhs", "",
-            f"P_LIMIT = {P_LIMIT!r}", f"AIM = {AIM!r}  # a split ends just past the estimated crossing", "", ""]
+    head = [
+        "import math",
+        "",
+        "import numpy as np",
+        "from numba import njit",
+        "",
+        "from hydrorig.components import ripple",
+        "from hydrorig.control.feedforward import angle_for_speed_c",
+        *[
+            (
+                f"from {m.rsplit('.', 1)[0]} import {m.rsplit('.', 1)[1]} as {m.rsplit('.', 1)[1]}_"
+                if "." in m
+                else f"import {m} as {m}_"
+            )
+            for m in sorted(cmods)
+        ],
+        f"from {k.__name__} import after, events, held, observe, rhs",
+        "",
+        f"P_LIMIT = {P_LIMIT!r}",
+        f"AIM = {AIM!r}  # a split ends just past the estimated crossing",
+        "",
+        "",
+    ]
     from ..circuit.codegen import fingerprint
 
-    doc = (f'"""Generated by hydrorig.engine.core: the run loop of circuit {c.name!r} under protocol '
-           f'{proto.name!r}.  Do not edit."""\n\n'
-           f"# code fingerprint {fingerprint(sorted(cmods) + ['hydrorig.engine.core', 'hydrorig.components.ripple', 'hydrorig.control.feedforward'])}\n\n")
+    doc = (
+        f'"""Generated by hydrorig.engine.core: the run loop of circuit {c.name!r} under protocol '
+        f'{proto.name!r}.  Do not edit."""\n\n'
+        f"# code fingerprint {fingerprint(sorted(cmods) + ['hydrorig.engine.core', 'hydrorig.components.ripple', 'hydrorig.control.feedforward'])}\n\n"
+    )
     return doc + "\n".join(head) + rk4_source(c) + "\n\n@njit(cache=True, nogil=True)\n" + "\n".join(L) + "\n"
 
 
 _LOOPS: dict[tuple, Any] = {}
 
 
-def compile_loop(c: Circuit, proto: Protocol, columns: tuple[str, ...], controllers: dict | None = None,
-                 ff_nominal: bool = False, locate_events: bool = True) -> Any:
+def compile_loop(
+    c: Circuit,
+    proto: Protocol,
+    columns: tuple[str, ...],
+    controllers: dict | None = None,
+    ff_nominal: bool = False,
+    locate_events: bool = True,
+) -> Any:
     """The compiled ``run`` for ``c`` under ``proto`` (cached on disk by its source)."""
     controllers = controllers or {}
-    key = (c.kernel.__name__, proto.name, columns,
-           tuple((r, b.kind, b.names, b.ctrl.step, b.ctrl.states) for r, b in sorted(controllers.items())),
-           ff_nominal, locate_events)
+    key = (
+        c.kernel.__name__,
+        proto.name,
+        columns,
+        tuple((r, b.kind, b.names, b.ctrl.step, b.ctrl.states) for r, b in sorted(controllers.items())),
+        ff_nominal,
+        locate_events,
+    )
     if key not in _LOOPS:
         src = loop_source(c, proto, columns, controllers, ff_nominal, locate_events)
         _LOOPS[key] = load_module(src, f"{c.name}_{proto.name}_loop").run

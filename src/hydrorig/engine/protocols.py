@@ -34,8 +34,14 @@ PROTOCOLS = {
     "speed": Protocol("speed", "speed", swash=True, feedforward=True),
     "angle": Protocol("angle", "angle", swash=True, setpoint=True),
     "fixed-angle": Protocol("fixed-angle", None, setpoint=True, frozen=("drive", "plate")),
-    "source-speed": Protocol("source-speed", "source_speed", setpoint=True, frozen=("drive", "plate"),
-                             replace={"pump": "flow_source"}, actuators={"source": "pump.u"}),
+    "source-speed": Protocol(
+        "source-speed",
+        "source_speed",
+        setpoint=True,
+        frozen=("drive", "plate"),
+        replace={"pump": "flow_source"},
+        actuators={"source": "pump.u"},
+    ),
     "valve-flow": Protocol("valve-flow", "valve_flow"),
     "needle": Protocol("needle", "source"),
 }

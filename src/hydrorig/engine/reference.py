@@ -15,17 +15,18 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..control.feedforward import angle_for_speed_c
 from ..scenarios import Scenario
 from .columns import columns_for
-from .core import COMMAND_SLOTS, ENGINE_COLUMNS, volume_names
+from .core import COMMAND_SLOTS, volume_names
 from .protocols import protocol_for
 from .result import Result
-from .simulate import build_for, command_extras, controllers_for, feedforward_nominal, initial_state
-from ..control.feedforward import angle_for_speed_c
+from .simulate import build_for, command_extras, controllers_for, initial_state
 
 
-def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-7, atol_scale: float = 1e-6,
-                       max_step: float = np.inf) -> Result:
+def simulate_reference(
+    sc: Scenario, *, method: str = "Radau", rtol: float = 1e-7, atol_scale: float = 1e-6, max_step: float = np.inf
+) -> Result:
     """Run ``sc`` with ``scipy.integrate.solve_ivp`` restarted at each control sample.
 
     ``method`` is any solve_ivp method ("Radau", "LSODA", "BDF", "RK45").  Absolute
@@ -38,9 +39,11 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
     if proto.name not in ("speed", "angle"):
         raise ValueError("the reference integrator supports speed (full) and angle (pump-relief) commands only")
     if sc.delay_samples or sc.ripple or sc.params["swash_controller.feedforward_pressure"] != "measured":
-        raise ValueError("the reference integrator runs without output delay, without the ripple sources and with "
-                         "the feedforward at the measured pressure (solver.delay_samples = 0, ripple.enabled = "
-                         "false, swash_controller.feedforward_pressure = measured)")
+        raise ValueError(
+            "the reference integrator runs without output delay, without the ripple sources and with "
+            "the feedforward at the measured pressure (solver.delay_samples = 0, ripple.enabled = "
+            "false, swash_controller.feedforward_pressure = measured)"
+        )
     c = build_for(sc, proto)
     k = c.kernel
     tabs = c.table_arrays()
@@ -51,10 +54,14 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
     for i, n in enumerate(c.state_names):
         if n.endswith("omega") and n.startswith("motor"):
             units[i] = "motor"
-    scale = np.array([100.0 if u == "motor" else (100.0 if n == "motor.angle" else typical.get(u, 1.0))
-                      for u, n in zip(units, c.state_names)])
+    scale = np.array(
+        [
+            100.0 if u == "motor" else (100.0 if n == "motor.angle" else typical.get(u, 1.0))
+            for u, n in zip(units, c.state_names)
+        ]
+    )
     atol = atol_scale * scale
-    atol[[u == "m^3" for u in c.state_units]] = 1e-14     # stored volumes (hose wall): absolute
+    atol[[u == "m^3" for u in c.state_units]] = 1e-14  # stored volumes (hose wall): absolute
     dt_c = 1.0 / sc.control_rate
     n = int(round(sc.duration * sc.control_rate))
     cols = columns_for(c.definition.record)
@@ -81,7 +88,7 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
     def f(_t, z, u_dc, u_v):
         x = z[:ns]
         h = k.held(c.p, *tabs, *x, u_dc, u_v, 0.0, 1.0, 0.0)
-        out = k.rhs(c.p, *tabs, *x, u_dc, u_v, 0.0, 1.0, 0.0, *h[:len(k.HELD)])
+        out = k.rhs(c.p, *tabs, *x, u_dc, u_v, 0.0, 1.0, 0.0, *h[: len(k.HELD)])
         return list(out[:ns]) + vflows(out)
 
     ix = {name: c.state_index(name) for name in c.state_names}
@@ -95,16 +102,33 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
             th_cmd = angle_for_speed_c(w_cmd, s_pressure, cmdx[4], cmdx[5], cmdx[6], th_lo, th_hi)
         else:
             w_cmd, th_cmd = (cmdx[COMMAND_SLOTS.index("bypass_setpoint")] if proto.setpoint else math.nan), r
-        sig = {"th_cmd": th_cmd, "th_meas": s_angle, "p_meas": s_pressure, "w_cmd": w_cmd, "w_meas": s_speed,
-               "q_cmd": 0.0, "q_meas": s_valve_flow}
+        sig = {
+            "th_cmd": th_cmd,
+            "th_meas": s_angle,
+            "p_meas": s_pressure,
+            "w_cmd": w_cmd,
+            "w_meas": s_speed,
+            "q_cmd": 0.0,
+            "q_meas": s_valve_flow,
+        }
         u_dc = ctrls["swash"].step(sig, dt_c, states["swash"]) if "swash" in ctrls else 0.0
         u_v = ctrls["bypass"].step(sig, dt_c, states["bypass"]) if "bypass" in ctrls else 0.0
-        integ = states.get("bypass", {}).get(ctrls["bypass"].ctrl.records.get("bypass_integrator_V", ""), 0.0) \
-            if "bypass" in ctrls else 0.0
+        integ = (
+            states.get("bypass", {}).get(ctrls["bypass"].ctrl.records.get("bypass_integrator_V", ""), 0.0)
+            if "bypass" in ctrls
+            else 0.0
+        )
         h = k.held(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0)
-        out = k.rhs(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0, *h[:len(k.HELD)])
-        row = {"t_s": t, "swash_cmd_deg": math.degrees(th_cmd), "speed_cmd_rad_s": w_cmd, "valve_cmd": u_v,
-               "dc_cmd_V": u_dc, "bypass_integrator_V": integ, "motor_speed_meas_rad_s": s_speed}
+        out = k.rhs(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0, *h[: len(k.HELD)])
+        row = {
+            "t_s": t,
+            "swash_cmd_deg": math.degrees(th_cmd),
+            "speed_cmd_rad_s": w_cmd,
+            "valve_cmd": u_v,
+            "dc_cmd_V": u_dc,
+            "bypass_integrator_V": integ,
+            "motor_speed_meas_rad_s": s_speed,
+        }
         for ci, col in enumerate(cols):
             if col in row:
                 rec[kk, ci] = row[col]
@@ -120,22 +144,31 @@ def simulate_reference(sc: Scenario, *, method: str = "Radau", rtol: float = 1e-
         if kk == n:
             break
         z0 = np.concatenate([y, np.zeros(len(vrefs))])
-        sol = solve_ivp(f, (t, t + dt_c), z0, method=method, rtol=rtol,
-                        atol=np.concatenate([atol, np.full(len(vrefs), 1e-14)]), args=(u_dc, u_v), max_step=max_step)
+        sol = solve_ivp(
+            f,
+            (t, t + dt_c),
+            z0,
+            method=method,
+            rtol=rtol,
+            atol=np.concatenate([atol, np.full(len(vrefs), 1e-14)]),
+            args=(u_dc, u_v),
+            max_step=max_step,
+        )
         if not sol.success:
             raise RuntimeError(f"reference integrator failed at t = {t:.4f} s: {sol.message}")
         z = sol.y[:, -1]
         y = z[:ns].copy()
-        vol[:len(vrefs)] += z[ns:]
+        vol[: len(vrefs)] += z[ns:]
         # the end-of-step events the engine applies (stops, the cavitation floor), at each sample
-        hv = k.held(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0)[:len(k.HELD)]
+        hv = k.held(c.p, *tabs, *y, u_dc, u_v, 0.0, 1.0, 0.0)[: len(k.HELD)]
         ev = k.after(c.p, *y, *hv)
         for name, v in zip(k.AFTER, ev):
             y[ix[name]] = v
-        for name, v in zip(k.BOOKS, ev[len(k.AFTER):]):
+        for name, v in zip(k.BOOKS, ev[len(k.AFTER) :]):
             if name.endswith("v_cav"):
                 vol[vnames.index("cavitation")] += v
     volumes = {k_: 0.0 for k_ in ("pump", "motor", "bypass", "leak", "relief", "cavitation")}
-    volumes.update({n: float(v) for n, v in zip(vnames, vol)
-                    if not n.split(".")[-1].startswith(("in_", "out_", "loss_"))})
+    volumes.update(
+        {n: float(v) for n, v in zip(vnames, vol) if not n.split(".")[-1].startswith(("in_", "out_", "loss_"))}
+    )
     return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=0, circuit=c, names=cols)

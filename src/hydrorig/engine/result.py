@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from . import columns as L
 from ..io import atomic_path
+from . import columns as L
 
 COLUMNS = L.STANDARD
 
@@ -30,7 +30,7 @@ class Result:
     initial: Any = None
     substeps: int = 3
     circuit: Any = field(default=None, repr=False)
-    names: tuple[str, ...] = COLUMNS          # the columns of ``data``: the standard ones, then the circuit's own
+    names: tuple[str, ...] = COLUMNS  # the columns of ``data``: the standard ones, then the circuit's own
     energy: dict = field(default_factory=dict)  # the energy account [J] (engine.simulate.energy_account)
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -53,7 +53,7 @@ class Result:
 
     def _cols(self, extra: bool) -> tuple[str, ...]:
         own = tuple(c for c in self.names if c not in COLUMNS)
-        return (self.names if extra else L.RESULT_COLUMNS + own)
+        return self.names if extra else L.RESULT_COLUMNS + own
 
     def table(self, extra: bool = False) -> dict[str, np.ndarray]:
         return {c: self[c] for c in self._cols(extra)}
@@ -74,8 +74,11 @@ class Result:
         import pyarrow.parquet as pq
 
         tab = pa.table(self.table(extra))
-        meta = {"scenario": self.scenario.name, "params": self.scenario.params.name,
-                "volumes_m3": json.dumps(self.volumes)}
+        meta = {
+            "scenario": self.scenario.name,
+            "params": self.scenario.params.name,
+            "volumes_m3": json.dumps(self.volumes),
+        }
         tab = tab.replace_schema_metadata({**(tab.schema.metadata or {}), **{k: str(v) for k, v in meta.items()}})
         with atomic_path(path) as tmp:
             pq.write_table(tab, tmp)
@@ -92,7 +95,13 @@ class Result:
         meta = {"scenario": self.scenario.name, "params": self.scenario.params.name}
         return write_mat(path, self.table(extra), meta=meta)
 
-    def plot(self, path: str | Path | None = None, *, others: "list[tuple[str, Result]] | None" = None, title: str | None = None):
+    def plot(
+        self,
+        path: str | Path | None = None,
+        *,
+        others: list[tuple[str, Result]] | None = None,
+        title: str | None = None,
+    ):
         """Speed, swashplate angle, pressure and bypass flow against time (like Figure 5.2)."""
         from ..report.figures import plot_run
 

@@ -3,17 +3,24 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from ..circuit.build import Circuit, build
-from ..circuit.steady_state import SteadyState, node_pressure, steady_state_fixed_angle, steady_state_full, steady_state_pump
+from ..circuit.steady_state import (
+    SteadyState,
+    node_pressure,
+    steady_state_fixed_angle,
+    steady_state_full,
+    steady_state_pump,
+)
+from ..components import ripple as ripple_model
 from ..control.loops import BoundController, bind, bypass_kind, swash_kind
 from ..params import ParameterSet
 from ..scenarios import Scenario, load_scenario
-from ..components import ripple as ripple_model
 from .columns import columns_for
 from .core import COMMAND_SLOTS, RIPPLE_SLOTS, compile_loop, volume_names
 from .protocols import Protocol, protocol_for
@@ -23,8 +30,9 @@ from .result import Result
 class SimulationError(RuntimeError):
     """The run left the physical domain (non-finite state or pressure beyond limits)."""
 
-    def __init__(self, t: float, state: Mapping[str, float], scenario: str,
-                 reason: str = "non-finite or unphysical state"):
+    def __init__(
+        self, t: float, state: Mapping[str, float], scenario: str, reason: str = "non-finite or unphysical state"
+    ):
         self.t, self.state = t, dict(state)
         s = ", ".join(f"{k}={v:.6g}" for k, v in self.state.items())
         super().__init__(f"scenario {scenario!r}: simulation stopped at t = {t:.4f} s: {reason} ({s})")
@@ -32,11 +40,19 @@ class SimulationError(RuntimeError):
 
 MAX_SUBSTEPS = 20000  # per control period (a 4 s run would take seconds beyond this)
 
+
 def build_for(sc: Scenario, proto: Protocol | None = None, friction: str | None = None) -> Circuit:
     """The circuit a scenario runs, bound to its parameters, with its protocol's changes."""
     proto = proto or protocol_for(sc)
-    return build(sc.circuit, sc.params, sc, friction=friction, frozen=proto.frozen, replace=proto.replace,
-                 actuators=proto.actuators)
+    return build(
+        sc.circuit,
+        sc.params,
+        sc,
+        friction=friction,
+        frozen=proto.frozen,
+        replace=proto.replace,
+        actuators=proto.actuators,
+    )
 
 
 def initial_state(c: Circuit, sc: Scenario, proto: Protocol | None = None) -> SteadyState:
@@ -63,9 +79,13 @@ def substeps_for(c: Circuit, sc: Scenario, substeps: int | None = None) -> int:
     # classical RK4 is stable for dt < 2.78 tau on a real pole; keep dt <= tau for accuracy
     need = int(math.ceil(dt_c / tau))
     if need > MAX_SUBSTEPS:
-        raise SimulationError(0.0, {"shortest_time_constant_s": tau, "substeps_needed": float(need)}, sc.name,
-                              reason="the plant is too stiff for the fixed-step engine (check fluid.bulk_modulus, "
-                                     "volumes, relief.override and solver.friction_smoothing)")
+        raise SimulationError(
+            0.0,
+            {"shortest_time_constant_s": tau, "substeps_needed": float(need)},
+            sc.name,
+            reason="the plant is too stiff for the fixed-step engine (check fluid.bulk_modulus, "
+            "volumes, relief.override and solver.friction_smoothing)",
+        )
     return max(n, need)
 
 
@@ -80,8 +100,13 @@ def ripple_arrays(sc: Scenario, n: int, dt_c: float, dt: float) -> tuple[np.ndar
     R = {k: i for i, k in enumerate(RIPPLE_SLOTS)}
     rng = np.random.default_rng(sc.seed)
     rip[R["on"]] = 1.0
-    for key, slot in (("pump_shaft", "a1"), ("piston", "a9"), ("motor_shaft", "m1"), ("motor_2nd", "m2"),
-                      ("motor_4th", "m4")):
+    for key, slot in (
+        ("pump_shaft", "a1"),
+        ("piston", "a9"),
+        ("motor_shaft", "m1"),
+        ("motor_2nd", "m2"),
+        ("motor_4th", "m4"),
+    ):
         rip[R[slot + "_0"]], rip[R[slot + "_1"]] = g(f"ripple.{key}"), g(f"ripple.{key}_per_10MPa")
     rip[R["comm"]], rip[R["nbars"]] = g("ripple.commutator"), g("ripple.commutator_bars")
     rip[R["dm"]] = g("hydraulic_motor.displacement")
@@ -155,8 +180,10 @@ def _load_cached(name: str, params: str | None) -> Scenario:
     (scenarios and parameter sets are immutable once loaded)."""
     from importlib import resources
 
-    data = [Path(str(resources.files("hydrorig.scenarios").joinpath("data"))),
-            Path(str(resources.files("hydrorig.params").joinpath("data")))]
+    data = [
+        Path(str(resources.files("hydrorig.scenarios").joinpath("data"))),
+        Path(str(resources.files("hydrorig.params").joinpath("data"))),
+    ]
     extra = [Path(x) for x in (name, params) if x is not None and Path(x).exists()]
     stamp = _stamp(*data, *extra)
     key = (name, params, tuple(str(Path(x).resolve()) for x in extra))
@@ -179,13 +206,27 @@ def energy_account(c: Circuit, terms: Mapping[str, float], x0: np.ndarray, x1: n
     tout = sum(v for n, v in terms.items() if n.split(".")[-1].startswith("out_"))
     tloss = sum(v for n, v in terms.items() if n.split(".")[-1].startswith("loss_"))
     dstore = sum(e1.values()) - sum(e0.values())
-    return {"terms": dict(terms), "stored_start": e0, "stored_end": e1, "in": tin, "out": tout, "lost": tloss,
-            "stored_change": dstore, "residual": tin - tout - tloss - dstore}
+    return {
+        "terms": dict(terms),
+        "stored_start": e0,
+        "stored_end": e1,
+        "in": tin,
+        "out": tout,
+        "lost": tloss,
+        "stored_change": dstore,
+        "residual": tin - tout - tloss - dstore,
+    }
 
 
-def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = None,
-             overrides: Mapping[str, Any] | None = None, substeps: int | None = None,
-             initial: SteadyState | None = None, locate_events: bool = True) -> Result:
+def simulate(
+    scenario: Scenario | str,
+    *,
+    params: ParameterSet | str | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    substeps: int | None = None,
+    initial: SteadyState | None = None,
+    locate_events: bool = True,
+) -> Result:
     """Run one scenario with the compiled engine.
 
     Parameters
@@ -205,8 +246,11 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
         ``False``: events at the end of the step, as a plain fixed-step integrator.
     """
     if isinstance(scenario, str):
-        sc = _load_cached(scenario, params) if not overrides and (params is None or isinstance(params, str)) \
+        sc = (
+            _load_cached(scenario, params)
+            if not overrides and (params is None or isinstance(params, str))
             else load_scenario(scenario, overrides, params=params)
+        )
     else:
         sc = scenario
         if params is not None:
@@ -234,10 +278,27 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     empty = np.zeros(0)
     k_sw = ctrls["swash"].vector if "swash" in ctrls else empty
     k_by = ctrls["bypass"].vector if "bypass" in ctrls else empty
-    status = run(c.p, *c.table_arrays(), y0, k_sw, k_by,
-                 np.asarray(sc.command_times, float), np.asarray(sc.command_values, float),
-                 sc.interpolation == "linear", dt_c, n, n_sub, sc.delay_samples, ss.u_dc,
-                 rip, noise, cmdx, rec, vol, err)
+    status = run(
+        c.p,
+        *c.table_arrays(),
+        y0,
+        k_sw,
+        k_by,
+        np.asarray(sc.command_times, float),
+        np.asarray(sc.command_values, float),
+        sc.interpolation == "linear",
+        dt_c,
+        n,
+        n_sub,
+        sc.delay_samples,
+        ss.u_dc,
+        rip,
+        noise,
+        cmdx,
+        rec,
+        vol,
+        err,
+    )
     if status != 0:
         state = dict(zip(c.state_names, err[1:]))
         raise SimulationError(err[0] * dt_c, state, sc.name)
@@ -245,6 +306,7 @@ def simulate(scenario: Scenario | str, *, params: ParameterSet | str | None = No
     allv = dict(zip(vnames, map(float, vol)))
     energy = {k: v for k, v in allv.items() if k.split(".")[-1].startswith(("in_", "out_", "loss_"))}
     volumes.update({k: v for k, v in allv.items() if k not in energy})
-    acct = energy_account(c, energy, y0, np.array(err[1:], float))   # the loop leaves the final state in err[1:]
-    return Result(scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=n_sub, circuit=c, names=cols,
-                  energy=acct)
+    acct = energy_account(c, energy, y0, np.array(err[1:], float))  # the loop leaves the final state in err[1:]
+    return Result(
+        scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=n_sub, circuit=c, names=cols, energy=acct
+    )

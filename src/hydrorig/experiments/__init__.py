@@ -20,5 +20,14 @@ from .context import Context, ExperimentResult, Series
 from .runner import plan_steps, run_experiment
 from .spec import Experiment, ExperimentError, load_experiment, shipped_experiments
 
-__all__ = ["Experiment", "ExperimentError", "ExperimentResult", "Series", "Context", "load_experiment",
-           "shipped_experiments", "run_experiment", "plan_steps"]
+__all__ = [
+    "Experiment",
+    "ExperimentError",
+    "ExperimentResult",
+    "Series",
+    "Context",
+    "load_experiment",
+    "shipped_experiments",
+    "run_experiment",
+    "plan_steps",
+]

@@ -17,9 +17,10 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -148,8 +149,17 @@ def _factor(unit: str, si: str) -> float:
 class Context:
     """The handle a procedure runs an experiment through (scenarios, runs, records, files)."""
 
-    def __init__(self, exp: Experiment, pset, out: Path | None = None, *, data: str = "parquet",
-                 figures: bool = True, advance: Callable[[int], None] | None = None, executor: Any = None):
+    def __init__(
+        self,
+        exp: Experiment,
+        pset,
+        out: Path | None = None,
+        *,
+        data: str = "parquet",
+        figures: bool = True,
+        advance: Callable[[int], None] | None = None,
+        executor: Any = None,
+    ):
         self.exp = exp
         self.executor = executor
         self.pset = pset
@@ -205,7 +215,7 @@ class Context:
         got = []
         for (sc, tag), o in zip(runs, outs):
             self.outcome.runs += 1
-            if not o.ok:                        # not a SimulationError: a bug, as in simulate()
+            if not o.ok:  # not a SimulationError: a bug, as in simulate()
                 raise RuntimeError(f"run of {sc.name!r}: {o.error}")
             r, err = o.value
             if r is None:

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from ..params import DEFAULT_SET
 from .context import Context, ExperimentResult
@@ -24,7 +24,6 @@ def data_formats(data: str) -> tuple[str, ...]:
     return items
 
 
-
 def _resolve(exp: Experiment | str | Path, quick: bool) -> Experiment:
     e = exp if isinstance(exp, Experiment) else load_experiment(exp)
     return e.shortened() if quick and not e.quick else e
@@ -38,9 +37,17 @@ def plan_steps(exp: Experiment | str | Path, quick: bool = False) -> int:
     return max(1, int(PROCEDURES[e.procedure].plan(e)))
 
 
-def run_experiment(exp: Experiment | str | Path, params=DEFAULT_SET, out: str | Path | None = None, *,
-                   quick: bool = False, data: str = "parquet", figures: bool = True,
-                   advance: Callable[[int], None] | None = None, executor=None) -> ExperimentResult:
+def run_experiment(
+    exp: Experiment | str | Path,
+    params=DEFAULT_SET,
+    out: str | Path | None = None,
+    *,
+    quick: bool = False,
+    data: str = "parquet",
+    figures: bool = True,
+    advance: Callable[[int], None] | None = None,
+    executor=None,
+) -> ExperimentResult:
     """Run ``exp`` (a loaded experiment, a shipped name or a TOML path) on ``params`` (a set name,
     a TOML path or a :class:`~hydrorig.ParameterSet`; default ``"thesis-calibrated"``, the set
     that settles as the rig did; ``"thesis"`` is Appendix C literally).

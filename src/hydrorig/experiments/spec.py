@@ -42,22 +42,29 @@ allowed, before anything runs or is written.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
-from ..params.loader import flatten, read_toml
-
-from ..params import ParameterError
 from ..params import SPECS as PARAM_SPECS
+from ..params import ParameterError
+from ..params.loader import flatten, read_toml
 from ..schema import Key, lookup, suggest, to_si
 from ..units import UnitError
 from ..units import to_si as _unit_factor_si
 
-__all__ = ["ExperimentError", "Field", "Experiment", "COMMON_FIELDS", "load_experiment",
-           "shipped_experiments", "experiment_path"]
+__all__ = [
+    "ExperimentError",
+    "Field",
+    "Experiment",
+    "COMMON_FIELDS",
+    "load_experiment",
+    "shipped_experiments",
+    "experiment_path",
+]
 
 CHAPTERS = ("B", "3", "4", "5")
 
@@ -90,11 +97,21 @@ class Field:
         """This field as a :class:`hydrorig.schema.Key` named ``name``."""
         k = self.kind
         many = k in ("texts", "ints", "quantities", "window")
-        return Key(name, self.unit if k in ("quantity", "quantities", "window") else "", meaning=self.doc,
-                   lo=self.lo, hi=self.hi, choices=tuple(self.choices) if k == "choice" else (),
-                   require_unit=self.require_unit, integer=k in ("int", "ints"), boolean=k == "bool",
-                   text=k in ("text", "texts"), is_list=many, min_items=1 if k in ("quantities", "window") else 0,
-                   example="2.2 s, 4 s" if k == "window" else "")
+        return Key(
+            name,
+            self.unit if k in ("quantity", "quantities", "window") else "",
+            meaning=self.doc,
+            lo=self.lo,
+            hi=self.hi,
+            choices=tuple(self.choices) if k == "choice" else (),
+            require_unit=self.require_unit,
+            integer=k in ("int", "ints"),
+            boolean=k == "bool",
+            text=k in ("text", "texts"),
+            is_list=many,
+            min_items=1 if k in ("quantities", "window") else 0,
+            example="2.2 s, 4 s" if k == "window" else "",
+        )
 
     def allowed(self) -> str:
         return self.key().allowed()
@@ -120,7 +137,7 @@ COMMON_FIELDS: dict[str, Field] = {
 
 
 def _convert(where: str, key: str, f: Field, raw: Any) -> Any:
-    if f.kind == "texts":      # a single text, and numbers written for labels, are texts
+    if f.kind == "texts":  # a single text, and numbers written for labels, are texts
         if isinstance(raw, str):
             raw = [raw]
         elif isinstance(raw, list):
@@ -128,8 +145,9 @@ def _convert(where: str, key: str, f: Field, raw: Any) -> Any:
     out = to_si(raw, f.key(key), where, error=ExperimentError)
     if f.kind == "window":
         if len(out) != 2 or not out[0] < out[1]:
-            raise ExperimentError(where, key, f"expected two times [t0, t1] with t0 < t1, got {raw!r}",
-                                  'e.g. ["2.2 s", "4 s"]')
+            raise ExperimentError(
+                where, key, f"expected two times [t0, t1] with t0 < t1, got {raw!r}", 'e.g. ["2.2 s", "4 s"]'
+            )
         return (out[0], out[1])
     if f.kind == "float":
         return float(out)
@@ -234,13 +252,17 @@ class Experiment:
 
         return from_si(v, self.points_unit, point_unit(self.points_key) or "dimensionless")
 
-    def shortened(self) -> "Experiment":
+    def shortened(self) -> Experiment:
         """The ``[quick]`` version: fewer operating points and repeats (for tests, ``--quick``)."""
         vals = self.values.get("quick.values")
         reps = self.values.get("quick.repeats") or 1
         pts, raw = self.points, self.points_raw
         if vals:
-            pts = tuple(_convert(self.origin, "quick.values", Field("quantities", point_unit(self.points_key or "")), list(vals)))
+            pts = tuple(
+                _convert(
+                    self.origin, "quick.values", Field("quantities", point_unit(self.points_key or "")), list(vals)
+                )
+            )
             raw = tuple(vals)
         seeds = self.seeds[:reps] if len(self.seeds) >= reps else tuple(range(1, reps + 1))
         from dataclasses import replace
@@ -260,9 +282,18 @@ def shipped_experiments() -> list[str]:
 
 
 #: the thesis's order of the shipped experiments (report order)
-THESIS_ORDER = ("model-constants", "critical-gain-sweep", "pump-steady-ramp", "pump-step", "servo-valve-step",
-                "bypass-controller-comparison", "proof-of-concept", "constant-load-campaign", "ripple-spectrum",
-                "inertial-load-campaign")
+THESIS_ORDER = (
+    "model-constants",
+    "critical-gain-sweep",
+    "pump-steady-ramp",
+    "pump-step",
+    "servo-valve-step",
+    "bypass-controller-comparison",
+    "proof-of-concept",
+    "constant-load-campaign",
+    "ripple-spectrum",
+    "inertial-load-campaign",
+)
 
 
 def experiment_path(name_or_path: str | Path) -> tuple[Path, str]:
@@ -277,15 +308,20 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
     from .procedures import PROCEDURES
 
     path, label = experiment_path(name_or_path)
-    data = read_toml(path, label, "a shipped experiment (" + ", ".join(shipped_experiments()) + ") or a TOML file",
-                     ExperimentError)
+    data = read_toml(
+        path, label, "a shipped experiment (" + ", ".join(shipped_experiments()) + ") or a TOML file", ExperimentError
+    )
     if not isinstance(data.get("experiment"), Mapping):
         raise ExperimentError(label, "experiment", "missing section", "every experiment file starts with [experiment]")
     rig = _flatten(data.pop("rig", {}) or {})
     variants_raw = data.pop("variants", {}) or {}
     if not isinstance(variants_raw, Mapping) or not all(isinstance(v, Mapping) for v in variants_raw.values()):
-        raise ExperimentError(label, "variants", "expected tables [variants.NAME] of scenario keys",
-                              "e.g. [variants.bypass] bypass.enabled = true")
+        raise ExperimentError(
+            label,
+            "variants",
+            "expected tables [variants.NAME] of scenario keys",
+            "e.g. [variants.bypass] bypass.enabled = true",
+        )
     variants = {str(k): _flatten(v) for k, v in variants_raw.items()}
     flat = _flatten(data)
     proc_name = flat.get("experiment.procedure")
@@ -297,8 +333,16 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
     for key, raw in flat.items():
         f = fields.get(key)
         if f is None:
-            raise ExperimentError(label, key, "unknown key", suggest(key, sorted(fields), fallback="sections: " + ", ".join(
-                sorted({k.split('.')[0] for k in fields} | {"rig", "variants"}))))
+            raise ExperimentError(
+                label,
+                key,
+                "unknown key",
+                suggest(
+                    key,
+                    sorted(fields),
+                    fallback="sections: " + ", ".join(sorted({k.split(".")[0] for k in fields} | {"rig", "variants"})),
+                ),
+            )
         values[key] = _convert(label, key, f, raw)
     for key, f in fields.items():
         if key not in values:
@@ -320,9 +364,14 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
         from ..scenarios.loader import SCENARIO_KEYS
 
         if pkey not in SCENARIO_KEYS and pkey not in PARAM_SPECS:
-            raise ExperimentError(label, "operating_points.key", f"{pkey!r} is not a scenario or parameter key",
-                                  suggest(pkey, list(SCENARIO_KEYS) + list(PARAM_SPECS),
-                                          fallback="a scenario key, e.g. 'load.backpressure'"))
+            raise ExperimentError(
+                label,
+                "operating_points.key",
+                f"{pkey!r} is not a scenario or parameter key",
+                suggest(
+                    pkey, list(SCENARIO_KEYS) + list(PARAM_SPECS), fallback="a scenario key, e.g. 'load.backpressure'"
+                ),
+            )
         f = Field("quantities", point_unit(pkey))
         points = _convert(label, "operating_points.values", f, list(praw))
         for raw_v in praw:
@@ -331,8 +380,9 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
             except ExperimentError as exc:
                 if exc.key != f"operating_points.{pkey}":
                     raise
-                raise ExperimentError(label, "operating_points.values", f"{pkey} = {raw_v!r}: {exc.problem}",
-                                      exc.allowed) from None
+                raise ExperimentError(
+                    label, "operating_points.values", f"{pkey} = {raw_v!r}: {exc.problem}", exc.allowed
+                ) from None
         if values.get("quick.values"):
             _convert(label, "quick.values", f, list(values["quick.values"]))
         unit = values.get("operating_points.unit") or ""
@@ -340,7 +390,9 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
             try:
                 _unit_factor_si(f"1 {unit}", point_unit(pkey) or "dimensionless")
             except UnitError as exc:
-                raise ExperimentError(label, "operating_points.unit", str(exc), f"a unit convertible to {point_unit(pkey)}") from None
+                raise ExperimentError(
+                    label, "operating_points.unit", str(exc), f"a unit convertible to {point_unit(pkey)}"
+                ) from None
     count = values["repeats.count"]
     seeds = values.get("repeats.seeds")
     if seeds is None:
@@ -349,11 +401,23 @@ def load_experiment(name_or_path: str | Path) -> Experiment:
         raise ExperimentError(label, "repeats.seeds", f"{len(seeds)} seeds for {count} repeats", "one seed per repeat")
     proc = PROCEDURES[values["experiment.procedure"]]
     exp = Experiment(
-        name=values["experiment.name"], title=values["experiment.title"], thesis=values["experiment.thesis"],
-        chapter=values["experiment.chapter"], procedure=values["experiment.procedure"],
-        description=values["experiment.description"] or "", values=values, rig=rig, variants=variants,
-        points_key=pkey, points=tuple(points), points_raw=tuple(praw or ()),
-        points_unit=values.get("operating_points.unit") or "", seeds=tuple(seeds), origin=label, raw=data)
+        name=values["experiment.name"],
+        title=values["experiment.title"],
+        thesis=values["experiment.thesis"],
+        chapter=values["experiment.chapter"],
+        procedure=values["experiment.procedure"],
+        description=values["experiment.description"] or "",
+        values=values,
+        rig=rig,
+        variants=variants,
+        points_key=pkey,
+        points=tuple(points),
+        points_raw=tuple(praw or ()),
+        points_unit=values.get("operating_points.unit") or "",
+        seeds=tuple(seeds),
+        origin=label,
+        raw=data,
+    )
     if proc.validate is not None:
         proc.validate(exp)
     return exp

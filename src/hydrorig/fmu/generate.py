@@ -40,8 +40,9 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -63,11 +64,17 @@ CS_SLOTS = ("u_dc", "u_v", "w_meas", "w_cmd", "th_cmd", "by_integrator", "book_p
 CONTROLLER_MODES = ("none", "thesis")
 #: inputs with ``--controllers none`` (name, unit, description) and what each drives
 OPEN_INPUTS = {
-    "command.dc": ("V", "swashplate drive command: the DC motor amplifier's input (the swashplate controller's output)"),
+    "command.dc": (
+        "V",
+        "swashplate drive command: the DC motor amplifier's input (the swashplate controller's output)",
+    ),
     "command.valve": ("V", "bypass valve command: the servo valve amplifier's input (the bypass controller's output)"),
 }
-SPEED_INPUT = ("command.speed", "rad/s", "motor speed command (the 1 kHz controllers' reference, before the Eq D.10 "
-                                        "feedforward)")
+SPEED_INPUT = (
+    "command.speed",
+    "rad/s",
+    "motor speed command (the 1 kHz controllers' reference, before the Eq D.10 feedforward)",
+)
 #: the keys an input carries: the prime mover's speed with no controllers, the backpressure always
 KEY_INPUTS = {"none": ("pump.speed", "load.backpressure"), "thesis": ("load.backpressure",)}
 INIT_SPEED = "init.motor_speed"
@@ -82,7 +89,7 @@ class Var:
     """One FMU variable.  ``array``/``index``: where it lives in the generated code's arrays."""
 
     name: str
-    role: str                 # key, packed, packed-derived, packed-input, ctrl, input, output, int-param, int-calc
+    role: str  # key, packed, packed-derived, packed-input, ctrl, input, output, int-param, int-calc
     array: str
     index: int
     unit: str = ""
@@ -219,10 +226,14 @@ class _FakeCircuit:
         self.definition, self.tables, self.state_names = c.definition, c.tables, c.state_names
         self.state_units, self.frozen, self.friction, self.actuators = c.state_units, c.frozen, c.friction, c.actuators
         self.kernel = c.kernel
-        self.comps = {n: dataclasses.replace(comp, stiffness=T.traced(comp.stiffness) if comp.stiffness else None)
-                      for n, comp in c.comps.items()}
-        self.values = {inst: {name: T.leaf("p", c.param_names.index(f"{inst}.{name}"), float(val))
-                              for name, val in vals.items()} for inst, vals in c.values.items()}
+        self.comps = {
+            n: dataclasses.replace(comp, stiffness=T.traced(comp.stiffness) if comp.stiffness else None)
+            for n, comp in c.comps.items()
+        }
+        self.values = {
+            inst: {name: T.leaf("p", c.param_names.index(f"{inst}.{name}"), float(val)) for name, val in vals.items()}
+            for inst, vals in c.values.items()
+        }
 
     @property
     def name(self) -> str:
@@ -236,8 +247,11 @@ class _FakeCircuit:
         y = list(x)
         if not k.INIT:
             return y
-        args = (T.array_ref("p", self.c.p),) + tuple(T.array_ref(t.replace(".", "_", 1), self.c.tables[t])
-                                                     for t in k.TABLES) + tuple(y)
+        args = (
+            (T.array_ref("p", self.c.p),)
+            + tuple(T.array_ref(t.replace(".", "_", 1), self.c.tables[t]) for t in k.TABLES)
+            + tuple(y)
+        )
         outs = T._call(("func", k.init), args, k.init)
         for name, v in zip(k.INIT, outs):
             y[self.state_index(name)] = v
@@ -278,27 +292,31 @@ def make_model(sc, controllers: str = "thesis") -> Model:
     c = sim.build_for(sc, proto)
     k = c.kernel
     if not c.has("motor") or proto.name != "speed":
-        raise ExportError(f"circuit {c.name!r} with protocol {proto.name!r}: the FMU is made of the full circuits run "
-                          "under the speed protocol (full, full-accumulator)")
+        raise ExportError(
+            f"circuit {c.name!r} with protocol {proto.name!r}: the FMU is made of the full circuits run "
+            "under the speed protocol (full, full-accumulator)"
+        )
     ctrls = sim.controllers_for(c, sc, proto) if controllers == "thesis" else {}
     if controllers == "thesis" and sim.feedforward_nominal(sc):
-        raise ExportError("swash_controller.feedforward_pressure = 'nominal' needs the scenario's final command; "
-                          "export with 'measured'")
+        raise ExportError(
+            "swash_controller.feedforward_pressure = 'nominal' needs the scenario's final command; "
+            "export with 'measured'"
+        )
     pset = sc.params
     notes: list[str] = []
 
     # ---- inputs
     io_vars: list[Var] = []
     if controllers == "thesis":
-        io_vars.append(Var(SPEED_INPUT[0], "input", "io", 0, SPEED_INPUT[1], SPEED_INPUT[2],
-                           start=float(sc.command_values[0])))
+        io_vars.append(
+            Var(SPEED_INPUT[0], "input", "io", 0, SPEED_INPUT[1], SPEED_INPUT[2], start=float(sc.command_values[0]))
+        )
     else:
         for name, (unit, doc) in OPEN_INPUTS.items():
             if name == "command.valve" and "valve" not in c.actuators:
                 continue
             io_vars.append(Var(name, "input", "io", len(io_vars), unit, doc))
-    read_keys = {key for inst, comp in c.comps.items() for prm in comp.params
-                 for key in _keys_of(c, inst, prm)}
+    read_keys = {key for inst, comp in c.comps.items() for prm in comp.params for key in _keys_of(c, inst, prm)}
     input_keys: dict[str, int] = {}
     input_start: dict[str, float] = {}
     for key in KEY_INPUTS[controllers]:
@@ -307,10 +325,14 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         input_keys[key] = len(io_vars)
         v = float(getattr(sc, SCENARIO_KEYS[key])) if key in SCENARIO_KEYS else float(pset[key])
         input_start[key] = v
-        doc = "RV2's setting: the motor's load (backpressure)" if key == "load.backpressure" else \
-            "prime mover (pump shaft) speed"
-        io_vars.append(Var(key, "input", "io", len(io_vars), "Pa" if key == "load.backpressure" else "rad/s", doc,
-                           start=v))
+        doc = (
+            "RV2's setting: the motor's load (backpressure)"
+            if key == "load.backpressure"
+            else "prime mover (pump shaft) speed"
+        )
+        io_vars.append(
+            Var(key, "input", "io", len(io_vars), "Pa" if key == "load.backpressure" else "rad/s", doc, start=v)
+        )
     for v in io_vars:
         v.causality, v.variability, v.initial = "input", "continuous", None
         if math.isnan(v.start):
@@ -345,10 +367,12 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         return paths
 
     # ---- packed parameters from keys (generated directly: the importer may override them)
-    lines = [f"def hr_packed_base({', '.join(args)}):",
-             '    """The packed parameters read from set keys, unless set directly (ovr)."""']
+    lines = [
+        f"def hr_packed_base({', '.join(args)}):",
+        '    """The packed parameters read from set keys, unless set directly (ovr)."""',
+    ]
     packed_vars: list[Var] = []
-    identity: set[str] = set()      # packed parameters named as the one key they read
+    identity: set[str] = set()  # packed parameters named as the one key they read
     T.fresh_session()
     for inst, comp in c.comps.items():
         for prm in comp.params:
@@ -369,8 +393,20 @@ def make_model(sc, controllers: str = "thesis") -> Model:
             src_ = "; ".join(f"{key}: {_source_of(pset, sc, key)}" for key in ks_)
             if by_input:
                 lines.append(f"    p[{i}] = {expr}")
-                packed_vars.append(Var(name, "packed-input", "p", i, _unit(prm.unit), desc + " (follows the input)",
-                                       src_, causality="local", variability="discrete", initial="calculated"))
+                packed_vars.append(
+                    Var(
+                        name,
+                        "packed-input",
+                        "p",
+                        i,
+                        _unit(prm.unit),
+                        desc + " (follows the input)",
+                        src_,
+                        causality="local",
+                        variability="discrete",
+                        initial="calculated",
+                    )
+                )
             else:
                 lines.append(f"    if ovr[{i}] == 0.0:")
                 lines.append(f"        p[{i}] = {expr}")
@@ -378,9 +414,21 @@ def make_model(sc, controllers: str = "thesis") -> Model:
                 if len(ks_) == 1 and ks_[0] in _specs():
                     s = _specs()[ks_[0]]
                     lo, hi, lo_open = s.lo, s.hi, s.lo_open
-                packed_vars.append(Var(name, "packed", "p", i, _unit(prm.unit),
-                                       desc + "; setting it directly overrides its keys", src_,
-                                       start=float(c.p[i]), lo=lo, hi=hi, lo_open=lo_open))
+                packed_vars.append(
+                    Var(
+                        name,
+                        "packed",
+                        "p",
+                        i,
+                        _unit(prm.unit),
+                        desc + "; setting it directly overrides its keys",
+                        src_,
+                        start=float(c.p[i]),
+                        lo=lo,
+                        hi=hi,
+                        lo_open=lo_open,
+                    )
+                )
     lines.append("    return 0.0")
     funcs.append("\n".join(lines) + "\n")
 
@@ -392,16 +440,21 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         for inst, comp in c.comps.items():
             if comp.derive is None:
                 continue
-            v = {prm.name: T.leaf("p", c.param_names.index(f"{inst}.{prm.name}"), float(c.values[inst][prm.name]))
-                 for prm in comp.params}
+            v = {
+                prm.name: T.leaf("p", c.param_names.index(f"{inst}.{prm.name}"), float(c.values[inst][prm.name]))
+                for prm in comp.params
+            }
             out = T.traced(comp.derive)(v, Options(friction=c.friction, params=fset, scenario=sc))
             for dp in comp.derived:
                 res[f"{inst}.{dp.name}"] = out[dp.name]
         return res
 
-    paths = add("hr_packed_derived", run_derived,
-                lambda res: [(f"p[{c.param_names.index(n)}]", v) for n, v in res.items()],
-                "The derived packed parameters (each part's derive).")
+    paths = add(
+        "hr_packed_derived",
+        run_derived,
+        lambda res: [(f"p[{c.param_names.index(n)}]", v) for n, v in res.items()],
+        "The derived packed parameters (each part's derive).",
+    )
     ok = [p_ for p_ in paths if p_.error is None]
     main = _main_path(ok, "the derived parameters")
     on_inputs = {("p", v.index) for v in packed_vars if v.role == "packed-input"}
@@ -418,11 +471,20 @@ def make_model(sc, controllers: str = "thesis") -> Model:
             if on_input:
                 on_inputs.add(("p", c.param_names.index(name)))
             derived_names.append(name)
-            packed_vars.append(Var(name, "packed-derived", "p", c.param_names.index(name), _unit(dp.unit),
-                                   f"{dp.doc + '; ' if dp.doc else ''}derived by {comp.type} {inst!r} from its "
-                                   f"parameters" + (" (follows the inputs)" if on_input else ""),
-                                   causality="local" if on_input else "calculatedParameter",
-                                   variability="discrete" if on_input else "fixed", initial="calculated"))
+            packed_vars.append(
+                Var(
+                    name,
+                    "packed-derived",
+                    "p",
+                    c.param_names.index(name),
+                    _unit(dp.unit),
+                    f"{dp.doc + '; ' if dp.doc else ''}derived by {comp.type} {inst!r} from its "
+                    f"parameters" + (" (follows the inputs)" if on_input else ""),
+                    causality="local" if on_input else "calculatedParameter",
+                    variability="discrete" if on_input else "fixed",
+                    initial="calculated",
+                )
+            )
 
     # ---- controllers' and feedforward constants
     ctrl_vars: list[Var] = []
@@ -465,12 +527,22 @@ def make_model(sc, controllers: str = "thesis") -> Model:
             _check_value(f"{role} controller {n}", main.result[0][role][i], b.vector[i])
             src_ = keyed.get(n)
             ks_ = src_ if isinstance(src_, tuple) else ((src_,) if src_ else ())
-            desc = f"{role} controller {b.kind!r}: {n}" + (f", from {' + '.join(ks_)}" if ks_ else
-                                                             (" (fixed by the kind)" if n in b.ctrl.fixed else
-                                                              " (derived)"))
-            ctrl_vars.append(Var(f"{role}_ctrl.{n}", "ctrl", arr, i, _unit(units.get(n, "")), desc,
-                                 "; ".join(f"{key}: {_source_of(pset, sc, key)}" for key in ks_),
-                                 causality="calculatedParameter", initial="calculated"))
+            desc = f"{role} controller {b.kind!r}: {n}" + (
+                f", from {' + '.join(ks_)}" if ks_ else (" (fixed by the kind)" if n in b.ctrl.fixed else " (derived)")
+            )
+            ctrl_vars.append(
+                Var(
+                    f"{role}_ctrl.{n}",
+                    "ctrl",
+                    arr,
+                    i,
+                    _unit(units.get(n, "")),
+                    desc,
+                    "; ".join(f"{key}: {_source_of(pset, sc, key)}" for key in ks_),
+                    causality="calculatedParameter",
+                    initial="calculated",
+                )
+            )
 
     # ---- plant steps per control period
     T.fresh_session()
@@ -480,8 +552,12 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         fc2 = _FakeCircuit(c)
         return T.traced(sim.substeps_for)(fc2, dataclasses.replace(fsc, substeps=sub_leaf), None)
 
-    paths = add("hr_substeps", run_sub, lambda n: [("iv[1]", n)],
-                "Plant steps per control period: solver.substeps, raised where the plant is stiffer.")
+    paths = add(
+        "hr_substeps",
+        run_sub,
+        lambda n: [("iv[1]", n)],
+        "Plant steps per control period: solver.substeps, raised where the plant is stiffer.",
+    )
     n_sub = sim.substeps_for(c, sc)
     _check_value("n_sub", _main_path([p_ for p_ in paths if p_.error is None], "the substeps").result, n_sub)
     sub_on_input = follows_inputs(_depends_all(paths, lambda r: r))
@@ -534,43 +610,86 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         _check_consistency = None
     if _check_consistency is not None:
         vals = {key: (keys.leaf(key) if key in keys.order else val) for key, val in pset.values.items()}
-        add("hr_check", lambda: T.traced(_check_consistency)(vals, "the FMU's parameters"), lambda r: [],
-            "The parameter set's consistency rules.")
+        add(
+            "hr_check",
+            lambda: T.traced(_check_consistency)(vals, "the FMU's parameters"),
+            lambda r: [],
+            "The parameter set's consistency rules.",
+        )
     else:
         funcs.append(f"def hr_check({', '.join(args)}):\n    return 0.0\n")
 
     # ---- the loop
     cols = columns_for(c.definition.record)
-    loop_src, loop_mods = _loop_source(c, proto, ctrls, cols, cs_names, controllers, delay, args,
-                                       1.0 / float(sc.control_rate))
+    loop_src, loop_mods = _loop_source(
+        c, proto, ctrls, cols, cs_names, controllers, delay, args, 1.0 / float(sc.control_rate)
+    )
     funcs += loop_src
     imports.update(loop_mods.items())
 
     # ---- the module
-    head = ['"""Generated by hydrorig.fmu.generate: the FMU model of circuit '
-            f'{c.name!r} (parameter set {pset.name!r}, controllers {controllers!r}).  Do not edit."""', "",
-            "import math", ""]
+    head = [
+        '"""Generated by hydrorig.fmu.generate: the FMU model of circuit '
+        f'{c.name!r} (parameter set {pset.name!r}, controllers {controllers!r}).  Do not edit."""',
+        "",
+        "import math",
+        "",
+    ]
     head += [f"import {m} as {a}" for m, a in sorted(imports)]
     head += ["", ""]
     source = "\n".join(head) + "\n\n".join(funcs)
     mod = load_module(source, f"fmu_{c.name}_{controllers}")
-    entries = {n: getattr(mod, n) for n in ("hr_packed_base", "hr_packed_derived", "hr_ctrl", "hr_substeps",
-                                             "hr_check", "hr_initial", "hr_sample", "hr_outputs")}
+    entries = {
+        n: getattr(mod, n)
+        for n in (
+            "hr_packed_base",
+            "hr_packed_derived",
+            "hr_ctrl",
+            "hr_substeps",
+            "hr_check",
+            "hr_initial",
+            "hr_sample",
+            "hr_outputs",
+        )
+    }
 
     # ---- variables
     key_vars = []
     for i, key in enumerate(keys.order):
         if key == INIT_SPEED:
-            key_vars.append(Var(key, "key", "kv", i, "rad/s", "motor speed of the initial steady state (swashplate, "
-                                "pressure and DC current in equilibrium with it; the scenario's first command)",
-                                f"scenario {sc.name}", start=float(sc.command_values[0]), lo=0.0))
+            key_vars.append(
+                Var(
+                    key,
+                    "key",
+                    "kv",
+                    i,
+                    "rad/s",
+                    "motor speed of the initial steady state (swashplate, "
+                    "pressure and DC current in equilibrium with it; the scenario's first command)",
+                    f"scenario {sc.name}",
+                    start=float(sc.command_values[0]),
+                    lo=0.0,
+                )
+            )
             continue
         s = _specs().get(key)
         val = float(keys.value(key))
         if s is not None:
-            key_vars.append(Var(key, "key", "kv", i, _unit(s.unit), f"{s.meaning} ({s.symbol})" if s.symbol and
-                                s.symbol != "-" else s.meaning, _source_of(pset, sc, key), start=val, lo=s.lo,
-                                hi=s.hi, lo_open=s.lo_open))
+            key_vars.append(
+                Var(
+                    key,
+                    "key",
+                    "kv",
+                    i,
+                    _unit(s.unit),
+                    f"{s.meaning} ({s.symbol})" if s.symbol and s.symbol != "-" else s.meaning,
+                    _source_of(pset, sc, key),
+                    start=val,
+                    lo=s.lo,
+                    hi=s.hi,
+                    lo_open=s.lo_open,
+                )
+            )
         else:
             unit, doc = _param_doc(c, key)
             key_vars.append(Var(key, "key", "kv", i, unit, doc, _source_of(pset, sc, key), start=val))
@@ -583,31 +702,98 @@ def make_model(sc, controllers: str = "thesis") -> Model:
                 continue
             v.name = f"circuit.{v.name}"
         kept.append(v)
-    out_vars = [Var(col, "output", "out", i, _unit(unit_of(col)), _column_doc(col), causality="output",
-                    variability="continuous", initial="calculated") for i, col in enumerate(cols)]
-    int_vars = [Var("solver.substeps", "int-param", "iv", 0, "", "plant RK4 steps per control period, at least "
-                    "(raised where the plant is stiffer, as the engine does)", f"scenario {sc.name}",
-                    start=float(sc.substeps), lo=1, hi=sim.MAX_SUBSTEPS, type="Integer"),
-                Var("solver.n_sub", "int-calc", "iv", 1, "", "plant RK4 steps per control period used (the plant "
-                    "step is 1 ms / n_sub)", causality="local" if sub_on_input else "calculatedParameter",
-                    variability="discrete" if sub_on_input else "fixed", initial="calculated", type="Integer")]
+    out_vars = [
+        Var(
+            col,
+            "output",
+            "out",
+            i,
+            _unit(unit_of(col)),
+            _column_doc(col),
+            causality="output",
+            variability="continuous",
+            initial="calculated",
+        )
+        for i, col in enumerate(cols)
+    ]
+    int_vars = [
+        Var(
+            "solver.substeps",
+            "int-param",
+            "iv",
+            0,
+            "",
+            "plant RK4 steps per control period, at least (raised where the plant is stiffer, as the engine does)",
+            f"scenario {sc.name}",
+            start=float(sc.substeps),
+            lo=1,
+            hi=sim.MAX_SUBSTEPS,
+            type="Integer",
+        ),
+        Var(
+            "solver.n_sub",
+            "int-calc",
+            "iv",
+            1,
+            "",
+            "plant RK4 steps per control period used (the plant step is 1 ms / n_sub)",
+            causality="local" if sub_on_input else "calculatedParameter",
+            variability="discrete" if sub_on_input else "fixed",
+            initial="calculated",
+            type="Integer",
+        ),
+    ]
     variables = key_vars + kept + ctrl_vars + io_vars + out_vars + int_vars
     for vr, v in enumerate(variables):
         v.vr = vr
-    sizes = {"kv": len(keys.order), "p": len(c.param_names), "ovr": len(c.param_names),
-             "ks": len(ctrls["swash"].names) if "swash" in ctrls else 0,
-             "kb": len(ctrls["bypass"].names) if "bypass" in ctrls else 0, "cmdx": len(core.COMMAND_SLOTS),
-             "x": len(c.state_names), "cs": len(cs_names), "io": len(io_vars), "iv": 2, "out": len(cols)}
+    sizes = {
+        "kv": len(keys.order),
+        "p": len(c.param_names),
+        "ovr": len(c.param_names),
+        "ks": len(ctrls["swash"].names) if "swash" in ctrls else 0,
+        "kb": len(ctrls["bypass"].names) if "bypass" in ctrls else 0,
+        "cmdx": len(core.COMMAND_SLOTS),
+        "x": len(c.state_names),
+        "cs": len(cs_names),
+        "io": len(io_vars),
+        "iv": 2,
+        "out": len(cols),
+    }
     structural = {key: str(v) for key, v in pset.values.items() if isinstance(v, str)}
-    structural.update({"circuit": c.name, "friction": c.friction, "solver.control_rate": f"{sc.control_rate:g} Hz",
-                       "solver.delay_samples": str(delay), "bypass.enabled": str(bool(getattr(sc, "bypass", False))),
-                       "load.flywheel": str(bool(sc.flywheel))})
+    structural.update(
+        {
+            "circuit": c.name,
+            "friction": c.friction,
+            "solver.control_rate": f"{sc.control_rate:g} Hz",
+            "solver.delay_samples": str(delay),
+            "bypass.enabled": str(bool(getattr(sc, "bypass", False))),
+            "load.flywheel": str(bool(sc.flywheel)),
+        }
+    )
     numeric_frozen = sorted(k_ for k_, v in frozen.items() if not isinstance(v, str))
     if numeric_frozen:
         notes.append("fixed at export (they only set a table): " + ", ".join(numeric_frozen))
-    return Model(c, sc, controllers, proto, ctrls, variables, source, mod, entries, errors, sizes,
-                 {t.replace(".", "_", 1): c.tables[t] for t in k.TABLES}, tuple(cs_names),
-                 tuple(input_keys.values()), frozen, structural, cols, n_sub, notes)
+    return Model(
+        c,
+        sc,
+        controllers,
+        proto,
+        ctrls,
+        variables,
+        source,
+        mod,
+        entries,
+        errors,
+        sizes,
+        {t.replace(".", "_", 1): c.tables[t] for t in k.TABLES},
+        tuple(cs_names),
+        tuple(input_keys.values()),
+        frozen,
+        structural,
+        cols,
+        n_sub,
+        notes,
+    )
 
 
 def _keys_of(c: Circuit, inst: str, prm) -> tuple[str, ...]:
@@ -664,8 +850,17 @@ def _depends_all(paths: list[T.Path], pick: Callable[[Any], Any]) -> set:
     return out
 
 
-def _loop_source(c: Circuit, proto, ctrls: dict, cols, cs_names: list[str], controllers: str, delay: int,
-                 args: list[str], dt_c: float) -> tuple[list[str], dict[str, str]]:
+def _loop_source(
+    c: Circuit,
+    proto,
+    ctrls: dict,
+    cols,
+    cs_names: list[str],
+    controllers: str,
+    delay: int,
+    args: list[str],
+    dt_c: float,
+) -> tuple[list[str], dict[str, str]]:
     """``hr_sample`` and ``hr_outputs``: engine.core's loop for one control sample, and its record."""
     k = c.kernel
     st = [s.replace(".", "_", 1) for s in k.STATES]
@@ -685,8 +880,10 @@ def _loop_source(c: Circuit, proto, ctrls: dict, cols, cs_names: list[str], cont
     A: list[str] = []
     a = A.append
     a(f"def hr_sample({sig}):")
-    a('    """One control sample (engine.core\'s loop): 0, or 1 after a non-finite state, 2 after a pressure '
-      'beyond P_LIMIT."""')
+    a(
+        '    """One control sample (engine.core\'s loop): 0, or 1 after a non-finite state, 2 after a pressure '
+        'beyond P_LIMIT."""'
+    )
     for i, s in enumerate(st):
         a(f"    {s} = x[{i}]")
     for i, n in enumerate(cs_names):
@@ -716,8 +913,10 @@ def _loop_source(c: Circuit, proto, ctrls: dict, cols, cs_names: list[str], cont
         X = {n: i for i, n in enumerate(core.COMMAND_SLOTS)}
         if proto.feedforward:
             a("    p_ff = s_pressure")
-            a(f"    th_cmd = feedforward_.angle_for_speed_c(w_cmd, p_ff, cmdx[{X['ff_kq']}], cmdx[{X['ff_ct']}], "
-              f"cmdx[{X['ff_dm']}], cmdx[{X['ff_th_lo']}], cmdx[{X['ff_th_hi']}])")
+            a(
+                f"    th_cmd = feedforward_.angle_for_speed_c(w_cmd, p_ff, cmdx[{X['ff_kq']}], cmdx[{X['ff_ct']}], "
+                f"cmdx[{X['ff_dm']}], cmdx[{X['ff_th_lo']}], cmdx[{X['ff_th_hi']}])"
+            )
         for role, var in (("swash", "u_new"), ("bypass", "v_new")):
             if role in ctrls:
                 b = ctrls[role]
@@ -794,7 +993,7 @@ def _loop_source(c: Circuit, proto, ctrls: dict, cols, cs_names: list[str], cont
         a(f"            if _e < {int(splits)}:")
         a(f"                {g0} = kern_.events(p{T_}, {S}, {inputs}{H})")
         a(f"                {g1} = kern_.events(p{T_}, {', '.join(f'o_{i}' for i in range(nst))}, {inputs}{H})")
-        aim = getattr(core, "AIM", None)   # a split ends just past the estimated crossing
+        aim = getattr(core, "AIM", None)  # a split ends just past the estimated crossing
         for ie in range(nev):
             a(f"                if (g0_{ie} > 0.0 and g1_{ie} <= 0.0) or (g0_{ie} < 0.0 and g1_{ie} >= 0.0):")
             if aim is None:
@@ -859,14 +1058,17 @@ def _loop_source(c: Circuit, proto, ctrls: dict, cols, cs_names: list[str], cont
             expr = "0.0"
         b_(f"    out[{ci}] = {expr}")
     b_("    return 0.0")
-    R = [f"def hr_rk4(p{T_}, {S}, {inputs}{H}, h):",
-         '    """One classical RK4 step of size h: the new states (engine.core)."""',
-         "    h2 = 0.5 * h",
-         "    h6 = h / 6.0"]
+    R = [
+        f"def hr_rk4(p{T_}, {S}, {inputs}{H}, h):",
+        '    """One classical RK4 step of size h: the new states (engine.core)."""',
+        "    h2 = 0.5 * h",
+        "    h6 = h / 6.0",
+    ]
     for stage, prev, step in (("a", None, None), ("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
         outs = ", ".join(f"{stage}_{i}" for i in range(nrhs))
-        sargs = S if prev is None else ", ".join(f"{s} + {step} * {prev}_{i}" if s in live else s
-                                                 for i, s in enumerate(st))
+        sargs = (
+            S if prev is None else ", ".join(f"{s} + {step} * {prev}_{i}" if s in live else s for i, s in enumerate(st))
+        )
         R.append(f"    {outs} = kern_.rhs(p{T_}, {sargs}, {inputs}{H})")
     new_st = [f"{s} + h6 * (a_{i} + 2.0 * (b_{i} + c_{i}) + d_{i})" if s in live else s for i, s in enumerate(st)]
     R.append(f"    return ({', '.join(new_st)},)")

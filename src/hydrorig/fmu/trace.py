@@ -24,8 +24,9 @@ import math
 import operator
 import types
 import weakref
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -39,17 +40,27 @@ class TraceError(RuntimeError):
 # --------------------------------------------------------------------------- expressions
 
 _PYOPS: dict[str, Callable[[Any, Any], Any]] = {
-    "+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv, "**": operator.pow,
-    "//": operator.floordiv, "%": operator.mod,
-    "<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge, "==": operator.eq, "!=": operator.ne,
+    "+": operator.add,
+    "-": operator.sub,
+    "*": operator.mul,
+    "/": operator.truediv,
+    "**": operator.pow,
+    "//": operator.floordiv,
+    "%": operator.mod,
+    "<": operator.lt,
+    "<=": operator.le,
+    ">": operator.gt,
+    ">=": operator.ge,
+    "==": operator.eq,
+    "!=": operator.ne,
 }
 _CMP = ("<", "<=", ">", ">=", "==", "!=")
 _NEG_CMP = {"<": ">=", "<=": ">", ">": "<=", ">=": "<", "==": "!=", "!=": "=="}
 
 
 class _State:
-    intern: dict[tuple, "Sym"] = {}
-    tracer: "_Tracer | None" = None
+    intern: dict[tuple, Sym] = {}
+    tracer: _Tracer | None = None
 
 
 def _safe(fn: Callable[[], Any]) -> Any:
@@ -72,31 +83,76 @@ class Sym:
         self.op, self.args, self.v, self.info = op, args, v, info
 
     # ---- arithmetic
-    def __add__(self, o): return _bin("+", self, o)
-    def __radd__(self, o): return _bin("+", o, self)
-    def __sub__(self, o): return _bin("-", self, o)
-    def __rsub__(self, o): return _bin("-", o, self)
-    def __mul__(self, o): return _bin("*", self, o)
-    def __rmul__(self, o): return _bin("*", o, self)
-    def __truediv__(self, o): return _bin("/", self, o)
-    def __rtruediv__(self, o): return _bin("/", o, self)
-    def __floordiv__(self, o): return _bin("//", self, o)
-    def __rfloordiv__(self, o): return _bin("//", o, self)
-    def __mod__(self, o): return _bin("%", self, o)
-    def __rmod__(self, o): return _bin("%", o, self)
-    def __pow__(self, o): return _bin("**", self, o)
-    def __rpow__(self, o): return _bin("**", o, self)
-    def __neg__(self): return _mk("neg", (self,), _safe(lambda: -self.v))
-    def __pos__(self): return _mk("pos", (self,), _safe(lambda: +self.v))
-    def __abs__(self): return _call(("builtin", "abs"), (self,), abs)
+    def __add__(self, o):
+        return _bin("+", self, o)
+
+    def __radd__(self, o):
+        return _bin("+", o, self)
+
+    def __sub__(self, o):
+        return _bin("-", self, o)
+
+    def __rsub__(self, o):
+        return _bin("-", o, self)
+
+    def __mul__(self, o):
+        return _bin("*", self, o)
+
+    def __rmul__(self, o):
+        return _bin("*", o, self)
+
+    def __truediv__(self, o):
+        return _bin("/", self, o)
+
+    def __rtruediv__(self, o):
+        return _bin("/", o, self)
+
+    def __floordiv__(self, o):
+        return _bin("//", self, o)
+
+    def __rfloordiv__(self, o):
+        return _bin("//", o, self)
+
+    def __mod__(self, o):
+        return _bin("%", self, o)
+
+    def __rmod__(self, o):
+        return _bin("%", o, self)
+
+    def __pow__(self, o):
+        return _bin("**", self, o)
+
+    def __rpow__(self, o):
+        return _bin("**", o, self)
+
+    def __neg__(self):
+        return _mk("neg", (self,), _safe(lambda: -self.v))
+
+    def __pos__(self):
+        return _mk("pos", (self,), _safe(lambda: +self.v))
+
+    def __abs__(self):
+        return _call(("builtin", "abs"), (self,), abs)
 
     # ---- comparisons (a branch on one is explored both ways)
-    def __lt__(self, o): return _bin("<", self, o)
-    def __le__(self, o): return _bin("<=", self, o)
-    def __gt__(self, o): return _bin(">", self, o)
-    def __ge__(self, o): return _bin(">=", self, o)
-    def __eq__(self, o): return _bin("==", self, o)  # type: ignore[override]
-    def __ne__(self, o): return _bin("!=", self, o)  # type: ignore[override]
+    def __lt__(self, o):
+        return _bin("<", self, o)
+
+    def __le__(self, o):
+        return _bin("<=", self, o)
+
+    def __gt__(self, o):
+        return _bin(">", self, o)
+
+    def __ge__(self, o):
+        return _bin(">=", self, o)
+
+    def __eq__(self, o):
+        return _bin("==", self, o)  # type: ignore[override]
+
+    def __ne__(self, o):
+        return _bin("!=", self, o)  # type: ignore[override]
+
     __hash__ = object.__hash__
 
     def __bool__(self) -> bool:
@@ -204,6 +260,7 @@ def depends(node: Any) -> set[tuple[str, int]]:
             out.add((n.info, -1))
         for a in n.args:
             walk(a)
+
     walk(node)
     return out
 
@@ -221,6 +278,7 @@ class _SymMath:
 
         def f(*args):
             return _call(("math", name), args, obj)
+
         return f
 
 
@@ -261,6 +319,7 @@ def _sym_minmax(name: str, pick: Callable) -> Callable:
         for it in items[1:]:
             acc = _call(("builtin", name), (acc, it), pick)
         return acc
+
     return f
 
 
@@ -271,18 +330,21 @@ def _sym_conv(name: str) -> Callable:
         if len(args) == 1 and isinstance(args[0], Sym):
             return _call(("builtin", name), args, base)
         return base(*args)
+
     return f
 
 
 _SYM_BUILTINS = {
     "min": _sym_minmax("min", lambda a, b: b if b < a else a),
     "max": _sym_minmax("max", lambda a, b: b if b > a else a),
-    "abs": _sym_conv("abs"), "int": _sym_conv("int"), "float": _sym_conv("float"),
+    "abs": _sym_conv("abs"),
+    "int": _sym_conv("int"),
+    "float": _sym_conv("float"),
 }
 _MATH_PROXY = _SymMath()
 _NP_PROXY = _NumpyProxy()
 #: original -> patched clone (weak keys: a freed function's id may be reused by another)
-_TRACED: "weakref.WeakKeyDictionary[types.FunctionType, types.FunctionType]" = weakref.WeakKeyDictionary()
+_TRACED: weakref.WeakKeyDictionary[types.FunctionType, types.FunctionType] = weakref.WeakKeyDictionary()
 
 
 def _code_names(code: types.CodeType) -> set[str]:
@@ -384,7 +446,7 @@ def explore(run: Callable[[], Any], limit: int = 256) -> list[Path]:
                 raise
             except RecursionError:
                 raise
-            except Exception as exc:      # an error path of the traced code
+            except Exception as exc:  # an error path of the traced code
                 path = Path((), None, exc)
         finally:
             _State.tracer = prev
@@ -519,9 +581,14 @@ def _tree(paths: list[Path], depth: int = 0) -> Any:
     return ("if", cond, _tree(yes, depth + 1) if yes else None, _tree(no, depth + 1) if no else None)
 
 
-def python_source(name: str, args: Sequence[str], paths: list[Path],
-                  stores: Callable[[Any], Iterable[tuple[str, Any]]], errors: list[str],
-                  doc: str = "") -> tuple[str, dict[str, str]]:
+def python_source(
+    name: str,
+    args: Sequence[str],
+    paths: list[Path],
+    stores: Callable[[Any], Iterable[tuple[str, Any]]],
+    errors: list[str],
+    doc: str = "",
+) -> tuple[str, dict[str, str]]:
     """A Python function ``name(*args)`` (the cprint subset) that does what the traced paths
     did: ``stores(result)`` gives the (target text, value) pairs of a path's result; a path
     that raised returns its error number (1-based index of its message, appended to

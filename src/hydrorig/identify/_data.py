@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
 from ..io import DataError, DataLog, read_log, write_log_csv
 from ..params import ParameterSet
 from ..params import load as load_params
-
 
 
 def _b3_controller() -> dict[str, str]:
@@ -35,8 +34,15 @@ def as_pset(params: ParameterSet | str | Path | None, overrides: Mapping | None 
     return p.derive(overrides) if overrides else p
 
 
-def as_logs(data, fields: Mapping[str, str], mapping=None, *, optional: Sequence[str] = (), min_rows: int = 20,
-            sensors: Mapping | None = None) -> list[DataLog]:
+def as_logs(
+    data,
+    fields: Mapping[str, str],
+    mapping=None,
+    *,
+    optional: Sequence[str] = (),
+    min_rows: int = 20,
+    sensors: Mapping | None = None,
+) -> list[DataLog]:
     """DataLogs from DataLog objects or file paths (CSV / TDMS, through ``mapping``).
 
     ``sensors`` (kind -> calibration, :func:`hydrorig.identify.load_sensor_calibrations`) is
@@ -59,8 +65,13 @@ def as_logs(data, fields: Mapping[str, str], mapping=None, *, optional: Sequence
     return logs
 
 
-def make_log(name: str, signals: Mapping[str, np.ndarray], units: Mapping[str, str], out_dir: str | Path | None,
-             comment: str = "") -> DataLog:
+def make_log(
+    name: str,
+    signals: Mapping[str, np.ndarray],
+    units: Mapping[str, str],
+    out_dir: str | Path | None,
+    comment: str = "",
+) -> DataLog:
     """A DataLog of a virtual-rig test; written as CSV under ``out_dir`` when given (display units)."""
     from ..units import from_si
 
@@ -69,14 +80,26 @@ def make_log(name: str, signals: Mapping[str, np.ndarray], units: Mapping[str, s
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         path = str(out / f"{name}.csv")
-        shown = {k: (from_si(np.asarray(v), units[k], _si(k, units)) if units.get(k) and units[k] != _si(k, units) else v)
-                 for k, v in signals.items()}
+        shown = {
+            k: (from_si(np.asarray(v), units[k], _si(k, units)) if units.get(k) and units[k] != _si(k, units) else v)
+            for k, v in signals.items()
+        }
         write_log_csv(path, shown, units, comment)
     return DataLog(path, {k: np.asarray(v, float) for k, v in signals.items()}, {k: k for k in signals}, tuple(signals))
 
 
-_SI = {"t": "s", "angle": "rad", "pressure": "Pa", "torque": "N*m", "speed": "rad/s", "current": "A", "opening": "",
-       "reference": "", "output": "", "angle_cmd": "rad"}
+_SI = {
+    "t": "s",
+    "angle": "rad",
+    "pressure": "Pa",
+    "torque": "N*m",
+    "speed": "rad/s",
+    "current": "A",
+    "opening": "",
+    "reference": "",
+    "output": "",
+    "angle_cmd": "rad",
+}
 
 
 def _si(k: str, units: Mapping[str, str]) -> str:

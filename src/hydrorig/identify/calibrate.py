@@ -63,9 +63,10 @@ import fnmatch
 import math
 import os
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -76,15 +77,28 @@ from ..schema import suggest
 from ..schema import to_si as schema_to_si
 from ..units import UnitError, from_si, to_si
 
-__all__ = ["FreeParameter", "MetricTarget", "TargetSpec", "Evaluation", "CalibrationResult", "load_targets",
-           "parse_free", "Problem", "calibrate", "CalibrationError", "METRICS"]
+__all__ = [
+    "FreeParameter",
+    "MetricTarget",
+    "TargetSpec",
+    "Evaluation",
+    "CalibrationResult",
+    "load_targets",
+    "parse_free",
+    "Problem",
+    "calibrate",
+    "CalibrationError",
+    "METRICS",
+]
 
 R_CLIP = 3.0
 COUNT_LAMBDA = 0.1
 LOSSES = ("squared", "count")
-AMP_SOURCE = ("NOT PUBLISHED. Recalibrated with the other deviations (docs/conventions.md, timing): the linearised 1 kHz P loop "
-              "(ZOH, full pump-relief plant at 0 MPa) has Kcr = 0.14 V/deg (Table 3.1); "
-              "hydrorig.tuning.calibrate_amplifier_gain()")
+AMP_SOURCE = (
+    "NOT PUBLISHED. Recalibrated with the other deviations (docs/conventions.md, timing): the linearised 1 kHz P loop "
+    "(ZOH, full pump-relief plant at 0 MPa) has Kcr = 0.14 V/deg (Table 3.1); "
+    "hydrorig.tuning.calibrate_amplifier_gain()"
+)
 VERDICT_LEVEL = {"yes": 0.0, "partly": 1.0, "no": 2.0}
 
 
@@ -129,8 +143,12 @@ def _si(where: str, key: str, raw: Any) -> float:
     """A bound of a free parameter, read by the one converter (unit, range: as in a parameter file)."""
     sp = SPECS.get(key)
     if sp is None:
-        raise CalibrationError(where, key, "not a parameter-set key",
-                               suggest(key, SPECS, fallback="a dotted key of a parameter set, e.g. fluid.bulk_modulus"))
+        raise CalibrationError(
+            where,
+            key,
+            "not a parameter-set key",
+            suggest(key, SPECS, fallback="a dotted key of a parameter set, e.g. fluid.bulk_modulus"),
+        )
     if not sp.numeric:
         raise CalibrationError(where, key, "a text-valued key cannot be fitted", "a numeric key")
     return float(schema_to_si(raw, sp, where, error=CalibrationError))
@@ -140,8 +158,12 @@ def parse_free(text: str, where: str = "--free", why: str = "") -> FreeParameter
     """``"fluid.bulk_modulus[0.5 GPa:1.45 GPa]"`` (``log:`` prefix inside the brackets for a log scale)."""
     s = text.strip()
     if "[" not in s or not s.endswith("]"):
-        raise CalibrationError(where, s, "expected KEY[lo:hi]", 'e.g. fluid.bulk_modulus["0.5 GPa":"1.45 GPa"] or '
-                               "fluid.bulk_modulus[0.5 GPa:1.45 GPa]")
+        raise CalibrationError(
+            where,
+            s,
+            "expected KEY[lo:hi]",
+            'e.g. fluid.bulk_modulus["0.5 GPa":"1.45 GPa"] or fluid.bulk_modulus[0.5 GPa:1.45 GPa]',
+        )
     key, rng = s[:-1].split("[", 1)
     key = key.strip()
     log = False
@@ -164,8 +186,21 @@ def _free(where: str, key: str, lo_raw: Any, hi_raw: Any, why: str, log: bool) -
 
 # ----------------------------------------------------------------------------- metric targets
 # the metrics a metric target may name: entries of the one registry (hydrorig.analysis.registry)
-METRICS = ("rise_time", "rise_time_10_90", "percent_overshoot", "overshoot", "undershoot_percent", "settling_time",
-           "final", "peak", "peak_time", "mean", "max", "min", "limit_cycle")
+METRICS = (
+    "rise_time",
+    "rise_time_10_90",
+    "percent_overshoot",
+    "overshoot",
+    "undershoot_percent",
+    "settling_time",
+    "final",
+    "peak",
+    "peak_time",
+    "mean",
+    "max",
+    "min",
+    "limit_cycle",
+)
 assert all(m in _REGISTRY for m in METRICS)
 
 
@@ -207,8 +242,9 @@ def metric_of(result, target: MetricTarget) -> float:
     name = target.metric
     if name in ("mean", "max", "min"):
         # the last sample at or before w1 is inside: half a period past it
-        spec = MetricSpec(name, name, column=target.column,
-                          window=(("abs", w0), ("abs", w1 + 0.5 * float(t[1] - t[0]))))
+        spec = MetricSpec(
+            name, name, column=target.column, window=(("abs", w0), ("abs", w1 + 0.5 * float(t[1] - t[0])))
+        )
     elif name == "limit_cycle":
         spec = MetricSpec(name, name, column=target.column, window=(("abs", w0), ("abs", float(t[-1]))))
     else:
@@ -262,8 +298,20 @@ class TargetSpec:
         return bool(self.claims)
 
 
-_CAL_KEYS = {"base", "basis", "claims", "exclude", "maxiter", "popsize", "seed", "local", "description", "weights",
-             "recalibrate_amplifier", "loss"}
+_CAL_KEYS = {
+    "base",
+    "basis",
+    "claims",
+    "exclude",
+    "maxiter",
+    "popsize",
+    "seed",
+    "local",
+    "description",
+    "weights",
+    "recalibrate_amplifier",
+    "loss",
+}
 
 
 def load_targets(path: str | Path) -> TargetSpec:
@@ -299,14 +347,20 @@ def load_targets(path: str | Path) -> TargetSpec:
         if key not in SPECS:
             _si(f"{label} [fixed]", key, 0.0)
         if not isinstance(raw, Mapping) or "value" not in raw:
-            raise CalibrationError(label, f"fixed.{key}", "expected { value = ..., why = ... }", "a value and its justification")
+            raise CalibrationError(
+                label, f"fixed.{key}", "expected { value = ..., why = ... }", "a value and its justification"
+            )
         if not str(raw.get("why", "")).strip():
-            raise CalibrationError(label, f"fixed.{key}", "a held deviation needs its justification", "why = \"...\"")
+            raise CalibrationError(label, f"fixed.{key}", "a held deviation needs its justification", 'why = "..."')
         spec.fixed[key] = {"value": raw["value"], "why": str(raw["why"])}
     for key, raw in (data.get("free") or {}).items():
         if not isinstance(raw, Mapping) or "lo" not in raw or "hi" not in raw:
-            raise CalibrationError(label, f"free.{key}", "expected { lo = ..., hi = ..., why = ... }", "bounds and a justification")
-        spec.free.append(_free(f"{label} [free]", key, raw["lo"], raw["hi"], str(raw.get("why", "")), bool(raw.get("log", False))))
+            raise CalibrationError(
+                label, f"free.{key}", "expected { lo = ..., hi = ..., why = ... }", "bounds and a justification"
+            )
+        spec.free.append(
+            _free(f"{label} [free]", key, raw["lo"], raw["hi"], str(raw.get("why", "")), bool(raw.get("log", False)))
+        )
     spec.experiments = {str(k): dict(v) for k, v in (data.get("experiments") or {}).items()}
     ho = data.get("holdout") or {}
     spec.holdout_experiments = {str(k): dict(v) for k, v in (ho.get("experiments") or {}).items()}
@@ -315,10 +369,19 @@ def load_targets(path: str | Path) -> TargetSpec:
         where = f"{label} [[limit]] #{i + 1}"
         try:
             ser = t["series"]
-            spec.limits.append(Limit(str(t.get("name", f"limit {i + 1}")), str(t["experiment"]),
-                                     tuple([ser] if isinstance(ser, str) else ser), float(t["max"]), float(t.get("weight", 5.0))))
+            spec.limits.append(
+                Limit(
+                    str(t.get("name", f"limit {i + 1}")),
+                    str(t["experiment"]),
+                    tuple([ser] if isinstance(ser, str) else ser),
+                    float(t["max"]),
+                    float(t.get("weight", 5.0)),
+                )
+            )
         except KeyError as exc:
-            raise CalibrationError(where, str(exc.args[0]), "missing key", "experiment, series, max (weight, name)") from None
+            raise CalibrationError(
+                where, str(exc.args[0]), "missing key", "experiment, series, max (weight, name)"
+            ) from None
     for i, t in enumerate(data.get("target") or []):
         where = f"{label} [[target]] #{i + 1}"
         try:
@@ -330,7 +393,9 @@ def load_targets(path: str | Path) -> TargetSpec:
             from ..engine.result import COLUMNS
 
             if col not in COLUMNS:
-                raise CalibrationError(where, "column", f"unknown column {col!r}", "a result column: " + ", ".join(COLUMNS))
+                raise CalibrationError(
+                    where, "column", f"unknown column {col!r}", "a result column: " + ", ".join(COLUMNS)
+                )
             unit = _metric_unit(metric, col)
             value = to_si(t["value"], unit) if isinstance(t["value"], str) else float(t["value"])
             tol_raw = t.get("tolerance", 0.1)
@@ -338,10 +403,24 @@ def load_targets(path: str | Path) -> TargetSpec:
             tol = float(tol_raw) if relative else to_si(tol_raw, unit)
             win = t.get("window")
             window = (to_si(win[0], "s"), to_si(win[1], "s")) if win else None
-            spec.metrics.append(MetricTarget(name, str(t.get("scenario", "standard-step")), dict(t.get("set", {})), metric, col,
-                                             value, tol, relative, float(t.get("weight", 1.0)), window))
+            spec.metrics.append(
+                MetricTarget(
+                    name,
+                    str(t.get("scenario", "standard-step")),
+                    dict(t.get("set", {})),
+                    metric,
+                    col,
+                    value,
+                    tol,
+                    relative,
+                    float(t.get("weight", 1.0)),
+                    window,
+                )
+            )
         except KeyError as exc:
-            raise CalibrationError(where, str(exc.args[0]), "missing key", "name, scenario, set, metric, column, value, tolerance") from None
+            raise CalibrationError(
+                where, str(exc.args[0]), "missing key", "name, scenario, set, metric, column, value, tolerance"
+            ) from None
         except UnitError as exc:
             raise CalibrationError(where, "value", str(exc), "a quantity in the metric's unit") from None
     return spec
@@ -368,8 +447,8 @@ class Term:
     def cost(self) -> float:
         """squared: r^2; count (claims): 1 if not "yes", plus COUNT_LAMBDA min(r, 3)^2."""
         if self.loss == "count" and self.verdict:
-            return (0.0 if self.verdict == "yes" else 1.0) + COUNT_LAMBDA * self.residual ** 2
-        return self.residual ** 2
+            return (0.0 if self.verdict == "yes" else 1.0) + COUNT_LAMBDA * self.residual**2
+        return self.residual**2
 
 
 @dataclass
@@ -440,8 +519,12 @@ def _experiment_variant(name: str, opts: Mapping[str, Any]):
         elif k in vals:
             vals[k] = tuple(v) if isinstance(v, list) else v
         else:
-            raise CalibrationError(f"experiments.{name}", k, "not a key of this experiment",
-                                   "points, quick, or one of " + ", ".join(sorted(vals)[:12]) + " ...")
+            raise CalibrationError(
+                f"experiments.{name}",
+                k,
+                "not a key of this experiment",
+                "points, quick, or one of " + ", ".join(sorted(vals)[:12]) + " ...",
+            )
     return replace(e, values=vals, points=pts, points_raw=raw)
 
 
@@ -461,13 +544,15 @@ class Problem:
         if len(set(keys)) != len(keys):
             raise CalibrationError(spec.origin, "free", "a parameter is free twice", ", ".join(keys))
         self.base = load_params(spec.base)
-        self.fixed_set = self.base.derive({k: {"value": v["value"], "source": v["why"]} for k, v in spec.fixed.items()},
-                                          where=f"{spec.origin} [fixed]")
+        self.fixed_set = self.base.derive(
+            {k: {"value": v["value"], "source": v["why"]} for k, v in spec.fixed.items()},
+            where=f"{spec.origin} [fixed]",
+        )
         self._claims = None
         self._exps: dict[str, dict] = {}
         import uuid
 
-        self.token = uuid.uuid4().hex              # names this problem's copy in a worker process
+        self.token = uuid.uuid4().hex  # names this problem's copy in a worker process
 
     # -- parameters
     def pset(self, u: Sequence[float], name: str = "calibration-trial") -> ParameterSet:
@@ -490,9 +575,13 @@ class Problem:
             from ..report.claims import load_claims
 
             rows = load_claims()
-            sel = [r for r in rows if r["basis"] in self.spec.basis
-                   and any(fnmatch.fnmatchcase(r["claim_id"], p) for p in self.spec.claims)
-                   and not any(fnmatch.fnmatchcase(r["claim_id"], p) for p in self.spec.exclude)]
+            sel = [
+                r
+                for r in rows
+                if r["basis"] in self.spec.basis
+                and any(fnmatch.fnmatchcase(r["claim_id"], p) for p in self.spec.claims)
+                and not any(fnmatch.fnmatchcase(r["claim_id"], p) for p in self.spec.exclude)
+            ]
             self._claims = sel
         return self._claims
 
@@ -505,14 +594,26 @@ class Problem:
 
             shipped = set(shipped_experiments())
             if split == "fit":
-                needed = sorted(({c["experiment"] for c in self.claims() if not self._listed_holdout(c["claim_id"])}
-                                 | {lim.experiment for lim in self.spec.limits}) & shipped)
+                needed = sorted(
+                    (
+                        {c["experiment"] for c in self.claims() if not self._listed_holdout(c["claim_id"])}
+                        | {lim.experiment for lim in self.spec.limits}
+                    )
+                    & shipped
+                )
                 opts = dict(self.spec.experiments)
             else:
-                needed = sorted(({c["experiment"] for c in self.claims() if self._listed_holdout(c["claim_id"])}
-                                 | set(self.spec.holdout_experiments)) & shipped)
-                opts = {k: {**self.spec.experiments.get(k, {}), **self.spec.holdout_experiments.get(k, {})}
-                        for k in set(self.spec.experiments) | set(self.spec.holdout_experiments)}
+                needed = sorted(
+                    (
+                        {c["experiment"] for c in self.claims() if self._listed_holdout(c["claim_id"])}
+                        | set(self.spec.holdout_experiments)
+                    )
+                    & shipped
+                )
+                opts = {
+                    k: {**self.spec.experiments.get(k, {}), **self.spec.holdout_experiments.get(k, {})}
+                    for k in set(self.spec.experiments) | set(self.spec.holdout_experiments)
+                }
             self._exps[split] = {n: _experiment_variant(n, opts.get(n, {})) for n in needed}
         return self._exps[split]
 
@@ -545,8 +646,11 @@ class Problem:
         if not self.spec.holdout_experiments and not self.spec.holdout_claims:
             return set()
         exps = set(self.spec.holdout_experiments)
-        return {c["claim_id"] for c in self.claims() if c["experiment"] in exps
-                or any(fnmatch.fnmatchcase(c["claim_id"], p) for p in self.spec.holdout_claims)}
+        return {
+            c["claim_id"]
+            for c in self.claims()
+            if c["experiment"] in exps or any(fnmatch.fnmatchcase(c["claim_id"], p) for p in self.spec.holdout_claims)
+        }
 
     def evaluate(self, u: Sequence[float], split: str = "fit", *, pset: ParameterSet | None = None) -> Evaluation:
         from ..experiments import run_experiment
@@ -571,7 +675,9 @@ class Problem:
             rows = evaluate_claims(outs, ps.name, claims, fails)
             for r in rows:
                 w = self.spec.weights.get(r["claim_id"], 1.0)
-                terms.append(Term(r["claim_id"], _claim_residual(r), w, r["verdict"], r["simulated"], r["basis"], self.spec.loss))
+                terms.append(
+                    Term(r["claim_id"], _claim_residual(r), w, r["verdict"], r["simulated"], r["basis"], self.spec.loss)
+                )
                 counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
         if split == "fit":
             for mt in self.spec.metrics:
@@ -617,7 +723,7 @@ def _eval_fit(problem: Problem, u) -> Evaluation:
     try:
         return _worker_problem(problem).evaluate(np.asarray(u, float), "fit")
     except Exception as exc:  # a trial that breaks the model is a bad trial, not a crash
-        return Evaluation(R_CLIP ** 2, [], {}, [], 0.0, f"{type(exc).__name__}: {exc}")
+        return Evaluation(R_CLIP**2, [], {}, [], 0.0, f"{type(exc).__name__}: {exc}")
 
 
 def _eval_split(problem: Problem, u, split: str) -> Evaluation:
@@ -625,7 +731,12 @@ def _eval_split(problem: Problem, u, split: str) -> Evaluation:
 
 
 # what an evaluation imports: loaded once in the fork server of the local pool
-PRELOAD = ("hydrorig.identify.calibrate", "hydrorig.report.claims", "hydrorig.experiments.procedures", "hydrorig.tuning")
+PRELOAD = (
+    "hydrorig.identify.calibrate",
+    "hydrorig.report.claims",
+    "hydrorig.experiments.procedures",
+    "hydrorig.tuning",
+)
 
 
 class _Pool:
@@ -659,7 +770,7 @@ class _Pool:
                     self.progress(1, self.best)
 
         outs = self._run([Job(_eval_fit, np.asarray(u, float)) for u in us], tick)
-        return [o.value if o.ok else Evaluation(R_CLIP ** 2, [], {}, [], 0.0, o.error) for o in outs]
+        return [o.value if o.ok else Evaluation(R_CLIP**2, [], {}, [], 0.0, o.error) for o in outs]
 
     def map_misfit(self, fn, us):  # the ``workers=`` callable of differential_evolution
         return [e.misfit for e in self.map_eval(list(us))]
@@ -669,8 +780,12 @@ class _Pool:
 
         o = self._run([Job(_eval_split, np.asarray(u, float), split)])[0]
         if not o.ok:
-            raise CalibrationError(self.problem.spec.origin, split, f"the {split} evaluation failed: {o.error}",
-                                   "a set the experiments can run")
+            raise CalibrationError(
+                self.problem.spec.origin,
+                split,
+                f"the {split} evaluation failed: {o.error}",
+                "a set the experiments can run",
+            )
         return o.value
 
     def close(self):
@@ -685,12 +800,12 @@ def _misfit(u) -> float:  # differential_evolution's objective; the evaluations 
 @dataclass
 class Sensitivity:
     key: str
-    step: float                 # in the fitted unit scale (fraction of the bound range)
+    step: float  # in the fitted unit scale (fraction of the bound range)
     misfit_minus: float
     misfit_plus: float
-    dmisfit: float              # (plus - minus) / (2 step): per unit of the bound range
+    dmisfit: float  # (plus - minus) / (2 step): per unit of the bound range
     curvature: float
-    top: list[tuple[str, float]] = field(default_factory=list)   # residuals most moved by this parameter
+    top: list[tuple[str, float]] = field(default_factory=list)  # residuals most moved by this parameter
 
 
 @dataclass
@@ -707,8 +822,8 @@ class CalibrationResult:
     seconds: float
     stages: list[dict]
     date: str = field(default_factory=lambda: _dt.date.today().isoformat())
-    literal: Evaluation | None = None            # the base set itself (no deviation), fit split
-    holdout_literal: Evaluation | None = None    # ... and held-out split
+    literal: Evaluation | None = None  # the base set itself (no deviation), fit split
+    holdout_literal: Evaluation | None = None  # ... and held-out split
 
     def values(self) -> dict[str, float]:
         return {f.key: float(self.pset[f.key]) for f in self.problem.free}
@@ -716,12 +831,21 @@ class CalibrationResult:
     def summary(self) -> dict[str, Any]:
         def yes(ev):
             return None if ev is None else {b: ev.n_yes(b) for b in ("prediction", "derived", None)}
-        return {"misfit_literal": None if self.literal is None else self.literal.misfit,
-                "fit_yes_literal": yes(self.literal), "holdout_yes_literal": yes(self.holdout_literal),
-                "misfit_before": self.before.misfit, "misfit_after": self.after.misfit, "fit_yes_before": yes(self.before),
-                "fit_yes_after": yes(self.after), "holdout_yes_before": yes(self.holdout_before),
-                "holdout_yes_after": yes(self.holdout_after), "values": self.values(), "evaluations": self.evaluations,
-                "seconds": self.seconds}
+
+        return {
+            "misfit_literal": None if self.literal is None else self.literal.misfit,
+            "fit_yes_literal": yes(self.literal),
+            "holdout_yes_literal": yes(self.holdout_literal),
+            "misfit_before": self.before.misfit,
+            "misfit_after": self.after.misfit,
+            "fit_yes_before": yes(self.before),
+            "fit_yes_after": yes(self.after),
+            "holdout_yes_before": yes(self.holdout_before),
+            "holdout_yes_after": yes(self.holdout_after),
+            "values": self.values(),
+            "evaluations": self.evaluations,
+            "seconds": self.seconds,
+        }
 
     def to_toml(self, name: str, description: str = "", header: str = "") -> str:
         """The calibrated set: derived from the base, each deviation with bound, value and justification."""
@@ -730,37 +854,58 @@ class CalibrationResult:
         sens = {s.key: s for s in self.sensitivities}
         for f in p.free:
             s = sens.get(f.key)
-            sn = (f"; misfit {self.after.misfit:.4g} here, {s.misfit_minus:.4g} / {s.misfit_plus:.4g} at -/+{100 * s.step:g} % "
-                  f"of the bound range" if s else "")
-            srcs[f.key] = (f"calibrated by hydrorig calibrate ({Path(p.spec.origin).name}, {self.date}): "
-                           f"{p.base.display(f.key)} in {p.spec.base} -> {self.pset.display(f.key)}, bound {f.bounds_text}{sn}. "
-                           f"Why: {f.why or 'not given'}")
+            sn = (
+                f"; misfit {self.after.misfit:.4g} here, {s.misfit_minus:.4g} / {s.misfit_plus:.4g} at -/+{100 * s.step:g} % "
+                f"of the bound range"
+                if s
+                else ""
+            )
+            srcs[f.key] = (
+                f"calibrated by hydrorig calibrate ({Path(p.spec.origin).name}, {self.date}): "
+                f"{p.base.display(f.key)} in {p.spec.base} -> {self.pset.display(f.key)}, bound {f.bounds_text}{sn}. "
+                f"Why: {f.why or 'not given'}"
+            )
             keys.append(f.key)
         if p.spec.recalibrate_amplifier and "amplifier.gain" not in keys:
-            srcs["amplifier.gain"] = (f"{AMP_SOURCE}: {p.base.display('amplifier.gain')} in {p.spec.base} -> "
-                                      f"{self.pset.display('amplifier.gain')}")
+            srcs["amplifier.gain"] = (
+                f"{AMP_SOURCE}: {p.base.display('amplifier.gain')} in {p.spec.base} -> "
+                f"{self.pset.display('amplifier.gain')}"
+            )
             keys.append("amplifier.gain")
         for k, v in p.spec.fixed.items():
-            srcs[k] = f"held deviation ({Path(p.spec.origin).name}): {p.base.display(k)} in {p.spec.base} -> " \
-                      f"{p.fixed_set.display(k)}. Why: {v['why']}"
+            srcs[k] = (
+                f"held deviation ({Path(p.spec.origin).name}): {p.base.display(k)} in {p.spec.base} -> "
+                f"{p.fixed_set.display(k)}. Why: {v['why']}"
+            )
             keys.append(k)
         ps = ParameterSet(name, self.pset.values, {**self.pset.sources, **srcs}, "", description)
         order = [k for k in SPECS if k in keys]
         text = ps.to_toml(only=order, base=p.spec.base)
         b, a = (self.literal or self.before), self.after
         lines = [header.rstrip()] if header else []
-        lines += [f"# calibrated with hydrorig calibrate on {self.date}: targets {Path(p.spec.origin).name}",
-                  f"# misfit ({p.spec.base} -> this set) {b.misfit:.4g} -> {a.misfit:.4g}; claims yes (fitted): "
-                  + ", ".join(f"{k or 'all'} {b.n_yes(k)[0]}/{b.n_yes(k)[1]} -> {a.n_yes(k)[0]}/{a.n_yes(k)[1]}"
-                              for k in ("prediction", None))]
+        lines += [
+            f"# calibrated with hydrorig calibrate on {self.date}: targets {Path(p.spec.origin).name}",
+            f"# misfit ({p.spec.base} -> this set) {b.misfit:.4g} -> {a.misfit:.4g}; claims yes (fitted): "
+            + ", ".join(
+                f"{k or 'all'} {b.n_yes(k)[0]}/{b.n_yes(k)[1]} -> {a.n_yes(k)[0]}/{a.n_yes(k)[1]}"
+                for k in ("prediction", None)
+            ),
+        ]
         if self.holdout_after is not None and self.holdout_before is not None:
             hb, ha = (self.holdout_literal or self.holdout_before), self.holdout_after
-            lines.append("# held out: " + ", ".join(f"{k or 'all'} {hb.n_yes(k)[0]}/{hb.n_yes(k)[1]} -> {ha.n_yes(k)[0]}/{ha.n_yes(k)[1]}"
-                                                    for k in ("prediction", None)))
+            lines.append(
+                "# held out: "
+                + ", ".join(
+                    f"{k or 'all'} {hb.n_yes(k)[0]}/{hb.n_yes(k)[1]} -> {ha.n_yes(k)[0]}/{ha.n_yes(k)[1]}"
+                    for k in ("prediction", None)
+                )
+            )
         return "\n".join(lines) + "\n" + text
 
 
-def _sensitivities(pool: _Pool, problem: Problem, u: np.ndarray, base: Evaluation, step: float = 0.1) -> list[Sensitivity]:
+def _sensitivities(
+    pool: _Pool, problem: Problem, u: np.ndarray, base: Evaluation, step: float = 0.1
+) -> list[Sensitivity]:
     trials = []
     for i in range(len(u)):
         for sgn in (-1.0, 1.0):
@@ -775,7 +920,9 @@ def _sensitivities(pool: _Pool, problem: Problem, u: np.ndarray, base: Evaluatio
         hm = u[i] - max(u[i] - step, 0.0)
         hp = min(u[i] + step, 1.0) - u[i]
         d = (ep.misfit - em.misfit) / max(hm + hp, 1e-12)
-        curv = ((ep.misfit - base.misfit) / max(hp, 1e-12) - (base.misfit - em.misfit) / max(hm, 1e-12)) / max(0.5 * (hm + hp), 1e-12)
+        curv = ((ep.misfit - base.misfit) / max(hp, 1e-12) - (base.misfit - em.misfit) / max(hm, 1e-12)) / max(
+            0.5 * (hm + hp), 1e-12
+        )
         moved = {}
         for t in ep.terms + em.terms:
             moved[t.name] = max(moved.get(t.name, 0.0), abs(t.residual - r0.get(t.name, t.residual)))
@@ -784,10 +931,19 @@ def _sensitivities(pool: _Pool, problem: Problem, u: np.ndarray, base: Evaluatio
     return out
 
 
-def calibrate(spec: TargetSpec, free: Sequence[FreeParameter] | None = None, *, workers: int | None = None,
-              maxiter: int | None = None, popsize: int | None = None, seed: int | None = None, local: bool | None = None,
-              start: ParameterSet | None = None, progress: Callable[[int, float], None] | None = None,
-              on_stage: Callable[[str, int], None] | None = None) -> CalibrationResult:
+def calibrate(
+    spec: TargetSpec,
+    free: Sequence[FreeParameter] | None = None,
+    *,
+    workers: int | None = None,
+    maxiter: int | None = None,
+    popsize: int | None = None,
+    seed: int | None = None,
+    local: bool | None = None,
+    start: ParameterSet | None = None,
+    progress: Callable[[int, float], None] | None = None,
+    on_stage: Callable[[str, int], None] | None = None,
+) -> CalibrationResult:
     """Fit the free parameters of ``spec`` (module docstring): global stage, local stage, report.
 
     ``workers``: processes for the evaluations (default: the cores, at most 2 on CI machines
@@ -818,9 +974,20 @@ def calibrate(spec: TargetSpec, free: Sequence[FreeParameter] | None = None, *, 
             rng = np.random.default_rng(seed)
             init = rng.random((max(5, popsize * n), n))
             init[0] = u_start
-            res = differential_evolution(_misfit, [(0.0, 1.0)] * n, maxiter=maxiter, popsize=popsize, init=init, seed=seed,
-                                         polish=False, updating="deferred", workers=pool.map_misfit, tol=1e-6,
-                                         mutation=(0.5, 1.0), recombination=0.7)
+            res = differential_evolution(
+                _misfit,
+                [(0.0, 1.0)] * n,
+                maxiter=maxiter,
+                popsize=popsize,
+                init=init,
+                seed=seed,
+                polish=False,
+                updating="deferred",
+                workers=pool.map_misfit,
+                tol=1e-6,
+                mutation=(0.5, 1.0),
+                recombination=0.7,
+            )
             stages.append({"stage": "global", "misfit": float(res.fun), "evaluations": int(res.nfev)})
             if res.fun < best.misfit:
                 best_u = np.asarray(res.x)
@@ -838,8 +1005,9 @@ def calibrate(spec: TargetSpec, free: Sequence[FreeParameter] | None = None, *, 
                 r = ev.residuals
                 return r if r.size == best.residuals.size else np.full(best.residuals.size, R_CLIP)
 
-            ls = least_squares(resid, best_u, bounds=(0.0, 1.0), diff_step=0.03, max_nfev=10 * (n + 1), method="trf",
-                               x_scale=1.0)
+            ls = least_squares(
+                resid, best_u, bounds=(0.0, 1.0), diff_step=0.03, max_nfev=10 * (n + 1), method="trf", x_scale=1.0
+            )
             ev = pool.map_eval([ls.x])[0]
             stages.append({"stage": "local", "misfit": float(ev.misfit), "evaluations": int(ls.nfev)})
             if ev.misfit < best.misfit:
@@ -856,7 +1024,20 @@ def calibrate(spec: TargetSpec, free: Sequence[FreeParameter] | None = None, *, 
             ho_a = pool.split(best_u, "holdout")
             ho_l = problem.evaluate([], "holdout", pset=problem.base)
         pset = problem.pset(best_u, name="calibrated")
-        return CalibrationResult(problem, np.asarray(best_u), pset, before, best, ho_b, ho_a, sens, pool.count,
-                                 time.perf_counter() - t0, stages, literal=lit, holdout_literal=ho_l)
+        return CalibrationResult(
+            problem,
+            np.asarray(best_u),
+            pset,
+            before,
+            best,
+            ho_b,
+            ho_a,
+            sens,
+            pool.count,
+            time.perf_counter() - t0,
+            stages,
+            literal=lit,
+            holdout_literal=ho_l,
+        )
     finally:
         pool.close()

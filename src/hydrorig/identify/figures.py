@@ -50,9 +50,11 @@ def plot_friction(ident, logs, path) -> Path:
     fit = ident.details["fit"]
     ww = np.linspace(0, w.max() * 1.1, 50)
     c = np.asarray(fit["cov"])
-    band = 1.96 * np.sqrt(np.clip(c[0, 0] + 2 * ww * c[0, 1] + ww ** 2 * c[1, 1], 0, None))
+    band = 1.96 * np.sqrt(np.clip(c[0, 0] + 2 * ww * c[0, 1] + ww**2 * c[1, 1], 0, None))
     yy = fit["intercept"] + fit["slope"] * ww
-    ax[1].plot(ww, yy, "-", label=f"T_fc = {ident['coulomb'].value:.4g} N m, B_p = {ident['viscous'].value:.4g} N m s/rad")
+    ax[1].plot(
+        ww, yy, "-", label=f"T_fc = {ident['coulomb'].value:.4g} N m, B_p = {ident['viscous'].value:.4g} N m s/rad"
+    )
     ax[1].fill_between(ww, yy - band, yy + band, alpha=0.2, label="95 % band of the line")
     ax[1].set_xlabel("swashplate speed (rad/s)")
     ax[1].set_ylabel("frictional torque T_f (N m)")
@@ -69,11 +71,18 @@ def plot_pressure_torque(ident, path) -> Path:
     b = ident.details["fit"]
     for c in ident.details["curves"]:
         pm = np.nanmean(c["P"])
-        l, = ax[0].plot(np.degrees(c["theta"]), c["T"], "o", ms=2.5)
+        (l,) = ax[0].plot(np.degrees(c["theta"]), c["T"], "o", ms=2.5)
         th = c["theta"]
-        ax[0].plot(np.degrees(th), b[0] + b[1] * th - b[2] * c["P"] + b[3] * c["P"] * th, "-", lw=0.8, color=l.get_color())
-        ax[0].text(np.degrees(th[-1]) if np.isfinite(th[-1]) else 19, c["T"][-1] if np.isfinite(c["T"][-1]) else 0,
-                   f" {pm / MPA:.1f}", fontsize=6, va="center")
+        ax[0].plot(
+            np.degrees(th), b[0] + b[1] * th - b[2] * c["P"] + b[3] * c["P"] * th, "-", lw=0.8, color=l.get_color()
+        )
+        ax[0].text(
+            np.degrees(th[-1]) if np.isfinite(th[-1]) else 19,
+            c["T"][-1] if np.isfinite(c["T"][-1]) else 0,
+            f" {pm / MPA:.1f}",
+            fontsize=6,
+            va="center",
+        )
     ax[0].set_xlabel("swashplate angle (deg)")
     ax[0].set_ylabel("T_d - T_f (N m)")
     ax[0].set_title("Figure B.8: points; lines: Eq B.22 fitted (labels: MPa)", fontsize=8)
@@ -83,14 +92,17 @@ def plot_pressure_torque(ident, path) -> Path:
         j = ln["index"]
         P = np.array([c["P"][j] for c in ident.details["curves"]])
         T = np.array([c["T"][j] for c in ident.details["curves"]])
-        l, = ax[1].plot(P / MPA, T, "o", ms=3, label=f"{ln['angle_deg']:.0f} deg")
+        (l,) = ax[1].plot(P / MPA, T, "o", ms=3, label=f"{ln['angle_deg']:.0f} deg")
         pp = np.linspace(0, np.nanmax(P) if np.isfinite(P).any() else 8e6, 20)
         ax[1].plot(pp / MPA, ln["intercept"] + ln["slope"] * pp, "-", lw=0.8, color=l.get_color())
     ax[1].set_xlabel("pressure (MPa)")
     ax[1].set_ylabel("T_d - T_f (N m)")
     e = ident.estimates
-    ax[1].set_title(f"Figure B.9: S1 {e['s1'].value:.3g}, S2 {e['s2'].value:.3g}, Kp1 {e['kp1'].value:.3g}, "
-                    f"Kp2 {e['kp2'].value:.3g}", fontsize=8)
+    ax[1].set_title(
+        f"Figure B.9: S1 {e['s1'].value:.3g}, S2 {e['s2'].value:.3g}, Kp1 {e['kp1'].value:.3g}, "
+        f"Kp2 {e['kp2'].value:.3g}",
+        fontsize=8,
+    )
     ax[1].legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
@@ -113,8 +125,11 @@ def plot_motor_friction(ident, path) -> Path:
     ax.set_xlabel("motor speed (rad/s)")
     ax.set_ylabel("inlet pressure (MPa)")
     e = ident.estimates
-    ax.set_title(f"Figure D.3: T_sm {e['static_friction'].value:.3g} N m, T_fm {e['coulomb'].value:.3g} N m, "
-                 f"B_m {e['viscous'].value:.3g} N m s/rad", fontsize=8)
+    ax.set_title(
+        f"Figure D.3: T_sm {e['static_friction'].value:.3g} N m, T_fm {e['coulomb'].value:.3g} N m, "
+        f"B_m {e['viscous'].value:.3g} N m s/rad",
+        fontsize=8,
+    )
     ax.legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
@@ -130,7 +145,9 @@ def plot_sensor(ident, kind, path) -> Path:
     if kind.name == "flowmeter":
         q = fit(y)
         ax[0].plot(x, np.sqrt(np.clip(y, 0, None)), "o", ms=3, label="sqrt(raw output)")
-        ax[0].plot(xx, xx / fit.q_fs * math.sqrt(fit.v_fs), "-", label=f"Eq A.1: Q_fs = {fit.q_fs:.4g} {kind.input_unit}")
+        ax[0].plot(
+            xx, xx / fit.q_fs * math.sqrt(fit.v_fs), "-", label=f"Eq A.1: Q_fs = {fit.q_fs:.4g} {kind.input_unit}"
+        )
         ax[0].set_ylabel("sqrt(V)")
         ax[1].plot(x, q - x, "o", ms=3)
         ax[1].set_ylabel(f"error ({kind.input_unit})")

@@ -25,15 +25,15 @@ not print are assumptions, stated above and in :data:`SENSORS`.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Mapping
 
 import numpy as np
 
 __all__ = ["Sensor", "SENSORS", "Measurement", "BRUSH_MOTOR_KT", "DAQ_LSB"]
 
-BRUSH_MOTOR_KT = 0.28         # N m/A, Appendix A.7
-DAQ_LSB = 20.0 / 2 ** 16      # V, 16-bit over +-10 V (Appendix A.1)
+BRUSH_MOTOR_KT = 0.28  # N m/A, Appendix A.7
+DAQ_LSB = 20.0 / 2**16  # V, 16-bit over +-10 V (Appendix A.1)
 GPM = 3.785411784e-3 / 60.0
 
 
@@ -59,16 +59,46 @@ class Sensor:
 
 
 SENSORS: dict[str, Sensor] = {
-    "angle": Sensor("angle", "rad", 0.125 / math.radians(1.0), 0.0, 0.02,
-                    "Appendix A.2: RVIT R60D, 0.125 V/deg, scatter +-0.02 V in the adjusted 20-45 deg range"),
-    "pressure": Sensor("pressure", "Pa", 5.0 / 20.7e6, 0.0, 0.05,
-                       "Appendix A.3: Sensotec Z/6415, scatter +-0.05 V (0.5 % FS); 0-5 V for 0-20.7 MPa assumed"),
-    "speed": Sensor("speed", "rad/s", 6.43 / 200.0, 0.0, 0.045,
-                    "Appendix A.4: Kearfott tachometer, scatter +-0.045 V (0.7 % FS); 200 rad/s full scale assumed"),
-    "current": Sensor("current", "A", 0.5, 0.0, 0.075,
-                      "Appendix A.7: brush DC motor current, scatter +-0.15 A (0.5 V/A transducer assumed)"),
-    "flow": Sensor("flow", "m^3/s", 10.0 / (19e-3 / 60.0), 0.0, 0.15 * GPM * 10.0 / (19e-3 / 60.0),
-                   "Appendix A.5: Ramapo V-5 flow meter after its square-root amplifier, +-0.15 GPM (1.6 % FS); 10 V for 19 l/min assumed"),
+    "angle": Sensor(
+        "angle",
+        "rad",
+        0.125 / math.radians(1.0),
+        0.0,
+        0.02,
+        "Appendix A.2: RVIT R60D, 0.125 V/deg, scatter +-0.02 V in the adjusted 20-45 deg range",
+    ),
+    "pressure": Sensor(
+        "pressure",
+        "Pa",
+        5.0 / 20.7e6,
+        0.0,
+        0.05,
+        "Appendix A.3: Sensotec Z/6415, scatter +-0.05 V (0.5 % FS); 0-5 V for 0-20.7 MPa assumed",
+    ),
+    "speed": Sensor(
+        "speed",
+        "rad/s",
+        6.43 / 200.0,
+        0.0,
+        0.045,
+        "Appendix A.4: Kearfott tachometer, scatter +-0.045 V (0.7 % FS); 200 rad/s full scale assumed",
+    ),
+    "current": Sensor(
+        "current",
+        "A",
+        0.5,
+        0.0,
+        0.075,
+        "Appendix A.7: brush DC motor current, scatter +-0.15 A (0.5 V/A transducer assumed)",
+    ),
+    "flow": Sensor(
+        "flow",
+        "m^3/s",
+        10.0 / (19e-3 / 60.0),
+        0.0,
+        0.15 * GPM * 10.0 / (19e-3 / 60.0),
+        "Appendix A.5: Ramapo V-5 flow meter after its square-root amplifier, +-0.15 GPM (1.6 % FS); 10 V for 19 l/min assumed",
+    ),
     "daq": Sensor("daq", "V", 1.0, 0.0, 0.015, "Appendix A.1.1: DAQ analog input, +-0.015 V scatter"),
 }
 
@@ -86,12 +116,12 @@ class Measurement:
 
     seed: int = 0
     noise: bool = True
-    scale: float = 1.0                 # multiplies every scatter (0: ideal, 1: Appendix A)
-    kt_cal: float = BRUSH_MOTOR_KT     # N m/A used to turn the measured current into torque
-    kt_true: float = BRUSH_MOTOR_KT    # N m/A of the motor itself (a calibration error if different)
+    scale: float = 1.0  # multiplies every scatter (0: ideal, 1: Appendix A)
+    kt_cal: float = BRUSH_MOTOR_KT  # N m/A used to turn the measured current into torque
+    kt_true: float = BRUSH_MOTOR_KT  # N m/A of the motor itself (a calibration error if different)
     sensors: Mapping[str, Sensor] = field(default_factory=lambda: dict(SENSORS))
 
-    def with_(self, **kw) -> "Measurement":
+    def with_(self, **kw) -> Measurement:
         return replace(self, **kw)
 
     def _rng(self, name: str) -> np.random.Generator:
@@ -104,7 +134,7 @@ class Measurement:
             return x.copy()
         rng = np.random.default_rng([self.seed, sum(map(ord, name)), salt])
         v = s.gain * x + s.offset + rng.normal(0.0, 0.5 * s.scatter * self.scale, x.shape)
-        v = np.round(v / DAQ_LSB) * DAQ_LSB                         # 16-bit DAQ
+        v = np.round(v / DAQ_LSB) * DAQ_LSB  # 16-bit DAQ
         return (v - s.offset) / s.gain
 
     def torque(self, t_nm: np.ndarray, *, salt: int = 0) -> np.ndarray:
@@ -112,5 +142,5 @@ class Measurement:
         i = np.asarray(t_nm, float) / self.kt_true
         if self.noise and self.scale != 0.0:
             rng = np.random.default_rng([self.seed, 7, salt])
-            i = i + rng.normal(0.0, 0.075 * self.scale, i.shape)    # +-0.15 A scatter (2 sigma)
+            i = i + rng.normal(0.0, 0.075 * self.scale, i.shape)  # +-0.15 A scatter (2 sigma)
         return self.kt_cal * i

@@ -26,8 +26,8 @@ supply held by the relief valve at ``bench.supply_pressure``).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 
@@ -44,11 +44,19 @@ _LABEL = "Section D.2, Eq D.7, Figure D.3"
 _UNITS = {"t": "s", "pressure": "MPa", "speed": "rad/s", "opening": ""}
 
 
-def motor_friction_test(params: ParameterSet | str | None = "thesis", *, cycles: int = 3, open_time: float = 20.0,
-                        close_time: float = 20.0, hold: float = 1.0, crack: tuple[float, float] = (0.002, 4.0),
-                        supply: float | None = None,
-                        measurement: Measurement | None = None, overrides: Mapping | None = None,
-                        out_dir: str | Path | None = None) -> list[DataLog]:
+def motor_friction_test(
+    params: ParameterSet | str | None = "thesis",
+    *,
+    cycles: int = 3,
+    open_time: float = 20.0,
+    close_time: float = 20.0,
+    hold: float = 1.0,
+    crack: tuple[float, float] = (0.002, 4.0),
+    supply: float | None = None,
+    measurement: Measurement | None = None,
+    overrides: Mapping | None = None,
+    out_dir: str | Path | None = None,
+) -> list[DataLog]:
     """Make the data of the motor friction test (Section D.2, six steps) on the virtual rig.
 
     One log: ``cycles`` times (step 6) the needle held closed ``hold`` s (step 2), cracked open
@@ -65,20 +73,41 @@ def motor_friction_test(params: ParameterSet | str | None = "thesis", *, cycles:
     t = 0.0
     for _ in range(int(cycles)):
         c0, ct = crack
-        pts += [(t + hold, 0.0), (t + hold + ct, c0), (t + hold + ct + open_time, 1.0),
-                (t + hold + ct + open_time + close_time, 0.0)]
+        pts += [
+            (t + hold, 0.0),
+            (t + hold + ct, c0),
+            (t + hold + ct + open_time, 1.0),
+            (t + hold + ct + open_time + close_time, 0.0),
+        ]
         t += hold + ct + open_time + close_time
     pts.append((t + hold, 0.0))
-    keys = {"scenario.name": "motor-friction-test", "scenario.circuit": "motor-needle", "scenario.duration": pts[-1][0],
-            "command.times": [p[0] for p in pts], "command.values": [p[1] for p in pts], "command.interpolation": "linear"}
+    keys = {
+        "scenario.name": "motor-friction-test",
+        "scenario.circuit": "motor-needle",
+        "scenario.duration": pts[-1][0],
+        "command.times": [p[0] for p in pts],
+        "command.values": [p[1] for p in pts],
+        "command.interpolation": "linear",
+    }
     if supply is not None:
         keys["bench.supply_pressure"] = float(supply)
     r = hr.simulate(hr.make_scenario(**keys), params=pset)
     opening = np.interp(r.t, [p[0] for p in pts], [p[1] for p in pts])
-    sig = {"t": r.t.copy(), "pressure": meas.measure("pressure", r["pump_pressure_Pa"], salt=1),
-           "speed": meas.measure("speed", r["motor_speed_rad_s"], salt=2), "opening": opening}
-    return [make_log("motor-friction", sig, _UNITS, out_dir,
-                     f"hydrorig virtual rig: hydraulic motor friction test (Section D.2), {cycles} cycles, set {pset.name}")]
+    sig = {
+        "t": r.t.copy(),
+        "pressure": meas.measure("pressure", r["pump_pressure_Pa"], salt=1),
+        "speed": meas.measure("speed", r["motor_speed_rad_s"], salt=2),
+        "opening": opening,
+    }
+    return [
+        make_log(
+            "motor-friction",
+            sig,
+            _UNITS,
+            out_dir,
+            f"hydrorig virtual rig: hydraulic motor friction test (Section D.2), {cycles} cycles, set {pset.name}",
+        )
+    ]
 
 
 def _events(t: np.ndarray, w: np.ndarray, on: float, off: float, rest: float) -> list[tuple[int, int]]:
@@ -118,27 +147,36 @@ def _breakaway(t: np.ndarray, p: np.ndarray, p10: np.ndarray, r0: int, i: int, d
     d = p10[seg + lag] - p10[seg]
     # a drop from near the highest pressure of the stop (drops elsewhere, e.g. as the motor
     # stops at the end of the previous closing, are not break-aways)
-    top = float(p10[r0:i + 1].max())
+    top = float(p10[r0 : i + 1].max())
     hits = np.flatnonzero((d < -drop) & (p10[seg] > top - 0.5 * drop))
     if hits.size == 0:
         return None
     k = seg[hits[0]]
     lo, hi = max(r0, k - lag), min(len(p) - 1, k + lag)
-    ib = lo + int(np.argmax(p10[lo:hi + 1]))
+    ib = lo + int(np.argmax(p10[lo : hi + 1]))
     j1 = max(1, ib - max(1, int(0.002 / dt)))
     j0 = max(r0, j1 - int(0.2 / dt))
     if j1 - j0 < 10:
         return float(p10[ib])
     tt = t[j0:j1] - t[ib]
-    bb = linear_regression(tt, p[j0:j1], design=np.column_stack([np.ones_like(tt), tt, tt ** 2]))[0]
+    bb = linear_regression(tt, p[j0:j1], design=np.column_stack([np.ones_like(tt), tt, tt**2]))[0]
     return float(bb[0])
 
 
-def identify_motor_friction(data, mapping=None, *, displacement: float = 2.38e-6, start_speed: float = 5.0,
-                            rest_speed: float = 2.0, fit_min_speed: float = 15.0, fit_max_fraction: float = 0.95,
-                            breakaway_drop: float = 0.3e6,
-                            smooth: float = 0.025, figure: str | Path | None = None,
-                            sensors: Mapping | None = None) -> Identification:
+def identify_motor_friction(
+    data,
+    mapping=None,
+    *,
+    displacement: float = 2.38e-6,
+    start_speed: float = 5.0,
+    rest_speed: float = 2.0,
+    fit_min_speed: float = 15.0,
+    fit_max_fraction: float = 0.95,
+    breakaway_drop: float = 0.3e6,
+    smooth: float = 0.025,
+    figure: str | Path | None = None,
+    sensors: Mapping | None = None,
+) -> Identification:
     """T_sm, T_fm and B_m from the pressure-speed test (Section D.2, Figure D.3).
 
     Parameters
@@ -183,9 +221,12 @@ def identify_motor_friction(data, mapping=None, *, displacement: float = 2.38e-6
                 peaks.append(pb)
         top = float(np.percentile(w, 99.5))
         if top < 2 * fit_min_speed:
-            raise IdentificationError(log.path, log.sources.get("speed", "speed"),
-                                      f"the motor never turns fast enough for the friction line (top speed {top:.3g} rad/s)",
-                                      f"speeds well above {fit_min_speed:g} rad/s (open the needle valve fully, step 4)")
+            raise IdentificationError(
+                log.path,
+                log.sources.get("speed", "speed"),
+                f"the motor never turns fast enough for the friction line (top speed {top:.3g} rad/s)",
+                f"speeds well above {fit_min_speed:g} rad/s (open the needle valve fully, step 4)",
+            )
         m = (w > fit_min_speed) & (w < fit_max_fraction * top)
         acc = np.gradient(moving_average(w, 10 * n), t)
         for name, sel in (("opening", m & (acc >= 0)), ("closing", m & (acc < 0))):
@@ -196,12 +237,20 @@ def identify_motor_friction(data, mapping=None, *, displacement: float = 2.38e-6
         allp.append(p[idx])
     W, P = np.concatenate(allw), np.concatenate(allp)
     if W.size < 10:
-        raise IdentificationError(logs[0].path, "speed", f"too few points on the friction line ({W.size})",
-                                  "a slow opening and closing of the needle valve (steps 4-5)")
+        raise IdentificationError(
+            logs[0].path,
+            "speed",
+            f"too few points on the friction line ({W.size})",
+            "a slow opening and closing of the needle valve (steps 4-5)",
+        )
     b, cov, dof, res = linear_regression(W, P)
     if not peaks:
-        raise IdentificationError(logs[0].path, logs[0].sources.get("speed", "speed"), "no start of the motor from rest found",
-                                  "open the needle from closed until the motor starts (step 3)")
+        raise IdentificationError(
+            logs[0].path,
+            logs[0].sources.get("speed", "speed"),
+            "no start of the motor from rest found",
+            "open the needle from closed until the motor starts (step 3)",
+        )
     pk = np.asarray(peaks)
     if pk.size > 1:
         ps_se, ps_dof = float(pk.std(ddof=1) / math.sqrt(pk.size)), pk.size - 1
@@ -215,25 +264,62 @@ def identify_motor_friction(data, mapping=None, *, displacement: float = 2.38e-6
             bb, bc, bd, _ = linear_regression(bw, bp)
             branches[name] = {"coulomb_Pa": bb[0], "slope_Pa_s": bb[1], "n": int(bw.size)}
     est = {
-        "static_friction": Estimate.from_fit("static_friction", pk.mean() * dm, ps_se * dm, ps_dof, unit="N*m",
-                                             key="hydraulic_motor.static_friction", symbol="T_sm",
-                                             note=f"break-away pressure {pk.mean() / MPA:.4g} MPa over {pk.size} start(s)"),
-        "coulomb": Estimate.from_fit("coulomb", b[0] * dm, math.sqrt(cov[0, 0]) * dm, dof, unit="N*m",
-                                     key="hydraulic_motor.coulomb", symbol="T_fm",
-                                     note=f"Coulomb friction pressure {b[0] / MPA:.4g} MPa"),
-        "viscous": Estimate.from_fit("viscous", b[1] * dm, math.sqrt(cov[1, 1]) * dm, dof, unit="N*m*s/rad",
-                                     key="hydraulic_motor.viscous", symbol="B_m",
-                                     note=f"pressure viscous coefficient {b[1]:.5g} Pa s/rad"),
+        "static_friction": Estimate.from_fit(
+            "static_friction",
+            pk.mean() * dm,
+            ps_se * dm,
+            ps_dof,
+            unit="N*m",
+            key="hydraulic_motor.static_friction",
+            symbol="T_sm",
+            note=f"break-away pressure {pk.mean() / MPA:.4g} MPa over {pk.size} start(s)",
+        ),
+        "coulomb": Estimate.from_fit(
+            "coulomb",
+            b[0] * dm,
+            math.sqrt(cov[0, 0]) * dm,
+            dof,
+            unit="N*m",
+            key="hydraulic_motor.coulomb",
+            symbol="T_fm",
+            note=f"Coulomb friction pressure {b[0] / MPA:.4g} MPa",
+        ),
+        "viscous": Estimate.from_fit(
+            "viscous",
+            b[1] * dm,
+            math.sqrt(cov[1, 1]) * dm,
+            dof,
+            unit="N*m*s/rad",
+            key="hydraulic_motor.viscous",
+            symbol="B_m",
+            note=f"pressure viscous coefficient {b[1]:.5g} Pa s/rad",
+        ),
         "static_pressure": Estimate.from_fit("static_pressure", pk.mean(), ps_se, ps_dof, unit="Pa", display="MPa"),
-        "coulomb_pressure": Estimate.from_fit("coulomb_pressure", b[0], math.sqrt(cov[0, 0]), dof, unit="Pa", display="MPa"),
+        "coulomb_pressure": Estimate.from_fit(
+            "coulomb_pressure", b[0], math.sqrt(cov[0, 0]), dof, unit="Pa", display="MPa"
+        ),
         "pressure_viscous": Estimate.from_fit("pressure_viscous", b[1], math.sqrt(cov[1, 1]), dof, unit="Pa*s/rad"),
     }
-    ident = Identification("motor-friction", _LABEL, est, fmt_files(logs),
-                           details={"peaks_Pa": pk.tolist(), "fit": b.tolist(), "branches": branches, "displacement": dm,
-                                    "points": (W, P), "logs": logs, "smooth_samples": n})
+    ident = Identification(
+        "motor-friction",
+        _LABEL,
+        est,
+        fmt_files(logs),
+        details={
+            "peaks_Pa": pk.tolist(),
+            "fit": b.tolist(),
+            "branches": branches,
+            "displacement": dm,
+            "points": (W, P),
+            "logs": logs,
+            "smooth_samples": n,
+        },
+    )
     if "opening" in branches and "closing" in branches:
         d = branches["opening"]["coulomb_Pa"] - branches["closing"]["coulomb_Pa"]
-        ident.notes.append(f"hysteresis: the opening branch's Coulomb pressure is {d / MPA:+.3f} MPa from the closing branch's")
+        ident.notes.append(
+            f"hysteresis: the opening branch's Coulomb pressure is {d / MPA:+.3f} MPa from the closing branch's"
+        )
     if figure is not None:
         from .figures import plot_motor_friction
 

@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 from scipy import stats
@@ -67,7 +68,7 @@ class Estimate:
     note: str = ""
 
     @classmethod
-    def from_fit(cls, name: str, value: float, stderr: float, dof: int, **kw) -> "Estimate":
+    def from_fit(cls, name: str, value: float, stderr: float, dof: int, **kw) -> Estimate:
         q = float(stats.t.ppf(0.975, max(dof, 1))) if dof > 0 else math.inf
         se = float(stderr) if np.isfinite(stderr) else math.inf
         return cls(name, float(value), se, float(value) - q * se, float(value) + q * se, **kw)
@@ -119,24 +120,32 @@ class Identification:
 
     def source_of(self, e: Estimate) -> str:
         files = ", ".join(Path(f).name for f in self.files) or "simulated data"
-        return (f"identified: {self.procedure} ({self.thesis}) from {files} on {self.date}; "
-                f"95 % CI [{e.shown(e.lo):.5g}, {e.shown(e.hi):.5g}] {e.display or e.unit}")
+        return (
+            f"identified: {self.procedure} ({self.thesis}) from {files} on {self.date}; "
+            f"95 % CI [{e.shown(e.lo):.5g}, {e.shown(e.hi):.5g}] {e.display or e.unit}"
+        )
 
     def to_toml(self, base: str | None = "thesis", name: str | None = None) -> str:
         """The parameter-set fragment (module docstring); ``base=None`` leaves ``[meta] base`` out."""
-        lines = [f"# hydrorig identification fragment: {self.procedure} ({self.thesis})",
-                 f"# data: {', '.join(self.files) or 'simulated on the virtual rig'}",
-                 f"# date: {self.date}; intervals are 95 % confidence intervals of the fit",
-                 "# Load as a set:          hydrorig simulate SCENARIO --params THIS.toml",
-                 "# or apply on any set:    hydrorig.identify.fragment_overrides(THIS.toml)"]
+        lines = [
+            f"# hydrorig identification fragment: {self.procedure} ({self.thesis})",
+            f"# data: {', '.join(self.files) or 'simulated on the virtual rig'}",
+            f"# date: {self.date}; intervals are 95 % confidence intervals of the fit",
+            "# Load as a set:          hydrorig simulate SCENARIO --params THIS.toml",
+            "# or apply on any set:    hydrorig.identify.fragment_overrides(THIS.toml)",
+        ]
         for n in self.notes:
             lines.append(f"# note: {n}")
-        lines += ["", "[meta]", f'name = {_q(name or self.procedure)}']
+        lines += ["", "[meta]", f"name = {_q(name or self.procedure)}"]
         if base:
             lines.append(f"base = {_q(base)}")
-        lines += [f"description = {_q('identified by ' + self.procedure + ' (' + self.thesis + ')')}",
-                  f"procedure = {_q(self.procedure)}", f"thesis = {_q(self.thesis)}",
-                  "data = [" + ", ".join(_q(f) for f in self.files) + "]", f"date = {_q(self.date)}"]
+        lines += [
+            f"description = {_q('identified by ' + self.procedure + ' (' + self.thesis + ')')}",
+            f"procedure = {_q(self.procedure)}",
+            f"thesis = {_q(self.thesis)}",
+            "data = [" + ", ".join(_q(f) for f in self.files) + "]",
+            f"date = {_q(self.date)}",
+        ]
         section = None
         reported = []
         for e in sorted((e for e in self.estimates.values() if e.key), key=lambda e: e.key):
@@ -146,9 +155,11 @@ class Identification:
                 section = sec
             sp = SPECS[e.key]
             u = sp.unit
-            lines.append(f"{leaf} = {{ value = {_q(f'{e.value:.8g} {u}'.strip())}, source = {_q(self.source_of(e))}, "
-                         f"ci95 = [{_q(f'{e.lo:.6g} {u}'.strip())}, {_q(f'{e.hi:.6g} {u}'.strip())}], "
-                         f"stderr = {_q(f'{e.stderr:.4g} {u}'.strip())} }}")
+            lines.append(
+                f"{leaf} = {{ value = {_q(f'{e.value:.8g} {u}'.strip())}, source = {_q(self.source_of(e))}, "
+                f"ci95 = [{_q(f'{e.lo:.6g} {u}'.strip())}, {_q(f'{e.hi:.6g} {u}'.strip())}], "
+                f"stderr = {_q(f'{e.stderr:.4g} {u}'.strip())} }}"
+            )
         for e in self.estimates.values():
             if not e.key:
                 reported.append(e)
@@ -167,8 +178,14 @@ class Identification:
     def summary_rows(self, truth: Mapping[str, float] | None = None) -> list[dict]:
         rows = []
         for e in self.estimates.values():
-            row = {"name": e.name, "key": e.key, "value": e.shown(), "lo": e.shown(e.lo), "hi": e.shown(e.hi),
-                   "unit": e.display or e.unit}
+            row = {
+                "name": e.name,
+                "key": e.key,
+                "value": e.shown(),
+                "lo": e.shown(e.lo),
+                "hi": e.shown(e.hi),
+                "unit": e.display or e.unit,
+            }
             if truth and e.name in truth:
                 row["true"] = e.shown(truth[e.name])
                 row["error_pct"] = 100.0 * (e.value - truth[e.name]) / truth[e.name] if truth[e.name] else math.nan
@@ -205,8 +222,9 @@ def fragment_overrides(path: str | Path) -> dict[str, dict[str, Any]]:
     return out
 
 
-def linear_regression(x: np.ndarray, y: np.ndarray, w: np.ndarray | None = None,
-                      design: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+def linear_regression(
+    x: np.ndarray, y: np.ndarray, w: np.ndarray | None = None, design: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
     """Weighted least squares ``y = X b``: (b, cov(b), dof, residuals).
 
     ``design`` defaults to ``[1, x]`` (intercept, slope).  The covariance uses the residual
@@ -223,7 +241,7 @@ def linear_regression(x: np.ndarray, y: np.ndarray, w: np.ndarray | None = None,
     b, *_ = np.linalg.lstsq(A, y * sw, rcond=None)
     res = y - X @ b
     dof = n - k
-    s2 = float(np.sum(wv * res ** 2) / dof) if dof > 0 else math.nan
+    s2 = float(np.sum(wv * res**2) / dof) if dof > 0 else math.nan
     try:
         cov = s2 * np.linalg.inv(A.T @ A)
     except np.linalg.LinAlgError:

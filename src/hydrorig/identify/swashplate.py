@@ -28,8 +28,8 @@ subtracted to report B_p (the default, 1.43e-3 N m s/rad of Appendix C, is 0.5 %
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -39,13 +39,20 @@ from ._data import B3_CONTROLLER, DEG, MPA, as_logs, as_pset, fmt_files, make_lo
 from .measurement import Measurement
 from .result import Estimate, Identification, IdentificationError, linear_regression
 
-__all__ = ["FRICTION_FIELDS", "friction_test", "identify_swashplate_friction", "pressure_torque_test",
-           "identify_pressure_torque", "DEFAULT_SPEEDS", "DEFAULT_PRESSURES"]
+__all__ = [
+    "FRICTION_FIELDS",
+    "friction_test",
+    "identify_swashplate_friction",
+    "pressure_torque_test",
+    "identify_pressure_torque",
+    "DEFAULT_SPEEDS",
+    "DEFAULT_PRESSURES",
+]
 
 FRICTION_FIELDS = {"t": "s", "angle": "rad", "torque": "N*m", "pressure": "Pa"}
-DEFAULT_SPEEDS = (2.0, 5.0, 10.0, 20.0, 40.0)            # deg/s (Figure B.6 spans several speeds)
-DEFAULT_PRESSURES = tuple(round(0.69 * i, 2) for i in range(12))   # MPa: 0 ... 7.59 (12 curves, Figure B.8)
-DEFAULT_GRID = tuple(float(a) for a in range(3, 20))    # deg: the 17 torque-pressure curves of Figure B.9
+DEFAULT_SPEEDS = (2.0, 5.0, 10.0, 20.0, 40.0)  # deg/s (Figure B.6 spans several speeds)
+DEFAULT_PRESSURES = tuple(round(0.69 * i, 2) for i in range(12))  # MPa: 0 ... 7.59 (12 curves, Figure B.8)
+DEFAULT_GRID = tuple(float(a) for a in range(3, 20))  # deg: the 17 torque-pressure curves of Figure B.9
 _LABEL = "Appendix B.4.1, Eq B.20, Figures B.5-B.6"
 _LABEL_P = "Appendix B.4.2, Eqs B.21-B.23, Figures B.7-B.9, Table B.1"
 
@@ -53,28 +60,49 @@ _LABEL_P = "Appendix B.4.2, Eqs B.21-B.23, Figures B.7-B.9, Table B.1"
 def _ramp_run(pset: ParameterSet, times, values, relief: float, seed: int, ripple: bool):
     import hydrorig as hr
 
-    sc = hr.make_scenario(**{"scenario.name": "identification-ramp", "scenario.circuit": "pump-relief",
-                             "scenario.duration": float(times[-1]), "scenario.seed": int(seed),
-                             "command.times": list(times), "command.values": list(values),
-                             "command.interpolation": "linear", "bench.relief_setting": float(relief),
-                             "ripple.enabled": bool(ripple), **B3_CONTROLLER}, params=pset)
+    sc = hr.make_scenario(
+        **{
+            "scenario.name": "identification-ramp",
+            "scenario.circuit": "pump-relief",
+            "scenario.duration": float(times[-1]),
+            "scenario.seed": int(seed),
+            "command.times": list(times),
+            "command.values": list(values),
+            "command.interpolation": "linear",
+            "bench.relief_setting": float(relief),
+            "ripple.enabled": bool(ripple),
+            **B3_CONTROLLER,
+        },
+        params=pset,
+    )
     return hr.simulate(sc)
 
 
 def _measured(r, pset: ParameterSet, meas: Measurement, salt: int) -> dict[str, np.ndarray]:
-    torque = pset["dc_motor.torque_constant"] * r["dc_current_A"]      # K_t i applied to the yoke (Eq B.3)
-    return {"t": r.t.copy(), "angle": meas.measure("angle", np.radians(r["swash_deg"]), salt=salt),
-            "torque": meas.torque(torque, salt=salt), "pressure": meas.measure("pressure", r["pump_pressure_Pa"], salt=salt)}
+    torque = pset["dc_motor.torque_constant"] * r["dc_current_A"]  # K_t i applied to the yoke (Eq B.3)
+    return {
+        "t": r.t.copy(),
+        "angle": meas.measure("angle", np.radians(r["swash_deg"]), salt=salt),
+        "torque": meas.torque(torque, salt=salt),
+        "pressure": meas.measure("pressure", r["pump_pressure_Pa"], salt=salt),
+    }
 
 
 _UNITS = {"t": "s", "angle": "deg", "torque": "N*m", "pressure": "MPa"}
 
 
 # ----------------------------------------------------------------------------- friction test
-def friction_test(params: ParameterSet | str | None = "thesis", speeds: Sequence[float] = DEFAULT_SPEEDS, *,
-                  angles: tuple[float, float] = (1.0, 19.0), relief: float = 0.0,
-                  measurement: Measurement | None = None, overrides: Mapping | None = None,
-                  out_dir: str | Path | None = None, ripple: bool = False) -> list[DataLog]:
+def friction_test(
+    params: ParameterSet | str | None = "thesis",
+    speeds: Sequence[float] = DEFAULT_SPEEDS,
+    *,
+    angles: tuple[float, float] = (1.0, 19.0),
+    relief: float = 0.0,
+    measurement: Measurement | None = None,
+    overrides: Mapping | None = None,
+    out_dir: str | Path | None = None,
+    ripple: bool = False,
+) -> list[DataLog]:
     """Make the data of the friction test (Appendix B.4.1) on the virtual rig.
 
     One log per ramp speed (deg/s): held at ``angles[0]`` 0.5 s, ramp to ``angles[1]``, held
@@ -93,9 +121,16 @@ def friction_test(params: ParameterSet | str | None = "thesis", speeds: Sequence
         pts = [(0.0, a0), (0.5, a0), (0.5 + T, a1), (0.8 + T, a1), (0.8 + 2 * T, a0), (1.3 + 2 * T, a0)]
         r = _ramp_run(pset, [t for t, _ in pts], [v * DEG for _, v in pts], relief, meas.seed + n, ripple)
         sig = _measured(r, pset, meas, salt=n)
-        logs.append(make_log(f"swashplate-friction-{sp:g}degps", sig, _UNITS, out_dir,
-                             f"hydrorig virtual rig: swashplate friction test (Appendix B.4.1), ramp {sp:g} deg/s, "
-                             f"relief {relief / MPA:g} MPa, set {pset.name}"))
+        logs.append(
+            make_log(
+                f"swashplate-friction-{sp:g}degps",
+                sig,
+                _UNITS,
+                out_dir,
+                f"hydrorig virtual rig: swashplate friction test (Appendix B.4.1), ramp {sp:g} deg/s, "
+                f"relief {relief / MPA:g} MPa, set {pset.name}",
+            )
+        )
     return logs
 
 
@@ -118,23 +153,39 @@ def _smooth(x: np.ndarray, n: int) -> np.ndarray:
 def _pass_speed(log: DataLog, idx: np.ndarray, what: str, tol: float) -> tuple[float, float]:
     """Constant speed of one pass [rad/s] by a line through theta(t); error if not constant."""
     if idx.size < 20:
-        raise IdentificationError(log.path, what, f"too few points in the analysis window ({idx.size})",
-                                  "a ramp through the angle window with at least 20 samples each way")
+        raise IdentificationError(
+            log.path,
+            what,
+            f"too few points in the analysis window ({idx.size})",
+            "a ramp through the angle window with at least 20 samples each way",
+        )
     t, th = log["t"][idx], log["angle"][idx]
     b, cov, _, _ = linear_regression(t, th)
     h = idx.size // 2
     b1 = linear_regression(t[:h], th[:h])[0][1]
     b2 = linear_regression(t[h:], th[h:])[0][1]
     if b[1] == 0 or abs(b1 - b2) > tol * abs(b[1]) or np.sign(b1) != np.sign(b2):
-        raise IdentificationError(log.path, what, f"the ramp never reaches a constant speed in the analysis window "
-                                  f"({math.degrees(b1):.3g} deg/s in the first half, {math.degrees(b2):.3g} in the second)",
-                                  f"constant speed within {100 * tol:g} % (Eq B.20 needs zero acceleration)")
+        raise IdentificationError(
+            log.path,
+            what,
+            f"the ramp never reaches a constant speed in the analysis window "
+            f"({math.degrees(b1):.3g} deg/s in the first half, {math.degrees(b2):.3g} in the second)",
+            f"constant speed within {100 * tol:g} % (Eq B.20 needs zero acceleration)",
+        )
     return float(b[1]), float(math.sqrt(cov[1, 1]))
 
 
-def identify_swashplate_friction(data, mapping=None, *, window: tuple[float, float] = (4.0, 16.0),
-                                 bin_width: float = 0.5, rotor_viscous: float = 1.43e-3, speed_tol: float = 0.15,
-                                 figure: str | Path | None = None, sensors: Mapping | None = None) -> Identification:
+def identify_swashplate_friction(
+    data,
+    mapping=None,
+    *,
+    window: tuple[float, float] = (4.0, 16.0),
+    bin_width: float = 0.5,
+    rotor_viscous: float = 1.43e-3,
+    speed_tol: float = 0.15,
+    figure: str | Path | None = None,
+    sensors: Mapping | None = None,
+) -> Identification:
     """T_fc and B_p from forward/backward ramps at several speeds (Eq B.20, Figure B.6).
 
     Parameters
@@ -168,14 +219,22 @@ def identify_swashplate_friction(data, mapping=None, *, window: tuple[float, flo
     for log in logs:
         fwd, bwd = _passes(log, lo, hi, "angle")
         if fwd.size < 20 or bwd.size < 20:
-            raise IdentificationError(log.path, log.sources.get("angle", "angle"),
-                                      f"no forward and backward pass through {window[0]:g}-{window[1]:g} deg "
-                                      f"({fwd.size} and {bwd.size} samples)", "a ramp up and back down (Figure B.5)")
+            raise IdentificationError(
+                log.path,
+                log.sources.get("angle", "angle"),
+                f"no forward and backward pass through {window[0]:g}-{window[1]:g} deg "
+                f"({fwd.size} and {bwd.size} samples)",
+                "a ramp up and back down (Figure B.5)",
+            )
         w1, s1 = _pass_speed(log, fwd, log.sources.get("angle", "angle"), speed_tol)
         w2, s2 = _pass_speed(log, bwd, log.sources.get("angle", "angle"), speed_tol)
         if not (w1 > 0 > w2):
-            raise IdentificationError(log.path, "angle", "the first pass must increase the angle and the second decrease it",
-                                      "forward then backward (Figure B.5)")
+            raise IdentificationError(
+                log.path,
+                "angle",
+                "the first pass must increase the angle and the second decrease it",
+                "forward then backward (Figure B.5)",
+            )
         th, T = log["angle"], log["torque"]
         b1 = np.digitize(th[fwd], edges)
         b2 = np.digitize(th[bwd], edges)
@@ -183,38 +242,70 @@ def identify_swashplate_friction(data, mapping=None, *, window: tuple[float, flo
         for b in np.intersect1d(b1, b2):
             m1, m2 = T[fwd][b1 == b], T[bwd][b2 == b]
             if m1.size >= 2 and m2.size >= 2:
-                diffs.append(0.5 * (m1.mean() - m2.mean()))            # Eq B.20
+                diffs.append(0.5 * (m1.mean() - m2.mean()))  # Eq B.20
         if len(diffs) < 3:
             raise IdentificationError(log.path, "angle", "too few angle bins with both directions", "widen the window")
         diffs = np.asarray(diffs)
         speed = 0.5 * (w1 - w2)
-        rows.append({"file": log.path, "speed_rad_s": speed, "tf_Nm": float(diffs.mean()),
-                     "tf_se": float(diffs.std(ddof=1) / math.sqrt(diffs.size)) if diffs.size > 1 else math.nan,
-                     "speed_fwd": w1, "speed_bwd": w2, "bins": int(diffs.size)})
+        rows.append(
+            {
+                "file": log.path,
+                "speed_rad_s": speed,
+                "tf_Nm": float(diffs.mean()),
+                "tf_se": float(diffs.std(ddof=1) / math.sqrt(diffs.size)) if diffs.size > 1 else math.nan,
+                "speed_fwd": w1,
+                "speed_bwd": w2,
+                "bins": int(diffs.size),
+            }
+        )
     if len(rows) < 2:
-        raise IdentificationError(logs[0].path, "speeds", f"too few points: {len(rows)} ramp speed(s)",
-                                  "ramps at two or more speeds (three or more for an interval)")
+        raise IdentificationError(
+            logs[0].path,
+            "speeds",
+            f"too few points: {len(rows)} ramp speed(s)",
+            "ramps at two or more speeds (three or more for an interval)",
+        )
     w = np.array([r["speed_rad_s"] for r in rows])
     tf = np.array([r["tf_Nm"] for r in rows])
     if np.ptp(w) < 0.2 * w.max():
-        raise IdentificationError(logs[0].path, "speeds", "the ramp speeds are too close to separate Coulomb and viscous friction",
-                                  "speeds spanning at least a factor of 1.25")
+        raise IdentificationError(
+            logs[0].path,
+            "speeds",
+            "the ramp speeds are too close to separate Coulomb and viscous friction",
+            "speeds spanning at least a factor of 1.25",
+        )
     se = np.array([r["tf_se"] for r in rows])
     wt = 1.0 / np.maximum(np.where(np.isfinite(se), se, np.nanmax(se) if np.isfinite(se).any() else 1.0), 1e-6) ** 2
     b, cov, dof, res = linear_regression(w, tf, wt)
     if dof <= 0:
         cov = np.diag([math.inf, math.inf])
     est = {
-        "coulomb": Estimate.from_fit("coulomb", b[0], math.sqrt(cov[0, 0]), dof, unit="N*m", key="swashplate.coulomb",
-                                     symbol="T_fc"),
-        "viscous": Estimate.from_fit("viscous", b[1] - rotor_viscous, math.sqrt(cov[1, 1]), dof, unit="N*m*s/rad",
-                                     key="swashplate.viscous", symbol="B_p",
-                                     note=f"slope {b[1]:.5g} minus the drive rotor's {rotor_viscous:.3g}"),
+        "coulomb": Estimate.from_fit(
+            "coulomb", b[0], math.sqrt(cov[0, 0]), dof, unit="N*m", key="swashplate.coulomb", symbol="T_fc"
+        ),
+        "viscous": Estimate.from_fit(
+            "viscous",
+            b[1] - rotor_viscous,
+            math.sqrt(cov[1, 1]),
+            dof,
+            unit="N*m*s/rad",
+            key="swashplate.viscous",
+            symbol="B_p",
+            note=f"slope {b[1]:.5g} minus the drive rotor's {rotor_viscous:.3g}",
+        ),
     }
-    ident = Identification("swashplate-friction", _LABEL, est, fmt_files(logs),
-                           details={"points": rows, "fit": {"intercept": b[0], "slope": b[1], "cov": cov.tolist(),
-                                                            "residuals": res.tolist()}, "rotor_viscous": rotor_viscous,
-                                    "window_deg": window})
+    ident = Identification(
+        "swashplate-friction",
+        _LABEL,
+        est,
+        fmt_files(logs),
+        details={
+            "points": rows,
+            "fit": {"intercept": b[0], "slope": b[1], "cov": cov.tolist(), "residuals": res.tolist()},
+            "rotor_viscous": rotor_viscous,
+            "window_deg": window,
+        },
+    )
     if figure is not None:
         from .figures import plot_friction
 
@@ -223,10 +314,17 @@ def identify_swashplate_friction(data, mapping=None, *, window: tuple[float, flo
 
 
 # ----------------------------------------------------------------------------- pressure torque
-def pressure_torque_test(params: ParameterSet | str | None = "thesis", pressures: Sequence[float] = DEFAULT_PRESSURES, *,
-                         speed: float = 1.0, angles: tuple[float, float] = (1.0, 20.0),
-                         measurement: Measurement | None = None, overrides: Mapping | None = None,
-                         out_dir: str | Path | None = None, ripple: bool = False) -> list[DataLog]:
+def pressure_torque_test(
+    params: ParameterSet | str | None = "thesis",
+    pressures: Sequence[float] = DEFAULT_PRESSURES,
+    *,
+    speed: float = 1.0,
+    angles: tuple[float, float] = (1.0, 20.0),
+    measurement: Measurement | None = None,
+    overrides: Mapping | None = None,
+    out_dir: str | Path | None = None,
+    ripple: bool = False,
+) -> list[DataLog]:
     """Make the data of the pressure-torque test (Appendix B.4.2, Figure B.7) on the virtual rig.
 
     One log per relief setting (MPa): held at ``angles[0]`` 1 s, a ``speed`` deg/s ramp to
@@ -241,15 +339,30 @@ def pressure_torque_test(params: ParameterSet | str | None = "thesis", pressures
     for n, p in enumerate(pressures):
         r = _ramp_run(pset, [t for t, _ in pts], [v * DEG for _, v in pts], p * MPA, meas.seed + 100 + n, ripple)
         sig = _measured(r, pset, meas, salt=100 + n)
-        logs.append(make_log(f"pressure-torque-{p:g}MPa", sig, _UNITS, out_dir,
-                             f"hydrorig virtual rig: pressure-torque test (Appendix B.4.2), relief {p:g} MPa, "
-                             f"ramp {speed:g} deg/s, set {pset.name}"))
+        logs.append(
+            make_log(
+                f"pressure-torque-{p:g}MPa",
+                sig,
+                _UNITS,
+                out_dir,
+                f"hydrorig virtual rig: pressure-torque test (Appendix B.4.2), relief {p:g} MPa, "
+                f"ramp {speed:g} deg/s, set {pset.name}",
+            )
+        )
     return logs
 
 
-def identify_pressure_torque(data, mapping=None, *, friction: Identification | tuple[float, float] = (0.36, 0.28 + 1.43e-3),
-                             grid: Sequence[float] = DEFAULT_GRID, half_width: float = 0.25, min_pressure: float = 0.0,
-                             figure: str | Path | None = None, sensors: Mapping | None = None) -> Identification:
+def identify_pressure_torque(
+    data,
+    mapping=None,
+    *,
+    friction: Identification | tuple[float, float] = (0.36, 0.28 + 1.43e-3),
+    grid: Sequence[float] = DEFAULT_GRID,
+    half_width: float = 0.25,
+    min_pressure: float = 0.0,
+    figure: str | Path | None = None,
+    sensors: Mapping | None = None,
+) -> Identification:
     """S_1, S_2, K_p1, K_p2 from the ramp family (Eqs B.21-B.23, Figures B.8-B.9).
 
     Parameters
@@ -272,16 +385,22 @@ def identify_pressure_torque(data, mapping=None, *, friction: Identification | t
     logs = as_logs(data, FRICTION_FIELDS, mapping, sensors=sensors)
     if isinstance(friction, Identification):
         tfc = friction.value("coulomb")
-        bsh = friction.details.get("fit", {}).get("slope", friction.value("viscous") + friction.details.get("rotor_viscous", 0.0))
+        bsh = friction.details.get("fit", {}).get(
+            "slope", friction.value("viscous") + friction.details.get("rotor_viscous", 0.0)
+        )
     else:
         tfc, bsh = friction
     if len(logs) < 3:
-        raise IdentificationError(logs[0].path, "pressures", f"too few points: {len(logs)} pressure level(s)",
-                                  "ramps at three or more relief settings (Figure B.8 has 12)")
+        raise IdentificationError(
+            logs[0].path,
+            "pressures",
+            f"too few points: {len(logs)} pressure level(s)",
+            "ramps at three or more relief settings (Figure B.8 has 12)",
+        )
     grid_r = np.radians(np.asarray(grid, float))
     hw = math.radians(half_width)
-    curves = []   # per log: (speed, theta_j, T_j, P_j) arrays
-    pts = []      # (theta, P, T) for the single-equation fit
+    curves = []  # per log: (speed, theta_j, T_j, P_j) arrays
+    pts = []  # (theta, P, T) for the single-equation fit
     for log in logs:
         th = log["angle"]
         imax = int(np.argmax(_smooth(th, 25)))
@@ -290,8 +409,10 @@ def identify_pressure_torque(data, mapping=None, *, friction: Identification | t
         inside = seg[(th[seg] >= grid_r.min() - 2 * hw) & (th[seg] <= grid_r.max() + 2 * hw)]
         w, _ = _pass_speed(log, inside, log.sources.get("angle", "angle"), 0.2)
         if w <= 0:
-            raise IdentificationError(log.path, "angle", "the ramp does not increase the angle", "a forward ramp (Figure B.7)")
-        tdf = log["torque"] - (tfc + bsh * w)                   # T_d - T_f (Eq B.21 at zero acceleration)
+            raise IdentificationError(
+                log.path, "angle", "the ramp does not increase the angle", "a forward ramp (Figure B.7)"
+            )
+        tdf = log["torque"] - (tfc + bsh * w)  # T_d - T_f (Eq B.21 at zero acceleration)
         row_t, row_T, row_P = [], [], []
         for a in grid_r:
             m = inside[np.abs(th[inside] - a) <= hw]
@@ -299,7 +420,9 @@ def identify_pressure_torque(data, mapping=None, *, friction: Identification | t
                 row_t.append(np.nan), row_T.append(np.nan), row_P.append(np.nan)
                 continue
             row_t.append(th[m].mean()), row_T.append(tdf[m].mean()), row_P.append(log["pressure"][m].mean())
-        curves.append({"file": log.path, "speed": w, "theta": np.array(row_t), "T": np.array(row_T), "P": np.array(row_P)})
+        curves.append(
+            {"file": log.path, "speed": w, "theta": np.array(row_t), "T": np.array(row_T), "P": np.array(row_P)}
+        )
     # re-grid: torque-angle curves -> torque-pressure curves (Figure B.9)
     lines = []
     for j, a in enumerate(grid_r):
@@ -309,14 +432,20 @@ def identify_pressure_torque(data, mapping=None, *, friction: Identification | t
         ok = np.isfinite(P) & np.isfinite(T) & (P >= min_pressure)
         if ok.sum() >= 3:
             b, cov, dof, _ = linear_regression(P[ok], T[ok])
-            lines.append({"index": j, "angle_deg": math.degrees(a), "intercept": b[0], "slope": b[1], "cov": cov, "dof": dof})
+            lines.append(
+                {"index": j, "angle_deg": math.degrees(a), "intercept": b[0], "slope": b[1], "cov": cov, "dof": dof}
+            )
             pts += [(th[k], P[k], T[k]) for k in np.flatnonzero(ok)]
     if len(lines) < 3:
-        raise IdentificationError(logs[0].path, "angle", "too few torque-pressure curves (angles reached at three or more pressures)",
-                                  f"ramps covering {grid[0]:g}-{grid[-1]:g} deg")
+        raise IdentificationError(
+            logs[0].path,
+            "angle",
+            "too few torque-pressure curves (angles reached at three or more pressures)",
+            f"ramps covering {grid[0]:g}-{grid[-1]:g} deg",
+        )
     arr = np.array(pts)
     th, P, T = arr[:, 0], arr[:, 1], arr[:, 2]
-    X = np.column_stack([np.ones_like(th), th, -P, P * th])     # Eq B.22: S1 + S2 th - Kp1 P + Kp2 P th
+    X = np.column_stack([np.ones_like(th), th, -P, P * th])  # Eq B.22: S1 + S2 th - Kp1 P + Kp2 P th
     b, cov, dof, res = linear_regression(th, T, design=X)
     se = np.sqrt(np.diag(cov))
     # the thesis's two-stage route (per-angle lines, then lines through their coefficients)
@@ -331,13 +460,26 @@ def identify_pressure_torque(data, mapping=None, *, friction: Identification | t
         "kp1": Estimate.from_fit("kp1", b[2], se[2], dof, unit="N*m/Pa", key="swashplate.kp1", symbol="K_p1"),
         "kp2": Estimate.from_fit("kp2", b[3], se[3], dof, unit="N*m/(Pa*rad)", key="swashplate.kp2", symbol="K_p2"),
     }
-    ident = Identification("pressure-torque", _LABEL_P, est, fmt_files(logs),
-                           details={"curves": curves, "lines": lines, "fit": b.tolist(), "cov": cov.tolist(),
-                                    "rms_residual_Nm": float(np.sqrt(np.mean(res ** 2))),
-                                    "two_stage": {"s1": bi[0], "s2": bi[1], "kp1": -bs[0], "kp2": bs[1]},
-                                    "friction": (tfc, bsh), "min_pressure": min_pressure})
-    ident.notes.append(f"friction removed: T_f = {tfc:.4g} N m + {bsh:.4g} N m s/rad x omega; "
-                       f"two-stage (per-angle lines) route: S1 {bi[0]:.4g}, S2 {bi[1]:.4g}, Kp1 {-bs[0]:.4g}, Kp2 {bs[1]:.4g}")
+    ident = Identification(
+        "pressure-torque",
+        _LABEL_P,
+        est,
+        fmt_files(logs),
+        details={
+            "curves": curves,
+            "lines": lines,
+            "fit": b.tolist(),
+            "cov": cov.tolist(),
+            "rms_residual_Nm": float(np.sqrt(np.mean(res**2))),
+            "two_stage": {"s1": bi[0], "s2": bi[1], "kp1": -bs[0], "kp2": bs[1]},
+            "friction": (tfc, bsh),
+            "min_pressure": min_pressure,
+        },
+    )
+    ident.notes.append(
+        f"friction removed: T_f = {tfc:.4g} N m + {bsh:.4g} N m s/rad x omega; "
+        f"two-stage (per-angle lines) route: S1 {bi[0]:.4g}, S2 {bi[1]:.4g}, Kp1 {-bs[0]:.4g}, Kp2 {bs[1]:.4g}"
+    )
     if figure is not None:
         from .figures import plot_pressure_torque
 

@@ -13,8 +13,8 @@ import contextlib
 import os
 import re
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 __all__ = ["atomic_path", "atomic_write_text", "remove_stale_temps", "is_temp_name"]
 
@@ -37,7 +37,7 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except PermissionError:      # another user's live process
+    except PermissionError:  # another user's live process
         return True
     return True
 
@@ -109,7 +109,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             yield tmp_path
             umask = os.umask(0)
             os.umask(umask)
-            os.chmod(tmp_path, 0o666 & ~umask)     # mkstemp makes 0600; give the file normal permissions
+            os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp makes 0600; give the file normal permissions
             os.replace(tmp_path, path)
         except OSError as exc:
             if exc.errno is not None and _about(exc.filename, path):

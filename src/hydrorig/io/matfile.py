@@ -32,8 +32,16 @@ _MATLAB_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,62}$")
 
 # suffix -> unit of hydrorig's result columns (SI, the two angle columns in degrees); the
 # longest suffixes first so that "_rad_s" is not read as "_s"
-_SUFFIX_UNITS = (("_rad_s", "rad/s"), ("_m3_s", "m^3/s"), ("_deg", "deg"), ("_Pa", "Pa"), ("_rad", "rad"),
-                 ("_A", "A"), ("_V", "V"), ("_s", "s"))
+_SUFFIX_UNITS = (
+    ("_rad_s", "rad/s"),
+    ("_m3_s", "m^3/s"),
+    ("_deg", "deg"),
+    ("_Pa", "Pa"),
+    ("_rad", "rad"),
+    ("_A", "A"),
+    ("_V", "V"),
+    ("_s", "s"),
+)
 _NAMED_UNITS = {"valve_cmd": "V"}
 
 
@@ -49,8 +57,12 @@ def column_unit(column: str) -> str:
     return ""
 
 
-def write_mat(path: str | Path, columns: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None,
-              meta: Mapping[str, str] | None = None) -> Path:
+def write_mat(
+    path: str | Path,
+    columns: Mapping[str, np.ndarray],
+    units: Mapping[str, str] | None = None,
+    meta: Mapping[str, str] | None = None,
+) -> Path:
     """Write named columns to a MATLAB ``.mat`` file (format 5, atomic).
 
     Parameters
@@ -83,8 +95,10 @@ def write_mat(path: str | Path, columns: Mapping[str, np.ndarray], units: Mappin
         raise ValueError("no columns to write")
     for n in names:
         if not _MATLAB_NAME.match(n) or n in MAT_RESERVED:
-            raise ValueError(f"column {n!r} cannot be a MATLAB variable: allowed are a letter, then letters, digits "
-                             f"or '_', at most 63 characters, and not {', '.join(MAT_RESERVED)}")
+            raise ValueError(
+                f"column {n!r} cannot be a MATLAB variable: allowed are a letter, then letters, digits "
+                f"or '_', at most 63 characters, and not {', '.join(MAT_RESERVED)}"
+            )
     data = {n: np.asarray(columns[n], dtype=float).reshape(-1, 1) for n in names}
     lengths = {v.shape[0] for v in data.values()}
     if len(lengths) > 1:

@@ -51,8 +51,17 @@ from ..params import ParameterError
 from ..schema import suggest
 from ..units import UnitError, si_unit_for, to_si
 
-__all__ = ["DataError", "ColumnSpec", "DataLog", "SensorConversion", "parse_mapping", "read_log", "read_columns",
-           "DEFAULT_COLUMNS", "write_log_csv"]
+__all__ = [
+    "DataError",
+    "ColumnSpec",
+    "DataLog",
+    "SensorConversion",
+    "parse_mapping",
+    "read_log",
+    "read_columns",
+    "DEFAULT_COLUMNS",
+    "write_log_csv",
+]
 
 #: usual column names (hydrorig's own result columns and the identification logs), per field
 DEFAULT_COLUMNS: dict[str, tuple[str, ...]] = {
@@ -70,8 +79,10 @@ DEFAULT_COLUMNS: dict[str, tuple[str, ...]] = {
 }
 
 _MAP_RE = re.compile(r"^\s*([A-Za-z_][\w.]*)\s*=\s*(.+?)\s*$")
-_COL_RE = re.compile(r"^(?P<col>.+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*(?:@(?P<sensor>[A-Za-z][\w.-]*))?"
-                     r"\s*(?:\*\s*(?P<scale>[-+0-9.eE]+)\s*(?:\[(?P<sunit>[^\]]*)\])?)?\s*$")
+_COL_RE = re.compile(
+    r"^(?P<col>.+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*(?:@(?P<sensor>[A-Za-z][\w.-]*))?"
+    r"\s*(?:\*\s*(?P<scale>[-+0-9.eE]+)\s*(?:\[(?P<sunit>[^\]]*)\])?)?\s*$"
+)
 _HEADER_UNIT = re.compile(r"^(?P<name>.*?)\s*\[(?P<unit>[^\]]+)\]\s*$")
 
 
@@ -121,7 +132,11 @@ class ColumnSpec:
     def describe(self) -> str:
         """The spec as a mapping writes it: ``COLUMN[unit]@KIND*factor[unit]``."""
         s = self.column + (f"[{self.unit}]" if self.unit else "") + (f"@{self.sensor}" if self.sensor else "")
-        return s + (f"*{self.scale:g}" if self.scale != 1.0 or self.scale_unit else "") + (f"[{self.scale_unit}]" if self.scale_unit else "")
+        return (
+            s
+            + (f"*{self.scale:g}" if self.scale != 1.0 or self.scale_unit else "")
+            + (f"[{self.scale_unit}]" if self.scale_unit else "")
+        )
 
     def product_unit(self, header_unit: str = "") -> str:
         """Unit of column x factor: the column's unit times the factor's (either may be absent)."""
@@ -149,21 +164,42 @@ def parse_mapping(items: Iterable[str] | Mapping[str, str] | None) -> dict[str, 
             for part in _split_items(str(item)):
                 m = _MAP_RE.match(part)
                 if not m:
-                    raise DataError("--map", part, "expected FIELD=COLUMN, FIELD=COLUMN[unit], FIELD=COLUMN[unit]*factor "
-                                    "or FIELD=COLUMN[unit]@KIND", "e.g. angle=RVIT[deg] or angle=RVIT[V]@angle")
+                    raise DataError(
+                        "--map",
+                        part,
+                        "expected FIELD=COLUMN, FIELD=COLUMN[unit], FIELD=COLUMN[unit]*factor "
+                        "or FIELD=COLUMN[unit]@KIND",
+                        "e.g. angle=RVIT[deg] or angle=RVIT[V]@angle",
+                    )
                 pairs.append((m.group(1), m.group(2)))
     for name, spec in pairs:
         m = _COL_RE.match(spec)
         if not m or not m.group("col").strip():
-            raise DataError("--map", name, f"cannot read the column spec {spec!r}",
-                            "COLUMN, COLUMN[unit], COLUMN[unit]*factor or COLUMN[unit]@KIND*factor")
+            raise DataError(
+                "--map",
+                name,
+                f"cannot read the column spec {spec!r}",
+                "COLUMN, COLUMN[unit], COLUMN[unit]*factor or COLUMN[unit]@KIND*factor",
+            )
         col = m.group("col").strip()
-        if ("@" in col.lstrip("@") and ("[" in col or "*" in col)) or (m.group("sensor") and ("*" in col or "]" in col)):
-            raise DataError("--map", name, f"cannot read the column spec {spec!r}: @KIND goes right after the column "
-                            "and its unit, before a factor", "e.g. torque=I1[V]@current*0.28[N*m/A]")
+        if ("@" in col.lstrip("@") and ("[" in col or "*" in col)) or (
+            m.group("sensor") and ("*" in col or "]" in col)
+        ):
+            raise DataError(
+                "--map",
+                name,
+                f"cannot read the column spec {spec!r}: @KIND goes right after the column "
+                "and its unit, before a factor",
+                "e.g. torque=I1[V]@current*0.28[N*m/A]",
+            )
         scale = float(m.group("scale")) if m.group("scale") else 1.0
-        out[name] = ColumnSpec(col, (m.group("unit") or "").strip(), scale, (m.group("sunit") or "").strip(),
-                               (m.group("sensor") or "").strip())
+        out[name] = ColumnSpec(
+            col,
+            (m.group("unit") or "").strip(),
+            scale,
+            (m.group("sunit") or "").strip(),
+            (m.group("sensor") or "").strip(),
+        )
     return out
 
 
@@ -237,7 +273,7 @@ def _read_any(path):
         raise DataError(label, "-", "file not found", "a CSV or TDMS file")
     if p.suffix.lower() == ".tdms":
         cols, units, times = _read_tdms(p, label)
-        return cols, units, times, {}, sorted(k for k in cols if '/' in k)
+        return cols, units, times, {}, sorted(k for k in cols if "/" in k)
     return _read_csv(p, label)
 
 
@@ -347,8 +383,9 @@ def _si_of(label: str, col: str, unit: str) -> str:
         raise DataError(label, col, f"unit {unit!r}: {exc}", "a unit pint knows, e.g. rpm, deg, MPa, l/min") from None
 
 
-def _through_sensor(label: str, name: str, cs: ColumnSpec, raw: np.ndarray, header_unit: str, cal: SensorConversion,
-                    si_unit: str | None) -> tuple[np.ndarray, str]:
+def _through_sensor(
+    label: str, name: str, cs: ColumnSpec, raw: np.ndarray, header_unit: str, cal: SensorConversion, si_unit: str | None
+) -> tuple[np.ndarray, str]:
     """Column (transducer output) -> calibration -> kind's input unit -> x factor -> field's SI unit."""
     col, kind = cs.column, cs.sensor
     src = str(getattr(cal, "source", "") or "")
@@ -360,31 +397,48 @@ def _through_sensor(label: str, name: str, cs: ColumnSpec, raw: np.ndarray, head
         try:
             f_out = to_si(f"1 {unit}", out_u)
         except UnitError as exc:
-            raise DataError(label, col, f"--map {name}={cs.describe()}: the column's unit {unit!r} cannot go through the "
-                            f"'{kind}' calibration{where}, whose output is in {out_u}: {exc}",
-                            f"a column in {out_u} or a unit convertible to it (the transducer's raw output), "
-                            f"or map it without @{kind}") from None
+            raise DataError(
+                label,
+                col,
+                f"--map {name}={cs.describe()}: the column's unit {unit!r} cannot go through the "
+                f"'{kind}' calibration{where}, whose output is in {out_u}: {exc}",
+                f"a column in {out_u} or a unit convertible to it (the transducer's raw output), "
+                f"or map it without @{kind}",
+            ) from None
     try:
         x = np.asarray(cal.convert(np.asarray(raw, dtype=float) * f_out), dtype=float)
     except (TypeError, ValueError, ArithmeticError) as exc:
-        raise DataError(label, col, f"--map {name}={cs.describe()}: the '{kind}' calibration{where} failed: {exc}") from None
+        raise DataError(
+            label, col, f"--map {name}={cs.describe()}: the '{kind}' calibration{where} failed: {exc}"
+        ) from None
     got = f"({in_u})*({cs.scale_unit})" if cs.scale_unit else in_u
     if si_unit is None:
         si_unit = _si_of(label, col, got) if got else ""
     try:
         f_si = 1.0 if not got or got == si_unit else to_si(f"1 {got}", si_unit)
     except UnitError as exc:
-        raise DataError(label, col, f"--map {name}={cs.describe()}: the '{kind}' calibration{where} gives {in_u}"
-                        + (f" (times the factor's {cs.scale_unit})" if cs.scale_unit else "")
-                        + f", which field '{name}' cannot take: {exc}",
-                        f"a quantity convertible to {si_unit or 'a plain number'}: another @KIND, or a factor with a unit") from None
+        raise DataError(
+            label,
+            col,
+            f"--map {name}={cs.describe()}: the '{kind}' calibration{where} gives {in_u}"
+            + (f" (times the factor's {cs.scale_unit})" if cs.scale_unit else "")
+            + f", which field '{name}' cannot take: {exc}",
+            f"a quantity convertible to {si_unit or 'a plain number'}: another @KIND, or a factor with a unit",
+        ) from None
     return x * (f_si * cs.scale), si_unit
 
 
-def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str] | Mapping[str, str] | None = None, *,
-             optional: Sequence[str] = (), min_rows: int = 3, time_field: str | None = "t",
-             sensors: Mapping[str, SensorConversion] | None = None,
-             options: Mapping[str, str] | None = None) -> DataLog:
+def read_log(
+    path: str | Path,
+    fields: Mapping[str, str],
+    mapping: Iterable[str] | Mapping[str, str] | None = None,
+    *,
+    optional: Sequence[str] = (),
+    min_rows: int = 3,
+    time_field: str | None = "t",
+    sensors: Mapping[str, SensorConversion] | None = None,
+    options: Mapping[str, str] | None = None,
+) -> DataLog:
     """Read ``fields`` ({name: SI unit}) from a CSV or TDMS file through a column mapping.
 
     Parameters
@@ -431,15 +485,20 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
     spec = parse_mapping(mapping)
     unknown = [k for k in spec if k not in fields]
     if unknown:
-        raise DataError(label, unknown[0], "the mapping names a field this procedure does not use",
-                        "fields: " + ", ".join(fields))
+        raise DataError(
+            label, unknown[0], "the mapping names a field this procedure does not use", "fields: " + ", ".join(fields)
+        )
     sensors = dict(sensors or {})
     for name, cs in spec.items():
         if cs.sensor and cs.sensor not in sensors:
             given = ("calibrations given: " + ", ".join(sorted(sensors))) if sensors else "no sensor calibrations given"
-            raise DataError(label, cs.column, f"--map {name}={cs.describe()}: no calibration for sensor '{cs.sensor}'",
-                            f"{given}; pass the [sensors.{cs.sensor}] fragment of `hydrorig identify sensor {cs.sensor}` "
-                            "with --sensors FILE")
+            raise DataError(
+                label,
+                cs.column,
+                f"--map {name}={cs.describe()}: no calibration for sensor '{cs.sensor}'",
+                f"{given}; pass the [sensors.{cs.sensor}] fragment of `hydrorig identify sensor {cs.sensor}` "
+                "with --sensors FILE",
+            )
     signals: dict[str, np.ndarray] = {}
     sources: dict[str, str] = {}
     si_units: dict[str, str] = {}
@@ -448,13 +507,23 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
 
     def missing(name: str, col: str) -> DataError:
         close = suggest(col, sorted(set(cols)), n=3, cutoff=0.5, sections=False, fallback="")
-        hint = (close + " " if close else "") + \
-            "columns in the file: " + ", ".join(available[:20]) + (" ..." if len(available) > 20 else "")
+        hint = (
+            (close + " " if close else "")
+            + "columns in the file: "
+            + ", ".join(available[:20])
+            + (" ..." if len(available) > 20 else "")
+        )
         if name in options:
             how = f"given with {options[name]}" if name in spec else f"give it with {options[name]} COLUMN"
             return DataError(label, col, f"missing ({how})", hint)
-        return DataError(label, col, f"missing (field '{name}'" + (", mapped with --map" if name in spec else
-                                                                      "; map it with --map " + name + "=COLUMN[unit]") + ")", hint)
+        return DataError(
+            label,
+            col,
+            f"missing (field '{name}'"
+            + (", mapped with --map" if name in spec else "; map it with --map " + name + "=COLUMN[unit]")
+            + ")",
+            hint,
+        )
 
     for name, si in fields.items():
         cs = spec.get(name)
@@ -500,34 +569,54 @@ def read_log(path: str | Path, fields: Mapping[str, str], mapping: Iterable[str]
         if v is None:
             ref = next((spec[k].column for k in spec if spec[k].column in times), None) or next(iter(times), None)
             if ref is None:
-                raise DataError(label, name, "no time column and no waveform timing (wf_increment) in the file",
-                                "map a time column, e.g. --map t=Time[s]")
+                raise DataError(
+                    label,
+                    name,
+                    "no time column and no waveform timing (wf_increment) in the file",
+                    "map a time column, e.g. --map t=Time[s]",
+                )
             signals[name] = times[ref]
             sources[name] = f"time track of {ref}"
             si_units[name] = "s"
     n = {len(v) for v in signals.values()}
     if len(n) > 1:
         lens = ", ".join(f"{sources[k]}: {len(v)}" for k, v in signals.items())
-        raise DataError(label, next(iter(sources.values())), f"columns of different lengths ({lens})", "one row per sample")
+        raise DataError(
+            label, next(iter(sources.values())), f"columns of different lengths ({lens})", "one row per sample"
+        )
     rows = n.pop() if n else 0
     if rows < min_rows:
-        raise DataError(label, next(iter(sources.values()), "-"), f"too few points: {rows} rows", f"at least {min_rows}")
+        raise DataError(
+            label, next(iter(sources.values()), "-"), f"too few points: {rows} rows", f"at least {min_rows}"
+        )
     for name, v in signals.items():
         bad = ~np.isfinite(v)
         if bad.any():
-            raise DataError(label, sources[name], f"NaN or empty value at data row {int(np.argmax(bad)) + 1}",
-                            "finite numbers in every row")
+            raise DataError(
+                label,
+                sources[name],
+                f"NaN or empty value at data row {int(np.argmax(bad)) + 1}",
+                "finite numbers in every row",
+            )
     if time_field and time_field in signals:
         t = signals[time_field]
         d = np.diff(t)
         if (d <= 0).any():
-            raise DataError(label, sources[time_field], f"time does not increase at data row {int(np.argmax(d <= 0)) + 2}",
-                            "a strictly increasing time column")
+            raise DataError(
+                label,
+                sources[time_field],
+                f"time does not increase at data row {int(np.argmax(d <= 0)) + 2}",
+                "a strictly increasing time column",
+            )
     return DataLog(label, signals, sources, tuple(available), si_units)
 
 
-def write_log_csv(path: str | Path, signals: Mapping[str, np.ndarray], units: Mapping[str, str] | None = None,
-                  header_comment: str = "") -> Path:
+def write_log_csv(
+    path: str | Path,
+    signals: Mapping[str, np.ndarray],
+    units: Mapping[str, str] | None = None,
+    header_comment: str = "",
+) -> Path:
     """Write ``signals`` (name -> array) to ``path`` as a CSV with ``name [unit]`` headers (atomic),
     e.g. a virtual-rig log; ``units``: name -> unit of the header; ``header_comment``: lines
     written first, each as a ``#`` comment line."""

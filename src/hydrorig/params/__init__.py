@@ -4,4 +4,14 @@ from .loader import DEFAULT_SET, LITERAL_SET, ParameterError, ParameterSet, load
 from .schema import SPECS, Spec
 from .tables import thesis_table
 
-__all__ = ["DEFAULT_SET", "LITERAL_SET", "ParameterError", "ParameterSet", "load", "shipped_sets", "SPECS", "Spec", "thesis_table"]
+__all__ = [
+    "DEFAULT_SET",
+    "LITERAL_SET",
+    "ParameterError",
+    "ParameterSet",
+    "load",
+    "shipped_sets",
+    "SPECS",
+    "Spec",
+    "thesis_table",
+]

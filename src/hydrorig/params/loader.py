@@ -12,19 +12,28 @@ is allowed.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
-from ..schema import PARAMETER_RELATIONS, ParameterError, check_relations, flatten_keys, suggest
+from ..schema import PARAMETER_RELATIONS, ParameterError, check_relations, flatten_keys, suggest, to_si
 from ..schema import read_toml as _schema_read_toml
-from ..schema import to_si
 from ..units import from_si
 from .schema import SPECS, Spec
 
-__all__ = ["DEFAULT_SET", "LITERAL_SET", "ParameterError", "ParameterSet", "convert_value", "flatten", "load",
-           "read_toml", "shipped_sets"]
+__all__ = [
+    "DEFAULT_SET",
+    "LITERAL_SET",
+    "ParameterError",
+    "ParameterSet",
+    "convert_value",
+    "flatten",
+    "load",
+    "read_toml",
+    "shipped_sets",
+]
 
 
 #: the set every simulation runs with unless told otherwise (``simulate``, ``standard-test``,
@@ -88,8 +97,14 @@ class ParameterSet:
     def get(self, key: str, default: Any = None) -> Any:
         return self.values.get(key, default)
 
-    def derive(self, overrides: Mapping[str, Any] | None = None, *, name: str | None = None,
-               source: str = "override", where: str = "override") -> "ParameterSet":
+    def derive(
+        self,
+        overrides: Mapping[str, Any] | None = None,
+        *,
+        name: str | None = None,
+        source: str = "override",
+        where: str = "override",
+    ) -> ParameterSet:
         """A new set with ``overrides`` (dotted keys; numbers SI or strings with units)."""
         vals = dict(self.values)
         srcs = dict(self.sources)
@@ -107,13 +122,16 @@ class ParameterSet:
         _check_consistency(vals, where, given=overrides)
         return ParameterSet(name or self.name, vals, srcs, self.origin, self.description)
 
-    def differences(self, base: "ParameterSet") -> list[tuple[str, str, str, str]]:
+    def differences(self, base: ParameterSet) -> list[tuple[str, str, str, str]]:
         """(key, value in ``base``, value here, source here) of every value that differs from ``base``."""
         out = []
         for k, v in self.values.items():
             b = base.values.get(k)
-            same = (v == b) if isinstance(v, str) or isinstance(b, str) else \
-                math.isclose(float(v), float(b), rel_tol=1e-12, abs_tol=0.0)
+            same = (
+                (v == b)
+                if isinstance(v, str) or isinstance(b, str)
+                else math.isclose(float(v), float(b), rel_tol=1e-12, abs_tol=0.0)
+            )
             if not same:
                 out.append((k, base.display(k), self.display(k), self.sources.get(k, "")))
         return out
@@ -144,7 +162,13 @@ class ParameterSet:
                 section = sec
             v = self.values[key]
             sp = SPECS[key]
-            text = _q(v) if isinstance(v, str) else _q(f"{float(v):.10g} {sp.unit}".strip()) if sp.unit else f"{float(v):.10g}"
+            text = (
+                _q(v)
+                if isinstance(v, str)
+                else _q(f"{float(v):.10g} {sp.unit}".strip())
+                if sp.unit
+                else f"{float(v):.10g}"
+            )
             lines.append(f"{leaf} = {{ value = {text}, source = {_q(self.sources.get(key, ''))} }}")
         return "\n".join(lines) + "\n"
 
@@ -157,7 +181,9 @@ def _check_consistency(vals: Mapping[str, Any], where: str, given: Iterable[str]
     check_relations(vals, where, PARAMETER_RELATIONS, given=given)
 
 
-def read_toml(path: str | Path, label: str, allowed: str, error: type[ParameterError] = ParameterError) -> dict[str, Any]:
+def read_toml(
+    path: str | Path, label: str, allowed: str, error: type[ParameterError] = ParameterError
+) -> dict[str, Any]:
     """Parse a TOML file; a missing, unreadable, binary or malformed file (or a folder) raises
     ONE ``error`` naming ``label``.
 
@@ -211,18 +237,25 @@ def _load(name_or_path: str | Path, chain: tuple[tuple[Path, str], ...]) -> Para
             base_path = Path(base_name) if Path(base_name).is_absolute() else path.parent / base_name
             base_ref = str(base_path)
             if not base_path.exists():
-                raise ParameterError(label, "meta.base", f"base {base_name!r} not found" + (
-                    f" (looked for {base_path})" if str(base_path) != base_name else ""),
-                    "a shipped set name (" + ", ".join(shipped_sets()) + ") or a parameter file, relative to "
-                    + label)
+                raise ParameterError(
+                    label,
+                    "meta.base",
+                    f"base {base_name!r} not found"
+                    + (f" (looked for {base_path})" if str(base_path) != base_name else ""),
+                    "a shipped set name (" + ", ".join(shipped_sets()) + ") or a parameter file, relative to " + label,
+                )
         here = (path.resolve(), label)
         seen = chain + (here,)
         if any(p == base_path.resolve() for p, _ in seen):
             names = [lb for _, lb in seen] + [next(lb for p, lb in seen if p == base_path.resolve())]
             if len(names) == 2:
                 raise ParameterError(label, "meta.base", "a set cannot be its own base", _allowed_sets())
-            raise ParameterError(label, "meta.base", "a cycle of bases: " + " -> ".join(names),
-                                 "a chain of bases that ends in a set without a base (e.g. base = \"thesis\")")
+            raise ParameterError(
+                label,
+                "meta.base",
+                "a cycle of bases: " + " -> ".join(names),
+                'a chain of bases that ends in a set without a base (e.g. base = "thesis")',
+            )
         base = _load(base_ref, seen)
         pset = base.derive(flat, name=meta.get("name", path.stem), source=f"{label}", where=label)
         return ParameterSet(pset.name, pset.values, pset.sources, label, meta.get("description", base.description))
@@ -238,7 +271,12 @@ def _load(name_or_path: str | Path, chain: tuple[tuple[Path, str], ...]) -> Para
         vals[key] = convert_value(sp, raw, label)
     missing = [k for k in SPECS if k not in vals]
     if missing:
-        raise ParameterError(label, missing[0], "missing key" + (f" (and {len(missing) - 1} more: {', '.join(missing[1:4])}...)" if len(missing) > 1 else ""),
-                             "a complete set, or '[meta] base = \"thesis\"' to derive from a shipped set")
+        raise ParameterError(
+            label,
+            missing[0],
+            "missing key"
+            + (f" (and {len(missing) - 1} more: {', '.join(missing[1:4])}...)" if len(missing) > 1 else ""),
+            "a complete set, or '[meta] base = \"thesis\"' to derive from a shipped set",
+        )
     _check_consistency(vals, label)
     return ParameterSet(meta.get("name", path.stem), vals, srcs, label, meta.get("description", ""))

@@ -50,28 +50,74 @@ import io
 import itertools
 import math
 import re
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-__all__ = ["CLAIM_COLUMNS", "OBSERVATION_COLUMNS", "VERDICTS", "BASES", "RULE_TEXT", "BASIS_TEXT", "Rule", "Judgement",
-           "load_claims", "verdict_value", "verdict_range", "verdict_trend", "verdict_points", "verdict_same",
-           "verdict_fraction", "spearman_exact", "claim_bases", "evaluate_claims", "evaluate_observations",
-           "basis_counts", "EVALUATORS", "OBSERVATIONS", "AUDIT", "SCATTER"]
+__all__ = [
+    "CLAIM_COLUMNS",
+    "OBSERVATION_COLUMNS",
+    "VERDICTS",
+    "BASES",
+    "RULE_TEXT",
+    "BASIS_TEXT",
+    "Rule",
+    "Judgement",
+    "load_claims",
+    "verdict_value",
+    "verdict_range",
+    "verdict_trend",
+    "verdict_points",
+    "verdict_same",
+    "verdict_fraction",
+    "spearman_exact",
+    "claim_bases",
+    "evaluate_claims",
+    "evaluate_observations",
+    "basis_counts",
+    "EVALUATORS",
+    "OBSERVATIONS",
+    "AUDIT",
+    "SCATTER",
+]
 
-CLAIM_COLUMNS = ["claim_id", "thesis_ref", "quantity", "kind", "basis", "set_basis", "published", "low", "high",
-                 "simulated", "unit", "params", "verdict", "pinned", "note", "basis_reason"]
+CLAIM_COLUMNS = [
+    "claim_id",
+    "thesis_ref",
+    "quantity",
+    "kind",
+    "basis",
+    "set_basis",
+    "published",
+    "low",
+    "high",
+    "simulated",
+    "unit",
+    "params",
+    "verdict",
+    "pinned",
+    "note",
+    "basis_reason",
+]
 OBSERVATION_COLUMNS = ["obs_id", "thesis_ref", "what", "test", "params", "value", "holds", "note"]
 VERDICTS = ("yes", "partly", "no")
 BASES = ("predicted", "fitted", "derived")
-RULE_TEXT = __doc__.split("The verdict rule (stated in the report, :data:`RULE_TEXT`):", 1)[1].split(
-    "The basis of each claim", 1)[0].strip()
-BASIS_TEXT = " ".join(("The basis of each claim" + __doc__.split("The basis of each claim", 1)[1]).replace(
-    " (:func:`claim_bases`)", "").replace("``", "'").split())
+RULE_TEXT = (
+    __doc__.split("The verdict rule (stated in the report, :data:`RULE_TEXT`):", 1)[1]
+    .split("The basis of each claim", 1)[0]
+    .strip()
+)
+BASIS_TEXT = " ".join(
+    ("The basis of each claim" + __doc__.split("The basis of each claim", 1)[1])
+    .replace(" (:func:`claim_bases`)", "")
+    .replace("``", "'")
+    .split()
+)
 ORDER = {"yes": 0, "partly": 1, "no": 2}
 
 
@@ -102,10 +148,15 @@ SAME_RISE_MS = 1.0
 
 #: the published scatter of repeated tests (claim's unit), claim id -> (scatter or None, where the thesis gives it)
 SCATTER: dict[str, tuple[float | None, str]] = {
-    **{c: (1.0, "Section 5.2.2: Figure 5.8's three tests, 'a scatter of about +/- 1 %'")
-       for c in ("F58-tr", "F58-ss-lo", "F58-ss-mid", "F58-ss-hi", "F58-all")},
-    "F54-half": (None, "Figure 5.4 shows three tests; the text gives no number for their scatter and the figure's "
-                       "points are not in the claims data, so the rule's tolerance stands alone"),
+    **{
+        c: (1.0, "Section 5.2.2: Figure 5.8's three tests, 'a scatter of about +/- 1 %'")
+        for c in ("F58-tr", "F58-ss-lo", "F58-ss-mid", "F58-ss-hi", "F58-all")
+    },
+    "F54-half": (
+        None,
+        "Figure 5.4 shows three tests; the text gives no number for their scatter and the figure's "
+        "points are not in the claims data, so the rule's tolerance stands alone",
+    ),
     "F38-range": (None, "Figure 3.8 shows three tests (scatter not given in the text)"),
     "F55-range": (None, "Figure 5.5 shows three tests (scatter not given in the text)"),
 }
@@ -140,7 +191,7 @@ def _fmt(v: float, unit: str = "") -> str:
     if v is None or not np.isfinite(v):
         return NOT_MEASURED
     a = abs(v)
-    if a < 1e-9:                                  # round-off of a zero (an undershoot of 7e-15 %)
+    if a < 1e-9:  # round-off of a zero (an undershoot of 7e-15 %)
         return "0"
     s = f"{v:.3g}" if (a >= 1e-3 and a < 1e5) or a == 0 else f"{v:.3e}"
     if a >= 100 and a < 1e5:
@@ -167,8 +218,10 @@ def verdict_value(sim: float, pub: float, rule: Rule = DEFAULT) -> tuple[str, st
         ty, tp = _tolerances(e_pub, Rule(rule.yes, rule.partly, scatter=rule.scatter))
         d = abs(e_sim - e_pub)
         v = "yes" if d <= ty else "partly" if d <= tp else "no"
-        why = (f"effect {e_sim:+.3g} against the published {e_pub:+.3g} (no change = {rule.effect:g}; yes within "
-               f"{ty:.3g}, partly within {tp:.3g}{sc})")
+        why = (
+            f"effect {e_sim:+.3g} against the published {e_pub:+.3g} (no change = {rule.effect:g}; yes within "
+            f"{ty:.3g}, partly within {tp:.3g}{sc})"
+        )
         if abs(e_pub) > rule.scatter and e_sim * e_pub <= 0:
             return "no", why + "; the effect has the wrong sign or none"
         return v, why
@@ -177,7 +230,9 @@ def verdict_value(sim: float, pub: float, rule: Rule = DEFAULT) -> tuple[str, st
     v = "yes" if d <= ty else "partly" if d <= tp else "no"
     if rule.absolute or pub == 0:
         return v, f"{sim - pub:+.3g} from the published value (yes within {ty:g}, partly within {tp:g}{sc})"
-    wide = f" (tolerance widened to the published scatter {rule.scatter:g})" if rule.scatter > rule.yes * abs(pub) else ""
+    wide = (
+        f" (tolerance widened to the published scatter {rule.scatter:g})" if rule.scatter > rule.yes * abs(pub) else ""
+    )
     return v, f"{100 * (sim - pub) / abs(pub):+.0f} % from the published value{wide}"
 
 
@@ -196,7 +251,7 @@ def _range_point(v: float, low: float | None, high: float | None, rule: Rule) ->
         return "yes"
     end = low if (low is not None and v < low) else high
     d = abs(v - end)
-    ref = end - rule.effect if rule.effect is not None else end     # an effect range: 25 % of the effect at that end
+    ref = end - rule.effect if rule.effect is not None else end  # an effect range: 25 % of the effect at that end
     lim = rule.range_partly if rule.absolute else rule.range_partly * abs(ref)
     return "partly" if d <= max(lim, rule.scatter) else "no"
 
@@ -215,14 +270,16 @@ def verdict_points(verdicts: Sequence[str | None]) -> tuple[str, str]:
         v = "partly"
     else:
         v = "no"
-    what = (f"{ny} of {len(judged)} points yes, {np_} partly" if len(verdicts) > 1 else "")
+    what = f"{ny} of {len(judged)} points yes, {np_} partly" if len(verdicts) > 1 else ""
     if missing:
         v = _cap(v, "partly")
         what = _join(what, f"{missing} of {len(verdicts)} point(s) without a value (at most 'partly')")
     return v, what
 
 
-def verdict_range(values: Sequence[float], low: float | None, high: float | None, rule: Rule = DEFAULT) -> tuple[str, str]:
+def verdict_range(
+    values: Sequence[float], low: float | None, high: float | None, rule: Rule = DEFAULT
+) -> tuple[str, str]:
     """(verdict, reason) of one or several simulated values against a published range (a nan
     value is a point without a value: left out, at most "partly")."""
     vals = [float(v) if v is not None else math.nan for v in values]
@@ -285,8 +342,14 @@ def verdict_trend(x: Sequence[float], y: Sequence[float], direction: str) -> tup
     x, y = x[o], y[o]
     rho, p = spearman_exact(x, y, direction)
     v = "yes" if p < 0.05 else "partly" if p < 0.2 else "no"
-    return v, (f"Spearman rho = {rho:+.2f} over {x.size} points, exact one-sided p = {p:.3g} for "
-               f"'{direction.split(' (')[0]}' (yes below 0.05, partly below 0.2)"), rho
+    return (
+        v,
+        (
+            f"Spearman rho = {rho:+.2f} over {x.size} points, exact one-sided p = {p:.3g} for "
+            f"'{direction.split(' (')[0]}' (yes below 0.05, partly below 0.2)"
+        ),
+        rho,
+    )
 
 
 def verdict_fraction(n_hold: int, n: int) -> str:
@@ -434,10 +497,13 @@ def scalar_value(exp: str, name: str, scale: float = 1.0, rule: Rule = DEFAULT, 
         v = float(c.scalar(exp, name)) * scale
         verdict, why = verdict_value(v, float(claim["published"]), rule)
         return Judgement(_fmt(v), verdict, _join(why, extra(c) if extra else ""), v)
+
     return ev
 
 
-def value_at(exp: str, name: str, at: float, rule: Rule = DEFAULT, lc_policy: bool = True, extra: Callable | None = None):
+def value_at(
+    exp: str, name: str, at: float, rule: Rule = DEFAULT, lc_policy: bool = True, extra: Callable | None = None
+):
     def ev(c: Ctx, claim: dict) -> Judgement:
         s = c.series(exp, name)
         idx = _points(s, at=at)
@@ -450,13 +516,23 @@ def value_at(exp: str, name: str, at: float, rule: Rule = DEFAULT, lc_policy: bo
             return Judgement(_missing(s, idx, name), "no", _join("not measured", note_x), None)
         where = f"at {s.x[idx[0]]:g} MPa" if np.isfinite(s.x[idx[0]]) else ""
         return Judgement(_fmt(v), verdict, _join(where, why, note_x), v)
+
     return ev
 
 
-def over_points(exp: str, name: str, where=None, rule: Rule = DEFAULT, divide: str | None = None,
-                published: float | None = None, settled: bool = True, extra: Callable | None = None):
+def over_points(
+    exp: str,
+    name: str,
+    where=None,
+    rule: Rule = DEFAULT,
+    divide: str | None = None,
+    published: float | None = None,
+    settled: bool = True,
+    extra: Callable | None = None,
+):
     """A value (or effect) claim over several operating points (of ``name``, or of ``name`` /
     ``divide`` pointwise): every point judged, then the points rule."""
+
     def ev(c: Ctx, claim: dict) -> Judgement:
         s = c.series(exp, name)
         d = c.series(exp, divide) if divide is not None else None
@@ -472,22 +548,48 @@ def over_points(exp: str, name: str, where=None, rule: Rule = DEFAULT, divide: s
         verdict, agg = verdict_points(per)
         good = [k for k, x in enumerate(st) if x == "ok"]
         if not good:
-            return Judgement(_missing(s, idx, name) if d is None or _missing(s, idx, name) != NOT_MEASURED
-                             else _missing(d, idx, divide), "no", _join(_point_notes(s, idx, st), note_x), None)
+            return Judgement(
+                _missing(s, idx, name)
+                if d is None or _missing(s, idx, name) != NOT_MEASURED
+                else _missing(d, idx, divide),
+                "no",
+                _join(_point_notes(s, idx, st), note_x),
+                None,
+            )
         gv = vals[good]
         mean = float(np.mean(gv))
         lo, hi = _fmt(float(np.min(gv))), _fmt(float(np.max(gv)))
         sim = lo if lo == hi else f"{lo} to {hi}"
         _, why_mean = verdict_value(mean, pub, rule)
-        each = (f"each: {_fmt_list(gv)} at {_xs(s, [idx[k] for k in good])}" if len(idx) > 1 else
-                (f"at {_xs(s, idx)}" if np.isfinite(s.x[idx[0]]) else ""))
-        return Judgement(sim, verdict, _join(agg, each, f"mean {_fmt(mean)}: {why_mean}" if len(good) > 1 else why_mean,
-                                             _point_notes(s, idx, st), note_x), mean)
+        each = (
+            f"each: {_fmt_list(gv)} at {_xs(s, [idx[k] for k in good])}"
+            if len(idx) > 1
+            else (f"at {_xs(s, idx)}" if np.isfinite(s.x[idx[0]]) else "")
+        )
+        return Judgement(
+            sim,
+            verdict,
+            _join(
+                agg,
+                each,
+                f"mean {_fmt(mean)}: {why_mean}" if len(good) > 1 else why_mean,
+                _point_notes(s, idx, st),
+                note_x,
+            ),
+            mean,
+        )
+
     return ev
 
 
-def range_over(exp: str, names: Sequence[str], where=None, rule: Rule = DEFAULT, settled: bool = True,
-               extra: Callable | None = None):
+def range_over(
+    exp: str,
+    names: Sequence[str],
+    where=None,
+    rule: Rule = DEFAULT,
+    settled: bool = True,
+    extra: Callable | None = None,
+):
     def ev(c: Ctx, claim: dict) -> Judgement:
         low = float(claim["low"]) if claim.get("low") not in (None, "") else None
         high = float(claim["high"]) if claim.get("high") not in (None, "") else None
@@ -518,6 +620,7 @@ def range_over(exp: str, names: Sequence[str], where=None, rule: Rule = DEFAULT,
         lo_s, hi_s = _fmt(min(vals)), _fmt(max(vals))
         sim = lo_s if len(vals) == 1 or lo_s == hi_s else f"{lo_s} to {hi_s}"
         return Judgement(sim, verdict, _join(inside, agg if "without" in agg else "", *notes, note_x), None)
+
     return ev
 
 
@@ -530,22 +633,44 @@ def trend(exp: str, name: str, direction: str, where=None, settled: bool = True,
         note = _point_notes(s, idx, st)
         note_x = extra(c) if extra else ""
         if "lc" in st or "never" in st:
-            return Judgement(LIMIT_CYCLE, "no", _join(note, "a trend of a settled response's metric cannot hold where "
-                                                            "the response never settles", note_x), None)
+            return Judgement(
+                LIMIT_CYCLE,
+                "no",
+                _join(
+                    note, "a trend of a settled response's metric cannot hold where the response never settles", note_x
+                ),
+                None,
+            )
         if len(good) < 4:
-            return Judgement("too few points", "no", _join(note, f"only {len(good)} point(s) with a value: a trend needs "
-                                                                 "at least 4", note_x), None)
+            return Judgement(
+                "too few points",
+                "no",
+                _join(note, f"only {len(good)} point(s) with a value: a trend needs at least 4", note_x),
+                None,
+            )
         verdict, why, rho = verdict_trend(s.x[good], s.y[good], direction)
         _, p = spearman_exact(s.x[good], s.y[good], direction)
         verdict = _cap(verdict, "partly" if "missing" in st else None)
-        return Judgement(f"rho = {rho:+.2f}, p = {p:.2g}", verdict,
-                         _join(why, f"values {_fmt_list(s.y[good])} at {_xs(s, good)}", note, note_x), rho)
+        return Judgement(
+            f"rho = {rho:+.2f}, p = {p:.2g}",
+            verdict,
+            _join(why, f"values {_fmt_list(s.y[good])} at {_xs(s, good)}", note, note_x),
+            rho,
+        )
+
     return ev
 
 
 # --------------------------------------------------------------------------- claim-specific evaluators
-PS, CL, SV, BC, RS, IL, POC = ("pump-step", "constant-load-campaign", "servo-valve-step", "bypass-controller-comparison",
-                               "ripple-spectrum", "inertial-load-campaign", "proof-of-concept")
+PS, CL, SV, BC, RS, IL, POC = (
+    "pump-step",
+    "constant-load-campaign",
+    "servo-valve-step",
+    "bypass-controller-comparison",
+    "ripple-spectrum",
+    "inertial-load-campaign",
+    "proof-of-concept",
+)
 
 
 def _settle_note(c: Ctx) -> str:
@@ -554,7 +679,11 @@ def _settle_note(c: Ctx) -> str:
         e = c.outcome(CL).experiment
     except Missing:
         return ""
-    band, k, ds = e.get("measure.settling_band"), e.get("measure.settling_ripple_factor"), e.get("measure.settling_despike")
+    band, k, ds = (
+        e.get("measure.settling_band"),
+        e.get("measure.settling_ripple_factor"),
+        e.get("measure.settling_despike"),
+    )
     txt = f"settling: last exit from a band of {100 * band:g} % of the increment"
     if k:
         txt += f" or {k:g} RMS of the steady ripple, whichever is wider (the thesis reads 'steady state' past the ripple, Sections 5.2.1, 5.2.3)"
@@ -580,10 +709,16 @@ def _undershoot_small(c: Ctx, claim) -> Judgement:
     v, n_hold, n = _qual(hold, st)
     good = [i for i, s_ in zip(idx, st) if s_ == "ok"]
     zero = [i for i in good if u.y[i] < 0.5]
-    return Judgement(f"{n_hold} of {n} points", v, _join(
-        "test: undershoot <= half the overshoot at each pressure", f"undershoot {_fmt_list(u.y[i] for i in good)} % "
-        f"against overshoot {_fmt_list(o.y[i] for i in good)} %", f"zero (< 0.5 %) at {len(zero)} point(s)",
-        _point_notes(o, idx, st)))
+    return Judgement(
+        f"{n_hold} of {n} points",
+        v,
+        _join(
+            "test: undershoot <= half the overshoot at each pressure",
+            f"undershoot {_fmt_list(u.y[i] for i in good)} % against overshoot {_fmt_list(o.y[i] for i in good)} %",
+            f"zero (< 0.5 %) at {len(zero)} point(s)",
+            _point_notes(o, idx, st),
+        ),
+    )
 
 
 def _tracking(c: Ctx, claim) -> Judgement:
@@ -592,17 +727,24 @@ def _tracking(c: Ctx, claim) -> Judgement:
     i = _points(s, at=3.45)[0]
     e = float(s.y[i])
     v = "no" if not np.isfinite(e) else "yes" if e <= vis else "partly" if e <= 2 * vis else "no"
-    return Judgement(f"max error {_fmt(e)} deg", v, f"test: largest |angle - command| while ramping <= {vis:g} deg "
-                     f"(visible on a 0-20 deg plot above that; partly up to {2 * vis:g} deg)", e)
+    return Judgement(
+        f"max error {_fmt(e)} deg",
+        v,
+        f"test: largest |angle - command| while ramping <= {vis:g} deg "
+        f"(visible on a 0-20 deg plot above that; partly up to {2 * vis:g} deg)",
+        e,
+    )
 
 
 def _valve_fail(c: Ctx, claim) -> Judgement:
     s = c.series(SV, "run:reached")
     idx = _points(s, where=lambda x: x < 2.0)
     fail = [i for i in idx if s.y[i] < 0.5]
-    return Judgement(f"not reached at {len(fail)} of {len(idx)} points", verdict_fraction(len(fail), len(idx)),
-                     f"test: the flow never reaches 98 % of 15.1 l/min at the pressures below 2 MPa "
-                     f"({_xs(s, idx)})")
+    return Judgement(
+        f"not reached at {len(fail)} of {len(idx)} points",
+        verdict_fraction(len(fail), len(idx)),
+        f"test: the flow never reaches 98 % of 15.1 l/min at the pressures below 2 MPa ({_xs(s, idx)})",
+    )
 
 
 def _valve_flat(c: Ctx, claim) -> Judgement:
@@ -610,13 +752,18 @@ def _valve_flat(c: Ctx, claim) -> Judgement:
     i, j = _points(r, at=6.9)[0], _points(r, at=7.59)[0]
     st = [_status(r, k, True, o) for k in (i, j)]
     if st != ["ok", "ok"]:
-        return Judgement(_missing(r, [i, j]), "no", _join(_point_notes(r, [i, j], st), "needs settled runs at 6.9 and 7.6 MPa"))
+        return Judgement(
+            _missing(r, [i, j]), "no", _join(_point_notes(r, [i, j], st), "needs settled runs at 6.9 and 7.6 MPa")
+        )
     dr = abs(r.y[j] - r.y[i]) / r.y[i]
     do = abs(o.y[j] - o.y[i])
     n = int(dr <= 0.10) + int(do <= 5.0)
     v = "yes" if n == 2 else "partly" if n == 1 else "no"
-    return Judgement(f"rise {_fmt(r.y[i])} -> {_fmt(r.y[j])} ms, overshoot {_fmt(o.y[i])} -> {_fmt(o.y[j])} %", v,
-                     "test: from 6.9 to 7.6 MPa the rise time changes by <= 10 % and the overshoot by <= 5 points")
+    return Judgement(
+        f"rise {_fmt(r.y[i])} -> {_fmt(r.y[j])} ms, overshoot {_fmt(o.y[i])} -> {_fmt(o.y[j])} %",
+        v,
+        "test: from 6.9 to 7.6 MPa the rise time changes by <= 10 % and the overshoot by <= 5 points",
+    )
 
 
 def _bypass_kcr(which: str):
@@ -624,12 +771,22 @@ def _bypass_kcr(which: str):
         o = c.outcome(BC)
         key = f"{which}:simulate" if f"{which}:simulate" in o.scalars else f"{which}:linearize"
         if key not in o.scalars:
-            raise Missing("bypass critical gain not computed" + (" (hydrorig.tuning not available)" if o.scalars.get("tuning_available") is False else ""))
+            raise Missing(
+                "bypass critical gain not computed"
+                + (" (hydrorig.tuning not available)" if o.scalars.get("tuning_available") is False else "")
+            )
         v = float(o.scalars[key])
         verdict, why = verdict_value(v, float(claim["published"]))
         lin = o.scalars.get(f"{which}:linearize")
-        return Judgement(_fmt(v), verdict, _join(f"{key.split(':')[1]}d at 4 MPa, 100 rad/s", why,
-                                                 f"linearised: {_fmt(lin)}" if lin is not None else ""), v)
+        return Judgement(
+            _fmt(v),
+            verdict,
+            _join(
+                f"{key.split(':')[1]}d at 4 MPa, 100 rad/s", why, f"linearised: {_fmt(lin)}" if lin is not None else ""
+            ),
+            v,
+        )
+
     return ev
 
 
@@ -642,8 +799,10 @@ def _unstable_gains(c: Ctx) -> str:
         except Missing:
             return ""
     if 0.013 > k:
-        return (f"this set's bypass loop has K_cr = {k:.3g} V/(rad/s) against the corrected 0.021: Table 4.1's "
-                f"K_p (0.0095-0.013) is {0.0105 / k:.2f}-{0.013 / k:.2f} x K_cr, so the P, PID and resettable loops oscillate")
+        return (
+            f"this set's bypass loop has K_cr = {k:.3g} V/(rad/s) against the corrected 0.021: Table 4.1's "
+            f"K_p (0.0095-0.013) is {0.0105 / k:.2f}-{0.013 / k:.2f} x K_cr, so the P, PID and resettable loops oscillate"
+        )
     return ""
 
 
@@ -658,8 +817,11 @@ def _best(c: Ctx, claim) -> Judgement:
     others = {n: float(c.scalar(BC, f"{n}:overshoot_percent")) for n in ("resettable-pi", "p")}
     n = sum(r <= v for v in others.values())
     v = "yes" if n == 2 else "partly" if n == 1 else "no"
-    return Judgement(f"resettable PID {_fmt(r)} %; resettable PI {_fmt(others['resettable-pi'])} %; P {_fmt(others['p'])} %", v,
-                     _join("test: the resettable PID's overshoot is the lowest of the three", _unstable_gains(c)))
+    return Judgement(
+        f"resettable PID {_fmt(r)} %; resettable PI {_fmt(others['resettable-pi'])} %; P {_fmt(others['p'])} %",
+        v,
+        _join("test: the resettable PID's overshoot is the lowest of the three", _unstable_gains(c)),
+    )
 
 
 def _poc_rise(c: Ctx, claim) -> Judgement:
@@ -667,11 +829,23 @@ def _poc_rise(c: Ctx, claim) -> Judgement:
     d = float(a.y[0] - b.y[0])
     st = _status(a, 0, True, b)
     if st != "ok":
-        return Judgement(_missing(a, [0]) if st == "lc" else NOT_MEASURED, "no",
-                         _join(_point_notes(a, [0], [st]), f"rise times {_fmt(a.y[0])} and {_fmt(b.y[0])} ms"), None)
+        return Judgement(
+            _missing(a, [0]) if st == "lc" else NOT_MEASURED,
+            "no",
+            _join(_point_notes(a, [0], [st]), f"rise times {_fmt(a.y[0])} and {_fmt(b.y[0])} ms"),
+            None,
+        )
     v, why = verdict_same(d, SAME_RISE_MS)
-    return Judgement(f"{_fmt(d)} ms", v, _join(f"test: |rise with bypass - without| in ms, the published 'equal within "
-                                               f"1 ms'; {_fmt(a.y[0])} vs {_fmt(b.y[0])} ms", why), d)
+    return Judgement(
+        f"{_fmt(d)} ms",
+        v,
+        _join(
+            f"test: |rise with bypass - without| in ms, the published 'equal within "
+            f"1 ms'; {_fmt(a.y[0])} vs {_fmt(b.y[0])} ms",
+            why,
+        ),
+        d,
+    )
 
 
 def _poc_os(c: Ctx, claim) -> Judgement:
@@ -682,8 +856,11 @@ def _poc_os(c: Ctx, claim) -> Judgement:
     if st != "ok":
         return Judgement(sim, "no", _point_notes(oa, [0], [st]))
     n = int(oa.y[0] < ob.y[0]) + int(da.y[0] < db.y[0])
-    return Judgement(sim, "yes" if n == 2 else "partly" if n == 1 else "no",
-                     "test: with bypass the percent overshoot is lower and the first overshoot lobe shorter")
+    return Judgement(
+        sim,
+        "yes" if n == 2 else "partly" if n == 1 else "no",
+        "test: with bypass the percent overshoot is lower and the first overshoot lobe shorter",
+    )
 
 
 def _same_rise(c: Ctx, claim) -> Judgement:
@@ -697,10 +874,18 @@ def _same_rise(c: Ctx, claim) -> Judgement:
     v, agg = verdict_points(per)
     good = [d for d, s_ in zip(diffs, st) if s_ == "ok"]
     n_same = sum(abs(d) <= SAME_RISE_MS for d in good)
-    return Judgement(f"same at {n_same} of {len(idx)} points", v, _join(
-        f"test: |rise with - without bypass| <= {SAME_RISE_MS:g} ms at each backpressure (partly within "
-        f"{2 * SAME_RISE_MS:g} ms)", f"differences {_fmt_list(good)} ms" if good else "", agg, _point_notes(a, idx, st)),
-        max((abs(d) for d in good), default=None))
+    return Judgement(
+        f"same at {n_same} of {len(idx)} points",
+        v,
+        _join(
+            f"test: |rise with - without bypass| <= {SAME_RISE_MS:g} ms at each backpressure (partly within "
+            f"{2 * SAME_RISE_MS:g} ms)",
+            f"differences {_fmt_list(good)} ms" if good else "",
+            agg,
+            _point_notes(a, idx, st),
+        ),
+        max((abs(d) for d in good), default=None),
+    )
 
 
 def _lower_above(c: Ctx, claim) -> Judgement:
@@ -712,9 +897,15 @@ def _lower_above(c: Ctx, claim) -> Judgement:
     hold = [bool(a.y[i] < b.y[i]) if s_ == "ok" else None for i, s_ in zip(idx, st)]
     v, n_hold, n = _qual(hold, st)
     good = [i for i, s_ in zip(idx, st) if s_ == "ok"]
-    return Judgement(f"lower at {n_hold} of {n} points", v, _join(
-        "test: steady mean with bypass < without, above 6.9 MPa", f"with {_fmt_list(a.y[i] for i in good)}, without "
-        f"{_fmt_list(b.y[i] for i in good)} rad/s", _point_notes(a, idx, st)))
+    return Judgement(
+        f"lower at {n_hold} of {n} points",
+        v,
+        _join(
+            "test: steady mean with bypass < without, above 6.9 MPa",
+            f"with {_fmt_list(a.y[i] for i in good)}, without {_fmt_list(b.y[i] for i in good)} rad/s",
+            _point_notes(a, idx, st),
+        ),
+    )
 
 
 def _peak_freq(short: str):
@@ -726,15 +917,29 @@ def _peak_freq(short: str):
         per = _judge_points(st, [verdict_value(float(s.y[i]), pub)[0] if x == "ok" else None for i, x in zip(idx, st)])
         good = [i for i, x in zip(idx, st) if x == "ok"]
         if not good:
-            return Judgement(LIMIT_CYCLE if all(x == "lc" for x in st) else NO_PEAK, "no", _join(
-                _point_notes(s, idx, st), "no spectral peak attributed to this source among the strongest peaks at any "
-                                          "backpressure (no-bypass runs)"))
+            return Judgement(
+                LIMIT_CYCLE if all(x == "lc" for x in st) else NO_PEAK,
+                "no",
+                _join(
+                    _point_notes(s, idx, st),
+                    "no spectral peak attributed to this source among the strongest peaks at any "
+                    "backpressure (no-bypass runs)",
+                ),
+            )
         v, agg = verdict_points(per)
         lo, hi = _fmt(float(np.min(s.y[good]))), _fmt(float(np.max(s.y[good])))
-        return Judgement(lo if lo == hi else f"{lo} to {hi}", v, _join(
-            f"the peak attributed to this source at each backpressure (no-bypass runs): {_fmt_list(s.y[good])} Hz", agg,
-            verdict_value(float(np.median(s.y[good])), pub)[1] + " (median)", _point_notes(s, idx, st)),
-            float(np.median(s.y[good])))
+        return Judgement(
+            lo if lo == hi else f"{lo} to {hi}",
+            v,
+            _join(
+                f"the peak attributed to this source at each backpressure (no-bypass runs): {_fmt_list(s.y[good])} Hz",
+                agg,
+                verdict_value(float(np.median(s.y[good])), pub)[1] + " (median)",
+                _point_notes(s, idx, st),
+            ),
+            float(np.median(s.y[good])),
+        )
+
     return ev
 
 
@@ -761,9 +966,15 @@ def _psd_trend(c: Ctx, claim) -> Judgement:
         texts.append(f"{src} rho {rho:+.2f}, p {p:.2g}")
     v = "yes" if n_yes >= 4 else "partly" if n_part >= 4 else "no"
     v = _cap(v, "partly" if miss else None)
-    return Judgement(f"{n_yes} of 6 increasing (p < 0.05)", v, _join(
-        "test: the PSD at each source frequency against backpressure, Spearman rho with its exact one-sided p-value; "
-        "'most' = at least 4 of 6: yes with p < 0.05, partly with p < 0.2", "; ".join(texts)))
+    return Judgement(
+        f"{n_yes} of 6 increasing (p < 0.05)",
+        v,
+        _join(
+            "test: the PSD at each source frequency against backpressure, Spearman rho with its exact one-sided p-value; "
+            "'most' = at least 4 of 6: yes with p < 0.05, partly with p < 0.2",
+            "; ".join(texts),
+        ),
+    )
 
 
 def _psd_bypass(c: Ctx, claim) -> Judgement:
@@ -785,9 +996,15 @@ def _psd_bypass(c: Ctx, claim) -> Judgement:
     if len(bad) == judged:
         return Judgement(LIMIT_CYCLE, "no", f"the runs limit-cycle at every backpressure ({_xs(a0, bad)})")
     v = "yes" if larger > judged / 2 else "partly" if larger > 0 else "no"
-    return Judgement(f"larger at {larger} of {judged} backpressures", v, _join(
-        "test: at a backpressure the PSD with bypass is larger at >= 4 of the 6 source frequencies; 'most pressures' = more "
-        "than half", f"limit cycle with or without bypass (counted as not larger): {_xs(a0, bad)}" if bad else ""))
+    return Judgement(
+        f"larger at {larger} of {judged} backpressures",
+        v,
+        _join(
+            "test: at a backpressure the PSD with bypass is larger at >= 4 of the 6 source frequencies; 'most pressures' = more "
+            "than half",
+            f"limit cycle with or without bypass (counted as not larger): {_xs(a0, bad)}" if bad else "",
+        ),
+    )
 
 
 def _il_lc(c: Ctx, claim) -> Judgement:
@@ -795,8 +1012,11 @@ def _il_lc(c: Ctx, claim) -> Judgement:
     f = c.series(IL, "original-no-bypass:lc_frequency_Hz")
     i = _points(s, at=3.45)[0]
     lc = bool(s.y[i] > 0)
-    return Judgement(f"limit cycle at {_fmt(f.y[i])} Hz" if lc else "settles", "yes" if lc else "no",
-                     "test: the motor speed oscillates (limit cycle) after the step")
+    return Judgement(
+        f"limit cycle at {_fmt(f.y[i])} Hz" if lc else "settles",
+        "yes" if lc else "no",
+        "test: the motor speed oscillates (limit cycle) after the step",
+    )
 
 
 def _il_by(c: Ctx, claim) -> Judgement:
@@ -806,9 +1026,14 @@ def _il_by(c: Ctx, claim) -> Judgement:
     f = c.series(IL, "original-bypass:lc_frequency_Hz")
     i = _points(s, at=3.45)[0]
     if s.y[i] > 0:
-        return Judgement(f"limit cycle at {_fmt(f.y[i])} Hz", "no", "test: with the bypass the motor speed settles (no limit cycle)")
-    return Judgement(f"settles in {_fmt(st.y[i])} ms, undershoot {_fmt(us.y[i])} %", "yes",
-                     "test: with the bypass the motor speed settles (no limit cycle)")
+        return Judgement(
+            f"limit cycle at {_fmt(f.y[i])} Hz", "no", "test: with the bypass the motor speed settles (no limit cycle)"
+        )
+    return Judgement(
+        f"settles in {_fmt(st.y[i])} ms, undershoot {_fmt(us.y[i])} %",
+        "yes",
+        "test: with the bypass the motor speed settles (no limit cycle)",
+    )
 
 
 def _il_mode(name: str, which: str):
@@ -819,11 +1044,23 @@ def _il_mode(name: str, which: str):
         i = _points(s, at=3.45)[0]
         v = float(s.y[i])
         if not np.isfinite(v):
-            return Judgement("no mode found", "no", f"no {which} found in the PSD at the probe's critical gain "
-                             f"({_fmt(k.y[i])} V/deg)")
+            return Judgement(
+                "no mode found",
+                "no",
+                f"no {which} found in the PSD at the probe's critical gain ({_fmt(k.y[i])} V/deg)",
+            )
         verdict, why = verdict_value(v, float(claim["published"]))
-        return Judgement(_fmt(v), verdict, _join(why, f"probe critical gain {_fmt(k.y[i])} V/deg",
-                                                 "the first gain tried already cycles" if every.y[i] > 0 else ""), v)
+        return Judgement(
+            _fmt(v),
+            verdict,
+            _join(
+                why,
+                f"probe critical gain {_fmt(k.y[i])} V/deg",
+                "the first gain tried already cycles" if every.y[i] > 0 else "",
+            ),
+            v,
+        )
+
     return ev
 
 
@@ -840,9 +1077,19 @@ def _il_design(name: str, expect_lc: bool):
                 return Judgement("settles", "no", "test: the 30-Hz design oscillates near 11 Hz")
             fr = float(f.y[i])
             v = "yes" if np.isfinite(fr) and abs(fr - 11.0) <= 0.25 * 11.0 else "partly"
-            return Judgement(f"limit cycle at {_fmt(fr)} Hz", v, "test: a limit cycle within 25 % of 11 Hz (partly: at another frequency)")
-        return (Judgement("settles", "yes", "test: the motor speed settles (no limit cycle)") if not lc else
-                Judgement(f"limit cycle at {_fmt(float(f.y[i]))} Hz", "no", "test: the motor speed settles (no limit cycle)"))
+            return Judgement(
+                f"limit cycle at {_fmt(fr)} Hz",
+                v,
+                "test: a limit cycle within 25 % of 11 Hz (partly: at another frequency)",
+            )
+        return (
+            Judgement("settles", "yes", "test: the motor speed settles (no limit cycle)")
+            if not lc
+            else Judgement(
+                f"limit cycle at {_fmt(float(f.y[i]))} Hz", "no", "test: the motor speed settles (no limit cycle)"
+            )
+        )
+
     return ev
 
 
@@ -856,7 +1103,9 @@ def _il_settle(c: Ctx, claim) -> Judgement:
         return Judgement(LIMIT_CYCLE, "no", "the redesigned controller limit-cycles: no settling time")
     v = float(s.y[i])
     verdict, why = verdict_value(v, float(claim["published"]))
-    return Judgement(_fmt(v), verdict, _join("the redesigned (motor-mode) controller without bypass at 3.45 MPa, 5 % band", why), v)
+    return Judgement(
+        _fmt(v), verdict, _join("the redesigned (motor-mode) controller without bypass at 3.45 MPa, 5 % band", why), v
+    )
 
 
 def _il_high(c: Ctx, claim) -> Judgement:
@@ -873,8 +1122,12 @@ def _il_high(c: Ctx, claim) -> Judgement:
     lim = 1000.0 * float(o.experiment.get("inertial.acceptable_settling") or 1.0)
     bad = lc > 0 or not np.isfinite(st) or st > lim
     what = "limit cycle" if lc > 0 else f"settles in {_fmt(st)} ms"
-    return Judgement(what, "yes" if bad else "no", f"test at {o.series['probe:kcr'].x[i]:g} MPa with the {name} redesign: not "
-                     f"acceptable = a limit cycle or no settling within {lim:g} ms")
+    return Judgement(
+        what,
+        "yes" if bad else "no",
+        f"test at {o.series['probe:kcr'].x[i]:g} MPa with the {name} redesign: not "
+        f"acceptable = a limit cycle or no settling within {lim:g} ms",
+    )
 
 
 def _schedule_note(c: Ctx) -> str:
@@ -882,9 +1135,11 @@ def _schedule_note(c: Ctx) -> str:
         s = c.series("critical-gain-sweep", "zn:kp")
     except Missing:
         return ""
-    return (f"the Eq 3.2-3.4 fit through this set's own Ziegler-Nichols designs at {_xs(s, range(s.x.size))} "
-            "(Table 3.3's pressures), as the thesis fitted its Table 3.3; the published coefficients are the thesis's fit "
-            "of its own designs, which the fitting code gives back from Table 3.3 (a test of the code, not a result)")
+    return (
+        f"the Eq 3.2-3.4 fit through this set's own Ziegler-Nichols designs at {_xs(s, range(s.x.size))} "
+        "(Table 3.3's pressures), as the thesis fitted its Table 3.3; the published coefficients are the thesis's fit "
+        "of its own designs, which the fitting code gives back from Table 3.3 (a test of the code, not a result)"
+    )
 
 
 def _sim_kcr_note(at: float, what: str = "kcr"):
@@ -895,6 +1150,7 @@ def _sim_kcr_note(at: float, what: str = "kcr"):
             return ""
         i = s.at(at)
         return f"simulated rig (friction on): {_fmt(s.y[i])}" if i is not None else ""
+
     return f
 
 
@@ -904,16 +1160,24 @@ def _eff_note(c: Ctx) -> str:
         s0 = c.series(CL, "ripple_check:steady_efficiency_no_ripple")
     except Missing:
         return ""
-    return (f"ripple check (pump as a steady flow source, settled bypass loop): steady efficiency "
-            f"{_fmt(s.y[0])} % at {s.x[0]:g} MPa to {_fmt(s.y[-1])} % at {s.x[-1]:g} MPa with the ripple sources on, "
-            f"{_fmt(float(np.nanmin(s0.y)))}-{_fmt(float(np.nanmax(s0.y)))} % with them off")
+    return (
+        f"ripple check (pump as a steady flow source, settled bypass loop): steady efficiency "
+        f"{_fmt(s.y[0])} % at {s.x[0]:g} MPa to {_fmt(s.y[-1])} % at {s.x[-1]:g} MPa with the ripple sources on, "
+        f"{_fmt(float(np.nanmin(s0.y)))}-{_fmt(float(np.nanmax(s0.y)))} % with them off"
+    )
 
 
 def _build() -> dict[str, Callable]:
     E = {}
     mc = "model-constants"
-    for cid, key in (("B6-num", "b6.num"), ("B6-s1", "b6.s1"), ("B6-s0", "b6.s0"), ("B6-wn", "b6.wn"), ("B6-zeta", "b6.zeta"),
-                     ("C-Dp", "pump.max_displacement")):
+    for cid, key in (
+        ("B6-num", "b6.num"),
+        ("B6-s1", "b6.s1"),
+        ("B6-s0", "b6.s0"),
+        ("B6-wn", "b6.wn"),
+        ("B6-zeta", "b6.zeta"),
+        ("C-Dp", "pump.max_displacement"),
+    ):
         E[cid] = scalar_value(mc, key)
     cg = "critical-gain-sweep"
     P9 = (0.0, 1.73, 3.45, 5.18, 6.9, 8.63, 10.35, 12.08, 13.8)
@@ -945,9 +1209,14 @@ def _build() -> dict[str, Callable]:
     E["F46-none-us"] = scalar_value(BC, "none:undershoot_percent")
     E["F46-P"] = scalar_value(BC, "p:overshoot_percent", extra=_unstable_gains)
     E["F46-PIPID"] = _pipid
-    E["F48-delay"] = scalar_value(BC, "pi:t_valve_open_s", extra=lambda c: (
-        f"the speed first exceeds 100 rad/s (after the dip) at {_fmt(float(c.scalar(BC, 'pi:t_first_above_s')))} s; "
-        f"opening delay {_fmt(float(c.scalar(BC, 'pi:opening_delay_s')))} s (the thesis's own times give about 0.036 s: docs/conventions.md, errata)"))
+    E["F48-delay"] = scalar_value(
+        BC,
+        "pi:t_valve_open_s",
+        extra=lambda c: (
+            f"the speed first exceeds 100 rad/s (after the dip) at {_fmt(float(c.scalar(BC, 'pi:t_first_above_s')))} s; "
+            f"opening delay {_fmt(float(c.scalar(BC, 'pi:opening_delay_s')))} s (the thesis's own times give about 0.036 s: docs/conventions.md, errata)"
+        ),
+    )
     E["F410-best"] = _best
     E["F411-rise"] = _poc_rise
     E["F411-os"] = _poc_os
@@ -959,7 +1228,9 @@ def _build() -> dict[str, Callable]:
     E["F54-half"] = over_points(CL, "bypass:percent_overshoot", divide="no-bypass:percent_overshoot", rule=RATIO)
     E["F53-trend"] = trend(CL, "no-bypass:percent_overshoot", "increasing")
     E["F54-settle"] = over_points(CL, "no-bypass:settling_time_ms", extra=_settle_note)
-    E["F57-ss"] = range_over(CL, ["no-bypass:steady_mean", "bypass:steady_mean"], where=lambda x: x < 6.9, rule=STEADY_SPEED)
+    E["F57-ss"] = range_over(
+        CL, ["no-bypass:steady_mean", "bypass:steady_mean"], where=lambda x: x < 6.9, rule=STEADY_SPEED
+    )
     E["F57-hi"] = _lower_above
     E["F56-ratio"] = over_points(CL, "bypass:rms_ripple", divide="no-bypass:rms_ripple", rule=RATIO)
     E["F56-trend"] = trend(CL, "no-bypass:rms_ripple", "increasing")
@@ -967,9 +1238,17 @@ def _build() -> dict[str, Callable]:
     E["F58-ss-lo"] = value_at(CL, "efficiency:pointwise:steady", 0.0, rule=EFFICIENCY, extra=_eff_note)
     E["F58-ss-mid"] = value_at(CL, "efficiency:pointwise:steady", 8.65, rule=EFFICIENCY, extra=_eff_note)
     E["F58-ss-hi"] = value_at(CL, "efficiency:pointwise:steady", 12.11, rule=EFFICIENCY, extra=_eff_note)
-    E["F58-all"] = over_points(CL, "efficiency:pointwise:whole", where=lambda x: x < 6.9, rule=EFFICIENCY, extra=_eff_note)
-    for cid, short in (("F59-f1", "motor"), ("F59-f2", "pump"), ("F59-f3", "motor2"), ("F59-f4", "motor4"),
-                       ("F59-f5", "piston"), ("F59-f6", "commutator")):
+    E["F58-all"] = over_points(
+        CL, "efficiency:pointwise:whole", where=lambda x: x < 6.9, rule=EFFICIENCY, extra=_eff_note
+    )
+    for cid, short in (
+        ("F59-f1", "motor"),
+        ("F59-f2", "pump"),
+        ("F59-f3", "motor2"),
+        ("F59-f4", "motor4"),
+        ("F59-f5", "piston"),
+        ("F59-f6", "commutator"),
+    ):
         E[cid] = _peak_freq(short)
     E["F510-pump"] = range_over(RS, ["no-bypass:freq_pump_Hz"])
     E["F510-trend"] = _psd_trend
@@ -990,18 +1269,22 @@ EVALUATORS: dict[str, Callable] = _build()
 
 
 # --------------------------------------------------------------------------- what pins a value
-_INPUT_SPEEDS = ("modelled input: the source frequencies follow the shaft speeds (pump.speed, constant; the motor at "
-                 "its 100 rad/s command)")
-_BYPASS_SHUT = ("limit: the one-sided bypass is shut while the speed is below its set point (its command is clipped "
-                "at closed), so the rise is the same with and without it by construction")
+_INPUT_SPEEDS = (
+    "modelled input: the source frequencies follow the shaft speeds (pump.speed, constant; the motor at "
+    "its 100 rad/s command)"
+)
+_BYPASS_SHUT = (
+    "limit: the one-sided bypass is shut while the speed is below its set point (its command is clipped "
+    "at closed), so the rise is the same with and without it by construction"
+)
 #: values pinned whatever the set: claim id -> label
 PINNED: dict[str, str] = {
     "F46-none-os": "modelled input: the prescribed pump flow (102 - 10 sin(2 pi 5 Hz t)) rad/s of motor speed gives "
-                   "112 rad/s at its crest (docs/conventions.md, bypass input)",
+    "112 rad/s at its crest (docs/conventions.md, bypass input)",
     "F46-none-us": "modelled input: the prescribed pump flow (102 - 10 sin(2 pi 5 Hz t)) rad/s of motor speed gives "
-                   "92 rad/s at its trough (docs/conventions.md, bypass input)",
+    "92 rad/s at its trough (docs/conventions.md, bypass input)",
     "F43-fail": "modelled input: the servo valve's pilot stage (servo_valve.pilot_min_pressure, pilot_full_pressure) is "
-                "a modelling choice made after Figure 4.3 to reproduce the failure below about 2 MPa",
+    "a modelling choice made after Figure 4.3 to reproduce the failure below about 2 MPa",
     "F510-pump": "modelled input: the pump's shaft speed is the parameter pump.speed (no slip of the AC motor under load)",
     **{f"F59-f{k}": _INPUT_SPEEDS for k in range(1, 7)},
     "F411-rise": _BYPASS_SHUT,
@@ -1009,9 +1292,12 @@ PINNED: dict[str, str] = {
 }
 
 #: the runs whose swashplate contact with a stop pins an overshoot claim: experiment -> stop-fraction series
-_STOP_SERIES = {PS: ("run:stop_fraction",), CL: ("no-bypass:stop_fraction", "bypass:stop_fraction"),
-                POC: ("no-bypass:stop_fraction", "bypass:stop_fraction"),
-                IL: ("original-no-bypass:stop_fraction", "original-bypass:stop_fraction")}
+_STOP_SERIES = {
+    PS: ("run:stop_fraction",),
+    CL: ("no-bypass:stop_fraction", "bypass:stop_fraction"),
+    POC: ("no-bypass:stop_fraction", "bypass:stop_fraction"),
+    IL: ("original-no-bypass:stop_fraction", "original-bypass:stop_fraction"),
+}
 
 
 def _stop_pin(c: Ctx, claim: dict) -> str:
@@ -1033,7 +1319,7 @@ def _stop_pin(c: Ctx, claim: dict) -> str:
             if np.any(np.nan_to_num(f) > 0):
                 hits.append(s.x[i])
                 worst = max(worst, float(np.nanmax(f)))
-    if not hits and exp == PS:                         # older outcomes: the peak at the 20 deg stop
+    if not hits and exp == PS:  # older outcomes: the peak at the 20 deg stop
         s = c.maybe(PS, "run:peak")
         if s is not None and np.nanmax(s.y) >= 19.9:
             hits = [x for x, y in zip(s.x, s.y) if y >= 19.9]
@@ -1041,15 +1327,18 @@ def _stop_pin(c: Ctx, claim: dict) -> str:
         return ""
     pts = sorted({float(x) for x in hits if np.isfinite(x)})
     where = f" at {', '.join(f'{x:g}' for x in pts)} MPa" if pts else ""
-    return (f"hard stop: the swashplate reaches its stop{where}" + (f" (up to {100 * worst:.2g} % of the time after "
-            "the step)" if worst else "") + ", which caps the overshoot")
+    return (
+        f"hard stop: the swashplate reaches its stop{where}"
+        + (f" (up to {100 * worst:.2g} % of the time after the step)" if worst else "")
+        + ", which caps the overshoot"
+    )
 
 
 # --------------------------------------------------------------------------- the basis for a set
 #: claims met by construction whatever the set, beyond the claims file's derived rows
 BY_CONSTRUCTION: dict[str, str] = {
     "F43-fail": "met by construction: the servo valve's pilot-stage model (components/servo_valve.py) is a modelling "
-                "choice made to reproduce the failure below about 2 MPa",
+    "choice made to reproduce the failure below about 2 MPa",
 }
 _DERIVED_MARK = re.compile(r"(?i)\b(chosen so|sized so|calibrated:|recalibrated|set by hand)")
 _CHOICE_MARK = re.compile(r"(?i)\b(chosen so|sized so|calibrat|set by hand|why:)")
@@ -1127,9 +1416,17 @@ def targets_of(pset) -> list[dict]:
 
         spec = load_targets(path)
         changed = [f.key for f in spec.free if f"({name}" not in pset.sources.get(f.key, "")]
-        out.append({"path": str(path), "name": name, "spec": spec, "used": not changed,
-                    "why": "" if not changed else f"{', '.join(changed)} changed since the calibration with {name}: "
-                                                  "nothing of it counts as fitted"})
+        out.append(
+            {
+                "path": str(path),
+                "name": name,
+                "spec": spec,
+                "used": not changed,
+                "why": ""
+                if not changed
+                else f"{', '.join(changed)} changed since the calibration with {name}: nothing of it counts as fitted",
+            }
+        )
     return out
 
 
@@ -1162,15 +1459,21 @@ def claim_bases(pset, claims: Sequence[dict] | None = None) -> dict[str, tuple[s
     for c in claims:
         cid = c["claim_id"]
         if c.get("basis") == "derived":
-            out[cid] = ("derived", "an input, a calibration point or arithmetic of published values (the claims file's basis)")
+            out[cid] = (
+                "derived",
+                "an input, a calibration point or arithmetic of published values (the claims file's basis)",
+            )
             continue
         if cid in BY_CONSTRUCTION:
             out[cid] = ("derived", BY_CONSTRUCTION[cid])
             continue
         ch = [k for k, d in chosen.get(cid, []) if d]
         if ch:
-            out[cid] = ("derived", f"met by construction for this set: {', '.join(ch)} was chosen or calibrated to give "
-                                   "it (its source names this result)")
+            out[cid] = (
+                "derived",
+                f"met by construction for this set: {', '.join(ch)} was chosen or calibrated to give "
+                "it (its source names this result)",
+            )
             continue
         why = ""
         for f in files:
@@ -1178,9 +1481,12 @@ def claim_bases(pset, claims: Sequence[dict] | None = None) -> dict[str, tuple[s
             if spec is None or not f["used"]:
                 why = why or f["why"]
                 continue
-            if (c.get("basis") not in spec.basis or not any(fnmatch.fnmatchcase(cid, p) for p in spec.claims)
-                    or any(fnmatch.fnmatchcase(cid, p) for p in spec.exclude)
-                    or any(fnmatch.fnmatchcase(cid, p) for p in spec.holdout_claims)):
+            if (
+                c.get("basis") not in spec.basis
+                or not any(fnmatch.fnmatchcase(cid, p) for p in spec.claims)
+                or any(fnmatch.fnmatchcase(cid, p) for p in spec.exclude)
+                or any(fnmatch.fnmatchcase(cid, p) for p in spec.holdout_claims)
+            ):
                 continue
             pts = _fit_points(spec, c.get("experiment", ""))
             x = _single_point(c)
@@ -1190,15 +1496,31 @@ def claim_bases(pset, claims: Sequence[dict] | None = None) -> dict[str, tuple[s
             lo, hi = min(pts), max(pts)
             if lo - 0.15 <= x <= hi + 0.15:
                 at = any(abs(x - p) <= 0.15 for p in pts)
-                out[cid] = ("fitted", f"a calibration target of {f['name']}" + ("" if at else
-                            f": {x:g} MPa lies between fitted pressures ({', '.join(f'{p:g}' for p in pts)} MPa), "
-                            "interpolation"))
+                out[cid] = (
+                    "fitted",
+                    f"a calibration target of {f['name']}"
+                    + (
+                        ""
+                        if at
+                        else f": {x:g} MPa lies between fitted pressures ({', '.join(f'{p:g}' for p in pts)} MPa), "
+                        "interpolation"
+                    ),
+                )
                 break
-            why = (f"a target of {f['name']}, but {x:g} MPa lies outside the pressures it was fitted at "
-                   f"({lo:g}-{hi:g} MPa): extrapolation")
+            why = (
+                f"a target of {f['name']}, but {x:g} MPa lies outside the pressures it was fitted at "
+                f"({lo:g}-{hi:g} MPa): extrapolation"
+            )
         if cid not in out:
-            out[cid] = ("predicted", why or ("no calibration targets file: a prediction of the model" if not files
-                                             else "not a calibration target of this set"))
+            out[cid] = (
+                "predicted",
+                why
+                or (
+                    "no calibration targets file: a prediction of the model"
+                    if not files
+                    else "not a calibration target of this set"
+                ),
+            )
     return out
 
 
@@ -1214,8 +1536,13 @@ def basis_counts(rows: Sequence[dict], params: str | None = None) -> dict[str, d
 
 
 # --------------------------------------------------------------------------- the claims of one set
-def evaluate_claims(outcomes: Mapping[str, Any], params: str, claims: list[dict] | None = None,
-                    failures: Mapping[str, str] | None = None, pset=None) -> list[dict]:
+def evaluate_claims(
+    outcomes: Mapping[str, Any],
+    params: str,
+    claims: list[dict] | None = None,
+    failures: Mapping[str, str] | None = None,
+    pset=None,
+) -> list[dict]:
     """One row per claim (the CLAIM_COLUMNS) for the outcomes of one parameter set; ``pset`` (the
     :class:`~hydrorig.params.ParameterSet`) gives each claim's basis for that set and the values
     its parameters were chosen to give (without it: the claims file's basis)."""
@@ -1247,12 +1574,29 @@ def evaluate_claims(outcomes: Mapping[str, Any], params: str, claims: list[dict]
         sc = SCATTER.get(cl["claim_id"])
         note = j.note if sc is None or sc[0] is not None else _join(j.note, sc[1])
         basis, why = bases.get(cl["claim_id"], ("predicted", ""))
-        rows.append({"claim_id": cl["claim_id"], "thesis_ref": cl["thesis_ref"], "quantity": cl["quantity"],
-                     "kind": cl["kind"], "basis": cl["basis"], "set_basis": basis, "basis_reason": why,
-                     "published": cl["published"], "low": cl.get("low", ""),
-                     "high": cl.get("high", ""), "simulated": j.simulated, "unit": cl["unit"], "params": params,
-                     "verdict": j.verdict, "pinned": "; ".join(p for p in dict.fromkeys(pins) if p), "note": note,
-                     "_experiment": cl.get("experiment", ""), "_condition": cl.get("condition", ""), "_value": j.value})
+        rows.append(
+            {
+                "claim_id": cl["claim_id"],
+                "thesis_ref": cl["thesis_ref"],
+                "quantity": cl["quantity"],
+                "kind": cl["kind"],
+                "basis": cl["basis"],
+                "set_basis": basis,
+                "basis_reason": why,
+                "published": cl["published"],
+                "low": cl.get("low", ""),
+                "high": cl.get("high", ""),
+                "simulated": j.simulated,
+                "unit": cl["unit"],
+                "params": params,
+                "verdict": j.verdict,
+                "pinned": "; ".join(p for p in dict.fromkeys(pins) if p),
+                "note": note,
+                "_experiment": cl.get("experiment", ""),
+                "_condition": cl.get("condition", ""),
+                "_value": j.value,
+            }
+        )
     return rows
 
 
@@ -1268,8 +1612,10 @@ def _obs_undershoot(c: Ctx):
     os_b, os_n = c.series(CL, "bypass:percent_overshoot"), c.series(CL, "no-bypass:percent_overshoot")
     us_b, us_n = c.series(CL, "bypass:undershoot_percent"), c.series(CL, "no-bypass:undershoot_percent")
     i = _points(os_b, at=5.19)[0]
-    val = (f"undershoot {_fmt(us_n.y[i])} % without, {_fmt(us_b.y[i])} % with the bypass; overshoot {_fmt(os_n.y[i])} % "
-           f"without, {_fmt(os_b.y[i])} % with")
+    val = (
+        f"undershoot {_fmt(us_n.y[i])} % without, {_fmt(us_b.y[i])} % with the bypass; overshoot {_fmt(os_n.y[i])} % "
+        f"without, {_fmt(os_b.y[i])} % with"
+    )
     if os_b.lc[i] or os_n.lc[i]:
         return val, "no", "the run limit-cycles at 5.19 MPa: no settled response"
     vals = [us_b.y[i], us_n.y[i], os_b.y[i], os_n.y[i]]
@@ -1278,8 +1624,11 @@ def _obs_undershoot(c: Ctx):
     r_os = 1.0 - os_b.y[i] / os_n.y[i]
     r_us = 1.0 - us_b.y[i] / us_n.y[i] if us_n.y[i] > 0.5 else 0.0
     holds = r_us < r_os
-    return val, "yes" if holds else "no", (f"the bypass removes {100 * r_os:.0f} % of the overshoot and "
-                                            f"{100 * r_us:.0f} % of the undershoot")
+    return (
+        val,
+        "yes" if holds else "no",
+        (f"the bypass removes {100 * r_os:.0f} % of the overshoot and {100 * r_us:.0f} % of the undershoot"),
+    )
 
 
 def _obs_chatter(c: Ctx):
@@ -1291,8 +1640,14 @@ def _obs_chatter(c: Ctx):
         out.append(f"{_fmt(v)} deg {what} the bypass")
         n += 1
         ok += int(np.isfinite(v) and v <= RVIT_SCATTER_DEG)
-    return ", ".join(out), verdict_fraction(ok, n), (f"test: RMS <= {RVIT_SCATTER_DEG:g} deg (the angle transducer's "
-                                                     "+/- 0.02 V scatter: chatter below it would not show on the rig)")
+    return (
+        ", ".join(out),
+        verdict_fraction(ok, n),
+        (
+            f"test: RMS <= {RVIT_SCATTER_DEG:g} deg (the angle transducer's "
+            "+/- 0.02 V scatter: chatter below it would not show on the rig)"
+        ),
+    )
 
 
 def _obs_stops(c: Ctx):
@@ -1321,9 +1676,15 @@ def _obs_stops(c: Ctx):
     if not total:
         return "; ".join(parts) or NOT_MEASURED, "no", "not measured: no Chapter 5 campaign ran"
     v = "yes" if bad == 0 else "partly" if bad < 0.5 * total else "no"
-    return "; ".join(parts), v, (f"test: no run of the Chapter 5 campaigns (constant load, spectrum, flywheel with the "
-                                 f"original controller) at a stop more than {100 * STOP_LIMIT:g} % of the time after "
-                                 f"its step ({bad} of {total} are)")
+    return (
+        "; ".join(parts),
+        v,
+        (
+            f"test: no run of the Chapter 5 campaigns (constant load, spectrum, flywheel with the "
+            f"original controller) at a stop more than {100 * STOP_LIMIT:g} % of the time after "
+            f"its step ({bad} of {total} are)"
+        ),
+    )
 
 
 def _obs_pump_flow(c: Ctx):
@@ -1334,10 +1695,13 @@ def _obs_pump_flow(c: Ctx):
         return NOT_MEASURED, "no", "not measured"
     lo, hi = float(np.min(d.y[ok])), float(np.max(d.y[ok]))
     holds = [abs(v - PUMP_MAX_LPM) <= PUMP_MAX_TOL * PUMP_MAX_LPM for v in d.y[ok]]
-    return (f"ideal {_fmt(float(np.nanmax(q.y)))} l/min; delivered (less leakage) {_fmt(lo)} to {_fmt(hi)} l/min over "
-            f"{_xs(d, np.nonzero(ok)[0])}", verdict_fraction(sum(holds), len(holds)),
-            f"test: the delivered maximum within {100 * PUMP_MAX_TOL:g} % of {PUMP_MAX_LPM:g} l/min at every supply "
-            "pressure (Appendix C's pump values give 21.4 l/min ideal: docs/conventions.md, errata)")
+    return (
+        f"ideal {_fmt(float(np.nanmax(q.y)))} l/min; delivered (less leakage) {_fmt(lo)} to {_fmt(hi)} l/min over "
+        f"{_xs(d, np.nonzero(ok)[0])}",
+        verdict_fraction(sum(holds), len(holds)),
+        f"test: the delivered maximum within {100 * PUMP_MAX_TOL:g} % of {PUMP_MAX_LPM:g} l/min at every supply "
+        "pressure (Appendix C's pump values give 21.4 l/min ideal: docs/conventions.md, errata)",
+    )
 
 
 def _obs_ripple(c: Ctx):
@@ -1357,31 +1721,57 @@ def _obs_ripple(c: Ctx):
     hold = sum(d == w for d, w in zip(dom, want))
     val = "; ".join(f"{xi:g} MPa: {d or 'none'}" for xi, d in zip(x, dom))
     xb, db = texts["bypass"]
-    return (f"without bypass: {val}", verdict_fraction(hold, len(x)), _join(
-        f"test: the pump shaft's line is the strongest of the six sources up to 10 MPa and the motor shaft's above "
-        f"(no-bypass runs; holds at {hold} of {len(x)} backpressures)",
-        "with bypass: " + "; ".join(f"{xi:g} MPa: {d or 'none'}" for xi, d in zip(xb, db))))
+    return (
+        f"without bypass: {val}",
+        verdict_fraction(hold, len(x)),
+        _join(
+            f"test: the pump shaft's line is the strongest of the six sources up to 10 MPa and the motor shaft's above "
+            f"(no-bypass runs; holds at {hold} of {len(x)} backpressures)",
+            "with bypass: " + "; ".join(f"{xi:g} MPa: {d or 'none'}" for xi, d in zip(xb, db)),
+        ),
+    )
 
 
 #: (id, thesis ref, what, evaluator)
 OBSERVATIONS: tuple[tuple[str, str, str, Callable], ...] = (
-    ("O-undershoot", "Section 4.3.2; Chapter 6, conclusion 1",
-     "undershoot with and without bypass at 5.18 MPa: the bypass removes the overshoot, not the undershoot "
-     "(test: it removes a smaller part of the undershoot than of the overshoot)", _obs_undershoot),
-    ("O-chatter", "Figure 5.13",
-     "steady swashplate chatter: RMS of the angle after settling (4-6 s), flywheel, 0 MPa, original controller",
-     _obs_chatter),
-    ("O-stops", "Sections 3.3.1, 3.3.3 (stops at 0 and 20 deg)",
-     "hard-stop contact per run: the fraction of the time after the step with the swashplate at a stop", _obs_stops),
-    ("O-pump-flow", "Sections 2.3.3, 4.2.1 (19 l/min)",
-     "maximum pump flow at full stroke on the valve bench against the thesis's 19 l/min", _obs_pump_flow),
-    ("O-ripple-source", "Section 5.2.3, Figure 5.10",
-     "the ripple source that dominates the speed PSD at each backpressure (the thesis: the pump's rotation, the "
-     "motor's above 10 MPa without bypass)", _obs_ripple),
+    (
+        "O-undershoot",
+        "Section 4.3.2; Chapter 6, conclusion 1",
+        "undershoot with and without bypass at 5.18 MPa: the bypass removes the overshoot, not the undershoot "
+        "(test: it removes a smaller part of the undershoot than of the overshoot)",
+        _obs_undershoot,
+    ),
+    (
+        "O-chatter",
+        "Figure 5.13",
+        "steady swashplate chatter: RMS of the angle after settling (4-6 s), flywheel, 0 MPa, original controller",
+        _obs_chatter,
+    ),
+    (
+        "O-stops",
+        "Sections 3.3.1, 3.3.3 (stops at 0 and 20 deg)",
+        "hard-stop contact per run: the fraction of the time after the step with the swashplate at a stop",
+        _obs_stops,
+    ),
+    (
+        "O-pump-flow",
+        "Sections 2.3.3, 4.2.1 (19 l/min)",
+        "maximum pump flow at full stroke on the valve bench against the thesis's 19 l/min",
+        _obs_pump_flow,
+    ),
+    (
+        "O-ripple-source",
+        "Section 5.2.3, Figure 5.10",
+        "the ripple source that dominates the speed PSD at each backpressure (the thesis: the pump's rotation, the "
+        "motor's above 10 MPa without bypass)",
+        _obs_ripple,
+    ),
 )
 
 
-def evaluate_observations(outcomes: Mapping[str, Any], params: str, failures: Mapping[str, str] | None = None) -> list[dict]:
+def evaluate_observations(
+    outcomes: Mapping[str, Any], params: str, failures: Mapping[str, str] | None = None
+) -> list[dict]:
     """One row per observation (OBSERVATION_COLUMNS) for one set: the computed test and its value."""
     c = Ctx(outcomes, failures)
     rows = []
@@ -1393,15 +1783,29 @@ def evaluate_observations(outcomes: Mapping[str, Any], params: str, failures: Ma
         except (KeyError, IndexError, ValueError, TypeError, ZeroDivisionError) as exc:
             value, holds, note = "not evaluated", "no", f"could not be evaluated: {type(exc).__name__}: {exc}"
         test = note.split("; ", 1)[0] if note.startswith("test:") else ""
-        rows.append({"obs_id": oid, "thesis_ref": ref, "what": what, "test": test, "params": params, "value": value,
-                     "holds": holds, "note": note})
+        rows.append(
+            {
+                "obs_id": oid,
+                "thesis_ref": ref,
+                "what": what,
+                "test": test,
+                "params": params,
+                "value": value,
+                "holds": holds,
+                "note": note,
+            }
+        )
     return rows
 
 
 # --------------------------------------------------------------------------- the audit
 #: claims whose "simulated" value was an input or the published number: id -> (what was wrong, what it is now)
 AUDIT: dict[str, tuple[str, str]] = {
-    **{cid: ("the refit of the published Table 3.3 (the thesis's own designs), the same for every set: it could not fail",
-             "the fit through the set's own Ziegler-Nichols designs at the Table 3.3 pressures (linearised 1 kHz loop)")
-       for cid in ("E32-a", "E32-b", "E33-a", "E33-b")},
+    **{
+        cid: (
+            "the refit of the published Table 3.3 (the thesis's own designs), the same for every set: it could not fail",
+            "the fit through the set's own Ziegler-Nichols designs at the Table 3.3 pressures (linearised 1 kHz loop)",
+        )
+        for cid in ("E32-a", "E32-b", "E33-a", "E33-b")
+    },
 }

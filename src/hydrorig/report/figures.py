@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -16,13 +16,28 @@ def _mpl():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 1.1,
-                         "savefig.dpi": 120, "figure.dpi": 100})
+    plt.rcParams.update(
+        {
+            "font.size": 9,
+            "axes.grid": True,
+            "grid.alpha": 0.3,
+            "lines.linewidth": 1.1,
+            "savefig.dpi": 120,
+            "figure.dpi": 100,
+        }
+    )
     return plt
 
 
-def plot_run(runs: Sequence[tuple[str, object]], path: str | Path | None = None, *, title: str | None = None,
-             overlays: Mapping[int, Sequence] | None = None, caption: str = "", xlim: tuple[float, float] | None = None):
+def plot_run(
+    runs: Sequence[tuple[str, object]],
+    path: str | Path | None = None,
+    *,
+    title: str | None = None,
+    overlays: Mapping[int, Sequence] | None = None,
+    caption: str = "",
+    xlim: tuple[float, float] | None = None,
+):
     """Four stacked panels: motor speed (with command), swashplate angle, pump pressure, bypass flow.
 
     ``runs`` is a list of (label, Result); ``overlays`` maps a panel index (0: speed, 1: angle,

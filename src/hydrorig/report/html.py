@@ -13,13 +13,20 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import Any, Sequence
 
 from ..io import atomic_path
 from .claims import AUDIT, BASES, BASIS_TEXT, OBSERVATIONS, RULE_TEXT, SCATTER, basis_counts
 
-__all__ = ["write_report", "render_report", "report_context", "CHAPTERS", "provenance", "published_html",
-           "simulated_html", "figure_label"]
+__all__ = [
+    "write_report",
+    "render_report",
+    "report_context",
+    "CHAPTERS",
+    "provenance",
+    "published_html",
+    "simulated_html",
+    "figure_label",
+]
 
 #: report sections, in the thesis's order
 CHAPTERS = (
@@ -32,8 +39,20 @@ CHAPTERS = (
 EXPERIMENT_OF_CLAIM = {"model": "model-constants"}
 
 #: library versions printed in the provenance block
-LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "matplotlib", "pint", "pyarrow", "pillow", "jinja2", "typer",
-             "control", "rich")
+LIBRARIES = (
+    "numpy",
+    "scipy",
+    "numba",
+    "llvmlite",
+    "matplotlib",
+    "pint",
+    "pyarrow",
+    "pillow",
+    "jinja2",
+    "typer",
+    "control",
+    "rich",
+)
 
 _NUMERIC = re.compile(r"^[-+]?(\d+(\.\d*)?|\.\d+)(e[-+]?\d+)?( to [-+]?(\d+(\.\d*)?|\.\d+)(e[-+]?\d+)?)?$", re.I)
 
@@ -139,12 +158,23 @@ def _summary(res, rows) -> list[dict]:
         bc = basis_counts(rs)
         by = {b: {**bc[b], "n": sum(bc[b].values())} for b in BASES}
         pred = by["predicted"]
-        out.append({"set": s, "n": n, "counts": c, "pct": {v: 100 * c[v] / max(n, 1) for v in c}, "by": by,
-                    "pred_yes": pred["yes"], "pred_n": pred["n"],
-                    "der_yes": by["derived"]["yes"], "der_n": by["derived"]["n"],
-                    "fit_yes": by["fitted"]["yes"], "fit_n": by["fitted"]["n"],
-                    "failed": ", ".join(res.failures.get(s, {})) or "none",
-                    "time_s": res.per_set_s.get(s, math.nan)})
+        out.append(
+            {
+                "set": s,
+                "n": n,
+                "counts": c,
+                "pct": {v: 100 * c[v] / max(n, 1) for v in c},
+                "by": by,
+                "pred_yes": pred["yes"],
+                "pred_n": pred["n"],
+                "der_yes": by["derived"]["yes"],
+                "der_n": by["derived"]["n"],
+                "fit_yes": by["fitted"]["yes"],
+                "fit_n": by["fitted"]["n"],
+                "failed": ", ".join(res.failures.get(s, {})) or "none",
+                "time_s": res.per_set_s.get(s, math.nan),
+            }
+        )
     return out
 
 
@@ -165,8 +195,14 @@ def _observations(res) -> list[dict]:
         per = []
         for s in res.sets:
             r = next((o for o in rows if o["obs_id"] == oid and o["params"] == s), None)
-            per.append({"set": s, "value": r["value"] if r else "-", "holds": r["holds"] if r else "",
-                        "note": r["note"] if r else "not run"})
+            per.append(
+                {
+                    "set": s,
+                    "value": r["value"] if r else "-",
+                    "holds": r["holds"] if r else "",
+                    "note": r["note"] if r else "not run",
+                }
+            )
         out.append({"id": oid, "ref": ref, "what": what, "sets": per})
     return out
 
@@ -188,18 +224,36 @@ def _largest(rows, s, n=5) -> dict:
         if r["kind"] == "value" and v is not None and math.isfinite(v) and math.isfinite(pub) and pub != 0:
             cand.append((abs(v - pub) / abs(pub), r))
     cand.sort(key=lambda t: -t[0])
-    items = [{"id": r["claim_id"], "ref": r["thesis_ref"], "quantity": r["quantity"], "published": published_html(r),
-              "simulated": simulated_html(r), "off": 100 * e, "note": r["note"]} for e, r in cand[:n]]
-    other = [{"id": r["claim_id"], "simulated": simulated_html(r)} for r in mine
-             if r["verdict"] == "no" and r not in lc and r.get("_value") is None]
+    items = [
+        {
+            "id": r["claim_id"],
+            "ref": r["thesis_ref"],
+            "quantity": r["quantity"],
+            "published": published_html(r),
+            "simulated": simulated_html(r),
+            "off": 100 * e,
+            "note": r["note"],
+        }
+        for e, r in cand[:n]
+    ]
+    other = [
+        {"id": r["claim_id"], "simulated": simulated_html(r)}
+        for r in mine
+        if r["verdict"] == "no" and r not in lc and r.get("_value") is None
+    ]
     return {"set": s, "lc": [r["claim_id"] for r in lc], "worst": items, "other": other}
 
 
 def _targets(res, rows) -> list[dict]:
     from .targets import judge_targets
 
-    return [{"set": s, "targets": judge_targets({r["claim_id"]: r for r in rows if r["params"] == s},
-                                                res.outcomes.get(s, {}))} for s in res.sets]
+    return [
+        {
+            "set": s,
+            "targets": judge_targets({r["claim_id"]: r for r in rows if r["params"] == s}, res.outcomes.get(s, {})),
+        }
+        for s in res.sets
+    ]
 
 
 # --------------------------------------------------------------------------- experiments
@@ -212,13 +266,30 @@ def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
         per = []
         for s in res.sets:
             r = rows_by_set.get(s, {}).get(c["claim_id"])
-            per.append({"set": s, "simulated": simulated_html(r) if r else "-", "verdict": r["verdict"] if r else "",
-                        "note": r["note"] if r else "not run", "basis": r.get("set_basis", "") if r else "",
-                        "basis_reason": r.get("basis_reason", "") if r else "",
-                        "pinned": r.get("pinned", "") if r else "", "pin": _short_pin(r.get("pinned", "")) if r else ""})
-        claim_rows.append({"id": c["claim_id"], "ref": c["thesis_ref"], "quantity": c["quantity"],
-                           "condition": c.get("condition", ""), "kind": c["kind"], "basis": c["basis"],
-                           "published": published_html(c), "sets": per})
+            per.append(
+                {
+                    "set": s,
+                    "simulated": simulated_html(r) if r else "-",
+                    "verdict": r["verdict"] if r else "",
+                    "note": r["note"] if r else "not run",
+                    "basis": r.get("set_basis", "") if r else "",
+                    "basis_reason": r.get("basis_reason", "") if r else "",
+                    "pinned": r.get("pinned", "") if r else "",
+                    "pin": _short_pin(r.get("pinned", "")) if r else "",
+                }
+            )
+        claim_rows.append(
+            {
+                "id": c["claim_id"],
+                "ref": c["thesis_ref"],
+                "quantity": c["quantity"],
+                "condition": c.get("condition", ""),
+                "kind": c["kind"],
+                "basis": c["basis"],
+                "published": published_html(c),
+                "sets": per,
+            }
+        )
     runs, files = [], []
     figs: dict[str, dict] = {}
     for s in res.sets:
@@ -229,8 +300,15 @@ def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
         bits = [f"{o.runs} runs, {o.elapsed_s:.2f} s"]
         if o.failed_runs:
             bits.append(f"{o.failed_runs} left the physical domain")
-        runs.append({"set": s, "failed": "", "info": ", ".join(bits), "notes": list(o.notes),
-                     "error": o.errors[0][:300] if o.errors else ""})
+        runs.append(
+            {
+                "set": s,
+                "failed": "",
+                "info": ", ".join(bits),
+                "notes": list(o.notes),
+                "error": o.errors[0][:300] if o.errors else "",
+            }
+        )
         f = {"set": s}
         if o.metrics_csv is not None and Path(o.metrics_csv).exists():
             f["metrics"] = _rel(o.metrics_csv, report_dir)
@@ -246,8 +324,13 @@ def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
                 continue
             meta = read_meta(p)
             row = figs.setdefault(p.stem, {"key": p.stem, "label": figure_label(p.stem), "cells": {}, "published": []})
-            row["cells"][s] = {"src": _data_uri(p), "title": meta["title"], "description": meta["description"],
-                               "file": _rel(p, report_dir), "id": f"fig-{s}-{n}-{p.stem}"}
+            row["cells"][s] = {
+                "src": _data_uri(p),
+                "title": meta["title"],
+                "description": meta["description"],
+                "file": _rel(p, report_dir),
+                "id": f"fig-{s}-{n}-{p.stem}",
+            }
             for cid, what in meta["published"]:
                 if (cid, what) not in row["published"]:
                     row["published"].append((cid, what))
@@ -260,11 +343,26 @@ def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
         grouped: dict[str, list[str]] = {}
         for cid, what in row["published"]:
             grouped.setdefault(what, []).append(cid)
-        fig_rows.append({"key": key, "label": row["label"], "description": desc,
-                         "cells": [dict(c, set=s) if c else {"set": s, "missing": True} for s, c in zip(res.sets, cells)],
-                         "published": [{"what": w, "ids": ids} for w, ids in grouped.items()]})
-    return {"name": n, "title": e.title, "thesis": e.thesis, "description": e.description, "claims": claim_rows,
-            "runs": runs, "figures": fig_rows, "files": files, "seeds": list(e.seeds)}
+        fig_rows.append(
+            {
+                "key": key,
+                "label": row["label"],
+                "description": desc,
+                "cells": [dict(c, set=s) if c else {"set": s, "missing": True} for s, c in zip(res.sets, cells)],
+                "published": [{"what": w, "ids": ids} for w, ids in grouped.items()],
+            }
+        )
+    return {
+        "name": n,
+        "title": e.title,
+        "thesis": e.thesis,
+        "description": e.description,
+        "claims": claim_rows,
+        "runs": runs,
+        "figures": fig_rows,
+        "files": files,
+        "seeds": list(e.seeds),
+    }
 
 
 # --------------------------------------------------------------------------- parameter sets
@@ -281,8 +379,17 @@ def _parameter_tables(res) -> dict:
             src = [{"set": "", "text": srcs[0]}]
         else:
             src = [{"set": p.name, "text": t} for p, t in zip(psets, srcs)]
-        rows.append({"key": key, "symbol": sp.symbol, "meaning": sp.meaning, "unit": sp.display_unit,
-                     "vals": vals, "differs": len(set(vals)) > 1, "sources": src})
+        rows.append(
+            {
+                "key": key,
+                "symbol": sp.symbol,
+                "meaning": sp.meaning,
+                "unit": sp.display_unit,
+                "vals": vals,
+                "differs": len(set(vals)) > 1,
+                "sources": src,
+            }
+        )
     sets = [{"name": p.name, "description": p.description, "origin": p.origin} for p in psets]
     try:
         literal = load_params("thesis")
@@ -294,7 +401,9 @@ def _parameter_tables(res) -> dict:
             continue
         d = p.differences(literal)
         if d:
-            devs.append({"set": p.name, "rows": [{"key": k, "base": a, "here": b, "source": src} for k, a, b, src in d]})
+            devs.append(
+                {"set": p.name, "rows": [{"key": k, "base": a, "here": b, "source": src} for k, a, b, src in d]}
+            )
     return {"sets": sets, "rows": rows, "deviations": devs}
 
 
@@ -339,11 +448,18 @@ def provenance(res) -> dict:
             libs.append((name, "not installed"))
     root = Path(__file__).resolve().parents[3]
     solver = _solver_settings(res)
-    return {"version": __version__, "git": _git(root), "python": platform.python_version(),
-            "platform": f"{platform.system()} {platform.release()} ({platform.machine()})",
-            "executable": sys.executable, "libraries": libs, "solver": solver,
-            "when": _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z"), "wall_s": res.wall_s,
-            "jobs": getattr(res, "jobs", None)}
+    return {
+        "version": __version__,
+        "git": _git(root),
+        "python": platform.python_version(),
+        "platform": f"{platform.system()} {platform.release()} ({platform.machine()})",
+        "executable": sys.executable,
+        "libraries": libs,
+        "solver": solver,
+        "when": _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z"),
+        "wall_s": res.wall_s,
+        "jobs": getattr(res, "jobs", None),
+    }
 
 
 def _solver_settings(res) -> list[dict]:
@@ -361,14 +477,29 @@ def _solver_settings(res) -> list[dict]:
         if sc is None:
             key = ("-", "-", "-", "-", "-")
         else:
-            key = (f"{sc.control_rate:g} Hz", f"{1e3 / (sc.control_rate * sc.substeps):g} ms ({sc.substeps} per sample)",
-                   str(sc.delay_samples), sc.friction + (f" ({sc.friction_smoothing:g} rad/s)" if sc.friction == "tanh" else ""),
-                   "on" if sc.ripple else "off")
+            key = (
+                f"{sc.control_rate:g} Hz",
+                f"{1e3 / (sc.control_rate * sc.substeps):g} ms ({sc.substeps} per sample)",
+                str(sc.delay_samples),
+                sc.friction + (f" ({sc.friction_smoothing:g} rad/s)" if sc.friction == "tanh" else ""),
+                "on" if sc.ripple else "off",
+            )
         groups.setdefault(key, []).append(n)
-    return [{"control_rate": k[0], "plant_step": k[1], "delay": k[2], "friction": k[3], "ripple": k[4],
-             "experiments": v, "note": "no scenario of its own (computed from the parameters, or runs made by "
-                                       "hydrorig.tuning with the default solver settings)" if k[0] == "-" else ""}
-            for k, v in groups.items()]
+    return [
+        {
+            "control_rate": k[0],
+            "plant_step": k[1],
+            "delay": k[2],
+            "friction": k[3],
+            "ripple": k[4],
+            "experiments": v,
+            "note": "no scenario of its own (computed from the parameters, or runs made by "
+            "hydrorig.tuning with the default solver settings)"
+            if k[0] == "-"
+            else "",
+        }
+        for k, v in groups.items()
+    ]
 
 
 def _base_scenario(e, res):
@@ -407,17 +538,28 @@ def report_context(res, claims: list[dict], report_dir: Path) -> dict:
         exps[n] = o.experiment if o is not None else load_experiment(n)
     chapters = []
     for chap, cid, title in CHAPTERS:
-        items = [_experiment(n, exps[n], res, claims, rows_by_set, report_dir) for n in names if exps[n].chapter == chap]
+        items = [
+            _experiment(n, exps[n], res, claims, rows_by_set, report_dir) for n in names if exps[n].chapter == chap
+        ]
         chapters.append({"id": cid, "title": title, "short": title.split(":")[0], "experiments": items})
     claims_csv = Path(res.claims_csv) if getattr(res, "claims_csv", None) else report_dir / "claims.csv"
     return {
-        "sets": list(res.sets), "quick": res.quick, "n_claims": len(claims),
-        "n_runs": sum(len(v) for v in res.outcomes.values()), "wall_s": res.wall_s,
-        "summary": _summary(res, rows), "targets": _targets(res, rows), "observations": _observations(res),
-        "basis_text": BASIS_TEXT, "audit": [{"id": k, "was": a, "now": b} for k, (a, b) in AUDIT.items()],
+        "sets": list(res.sets),
+        "quick": res.quick,
+        "n_claims": len(claims),
+        "n_runs": sum(len(v) for v in res.outcomes.values()),
+        "wall_s": res.wall_s,
+        "summary": _summary(res, rows),
+        "targets": _targets(res, rows),
+        "observations": _observations(res),
+        "basis_text": BASIS_TEXT,
+        "audit": [{"id": k, "was": a, "now": b} for k, (a, b) in AUDIT.items()],
         "scatter": [{"id": k, "value": v, "where": w} for k, (v, w) in SCATTER.items()],
-        "largest": [_largest(rows, s) for s in res.sets], "rule": _rule_items(), "chapters": chapters,
-        "params": _parameter_tables(res), "provenance": provenance(res),
+        "largest": [_largest(rows, s) for s in res.sets],
+        "rule": _rule_items(),
+        "chapters": chapters,
+        "params": _parameter_tables(res),
+        "provenance": provenance(res),
         "claims_csv": _rel(claims_csv, report_dir),
         "n_figures": sum(len(r["cells"]) for ch in chapters for e in ch["experiments"] for r in e["figures"]),
     }
@@ -426,8 +568,13 @@ def report_context(res, claims: list[dict], report_dir: Path) -> dict:
 def _environment():
     from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 
-    env = Environment(loader=PackageLoader("hydrorig.report", "templates"), autoescape=select_autoescape(["html", "j2"]),
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env = Environment(
+        loader=PackageLoader("hydrorig.report", "templates"),
+        autoescape=select_autoescape(["html", "j2"]),
+        undefined=StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
     env.filters["pct"] = lambda v: f"{v:.0f} %"
     env.filters["f1"] = lambda v: "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.1f}"
     env.filters["slug"] = lambda s: re.sub(r"[^A-Za-z0-9_.-]+", "-", str(s))

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import io
 import textwrap
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -23,7 +23,16 @@ from ..io import atomic_path
 from . import published as pub
 from .figures import _mpl
 
-__all__ = ["save", "metric_panels", "time_panels", "COLORS", "PALETTE_COLORS", "read_meta", "wrap_title", "place_legend"]
+__all__ = [
+    "save",
+    "metric_panels",
+    "time_panels",
+    "COLORS",
+    "PALETTE_COLORS",
+    "read_meta",
+    "wrap_title",
+    "place_legend",
+]
 
 COLORS = ("#1f4e9c", "#c0392b", "#2e8b57", "#8e44ad", "#d35400", "#16a085", "#7f8c8d", "#2c3e50", "#b7950b")
 #: colours of the palette PNG (adaptive); line plots need few, and 128 keeps every curve's hue
@@ -69,8 +78,11 @@ def save(fig, path: str | Path | None, *, caption: str = "") -> Path | None:
     drawn = pub.registered(fig)
     plt.close(fig)
     buf.seek(0)
-    img = Image.open(buf).convert("RGB").convert("P", palette=Image.Palette.ADAPTIVE, colors=PALETTE_COLORS,
-                                                   dither=Image.Dither.NONE)
+    img = (
+        Image.open(buf)
+        .convert("RGB")
+        .convert("P", palette=Image.Palette.ADAPTIVE, colors=PALETTE_COLORS, dither=Image.Dither.NONE)
+    )
     info = PngInfo()
     info.add_text("Title", " ".join(title.split()))
     info.add_text("Description", " ".join(caption.split()))
@@ -87,8 +99,11 @@ def read_meta(path: str | Path) -> dict:
 
     with Image.open(path) as im:
         text = dict(getattr(im, "text", {}) or {})
-    return {"title": text.get("Title", ""), "description": text.get("Description", ""),
-            "published": pub.decode(text.get(pub.META_KEY))}
+    return {
+        "title": text.get("Title", ""),
+        "description": text.get("Description", ""),
+        "published": pub.decode(text.get(pub.META_KEY)),
+    }
 
 
 def _robust_limits(panel, x_size):
@@ -106,7 +121,7 @@ def _robust_limits(panel, x_size):
     good = np.array([g for g in good if np.isfinite(g)])
     bad = np.array([b for b in bad if np.isfinite(b)])
     extra = [y for ov in panel.get("overlays", ()) for y in ov.yvalues()]
-    if bad.size:                                   # robust span of the cycling values (Tukey fences)
+    if bad.size:  # robust span of the cycling values (Tukey fences)
         q1, q3 = np.percentile(bad, [25, 75])
         b_lo, b_hi = max(float(bad.min()), q1 - 1.5 * (q3 - q1)), min(float(bad.max()), q3 + 1.5 * (q3 - q1))
     if good.size:
@@ -134,8 +149,9 @@ def _overlays(ax, panel) -> None:
     pub.write_notes(ax, notes, panel.get("notes_loc", "lower right"))
 
 
-def metric_panels(path, x, panels: Sequence[dict], *, xlabel: str, title: str, ncols: int = 1, caption: str = "",
-                  sharey: bool = False):
+def metric_panels(
+    path, x, panels: Sequence[dict], *, xlabel: str, title: str, ncols: int = 1, caption: str = "", sharey: bool = False
+):
     """Metric-vs-operating-point panels.
 
     Each panel: ``{"ylabel": str, "curves": [{"label", "per_repeat" (points x repeats) or "y",
@@ -148,8 +164,9 @@ def metric_panels(path, x, panels: Sequence[dict], *, xlabel: str, title: str, n
     plt = _mpl()
     n = len(panels)
     nrows = int(np.ceil(n / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(7.0 if ncols == 1 else 9.5, 2.7 * nrows + 0.8), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(7.0 if ncols == 1 else 9.5, 2.7 * nrows + 0.8), squeeze=False, layout="constrained"
+    )
     x = np.asarray(x, float)
     lims = [panel.get("ylim") or _robust_limits(panel, x.size) for panel in panels]
     if sharey and any(lims):
@@ -193,7 +210,7 @@ def metric_panels(path, x, panels: Sequence[dict], *, xlabel: str, title: str, n
         if lim:
             ax.set_ylim(*lim)
         fx = x[np.isfinite(x)]
-        if fx.size:                                 # every operating point on the axis, valued or not
+        if fx.size:  # every operating point on the axis, valued or not
             pad = 0.04 * (float(fx.max() - fx.min()) or 1.0)
             ax.set_xlim(float(fx.min()) - pad, float(fx.max()) + pad)
         _overlays(ax, panel)
@@ -211,9 +228,19 @@ def metric_panels(path, x, panels: Sequence[dict], *, xlabel: str, title: str, n
     return save(fig, path, caption=caption)
 
 
-def time_panels(path, panels: Sequence[dict], *, title: str, xlabel: str = "time (s)", ncols: int = 1,
-                sharex: bool = True, sharey: bool = False, width: float | None = None, height: float = 2.3,
-                caption: str = ""):
+def time_panels(
+    path,
+    panels: Sequence[dict],
+    *,
+    title: str,
+    xlabel: str = "time (s)",
+    ncols: int = 1,
+    sharex: bool = True,
+    sharey: bool = False,
+    width: float | None = None,
+    height: float = 2.3,
+    caption: str = "",
+):
     """Time-history panels.  Each: ``{"ylabel", "lines": [{"t", "y", "label", "color", "ls", "lw"}],
     "xlim", "ylim", "title", "legend", "legend_loc" (a location or 'outside'), "xlabel",
     "overlays": [published values]}``.  Every panel's x axis is labelled (``xlabel`` unless the
@@ -221,13 +248,27 @@ def time_panels(path, panels: Sequence[dict], *, title: str, xlabel: str = "time
     plt = _mpl()
     n = len(panels)
     nrows = int(np.ceil(n / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width or (7.0 if ncols == 1 else 9.5), height * nrows + 0.8),
-                             squeeze=False, sharex=sharex, sharey=sharey, layout="constrained")
+    fig, axes = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(width or (7.0 if ncols == 1 else 9.5), height * nrows + 0.8),
+        squeeze=False,
+        sharex=sharex,
+        sharey=sharey,
+        layout="constrained",
+    )
     for k, panel in enumerate(panels):
         ax = axes[k // ncols][k % ncols]
         for j, ln in enumerate(panel["lines"]):
-            ax.plot(ln["t"], ln["y"], ln.get("ls", "-"), color=ln.get("color", COLORS[j % len(COLORS)]),
-                    lw=ln.get("lw", 1.0), label=ln.get("label", ""), alpha=ln.get("alpha", 1.0))
+            ax.plot(
+                ln["t"],
+                ln["y"],
+                ln.get("ls", "-"),
+                color=ln.get("color", COLORS[j % len(COLORS)]),
+                lw=ln.get("lw", 1.0),
+                label=ln.get("label", ""),
+                alpha=ln.get("alpha", 1.0),
+            )
         if panel.get("xlim"):
             ax.set_xlim(*panel["xlim"])
         if panel.get("ylim"):

@@ -16,14 +16,33 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-__all__ = ["Overlay", "claim", "value", "span", "band", "hline", "point", "points", "vline", "note", "curve", "xspan",
-           "vticks", "draw", "register", "registered", "META_KEY", "published_text"]
+__all__ = [
+    "Overlay",
+    "claim",
+    "value",
+    "span",
+    "band",
+    "hline",
+    "point",
+    "points",
+    "vline",
+    "note",
+    "curve",
+    "xspan",
+    "vticks",
+    "draw",
+    "register",
+    "registered",
+    "META_KEY",
+    "published_text",
+]
 
 #: the PNG text chunk that lists the claims a figure draws (JSON: [[claim_id, what], ...])
 META_KEY = "hydrorig.published"
@@ -106,24 +125,33 @@ class Overlay:
 def _ids(cid: str | Sequence[str]) -> tuple[str, ...]:
     ids = (cid,) if isinstance(cid, str) else tuple(cid)
     for c in ids:
-        claim(c)                                            # a typo in an id fails loudly
+        claim(c)  # a typo in an id fails loudly
     return ids
 
 
-def band(cid: str, lo: float | None = None, hi: float | None = None, *, x=None, label: str | None = None,
-         scale: float = 1.0, offset: float = 0.0) -> Overlay:
+def band(
+    cid: str,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    x=None,
+    label: str | None = None,
+    scale: float = 1.0,
+    offset: float = 0.0,
+) -> Overlay:
     """A grey band over [lo, hi] (default: the claim's range; an open end runs to the axis edge),
     optionally only over ``x = (x0, x1)``.  ``scale``/``offset`` map the published unit onto the
     axis (e.g. a percent overshoot onto rad/s)."""
     plo, phi = span(cid) if claim(cid)["kind"] == "range" else (None, None)
     lo = plo if lo is None else lo
     hi = phi if hi is None else hi
-    f = (lambda v: None if v is None else offset + scale * v)
+    f = lambda v: None if v is None else offset + scale * v
     return Overlay("band", _ids(cid), label or f"thesis: {published_text(cid)}", (f(lo), f(hi)), x)
 
 
-def hline(cid: str, y: float | None = None, *, x=None, label: str | None = None, scale: float = 1.0,
-          offset: float = 0.0) -> Overlay:
+def hline(
+    cid: str, y: float | None = None, *, x=None, label: str | None = None, scale: float = 1.0, offset: float = 0.0
+) -> Overlay:
     """A dashed grey line at the published value (or ``y``), optionally over ``x = (x0, x1)``."""
     y = value(cid) if y is None else y
     return Overlay("hline", _ids(cid), label or f"thesis: {published_text(cid)}", offset + scale * y, x)
@@ -146,8 +174,9 @@ def curve(cid: str | Sequence[str], x, y, *, label: str) -> Overlay:
     return Overlay("curve", _ids(cid), label, np.asarray(y, float), np.asarray(x, float))
 
 
-def vline(cid: str, t: float | None = None, *, label: str | None = None, offset: float = 0.0,
-          scale: float = 1.0) -> Overlay:
+def vline(
+    cid: str, t: float | None = None, *, label: str | None = None, offset: float = 0.0, scale: float = 1.0
+) -> Overlay:
     """A dotted grey event line at the published time (or ``t``): ``offset + scale * t``."""
     t = value(cid) if t is None else t
     return Overlay("vline", _ids(cid), label or f"thesis: {published_text(cid)}", None, offset + scale * t)
@@ -230,8 +259,13 @@ def draw(ax, ov: Overlay, notes: list[str] | None = None) -> None:
         x0, x1 = _xrange(ax, ov.x)
         ax.axvspan(x0, x1, **kw(facecolor="none", edgecolor="0.6", hatch="///", lw=0, zorder=0))
     elif ov.kind == "vticks":
-        ax.plot(ov.x, [0.985] * len(ov.x), **kw(marker="v", color="0.25", ms=6, transform=ax.get_xaxis_transform(),
-                                                 ls="none", clip_on=False, zorder=6))
+        ax.plot(
+            ov.x,
+            [0.985] * len(ov.x),
+            **kw(
+                marker="v", color="0.25", ms=6, transform=ax.get_xaxis_transform(), ls="none", clip_on=False, zorder=6
+            ),
+        )
     elif ov.kind == "note":
         if notes is None:
             write_notes(ax, [ov.label])
@@ -250,8 +284,18 @@ def write_notes(ax, texts: Sequence[str], loc: str = "lower right") -> None:
     body = "\n".join(textwrap.fill(t, 52) for t in texts)
     x, ha = (0.99, "right") if "right" in loc else (0.01, "left")
     y, va = (0.03, "bottom") if "lower" in loc else (0.97, "top")
-    ax.text(x, y, body, transform=ax.transAxes, fontsize=6.5, ha=ha, va=va, color="0.15", zorder=8,
-            bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="0.6", alpha=0.85))
+    ax.text(
+        x,
+        y,
+        body,
+        transform=ax.transAxes,
+        fontsize=6.5,
+        ha=ha,
+        va=va,
+        color="0.15",
+        zorder=8,
+        bbox=dict(boxstyle="round,pad=0.3", fc="white", ec="0.6", alpha=0.85),
+    )
 
 
 def _xrange(ax, x) -> tuple[float, float]:

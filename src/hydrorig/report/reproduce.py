@@ -15,9 +15,9 @@ import csv
 import errno
 import time
 import traceback
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
 
 from ..io import atomic_path
 from .claims import CLAIM_COLUMNS, OBSERVATION_COLUMNS, evaluate_claims, evaluate_observations, load_claims
@@ -29,17 +29,17 @@ __all__ = ["ReproduceResult", "reproduce", "write_claims_csv", "verdict_counts"]
 class ReproduceResult:
     out: Path
     sets: list[str]
-    outcomes: dict[str, dict] = field(default_factory=dict)     # set -> experiment -> Outcome
-    failures: dict[str, dict] = field(default_factory=dict)     # set -> experiment -> reason
-    rows: list[dict] = field(default_factory=list)              # claim rows, every set
+    outcomes: dict[str, dict] = field(default_factory=dict)  # set -> experiment -> Outcome
+    failures: dict[str, dict] = field(default_factory=dict)  # set -> experiment -> reason
+    rows: list[dict] = field(default_factory=list)  # claim rows, every set
     wall_s: float = 0.0
     per_set_s: dict[str, float] = field(default_factory=dict)
     quick: bool = False
-    psets: dict = field(default_factory=dict)                   # set name -> ParameterSet
+    psets: dict = field(default_factory=dict)  # set name -> ParameterSet
     report: Path | None = None
     claims_csv: Path | None = None
     jobs: int = 1
-    observations: list[dict] = field(default_factory=list)      # observation rows, every set
+    observations: list[dict] = field(default_factory=list)  # observation rows, every set
 
     def counts(self, params: str) -> dict[str, int]:
         return verdict_counts([r for r in self.rows if r["params"] == params])
@@ -78,7 +78,7 @@ def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, adva
         o = run_experiment(name, pset, out, quick=quick, data=data, figures=figures, advance=advance)
         return o, "", time.perf_counter() - t0
     except OSError as exc:
-        if exc.errno in _WRITE_ERRORS:      # a full disk or a folder that cannot be written stops the campaign
+        if exc.errno in _WRITE_ERRORS:  # a full disk or a folder that cannot be written stops the campaign
             raise
         return None, f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}", time.perf_counter() - t0
     except Exception as exc:  # an experiment that breaks must not take the report down
@@ -94,10 +94,19 @@ def _one_in_worker(*args):
         return None, f"{type(exc).__name__}: {exc}", 0.0, (exc.errno, exc.strerror, exc.filename)
 
 
-def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments: Sequence[str] | None = None,
-              quick: bool = False, data: str = "parquet", figures: bool = True, jobs: int = 1,
-              advance: Callable[[int], None] | None = None, on_start: Callable[[int], None] | None = None,
-              describe: Callable[[str], None] | None = None) -> ReproduceResult:
+def reproduce(
+    out: str | Path,
+    sets: Sequence[str] | None = None,
+    *,
+    experiments: Sequence[str] | None = None,
+    quick: bool = False,
+    data: str = "parquet",
+    figures: bool = True,
+    jobs: int = 1,
+    advance: Callable[[int], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
+    describe: Callable[[str], None] | None = None,
+) -> ReproduceResult:
     """Run ``experiments`` (default: all shipped) for ``sets`` (default: all shipped parameter
     sets), judge every claim, write ``report.html`` and ``claims.csv`` into ``out``.
 
@@ -119,15 +128,24 @@ def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments
     if len(set(set_name.values())) != len(sets):
         from ..params import ParameterError
 
-        raise ParameterError("--params", "-", "two parameter sets have the same name: " + ", ".join(set_name.values()),
-                             "sets with distinct [meta] names")
+        raise ParameterError(
+            "--params",
+            "-",
+            "two parameter sets have the same name: " + ", ".join(set_name.values()),
+            "sets with distinct [meta] names",
+        )
     names = list(experiments or shipped_experiments())
     from ..experiments import load_experiment
 
     for n in names:
         load_experiment(n)  # a bad experiment file fails here too
-    res = ReproduceResult(out, [set_name[s] for s in sets], quick=quick, psets={set_name[s]: loaded[s] for s in sets},
-                          jobs=max(1, int(jobs)))
+    res = ReproduceResult(
+        out,
+        [set_name[s] for s in sets],
+        quick=quick,
+        psets={set_name[s]: loaded[s] for s in sets},
+        jobs=max(1, int(jobs)),
+    )
     steps = {n: plan_steps(n, quick) for n in names}
     if on_start:
         on_start(sum(steps.values()) * len(sets))
@@ -153,21 +171,32 @@ def reproduce(out: str | Path, sets: Sequence[str] | None = None, *, experiments
             for o in outs:
                 n, s = jobs_list[o.index]
                 got = o.value if o.ok else (None, o.error, o.wall_s)
-                if len(got) == 4:               # the output place cannot be written: stop the campaign
+                if len(got) == 4:  # the output place cannot be written: stop the campaign
                     raise OSError(*got[3])
                 record(n, s, *got)
 
         with LocalPool(min(jobs, len(jobs_list)), preload=PRELOAD) as pool:
-            run_many([Job(_one_in_worker, n, s, out / set_name[s] / n, quick, data, figures) for n, s in jobs_list],
-                     executor=pool, chunk=1, on_done=done)
+            run_many(
+                [Job(_one_in_worker, n, s, out / set_name[s] / n, quick, data, figures) for n, s in jobs_list],
+                executor=pool,
+                chunk=1,
+                on_done=done,
+            )
     else:
         for n, s in jobs_list:
             if describe:
                 describe(f"{set_name[s]}: {n}")
-            record(n, s, *_one(n, loaded[s], out / set_name[s] / n, quick, data, figures, advance), advanced=advance is not None)
+            record(
+                n,
+                s,
+                *_one(n, loaded[s], out / set_name[s] / n, quick, data, figures, advance),
+                advanced=advance is not None,
+            )
     claims = load_claims()
     for sn in res.sets:
-        res.rows.extend(evaluate_claims(res.outcomes.get(sn, {}), sn, claims, res.failures.get(sn), pset=res.psets.get(sn)))
+        res.rows.extend(
+            evaluate_claims(res.outcomes.get(sn, {}), sn, claims, res.failures.get(sn), pset=res.psets.get(sn))
+        )
         res.observations.extend(evaluate_observations(res.outcomes.get(sn, {}), sn, res.failures.get(sn)))
     res.per_set_s = t_set
     res.claims_csv = write_claims_csv(out / "claims.csv", res.rows)

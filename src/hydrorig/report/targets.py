@@ -15,7 +15,8 @@ shown against them too, and fails them where it limit-cycles.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -44,20 +45,36 @@ def judge_targets(rows: Mapping[str, dict], outcomes: Mapping[str, Any]) -> list
     out = []
     n = len(rows)
     yes = sum(r["verdict"] == "yes" for r in rows.values())
-    out.append({"text": TARGETS[0], "met": n > 0 and yes >= ALL_YES * n,
-                "detail": f"{yes} of {n} ({100 * yes / max(n, 1):.0f} %)"})
+    out.append(
+        {
+            "text": TARGETS[0],
+            "met": n > 0 and yes >= ALL_YES * n,
+            "detail": f"{yes} of {n} ({100 * yes / max(n, 1):.0f} %)",
+        }
+    )
     pred = [r for r in rows.values() if r["basis"] == "prediction"]
     py = sum(r["verdict"] == "yes" for r in pred)
-    out.append({"text": TARGETS[1], "met": bool(pred) and py >= PRED_YES * len(pred),
-                "detail": f"{py} of {len(pred)} ({100 * py / max(len(pred), 1):.0f} %)"})
+    out.append(
+        {
+            "text": TARGETS[1],
+            "met": bool(pred) and py >= PRED_YES * len(pred),
+            "detail": f"{py} of {len(pred)} ({100 * py / max(len(pred), 1):.0f} %)",
+        }
+    )
     bad = [c for c in TREND_CLAIMS if rows.get(c, {}).get("verdict") != "yes"]
     eff = [rows.get(c, {}).get("_value") for c in EFFICIENCY_CLAIMS]
     eff = [float(v) if v is not None and math.isfinite(float(v)) else math.nan for v in eff]
     falling = all(np.isfinite(eff)) and eff[0] > eff[1] > eff[2]
     det = [f"{c}: {rows.get(c, {}).get('verdict', 'not judged')}" for c in TREND_CLAIMS]
-    det.append("steady efficiency " + (", ".join(f"{v:.3g}" for v in eff) + " % at the three pressures"
-                                       if all(np.isfinite(eff)) else "not measured")
-               + (" (falling)" if falling else " (not falling)"))
+    det.append(
+        "steady efficiency "
+        + (
+            ", ".join(f"{v:.3g}" for v in eff) + " % at the three pressures"
+            if all(np.isfinite(eff))
+            else "not measured"
+        )
+        + (" (falling)" if falling else " (not falling)")
+    )
     out.append({"text": TARGETS[2], "met": not bad and falling, "detail": "; ".join(det)})
     o = outcomes.get(CAMPAIGN)
     if o is None:
@@ -69,8 +86,13 @@ def judge_targets(rows: Mapping[str, dict], outcomes: Mapping[str, Any]) -> list
             if s is None:
                 continue
             pts += [f"{name.split(':')[0]} at {x:g} MPa" for x, y in zip(s.x, s.y) if np.isfinite(y) and y > 0.5]
-        out.append({"text": TARGETS[3], "met": not pts,
-                    "detail": "no run limit-cycles" if not pts else f"{len(pts)} limit cycle(s): " + ", ".join(pts)})
+        out.append(
+            {
+                "text": TARGETS[3],
+                "met": not pts,
+                "detail": "no run limit-cycles" if not pts else f"{len(pts)} limit cycle(s): " + ", ".join(pts),
+            }
+        )
     for t, short in zip(out, SHORT):
         t["short"] = short
     return out

@@ -23,24 +23,33 @@ it overrides the set for this scenario.  Errors name the file, the key and what 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
-from ..params import DEFAULT_SET, ParameterError, ParameterSet, SPECS as PARAM_SPECS
+from ..params import DEFAULT_SET, ParameterError, ParameterSet
+from ..params import SPECS as PARAM_SPECS
 from ..params import load as load_params
 from ..params.loader import read_toml
 from ..schema import SCENARIO_RELATIONS, Key, check_relations, flatten_keys, register, suggest, to_si
 
 #: the shipped circuit definitions (data files in hydrorig/circuit/data); the bench circuits take
 #: their own commands, every other circuit (full, full-accumulator, ...) the full circuit's
-CIRCUITS = tuple(sorted(p.name[:-5] for p in resources.files("hydrorig.circuit").joinpath("data").iterdir()
-                        if p.name.endswith(".toml")))
+CIRCUITS = tuple(
+    sorted(
+        p.name[:-5] for p in resources.files("hydrorig.circuit").joinpath("data").iterdir() if p.name.endswith(".toml")
+    )
+)
 _BENCH_UNIT = {"pump-relief": "rad", "valve-bench": "m^3/s", "motor-needle": ""}
 COMMAND_UNIT = {c: _BENCH_UNIT.get(c, "rad/s") for c in CIRCUITS}
-COMMAND_MEANING = {"full": "motor speed command", "pump-relief": "swashplate angle command",
-                   "valve-bench": "valve flow command", "motor-needle": "needle valve opening (0-1)"}
+COMMAND_MEANING = {
+    "full": "motor speed command",
+    "pump-relief": "swashplate angle command",
+    "valve-bench": "valve flow command",
+    "motor-needle": "needle valve opening (0-1)",
+}
 BYPASS_KINDS = ("default", "resettable-pid", "resettable-pi", "pid", "pi", "p")
 
 _INF = math.inf
@@ -48,40 +57,53 @@ _IN_MPA = dict(edge_unit="MPa")
 
 #: the scenario keys (the one key type, :class:`hydrorig.schema.Key`); ``command.values`` and
 #: ``command.sine_amplitude`` take the unit of the circuit's command (:func:`command_key`)
-_KEYS: dict[str, Key] = {k.key: k for k in (
-    Key("scenario.name", text=True, meaning="the scenario's name (output files are named after it)"),
-    Key("scenario.description", text=True, meaning="what the scenario is"),
-    Key("scenario.params", text=True, meaning="the parameter set: a shipped name or a TOML file"),
-    Key("scenario.circuit", choices=CIRCUITS, meaning="the circuit definition (hydrorig/circuit/data)"),
-    Key("scenario.duration", "s", lo=1e-3, hi=600.0, meaning="length of the run"),
-    Key("scenario.seed", integer=True, lo=0, hi=2**31, meaning="seed of the noise sources"),
-    Key("load.backpressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="RV2 load pressure on the motor outlet"),
-    Key("load.flywheel", boolean=True, meaning="the flywheel on the motor shaft (Section 5.3)"),
-    Key("command.times", "s", lo=0.0, hi=600.0, is_list=True, example="0 s, 2 s",
-        meaning="times of the command profile's points"),
-    Key("command.values", is_list=True, meaning="the command at those times (the circuit's unit)"),
-    Key("command.interpolation", choices=("step", "linear"), meaning="between the points: held or ramped"),
-    Key("command.kind", choices=("default", "speed", "angle", "fixed-angle", "source-speed"),
-        meaning="what the full circuit's command drives"),
-    Key("command.sine_amplitude", meaning="amplitude of a sine added to the command (the command's unit)"),
-    Key("command.sine_frequency", "Hz", lo=0.0, hi=500.0, meaning="frequency of that sine"),
-    Key("command.sine_start", "s", lo=0.0, hi=600.0, meaning="when the sine starts"),
-    Key("bypass.setpoint", "rad/s", lo=0.0, hi=1000.0, meaning="speed above which the bypass opens"),
-    Key("ripple.enabled", boolean=True, meaning="pump, motor and tachometer ripple sources"),
-    Key("bypass.enabled", boolean=True, meaning="the bypass servo valve and its controller"),
-    Key("bypass.controller", choices=BYPASS_KINDS, meaning="the bypass controller ('default': the set's)"),
-    Key("bench.relief_setting", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the bench relief valve's setting"),
-    Key("bench.supply_pressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the valve bench's supply pressure"),
-    Key("bench.flow_kp", "V/(m^3/s)", lo=0.0, meaning="valve-bench flow loop proportional gain"),
-    Key("bench.flow_ki", "V/m^3", lo=0.0, meaning="valve-bench flow loop integral gain"),
-    Key("bench.flow_kd", "V*s^2/m^3", lo=0.0, meaning="valve-bench flow loop derivative gain"),
-    Key("bench.flow_derivative_filter", "s", lo=0.0, hi=1.0, meaning="its derivative filter (absent: the set's)"),
-    Key("solver.control_rate", "Hz", lo=10.0, hi=1e5, meaning="the controllers' rate"),
-    Key("solver.substeps", integer=True, lo=1, hi=10000, meaning="plant steps per control period"),
-    Key("solver.delay_samples", integer=True, lo=0, hi=100, meaning="extra delay of the controller output"),
-    Key("solver.friction", choices=("exact", "tanh"), meaning="friction model of the reference integrator"),
-    Key("solver.friction_smoothing", "rad/s", lo=1e-6, hi=10.0, meaning="tanh friction's speed scale"),
-)}
+_KEYS: dict[str, Key] = {
+    k.key: k
+    for k in (
+        Key("scenario.name", text=True, meaning="the scenario's name (output files are named after it)"),
+        Key("scenario.description", text=True, meaning="what the scenario is"),
+        Key("scenario.params", text=True, meaning="the parameter set: a shipped name or a TOML file"),
+        Key("scenario.circuit", choices=CIRCUITS, meaning="the circuit definition (hydrorig/circuit/data)"),
+        Key("scenario.duration", "s", lo=1e-3, hi=600.0, meaning="length of the run"),
+        Key("scenario.seed", integer=True, lo=0, hi=2**31, meaning="seed of the noise sources"),
+        Key("load.backpressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="RV2 load pressure on the motor outlet"),
+        Key("load.flywheel", boolean=True, meaning="the flywheel on the motor shaft (Section 5.3)"),
+        Key(
+            "command.times",
+            "s",
+            lo=0.0,
+            hi=600.0,
+            is_list=True,
+            example="0 s, 2 s",
+            meaning="times of the command profile's points",
+        ),
+        Key("command.values", is_list=True, meaning="the command at those times (the circuit's unit)"),
+        Key("command.interpolation", choices=("step", "linear"), meaning="between the points: held or ramped"),
+        Key(
+            "command.kind",
+            choices=("default", "speed", "angle", "fixed-angle", "source-speed"),
+            meaning="what the full circuit's command drives",
+        ),
+        Key("command.sine_amplitude", meaning="amplitude of a sine added to the command (the command's unit)"),
+        Key("command.sine_frequency", "Hz", lo=0.0, hi=500.0, meaning="frequency of that sine"),
+        Key("command.sine_start", "s", lo=0.0, hi=600.0, meaning="when the sine starts"),
+        Key("bypass.setpoint", "rad/s", lo=0.0, hi=1000.0, meaning="speed above which the bypass opens"),
+        Key("ripple.enabled", boolean=True, meaning="pump, motor and tachometer ripple sources"),
+        Key("bypass.enabled", boolean=True, meaning="the bypass servo valve and its controller"),
+        Key("bypass.controller", choices=BYPASS_KINDS, meaning="the bypass controller ('default': the set's)"),
+        Key("bench.relief_setting", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the bench relief valve's setting"),
+        Key("bench.supply_pressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the valve bench's supply pressure"),
+        Key("bench.flow_kp", "V/(m^3/s)", lo=0.0, meaning="valve-bench flow loop proportional gain"),
+        Key("bench.flow_ki", "V/m^3", lo=0.0, meaning="valve-bench flow loop integral gain"),
+        Key("bench.flow_kd", "V*s^2/m^3", lo=0.0, meaning="valve-bench flow loop derivative gain"),
+        Key("bench.flow_derivative_filter", "s", lo=0.0, hi=1.0, meaning="its derivative filter (absent: the set's)"),
+        Key("solver.control_rate", "Hz", lo=10.0, hi=1e5, meaning="the controllers' rate"),
+        Key("solver.substeps", integer=True, lo=1, hi=10000, meaning="plant steps per control period"),
+        Key("solver.delay_samples", integer=True, lo=0, hi=100, meaning="extra delay of the controller output"),
+        Key("solver.friction", choices=("exact", "tanh"), meaning="friction model of the reference integrator"),
+        Key("solver.friction_smoothing", "rad/s", lo=1e-6, hi=10.0, meaning="tanh friction's speed scale"),
+    )
+}
 register(_KEYS.values(), "scenario")
 
 _COMMAND = {  # unit_key -> (unit, display unit, lo, hi, example)
@@ -104,16 +126,33 @@ def command_key(name: str, unit_key: str) -> Key:
 
 
 _DEFAULTS: dict[str, Any] = {
-    "scenario.description": "", "scenario.params": DEFAULT_SET, "scenario.circuit": "full",
-    "scenario.duration": 4.0, "scenario.seed": 0, "load.backpressure": 0.0, "load.flywheel": False,
-    "command.interpolation": "step", "command.kind": "default", "command.sine_amplitude": 0.0,
-    "command.sine_frequency": 0.0, "command.sine_start": 0.0, "bypass.setpoint": 100.0, "ripple.enabled": False,
-    "bypass.enabled": False, "bypass.controller": "default",
-    "bench.relief_setting": 0.0, "bench.supply_pressure": 13.8e6,
-    "bench.flow_kp": 0.0, "bench.flow_ki": 0.0, "bench.flow_kd": 0.0,
-    "bench.flow_derivative_filter": math.nan,   # nan: the set's bypass_controller.derivative_filter
-    "solver.control_rate": 1000.0, "solver.substeps": 3, "solver.delay_samples": 0,
-    "solver.friction": "exact", "solver.friction_smoothing": 0.01,
+    "scenario.description": "",
+    "scenario.params": DEFAULT_SET,
+    "scenario.circuit": "full",
+    "scenario.duration": 4.0,
+    "scenario.seed": 0,
+    "load.backpressure": 0.0,
+    "load.flywheel": False,
+    "command.interpolation": "step",
+    "command.kind": "default",
+    "command.sine_amplitude": 0.0,
+    "command.sine_frequency": 0.0,
+    "command.sine_start": 0.0,
+    "bypass.setpoint": 100.0,
+    "ripple.enabled": False,
+    "bypass.enabled": False,
+    "bypass.controller": "default",
+    "bench.relief_setting": 0.0,
+    "bench.supply_pressure": 13.8e6,
+    "bench.flow_kp": 0.0,
+    "bench.flow_ki": 0.0,
+    "bench.flow_kd": 0.0,
+    "bench.flow_derivative_filter": math.nan,  # nan: the set's bypass_controller.derivative_filter
+    "solver.control_rate": 1000.0,
+    "solver.substeps": 3,
+    "solver.delay_samples": 0,
+    "solver.friction": "exact",
+    "solver.friction_smoothing": 0.01,
 }
 
 
@@ -154,11 +193,11 @@ class Scenario:
     origin: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
-    def with_(self, **changes: Any) -> "Scenario":
+    def with_(self, **changes: Any) -> Scenario:
         """A copy with dataclass fields changed (already SI)."""
         return replace(self, **changes)
 
-    def set(self, overrides: Mapping[str, Any]) -> "Scenario":
+    def set(self, overrides: Mapping[str, Any]) -> Scenario:
         """A copy with dotted-key overrides, units allowed (``{"load.backpressure": "6.9 MPa"}``)."""
         raw = dict(self.raw)
         raw.update(overrides)
@@ -198,8 +237,13 @@ def _conv(where: str, key: str, raw: Any, unit_key: str) -> Any:
     return to_si(raw, k, where, error=ScenarioError)
 
 
-def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None, base_dir: Path | None = None,
-           given: Iterable[str] = ()) -> Scenario:
+def _build(
+    raw: Mapping[str, Any],
+    where: str,
+    base_params: ParameterSet | None,
+    base_dir: Path | None = None,
+    given: Iterable[str] = (),
+) -> Scenario:
     flat = dict(raw)
     given = tuple(given)
     param_over: dict[str, Any] = {}
@@ -207,8 +251,12 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
         if key in PARAM_SPECS:
             param_over[key] = flat.pop(key)
         elif key not in _KEYS:
-            raise _err(where, key, "unknown key", suggest(key, list(_KEYS) + list(PARAM_SPECS),
-                                                          fallback="scenario keys: " + ", ".join(_KEYS)))
+            raise _err(
+                where,
+                key,
+                "unknown key",
+                suggest(key, list(_KEYS) + list(PARAM_SPECS), fallback="scenario keys: " + ", ".join(_KEYS)),
+            )
     v: dict[str, Any] = dict(_DEFAULTS)
     circuit = _conv(where, "scenario.circuit", flat.get("scenario.circuit", _DEFAULTS["scenario.circuit"]), "full")
     kind = _conv(where, "command.kind", flat.get("command.kind", "default"), circuit)
@@ -219,7 +267,9 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
         v[key] = _conv(where, key, val, unit_key)
     for req in ("scenario.name", "command.times", "command.values"):
         if req not in flat:
-            raise _err(where, req, "missing key", "every scenario needs scenario.name, command.times and command.values")
+            raise _err(
+                where, req, "missing key", "every scenario needs scenario.name, command.times and command.values"
+            )
     ts, vs = v["command.times"], v["command.values"]
     if len(ts) != len(vs):
         raise _err(where, "command.values", f"{len(vs)} values for {len(ts)} times", "one value per time")
@@ -239,23 +289,42 @@ def _build(raw: Mapping[str, Any], where: str, base_params: ParameterSet | None,
     command_kind = ("speed" if circuit not in _BENCH_UNIT else "source") if kind == "default" else kind
     # the whole scenario with its set: relations between keys (docs/keys.md, relations)
     quantity = "angle" if unit_key == "pump-relief" else "speed" if command_kind == "speed" else command_kind
-    check_relations({**pset.values, **v, "command.kind": command_kind, "command.quantity": quantity}, where,
-                    SCENARIO_RELATIONS, given=given, error=ScenarioError)
+    check_relations(
+        {**pset.values, **v, "command.kind": command_kind, "command.quantity": quantity},
+        where,
+        SCENARIO_RELATIONS,
+        given=given,
+        error=ScenarioError,
+    )
     return Scenario(
-        name=v["scenario.name"], params=pset, circuit=circuit, duration=v["scenario.duration"],
-        command_times=ts, command_values=vs, interpolation=v["command.interpolation"],
+        name=v["scenario.name"],
+        params=pset,
+        circuit=circuit,
+        duration=v["scenario.duration"],
+        command_times=ts,
+        command_values=vs,
+        interpolation=v["command.interpolation"],
         command_kind=command_kind,
         sine=(v["command.sine_amplitude"], v["command.sine_frequency"], v["command.sine_start"]),
-        bypass_setpoint=v["bypass.setpoint"], ripple=v["ripple.enabled"],
-        backpressure=v["load.backpressure"], flywheel=v["load.flywheel"], bypass=v["bypass.enabled"],
-        bypass_controller=v["bypass.controller"], relief_setting=v["bench.relief_setting"],
+        bypass_setpoint=v["bypass.setpoint"],
+        ripple=v["ripple.enabled"],
+        backpressure=v["load.backpressure"],
+        flywheel=v["load.flywheel"],
+        bypass=v["bypass.enabled"],
+        bypass_controller=v["bypass.controller"],
+        relief_setting=v["bench.relief_setting"],
         supply_pressure=v["bench.supply_pressure"],
         flow_gains=(v["bench.flow_kp"], v["bench.flow_ki"], v["bench.flow_kd"]),
         flow_filter=v["bench.flow_derivative_filter"],
-        control_rate=v["solver.control_rate"], substeps=v["solver.substeps"],
-        delay_samples=v["solver.delay_samples"], friction=v["solver.friction"],
-        friction_smoothing=v["solver.friction_smoothing"], seed=v["scenario.seed"],
-        description=v["scenario.description"], origin=where, raw=dict(raw),
+        control_rate=v["solver.control_rate"],
+        substeps=v["solver.substeps"],
+        delay_samples=v["solver.delay_samples"],
+        friction=v["solver.friction"],
+        friction_smoothing=v["solver.friction_smoothing"],
+        seed=v["scenario.seed"],
+        description=v["scenario.description"],
+        origin=where,
+        raw=dict(raw),
     )
 
 
@@ -269,8 +338,9 @@ def build_scenario(raw: Mapping[str, Any], where: str, params: ParameterSet | No
     return _build(raw, where, base_params=params)
 
 
-def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None,
-                  params: ParameterSet | str | None = None) -> Scenario:
+def load_scenario(
+    name_or_path: str | Path, overrides: Mapping[str, Any] | None = None, params: ParameterSet | str | None = None
+) -> Scenario:
     """Load a shipped scenario (``"standard-step"``) or a TOML file; apply dotted ``overrides``.
 
     ``params`` replaces the scenario's parameter set (a loaded set or a name/path).
@@ -281,8 +351,9 @@ def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None 
         label = f"{text}.toml"
     else:
         path, label = Path(text), text
-    data = read_toml(path, label, "a shipped scenario (" + ", ".join(shipped_scenarios()) + ") or a TOML file",
-                     ScenarioError)
+    data = read_toml(
+        path, label, "a shipped scenario (" + ", ".join(shipped_scenarios()) + ") or a TOML file", ScenarioError
+    )
     raw = flatten_keys(data, label, error=ScenarioError, unwrap=True)
     if overrides:
         raw.update(overrides)

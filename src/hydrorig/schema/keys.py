@@ -24,15 +24,31 @@ import math
 import re
 import tomllib
 import warnings
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 from ..units import UnitError, from_si, parse_quantity
 from ..units import to_si as _units_to_si
 
-__all__ = ["Key", "ParameterError", "BareNumberWarning", "to_si", "read_bool", "TRUE_WORDS", "FALSE_WORDS",
-           "suggest", "register", "lookup", "registered", "range_text", "shown", "read_toml", "flatten_keys"]
+__all__ = [
+    "Key",
+    "ParameterError",
+    "BareNumberWarning",
+    "to_si",
+    "read_bool",
+    "TRUE_WORDS",
+    "FALSE_WORDS",
+    "suggest",
+    "register",
+    "lookup",
+    "registered",
+    "range_text",
+    "shown",
+    "read_toml",
+    "flatten_keys",
+]
 
 #: the words read as true and as false (any case), besides TOML's ``true`` and ``false``
 TRUE_WORDS = ("true", "yes", "on")
@@ -142,7 +158,7 @@ class Key:
         ex = self.example or (f"1 {self.display_unit}, 2 {self.display_unit}" if self.display_unit else "1, 2")
         items = [x.strip() for x in ex.split(",")]
         toml = "[" + ", ".join(f'"{x}"' for x in items) + "]"
-        return f"{toml} in a file, --set {self.key}=\"{','.join(items)}\" on the command line"
+        return f'{toml} in a file, --set {self.key}="{",".join(items)}" on the command line'
 
 
 def range_text(key: Key) -> str:
@@ -234,9 +250,13 @@ def _number(value: Any, key: Key, where: str, name: str, error) -> tuple[float, 
         if key.require_unit:
             raise _fail(error, where, name, _bare_refused(value, key), key, units=True)
         if key.unit:
-            warnings.warn(BareNumberWarning(
-                f"{name} = {value.strip()!r} has no unit: read as {num:g} {key.unit} (SI); write its unit, "
-                f"e.g. \"{value.strip()} {key.display_unit}\""), stacklevel=4)
+            warnings.warn(
+                BareNumberWarning(
+                    f"{name} = {value.strip()!r} has no unit: read as {num:g} {key.unit} (SI); write its unit, "
+                    f'e.g. "{value.strip()} {key.display_unit}"'
+                ),
+                stacklevel=4,
+            )
         return num, ""
     try:
         return _units_to_si(value, si), unit
@@ -246,8 +266,7 @@ def _number(value: Any, key: Key, where: str, name: str, error) -> tuple[float, 
 
 def _bare_refused(value: Any, key: Key) -> str:
     v = value.strip() if isinstance(value, str) else value
-    return (f"a bare number ({v!r}) is not allowed here: write it with its unit, "
-            f"e.g. \"{v} {key.display_unit}\"")
+    return f'a bare number ({v!r}) is not allowed here: write it with its unit, e.g. "{v} {key.display_unit}"'
 
 
 def _unit_allowed(key: Key) -> str:
@@ -310,23 +329,35 @@ def _items(value: Any, key: Key, where: str, name: str, error) -> list:
         if s.startswith("[") and s.endswith("]"):
             try:
                 items = tomllib.loads("v = " + s)["v"]
-            except tomllib.TOMLDecodeError:       # a shell ate the quotes: [40 rad/s,100 rad/s]
+            except tomllib.TOMLDecodeError:  # a shell ate the quotes: [40 rad/s,100 rad/s]
                 items = [p.strip().strip('"').strip("'") for p in s[1:-1].split(",") if p.strip()]
         elif s.startswith("[") or s.endswith("]"):
-            raise error(where, name, f"cannot read the list {value!r} (unbalanced brackets)",
-                        "a list: " + key.list_syntax())
+            raise error(
+                where, name, f"cannot read the list {value!r} (unbalanced brackets)", "a list: " + key.list_syntax()
+            )
         else:
             items = [p.strip() for p in s.replace(";", ",").split(",") if p.strip()]
     else:
         raise error(where, name, f"expected a list, got {value!r}", key.allowed())
     if len(items) < key.min_items:
-        raise error(where, name, "expected a non-empty list" if key.min_items == 1
-                    else f"expected at least {key.min_items} items", key.allowed())
+        raise error(
+            where,
+            name,
+            "expected a non-empty list" if key.min_items == 1 else f"expected at least {key.min_items} items",
+            key.allowed(),
+        )
     return items
 
 
-def to_si(value: Any, key_spec: Key, where: str, *, error: type[ParameterError] = ParameterError,
-          name: str | None = None, check_range: bool = True) -> Any:
+def to_si(
+    value: Any,
+    key_spec: Key,
+    where: str,
+    *,
+    error: type[ParameterError] = ParameterError,
+    name: str | None = None,
+    check_range: bool = True,
+) -> Any:
     """The one converter: a written value of ``key_spec`` -> SI (float, int, bool, text or tuple).
 
     ``where`` names the file (or ``--set``, ``override``); ``name`` is the key as the error
@@ -349,8 +380,15 @@ def to_si(value: Any, key_spec: Key, where: str, *, error: type[ParameterError] 
 
 
 # ----------------------------------------------------------------------------- suggestions
-def suggest(name: str, names: Iterable[str], *, fallback: str | None = None, n: int = 3, cutoff: float = 0.6,
-            sections: bool = True) -> str:
+def suggest(
+    name: str,
+    names: Iterable[str],
+    *,
+    fallback: str | None = None,
+    n: int = 3,
+    cutoff: float = 0.6,
+    sections: bool = True,
+) -> str:
     """The one "did you mean" text (difflib): close names, else (``sections``) the keys of the
     same ``[section]``, else ``fallback`` (default: the sections, or the names)."""
     names = list(dict.fromkeys(names))
@@ -393,8 +431,9 @@ def registered(family: str | None = None) -> dict[str, Key]:
 
 
 # ----------------------------------------------------------------------------- files
-def read_toml(path: str | Path, label: str, allowed: str, error: type[ParameterError] = ParameterError,
-              *, text: bool = False) -> Any:
+def read_toml(
+    path: str | Path, label: str, allowed: str, error: type[ParameterError] = ParameterError, *, text: bool = False
+) -> Any:
     """Parse a TOML file; a missing, unreadable, binary or malformed file raises ONE ``error``
     naming ``label`` (``allowed`` says what the caller accepts instead).  With ``text``:
     ``(data, the file's text)``."""
@@ -428,8 +467,9 @@ VALUE_FIELDS = ("value", "source", "ci95", "stderr")
 _VALUE_ALLOWED = 'the fields value, source (identified fragments: also ci95, stderr): { value = "...", source = "..." }'
 
 
-def flatten_keys(data: Mapping[str, Any], where: str, *, error: type[ParameterError] = ParameterError,
-                 unwrap: bool = False) -> dict[str, Any]:
+def flatten_keys(
+    data: Mapping[str, Any], where: str, *, error: type[ParameterError] = ParameterError, unwrap: bool = False
+) -> dict[str, Any]:
     """``[section] leaf = ...`` tables -> ``{"section.leaf": value}`` (every key is two names).
 
     A leaf that is a table is a value table ``{ value = ..., source = ... }`` (:data:`VALUE_FIELDS`): another field is
@@ -446,8 +486,12 @@ def flatten_keys(data: Mapping[str, Any], where: str, *, error: type[ParameterEr
                 bad = [f for f in v if f not in VALUE_FIELDS]
                 if bad:
                     hint = suggest(bad[0], VALUE_FIELDS, n=1, sections=False, fallback="")
-                    raise error(where, name, f"unknown field {bad[0]!r} in the value table"
-                                + (f" ({hint})" if hint else ""), _VALUE_ALLOWED)
+                    raise error(
+                        where,
+                        name,
+                        f"unknown field {bad[0]!r} in the value table" + (f" ({hint})" if hint else ""),
+                        _VALUE_ALLOWED,
+                    )
                 if "value" not in v:
                     raise error(where, name, "missing 'value' in the value table", _VALUE_ALLOWED)
                 out[name] = v["value"] if unwrap else dict(v)

@@ -18,9 +18,28 @@ from .metrics import RECIPES, MetricSpec
 from .runner import SweepOutcome, SweepStats, auto_batch, evaluate, execute_sweep, run_sweep
 from .spec import Run, SweepSpec, load_sweep, run_id, shipped_path, shipped_sweeps
 
-__all__ = ["SweepError", "SweepSpec", "Run", "load_sweep", "run_sweep", "execute_sweep", "evaluate",
-           "SweepOutcome", "SweepStats", "LocalPool", "DaskCluster", "InProcess", "default_workers",
-           "RECIPES", "MetricSpec", "shipped_sweeps", "shipped_path", "run_id", "auto_batch", "read_results"]
+__all__ = [
+    "SweepError",
+    "SweepSpec",
+    "Run",
+    "load_sweep",
+    "run_sweep",
+    "execute_sweep",
+    "evaluate",
+    "SweepOutcome",
+    "SweepStats",
+    "LocalPool",
+    "DaskCluster",
+    "InProcess",
+    "default_workers",
+    "RECIPES",
+    "MetricSpec",
+    "shipped_sweeps",
+    "shipped_path",
+    "run_id",
+    "auto_batch",
+    "read_results",
+]
 
 
 def read_results(out_dir):

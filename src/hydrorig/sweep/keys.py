@@ -14,12 +14,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..params import SPECS
-from ..scenarios.loader import COMMAND_UNIT, Scenario
+from ..scenarios.loader import COMMAND_UNIT, Scenario, command_key
 from ..scenarios.loader import SCENARIO_KEYS as _KEYS
-from ..scenarios.loader import command_key
-from ..schema import Key
+from ..schema import Key, to_si
 from ..schema import suggest as _suggest
-from ..schema import to_si
 from .errors import SweepError
 
 
@@ -45,9 +43,16 @@ class KeyInfo:
         """The key the one converter reads values with (built from kind and unit if not given)."""
         if self.spec is not None:
             return self.spec
-        return Key(self.key, self.unit, require_unit=self.require_unit, choices=self.choices,
-                   integer=self.kind == "int", boolean=self.kind == "bool", text=self.kind == "text",
-                   is_list=self.kind == "list")
+        return Key(
+            self.key,
+            self.unit,
+            require_unit=self.require_unit,
+            choices=self.choices,
+            integer=self.kind == "int",
+            boolean=self.kind == "bool",
+            text=self.kind == "text",
+            is_list=self.kind == "list",
+        )
 
     def allowed(self) -> str:
         return self.schema_key.allowed()
@@ -65,9 +70,15 @@ def _info(key: str, spec: Key, is_param: bool) -> KeyInfo:
 
 
 def suggest(key: str) -> str:
-    return _suggest(key, list(_KEYS) + list(SPECS), fallback="scenario keys (" + ", ".join(sorted({k.split('.')[0] for k in _KEYS}))
-                    + ") or parameter keys (" + ", ".join(sorted({k.split('.')[0] for k in SPECS}))
-                    + "), dotted, e.g. 'load.backpressure'")
+    return _suggest(
+        key,
+        list(_KEYS) + list(SPECS),
+        fallback="scenario keys ("
+        + ", ".join(sorted({k.split(".")[0] for k in _KEYS}))
+        + ") or parameter keys ("
+        + ", ".join(sorted({k.split(".")[0] for k in SPECS}))
+        + "), dotted, e.g. 'load.backpressure'",
+    )
 
 
 def key_info(where: str, key: str, base: Scenario, label: str | None = None) -> KeyInfo:

@@ -6,9 +6,10 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import pyarrow as pa
 
@@ -42,9 +43,9 @@ class SweepStats:
     workers: int = 0
     backend: str = ""
     wall_s: float = 0.0
-    run_s: float = 0.0               # summed per-run time in the workers (engine + metrics)
-    startup_s: float = 0.0          # starting and warming the workers
-    compute_s: float = 0.0          # from workers ready to the last result
+    run_s: float = 0.0  # summed per-run time in the workers (engine + metrics)
+    startup_s: float = 0.0  # starting and warming the workers
+    compute_s: float = 0.0  # from workers ready to the last result
     worker_restarts: int = 0
     out_dir: str = ""
     errors: list = field(default_factory=list)
@@ -86,13 +87,27 @@ class _Bar:
 
     def __init__(self, name: str, total: int, done: int, failed: int):
         from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                                   TimeRemainingColumn)
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
 
-        self.p = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                          TextColumn("[red]{task.fields[failed]} failed"), TextColumn("{task.fields[rate]}"),
-                          TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                          console=Console(stderr=True), transient=not sys.stderr.isatty())
+        self.p = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("[red]{task.fields[failed]} failed"),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            transient=not sys.stderr.isatty(),
+        )
         self.t0 = time.perf_counter()
         self.name = name
         self.p.start()
@@ -112,7 +127,7 @@ class _Bar:
         self.p.stop()
 
 
-PRELOAD = ("hydrorig.sweep.worker",)          # what the workers of a sweep import
+PRELOAD = ("hydrorig.sweep.worker",)  # what the workers of a sweep import
 
 
 def _executor(workers: int | None, scheduler: Any, pool: Any, n_tasks: int, max_attempts: int = 3):
@@ -132,8 +147,12 @@ def _start(ex, where: str = "--scheduler"):
     try:
         return ex.start()
     except BatchError as exc:
-        raise SweepError(where, str(getattr(ex, "_scheduler", "-")), str(exc),
-                         "a running scheduler address such as tcp://127.0.0.1:8786") from None
+        raise SweepError(
+            where,
+            str(getattr(ex, "_scheduler", "-")),
+            str(exc),
+            "a running scheduler address such as tcp://127.0.0.1:8786",
+        ) from None
 
 
 def _jobs(runs) -> list[Job]:
@@ -151,12 +170,20 @@ def _n_workers(workers: int | None, scheduler: Any, pool: Any) -> int:
     return max(1, int(default_workers() if workers is None else workers))
 
 
-def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
-                  workers: int | None = None, scheduler: Any = None, *, pool: Any = None,
-                  batch: int | None = None, retry_failed: bool = False, keep_series: bool | None = None,
-                  series_format: str | Sequence[str] | None = None,
-                  progress: bool | Callable[[int, int, int], None] = False,
-                  _hooks: Mapping[str, Any] | None = None) -> SweepOutcome:
+def execute_sweep(
+    spec_or_path: SweepSpec | str | Path | Mapping[str, Any],
+    out_dir: str | Path,
+    workers: int | None = None,
+    scheduler: Any = None,
+    *,
+    pool: Any = None,
+    batch: int | None = None,
+    retry_failed: bool = False,
+    keep_series: bool | None = None,
+    series_format: str | Sequence[str] | None = None,
+    progress: bool | Callable[[int, int, int], None] = False,
+    _hooks: Mapping[str, Any] | None = None,
+) -> SweepOutcome:
     """Like :func:`run_sweep`, returning the table and the session's :class:`SweepStats`."""
     t_start = time.perf_counter()
     spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
@@ -184,8 +211,11 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
         prev, problems = store.finished(names)
         done = {rid: o for rid, o in prev.items() if rid in by_id and (o["status"] == "ok" or not retry_failed)}
         if spec.keep_series:
-            done = {rid: o for rid, o in done.items() if o["status"] != "ok"
-                    or all(p.exists() for p in store.series_paths(rid, spec.series_formats))}
+            done = {
+                rid: o
+                for rid, o in done.items()
+                if o["status"] != "ok" or all(p.exists() for p in store.series_paths(rid, spec.series_formats))
+            }
         stats.reused = len(done)
         todo = [r for r in runs if r.run_id not in done]
         n_w = _n_workers(workers, scheduler, pool)
@@ -205,15 +235,24 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
             outs = {}
             part_runs = []
             for o in res:
-                if o.key is None:                   # an outcome made by the runner (WorkerDied)
+                if o.key is None:  # an outcome made by the runner (WorkerDied)
                     o.key = todo[o.index].run_id
                 if o.series is not None:
                     run = by_id[o.run_id]
-                    store.write_series(o.run_id, spec.series_columns, o.series,
-                                       {"run_id": o.run_id, "run_index": run.index, "sweep": spec.name,
-                                        "inputs": json.dumps(run.written), "params": spec.base.params.name},
-                                       spec.series_formats)
-                    o.series = None                 # on disk: not kept in memory
+                    store.write_series(
+                        o.run_id,
+                        spec.series_columns,
+                        o.series,
+                        {
+                            "run_id": o.run_id,
+                            "run_index": run.index,
+                            "sweep": spec.name,
+                            "inputs": json.dumps(run.written),
+                            "params": spec.base.params.name,
+                        },
+                        spec.series_formats,
+                    )
+                    o.series = None  # on disk: not kept in memory
                 outs[o.run_id] = outcome_dict(o)
                 part_runs.append(by_id[o.run_id])
                 stats.run_s += o.wall_s
@@ -241,8 +280,14 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
                         bar.ready()
                     r0 = ex.restarts
                     try:
-                        run_many(jobs, executor=ex, chunk=bsize, shared=ctx, on_done=on_result,
-                                 max_attempts=spec.max_attempts)
+                        run_many(
+                            jobs,
+                            executor=ex,
+                            chunk=bsize,
+                            shared=ctx,
+                            on_done=on_result,
+                            max_attempts=spec.max_attempts,
+                        )
                     except BatchError as exc:
                         raise SweepError("dask", "-", str(exc), "rerun the same command to resume") from exc
                     stats.worker_restarts = ex.restarts - r0
@@ -260,19 +305,30 @@ def execute_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_
         store.write_results(tab)
         stats.ok = sum(1 for o in done.values() if o["status"] == "ok")
         stats.failed = len(runs) - stats.ok
-        stats.errors = [f"run {by_id[rid].index} ({rid}): {o['error']}" for rid, o in
-                        sorted(done.items(), key=lambda kv: by_id[kv[0]].index) if o["status"] != "ok"][:20]
+        stats.errors = [
+            f"run {by_id[rid].index} ({rid}): {o['error']}"
+            for rid, o in sorted(done.items(), key=lambda kv: by_id[kv[0]].index)
+            if o["status"] != "ok"
+        ][:20]
         stats.errors += [f"unreadable part file skipped: {p}" for p in problems]
         stats.wall_s = time.perf_counter() - t_start
         store.write_text("summary.json", json.dumps(asdict(stats), indent=2) + "\n")
     return SweepOutcome(tab, stats)
 
 
-def run_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir: str | Path,
-              workers: int | None = None, scheduler: Any = None, *, pool: Any = None, batch: int | None = None,
-              retry_failed: bool = False, keep_series: bool | None = None,
-              series_format: str | Sequence[str] | None = None,
-              progress: bool | Callable[[int, int, int], None] = False) -> pa.Table:
+def run_sweep(
+    spec_or_path: SweepSpec | str | Path | Mapping[str, Any],
+    out_dir: str | Path,
+    workers: int | None = None,
+    scheduler: Any = None,
+    *,
+    pool: Any = None,
+    batch: int | None = None,
+    retry_failed: bool = False,
+    keep_series: bool | None = None,
+    series_format: str | Sequence[str] | None = None,
+    progress: bool | Callable[[int, int, int], None] = False,
+) -> pa.Table:
     """Run a sweep into ``out_dir`` and return its table (one row per run, sorted by run index).
 
     Parameters
@@ -306,15 +362,32 @@ def run_sweep(spec_or_path: SweepSpec | str | Path | Mapping[str, Any], out_dir:
     pyarrow.Table
         Also written to ``out_dir/results.parquet``.
     """
-    return execute_sweep(spec_or_path, out_dir, workers, scheduler, pool=pool, batch=batch,
-                         retry_failed=retry_failed, keep_series=keep_series, series_format=series_format,
-                         progress=progress).table
+    return execute_sweep(
+        spec_or_path,
+        out_dir,
+        workers,
+        scheduler,
+        pool=pool,
+        batch=batch,
+        retry_failed=retry_failed,
+        keep_series=keep_series,
+        series_format=series_format,
+        progress=progress,
+    ).table
 
 
 # ---------------------------------------------------------------------------- in memory
-def evaluate(scenario: Scenario | str | Path, overrides: Sequence[Mapping[str, Any]],
-             metrics: Mapping[str, Any] | Iterable[str], *, params: Any = None, workers: int | None = 0,
-             scheduler: Any = None, pool: Any = None, batch: int | None = None) -> list[dict[str, Any]]:
+def evaluate(
+    scenario: Scenario | str | Path,
+    overrides: Sequence[Mapping[str, Any]],
+    metrics: Mapping[str, Any] | Iterable[str],
+    *,
+    params: Any = None,
+    workers: int | None = 0,
+    scheduler: Any = None,
+    pool: Any = None,
+    batch: int | None = None,
+) -> list[dict[str, Any]]:
     """Run many variants of one scenario and return their metrics, in order (no files).
 
     For tools that need many evaluations (calibration, tuning). Each element of

@@ -40,10 +40,11 @@ import hashlib
 import itertools
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -55,11 +56,30 @@ from .errors import SweepError
 from .metrics import MetricSpec, default_metrics, metrics_fingerprint, parse_metric
 
 SAMPLINGS = ("grid", "random", "lhs")
-DISTS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std"),
-         "lognormal": ("median", "sigma"), "triangular": ("low", "mode", "high"), "choice": ("values",)}
+DISTS = {
+    "uniform": ("low", "high"),
+    "loguniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "lognormal": ("median", "sigma"),
+    "triangular": ("low", "mode", "high"),
+    "choice": ("values",),
+}
 _DIST_OPTIONAL = {"normal": ("low", "high")}
-_SWEEP_KEYS = ("name", "description", "scenario", "params", "sampling", "samples", "seed", "batch",
-               "keep_series", "series_columns", "series_format", "metrics", "max_attempts")
+_SWEEP_KEYS = (
+    "name",
+    "description",
+    "scenario",
+    "params",
+    "sampling",
+    "samples",
+    "seed",
+    "batch",
+    "keep_series",
+    "series_columns",
+    "series_format",
+    "metrics",
+    "max_attempts",
+)
 #: file formats of the kept time series (``sweep.series_format``, ``--series-format``)
 SERIES_FORMATS = ("parquet", "csv", "mat")
 _TOP = ("sweep", "base", "axes", "sample", "metrics")
@@ -85,7 +105,7 @@ class Distribution:
     info: K.KeyInfo
     dist: str
     params: Mapping[str, float]
-    unit: str = ""                   # unit of the written values
+    unit: str = ""  # unit of the written values
     choices_si: tuple = ()
     choices_written: tuple = ()
     choices_worker: tuple = ()
@@ -112,7 +132,7 @@ class Distribution:
             w = p["high"] - p["low"]
             return list(stats.triang.ppf(u, (p["mode"] - p["low"]) / w, loc=p["low"], scale=w))
         n = len(self.choices_si)
-        return [int(min(n - 1, math.floor(x * n))) for x in u]      # choice: indices
+        return [int(min(n - 1, math.floor(x * n))) for x in u]  # choice: indices
 
 
 @dataclass(frozen=True)
@@ -121,9 +141,9 @@ class Run:
 
     index: int
     run_id: str
-    overrides: Mapping[str, Any]     # as handed to the scenario builder
-    inputs: Mapping[str, Any]        # SI (what the table stores)
-    written: Mapping[str, str]       # as written in the sweep file (or generated, with its unit)
+    overrides: Mapping[str, Any]  # as handed to the scenario builder
+    inputs: Mapping[str, Any]  # SI (what the table stores)
+    written: Mapping[str, str]  # as written in the sweep file (or generated, with its unit)
 
 
 @dataclass(frozen=True)
@@ -166,8 +186,11 @@ class SweepSpec:
     @property
     def fingerprint(self) -> str:
         """Hash of the resolved base scenario and parameter set (SI values)."""
-        d = {f.name: getattr(self.base, f.name) for f in fields(Scenario)
-             if f.name not in ("raw", "origin", "description", "params")}
+        d = {
+            f.name: getattr(self.base, f.name)
+            for f in fields(Scenario)
+            if f.name not in ("raw", "origin", "description", "params")
+        }
         d["params"] = sorted((k, v) for k, v in self.base.params.values.items())
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
@@ -184,8 +207,14 @@ class SweepSpec:
         return n * (self.samples if self.dists else 1)
 
     def context(self, hooks: Mapping[str, Any] | None = None) -> RunContext:
-        return RunContext(self.fingerprint, dict(self.base.raw), self.base.params, self.metrics,
-                          self.series_columns if self.keep_series else None, dict(hooks or {}))
+        return RunContext(
+            self.fingerprint,
+            dict(self.base.raw),
+            self.base.params,
+            self.metrics,
+            self.series_columns if self.keep_series else None,
+            dict(hooks or {}),
+        )
 
     # ------------------------------------------------------------------ the runs
     def _sample_points(self) -> list[list[tuple[Any, str, Any]]]:
@@ -228,16 +257,20 @@ class SweepSpec:
             for point in grid:
                 items = list(zip(keys_d, sample)) + list(zip(keys_ax, point))
                 inputs = {k: v[0] for k, v in items}
-                out.append(Run(i, run_id(fp, inputs, mfp), {k: v[2] for k, v in items}, inputs,
-                               {k: v[1] for k, v in items}))
+                out.append(
+                    Run(i, run_id(fp, inputs, mfp), {k: v[2] for k, v in items}, inputs, {k: v[1] for k, v in items})
+                )
                 i += 1
         return out
 
 
 def run_id(fingerprint: str, inputs: Mapping[str, Any], metrics_fp: str = "") -> str:
     """Deterministic id of a run: hash of the base, its SI inputs and the metric definitions."""
-    payload = json.dumps([fingerprint, sorted((k, list(v) if isinstance(v, tuple) else v) for k, v in inputs.items()),
-                          metrics_fp], sort_keys=True, default=repr)
+    payload = json.dumps(
+        [fingerprint, sorted((k, list(v) if isinstance(v, tuple) else v) for k, v in inputs.items()), metrics_fp],
+        sort_keys=True,
+        default=repr,
+    )
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
@@ -269,8 +302,13 @@ def _flatten(d: Mapping[str, Any], prefix: str = "", leaf=lambda v: False) -> li
     return out
 
 
-def load_sweep(path_or_data: str | Path | Mapping[str, Any], *, params: str | None = None,
-               base_dir: str | Path | None = None, where: str | None = None) -> SweepSpec:
+def load_sweep(
+    path_or_data: str | Path | Mapping[str, Any],
+    *,
+    params: str | None = None,
+    base_dir: str | Path | None = None,
+    where: str | None = None,
+) -> SweepSpec:
     """Read and validate a sweep file (a path, a shipped name, or the TOML content as a dict).
 
     ``params`` (a shipped set or a parameter file) replaces the file's ``sweep.params``.
@@ -294,12 +332,17 @@ def load_sweep(path_or_data: str | Path | Mapping[str, Any], *, params: str | No
         label = where or label
         from ..schema import read_toml
 
-        data, text = read_toml(path, label, "a sweep TOML file or a shipped sweep (" + ", ".join(shipped_sweeps()) + ")",
-                               SweepError, text=True)
+        data, text = read_toml(
+            path,
+            label,
+            "a sweep TOML file or a shipped sweep (" + ", ".join(shipped_sweeps()) + ")",
+            SweepError,
+            text=True,
+        )
         bdir = Path(base_dir) if base_dir else path.parent
     if params is not None:
         if not isinstance(data.get("sweep"), Mapping):
-            raise SweepError(label, "sweep", "missing [sweep] table", "a [sweep] table with at least scenario = \"...\"")
+            raise SweepError(label, "sweep", "missing [sweep] table", 'a [sweep] table with at least scenario = "..."')
         data = {**data, "sweep": {**data["sweep"], "params": str(params)}}
     return _parse(data, label, bdir, text)
 
@@ -319,16 +362,24 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
             raise SweepError(where, top, "unknown table or key", "tables: " + ", ".join(f"[{t}]" for t in _TOP))
     sw = data.get("sweep")
     if not isinstance(sw, Mapping):
-        raise SweepError(where, "sweep", "missing [sweep] table", "a [sweep] table with at least scenario = \"...\"")
+        raise SweepError(where, "sweep", "missing [sweep] table", 'a [sweep] table with at least scenario = "..."')
     for k in sw:
         if k not in _SWEEP_KEYS:
             from ..schema import suggest
 
-            raise SweepError(where, f"sweep.{k}", "unknown key",
-                             suggest(k, _SWEEP_KEYS, n=2, fallback="keys of [sweep]: " + ", ".join(_SWEEP_KEYS)))
+            raise SweepError(
+                where,
+                f"sweep.{k}",
+                "unknown key",
+                suggest(k, _SWEEP_KEYS, n=2, fallback="keys of [sweep]: " + ", ".join(_SWEEP_KEYS)),
+            )
     if "scenario" not in sw or not isinstance(sw["scenario"], str):
-        raise SweepError(where, "sweep.scenario", "missing or not text", "a shipped scenario (" +
-                         ", ".join(shipped_scenarios()) + ") or a scenario TOML file")
+        raise SweepError(
+            where,
+            "sweep.scenario",
+            "missing or not text",
+            "a shipped scenario (" + ", ".join(shipped_scenarios()) + ") or a scenario TOML file",
+        )
     name = sw.get("name", Path(where).stem if where.endswith(".toml") else "sweep")
     if not isinstance(name, str) or not name:
         raise SweepError(where, "sweep.name", f"expected text, got {name!r}", "text")
@@ -336,8 +387,12 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
     params_ref = sw.get("params")
     if params_ref is not None:
         if not isinstance(params_ref, str):
-            raise SweepError(where, "sweep.params", f"expected text, got {params_ref!r}", "a shipped set (" +
-                             ", ".join(shipped_sets()) + ") or a parameter TOML file")
+            raise SweepError(
+                where,
+                "sweep.params",
+                f"expected text, got {params_ref!r}",
+                "a shipped set (" + ", ".join(shipped_sets()) + ") or a parameter TOML file",
+            )
         params_ref = _ref(params_ref, bdir, shipped_sets())
 
     # ---------------------------------------------------------------- base scenario
@@ -357,7 +412,7 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
     base_over: dict[str, Any] = {}
     for k, v in _flatten(base_tab):
         info = K.key_info(where, k, base0, f"base.{k}")
-        K.convert(where, f"base.{k}", info, v)         # unit / choice check
+        K.convert(where, f"base.{k}", info, v)  # unit / choice check
         base_over[k] = v
     try:
         base = load_scenario(scenario_ref, base_over or None, params=pset) if base_over else base0
@@ -394,17 +449,27 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
     samples, seed = 0, 0
     if sampling == "grid":
         if dists:
-            raise SweepError(where, "sweep.sampling", "[sample] needs random or lhs sampling", "sampling = \"lhs\" or \"random\"")
+            raise SweepError(
+                where, "sweep.sampling", "[sample] needs random or lhs sampling", 'sampling = "lhs" or "random"'
+            )
         for k in ("samples", "seed"):
             if k in sw:
-                raise SweepError(where, f"sweep.{k}", "only used with random or lhs sampling", "sampling = \"lhs\" or \"random\"")
+                raise SweepError(
+                    where, f"sweep.{k}", "only used with random or lhs sampling", 'sampling = "lhs" or "random"'
+                )
     else:
         if not dists:
-            raise SweepError(where, "sample", f"{sampling} sampling needs distributions", "[sample] with e.g. "
-                             "\"fluid.bulk_modulus\" = { dist = \"uniform\", low = \"0.8 GPa\", high = \"1.6 GPa\" }")
+            raise SweepError(
+                where,
+                "sample",
+                f"{sampling} sampling needs distributions",
+                '[sample] with e.g. "fluid.bulk_modulus" = { dist = "uniform", low = "0.8 GPa", high = "1.6 GPa" }',
+            )
         samples = sw.get("samples")
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise SweepError(where, "sweep.samples", f"expected a positive whole number, got {samples!r}", "samples >= 1")
+            raise SweepError(
+                where, "sweep.samples", f"expected a positive whole number, got {samples!r}", "samples >= 1"
+            )
         seed = sw.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepError(where, "sweep.seed", f"expected a whole number >= 0, got {seed!r}", "an integer >= 0")
@@ -428,39 +493,64 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
         m_raw = default_metrics(base.circuit, base.command_kind)
     if isinstance(m_raw, list):
         if not all(isinstance(x, str) for x in m_raw):
-            raise SweepError(where, "sweep.metrics", "expected a list of recipe names", "e.g. [\"rise_time\", \"percent_overshoot\"]")
+            raise SweepError(
+                where, "sweep.metrics", "expected a list of recipe names", 'e.g. ["rise_time", "percent_overshoot"]'
+            )
         m_raw = {x: x for x in m_raw}
     if not isinstance(m_raw, Mapping):
         raise SweepError(where, "metrics", f"cannot read {m_raw!r}", "a [metrics] table")
     if not m_raw:
-        raise SweepError(where, "metrics", "no metrics", "at least one metric, e.g. rise_time = \"rise_time\"")
+        raise SweepError(where, "metrics", "no metrics", 'at least one metric, e.g. rise_time = "rise_time"')
     metrics = tuple(parse_metric(where, n, v, ref_parser) for n, v in m_raw.items())
 
     # ---------------------------------------------------------------- execution options
     batch = sw.get("batch")
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 0):
-        raise SweepError(where, "sweep.batch", f"expected a whole number >= 0, got {batch!r}", "0 (automatic) or runs per task")
+        raise SweepError(
+            where, "sweep.batch", f"expected a whole number >= 0, got {batch!r}", "0 (automatic) or runs per task"
+        )
     keep = sw.get("keep_series", False)
     if not isinstance(keep, bool):
         raise SweepError(where, "sweep.keep_series", f"expected true or false, got {keep!r}", "true, false")
-    from ..engine.result import COLUMNS
     from ..engine.columns import RESULT_COLUMNS
+    from ..engine.result import COLUMNS
 
     cols = sw.get("series_columns")
     if cols is not None:
         if not isinstance(cols, list) or not cols or any(c not in COLUMNS for c in cols):
             bad = next((c for c in (cols if isinstance(cols, list) else [cols]) if c not in COLUMNS), cols)
-            raise SweepError(where, "sweep.series_columns", f"unknown column {bad!r}", "a list of: " + ", ".join(COLUMNS))
+            raise SweepError(
+                where, "sweep.series_columns", f"unknown column {bad!r}", "a list of: " + ", ".join(COLUMNS)
+            )
         cols = tuple(dict.fromkeys(["t_s", *cols]))
     fmts = parse_series_formats(where, "sweep.series_format", sw.get("series_format", "parquet"))
     max_att = sw.get("max_attempts", 3)
     if isinstance(max_att, bool) or not isinstance(max_att, int) or max_att < 1:
-        raise SweepError(where, "sweep.max_attempts", f"expected a whole number >= 1, got {max_att!r}", "an integer >= 1")
+        raise SweepError(
+            where, "sweep.max_attempts", f"expected a whole number >= 1, got {max_att!r}", "an integer >= 1"
+        )
     desc = sw.get("description", "")
-    spec = SweepSpec(name=name, source=where, base=base, axes=tuple(axes), dists=tuple(dists), sampling=sampling,
-                     samples=samples, seed=seed, metrics=metrics, base_overrides=base_over, description=str(desc),
-                     batch=batch or None, keep_series=keep, series_columns=cols or tuple(RESULT_COLUMNS),
-                     series_formats=fmts, max_attempts=max_att, text=text, scenario_ref=scenario_ref, params_ref=params_ref)
+    spec = SweepSpec(
+        name=name,
+        source=where,
+        base=base,
+        axes=tuple(axes),
+        dists=tuple(dists),
+        sampling=sampling,
+        samples=samples,
+        seed=seed,
+        metrics=metrics,
+        base_overrides=base_over,
+        description=str(desc),
+        batch=batch or None,
+        keep_series=keep,
+        series_columns=cols or tuple(RESULT_COLUMNS),
+        series_formats=fmts,
+        max_attempts=max_att,
+        text=text,
+        scenario_ref=scenario_ref,
+        params_ref=params_ref,
+    )
     return spec
 
 
@@ -472,15 +562,22 @@ def parse_series_formats(where: str, key: str, raw: Any) -> tuple[str, ...]:
     out = tuple(dict.fromkeys(x.strip().lower() for x in items if x.strip()))
     bad = [x for x in out if x not in SERIES_FORMATS]
     if bad or not out:
-        raise SweepError(where, key, f"unknown format {bad[0] if bad else raw!r}",
-                         "one or more of " + ", ".join(SERIES_FORMATS) + ", e.g. [\"parquet\", \"mat\"]")
+        raise SweepError(
+            where,
+            key,
+            f"unknown format {bad[0] if bad else raw!r}",
+            "one or more of " + ", ".join(SERIES_FORMATS) + ', e.g. ["parquet", "mat"]',
+        )
     return out
 
 
 def _num_written(where: str, label: str, info: K.KeyInfo, x: Any) -> tuple[float, str]:
     """(SI value, the unit the user wrote) of one range bound."""
-    si = K.convert(where, label, K.KeyInfo(info.key, "num", info.unit, require_unit=info.require_unit), x) \
-        if info.kind == "num" else float(K.convert(where, label, info, x))
+    si = (
+        K.convert(where, label, K.KeyInfo(info.key, "num", info.unit, require_unit=info.require_unit), x)
+        if info.kind == "num"
+        else float(K.convert(where, label, info, x))
+    )
     unit = ""
     if isinstance(x, str):
         try:
@@ -494,8 +591,12 @@ def _axis(where: str, label: str, info: K.KeyInfo, v: Any, bdir: Path) -> Axis:
     if isinstance(v, Mapping):
         bad = sorted(set(v) - _AXIS_FIELDS)
         if bad:
-            raise SweepError(where, f"{label}.{bad[0]}", "unknown axis field", "values = [...], or start with stop/step/num "
-                             "(and spacing = \"linear\" or \"log\")")
+            raise SweepError(
+                where,
+                f"{label}.{bad[0]}",
+                "unknown axis field",
+                'values = [...], or start with stop/step/num (and spacing = "linear" or "log")',
+            )
         if "values" in v:
             if len(v) > 1:
                 raise SweepError(where, label, "values together with start/stop/step/num", "either values or a range")
@@ -527,12 +628,18 @@ def _range(where: str, label: str, info: K.KeyInfo, v: Mapping[str, Any]) -> lis
     if info.kind not in ("num", "int"):
         raise SweepError(where, label, f"a range needs a numeric key; {info.key} holds {info.kind}", "values = [...]")
     if "start" not in v:
-        raise SweepError(where, label, "range without start", "{start, stop, num}, {start, step, num} or {start, stop, step}")
+        raise SweepError(
+            where, label, "range without start", "{start, stop, num}, {start, step, num} or {start, stop, step}"
+        )
     start, unit = _num_written(where, f"{label}.start", info, v["start"])
     has = {k for k in ("stop", "step", "num") if k in v}
     if len(has) != 2:
-        raise SweepError(where, label, "a range needs exactly two of stop, step, num",
-                         "{start, stop, num}, {start, step, num} or {start, stop, step}")
+        raise SweepError(
+            where,
+            label,
+            "a range needs exactly two of stop, step, num",
+            "{start, stop, num}, {start, step, num} or {start, stop, step}",
+        )
     num = v.get("num")
     if num is not None and (isinstance(num, bool) or not isinstance(num, int) or num < 0):
         raise SweepError(where, f"{label}.num", f"expected a whole number, got {num!r}", "num >= 1")
@@ -545,7 +652,12 @@ def _range(where: str, label: str, info: K.KeyInfo, v: Mapping[str, Any]) -> lis
     step = _num_written(where, f"{label}.step", info, v["step"])[0] if "step" in v else None
     if spacing == "log":
         if stop is None or num is None:
-            raise SweepError(where, f"{label}.spacing", "log spacing needs start, stop and num", "{start, stop, num, spacing = \"log\"}")
+            raise SweepError(
+                where,
+                f"{label}.spacing",
+                "log spacing needs start, stop and num",
+                '{start, stop, num, spacing = "log"}',
+            )
         if start <= 0 or stop <= 0:
             raise SweepError(where, label, "log spacing needs positive start and stop", "start > 0, stop > 0")
         vals = list(np.geomspace(start, stop, num))
@@ -557,8 +669,12 @@ def _range(where: str, label: str, info: K.KeyInfo, v: Mapping[str, Any]) -> lis
         vals = [start + i * step for i in range(num)]
     else:
         if step == 0 or step is None or (stop - start) / step < -1e-9:
-            raise SweepError(where, label, "empty axis: the step does not lead from start to stop",
-                             "a step with the sign of stop - start")
+            raise SweepError(
+                where,
+                label,
+                "empty axis: the step does not lead from start to stop",
+                "a step with the sign of stop - start",
+            )
         n = int(math.floor((stop - start) / step + 1e-9)) + 1
         vals = [start + i * step for i in range(n)]
     if not vals:
@@ -581,7 +697,12 @@ def _range(where: str, label: str, info: K.KeyInfo, v: Mapping[str, Any]) -> lis
 
 def _dist(where: str, label: str, info: K.KeyInfo, v: Any) -> Distribution:
     if not isinstance(v, Mapping) or "dist" not in v:
-        raise SweepError(where, label, f"cannot read {v!r}", "{ dist = \"uniform\", low = ..., high = ... }; dists: " + ", ".join(DISTS))
+        raise SweepError(
+            where,
+            label,
+            f"cannot read {v!r}",
+            '{ dist = "uniform", low = ..., high = ... }; dists: ' + ", ".join(DISTS),
+        )
     dist = v["dist"]
     if dist not in DISTS:
         raise SweepError(where, f"{label}.dist", f"unknown distribution {dist!r}", "one of " + ", ".join(DISTS))
@@ -589,22 +710,36 @@ def _dist(where: str, label: str, info: K.KeyInfo, v: Any) -> Distribution:
     allowed = set(need) | set(_DIST_OPTIONAL.get(dist, ())) | {"dist"}
     bad = sorted(set(v) - allowed)
     if bad:
-        raise SweepError(where, f"{label}.{bad[0]}", f"not a parameter of {dist!r}", "parameters: " + ", ".join(sorted(allowed - {"dist"})))
+        raise SweepError(
+            where,
+            f"{label}.{bad[0]}",
+            f"not a parameter of {dist!r}",
+            "parameters: " + ", ".join(sorted(allowed - {"dist"})),
+        )
     miss = [k for k in need if k not in v]
     if miss:
-        raise SweepError(where, f"{label}.{miss[0]}", f"missing parameter of {dist!r}", "parameters: " + ", ".join(need))
+        raise SweepError(
+            where, f"{label}.{miss[0]}", f"missing parameter of {dist!r}", "parameters: " + ", ".join(need)
+        )
     if dist == "choice":
         ax = _axis(where, f"{label}.values", info, v["values"], Path.cwd())
         return Distribution(info.key, info, dist, {}, "", ax.si, ax.written, ax.worker)
     if info.kind not in ("num", "int"):
-        raise SweepError(where, f"{label}.dist", f"{info.key} holds {info.kind} values", "dist = \"choice\", values = [...]")
+        raise SweepError(
+            where, f"{label}.dist", f"{info.key} holds {info.kind} values", 'dist = "choice", values = [...]'
+        )
     params: dict[str, float] = {}
     unit = ""
     for k in need + tuple(x for x in _DIST_OPTIONAL.get(dist, ()) if x in v):
         if k == "sigma":
             x = v[k]
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not x > 0:
-                raise SweepError(where, f"{label}.sigma", f"expected a positive number, got {x!r}", "sigma > 0 (log-space standard deviation)")
+                raise SweepError(
+                    where,
+                    f"{label}.sigma",
+                    f"expected a positive number, got {x!r}",
+                    "sigma > 0 (log-space standard deviation)",
+                )
             params[k] = float(x)
             continue
         if k == "std":
@@ -625,6 +760,11 @@ def _dist(where: str, label: str, info: K.KeyInfo, v: Any) -> Distribution:
         raise SweepError(where, label, "low must be below high", "low < high")
     if dist == "lognormal" and p["median"] <= 0:
         raise SweepError(where, f"{label}.median", "median must be positive", "median > 0")
-    if dist == "triangular" and not p["low"] <= p["mode"] <= p["high"] or dist == "triangular" and p["low"] == p["high"]:
+    if (
+        dist == "triangular"
+        and not p["low"] <= p["mode"] <= p["high"]
+        or dist == "triangular"
+        and p["low"] == p["high"]
+    ):
         raise SweepError(where, label, "need low <= mode <= high and low < high", "low <= mode <= high")
     return Distribution(info.key, info, dist, params, unit if info.kind == "num" else "")

@@ -23,24 +23,31 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from ..batch import Outcome
 from ..io import atomic_path
 from .errors import SweepError
 from .spec import Run, SweepSpec
-from ..batch import Outcome
 
 FIXED = ("run_index", "run_id")
 TAIL = ("status", "error", "warning")
 
 
 def _arrow_type(kind: str) -> pa.DataType:
-    return {"num": pa.float64(), "int": pa.int64(), "bool": pa.bool_(), "choice": pa.string(), "text": pa.string(),
-            "list": pa.list_(pa.float64())}[kind]
+    return {
+        "num": pa.float64(),
+        "int": pa.int64(),
+        "bool": pa.bool_(),
+        "choice": pa.string(),
+        "text": pa.string(),
+        "list": pa.list_(pa.float64()),
+    }[kind]
 
 
 def schema(spec: SweepSpec) -> pa.Schema:
@@ -54,10 +61,21 @@ def schema(spec: SweepSpec) -> pa.Schema:
         fs.append(pa.field(f"{k}.written", pa.string(), metadata={"role": "input as written"}))
     for m in spec.metrics:
         fs.append(pa.field(m.name, pa.float64(), metadata={"role": "metric", "recipe": m.recipe}))
-    fs += [pa.field("status", pa.string(), nullable=False), pa.field("error", pa.string()), pa.field("warning", pa.string())]
-    meta = {"sweep": spec.name, "scenario": spec.base.name, "params": spec.base.params.name,
-            "base_fingerprint": spec.fingerprint, "base_overrides": json.dumps(spec.base_overrides, default=str),
-            "sampling": spec.sampling, "samples": str(spec.samples), "seed": str(spec.seed)}
+    fs += [
+        pa.field("status", pa.string(), nullable=False),
+        pa.field("error", pa.string()),
+        pa.field("warning", pa.string()),
+    ]
+    meta = {
+        "sweep": spec.name,
+        "scenario": spec.base.name,
+        "params": spec.base.params.name,
+        "base_fingerprint": spec.fingerprint,
+        "base_overrides": json.dumps(spec.base_overrides, default=str),
+        "sampling": spec.sampling,
+        "samples": str(spec.samples),
+        "seed": str(spec.seed),
+    }
     return pa.schema(fs, metadata=meta)
 
 
@@ -120,7 +138,7 @@ class Store:
         self._seq = 0
 
     # ------------------------------------------------------------------ lock
-    def open(self) -> "Store":
+    def open(self) -> Store:
         self.runs_dir.mkdir(parents=True, exist_ok=True)
         try:
             import fcntl
@@ -132,12 +150,16 @@ class Store:
                 fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 fh.close()
-                raise SweepError(str(self.root), "--out", "another sweep is writing to this folder",
-                                 "wait for it to finish, or use another --out folder") from None
+                raise SweepError(
+                    str(self.root),
+                    "--out",
+                    "another sweep is writing to this folder",
+                    "wait for it to finish, or use another --out folder",
+                ) from None
         self._lock_fh = fh
         for d in (self.runs_dir, self.series_dir, self.root):
             if d.is_dir():
-                for p in d.iterdir():          # temporary files of a killed session (atomic_path names)
+                for p in d.iterdir():  # temporary files of a killed session (atomic_path names)
                     if p.name.startswith(".") and p.name.endswith(".tmp"):
                         try:
                             p.unlink()
@@ -150,7 +172,7 @@ class Store:
             self._lock_fh.close()
             self._lock_fh = None
 
-    def __enter__(self) -> "Store":
+    def __enter__(self) -> Store:
         return self.open()
 
     def __exit__(self, *exc) -> bool:
@@ -179,8 +201,12 @@ class Store:
                 rid = row.get("run_id")
                 if rid is None:
                     continue
-                o = {"status": row.get("status", "failed"), "error": row.get("error"), "warning": row.get("warning"),
-                     "metrics": {n: row[n] for n in names if n in cols}}
+                o = {
+                    "status": row.get("status", "failed"),
+                    "error": row.get("error"),
+                    "warning": row.get("warning"),
+                    "metrics": {n: row[n] for n in names if n in cols},
+                }
                 prev = done.get(rid)
                 if prev is None or prev["status"] != "ok":
                     done[rid] = o
@@ -199,8 +225,14 @@ class Store:
         """Where the time series of ``run_id`` goes, one file per format."""
         return [self.series_dir / f"{run_id}.{f}" for f in formats]
 
-    def write_series(self, run_id: str, columns: tuple[str, ...], data, meta: Mapping[str, str] | None = None,
-                     formats: Iterable[str] = ("parquet",)) -> Path:
+    def write_series(
+        self,
+        run_id: str,
+        columns: tuple[str, ...],
+        data,
+        meta: Mapping[str, str] | None = None,
+        formats: Iterable[str] = ("parquet",),
+    ) -> Path:
         """One run's time series (``data``: rows x ``columns``, the result columns' units) in each
         of ``formats`` (parquet, csv, mat), atomically; returns the first file."""
         import numpy as np
@@ -218,8 +250,9 @@ class Store:
                     pq.write_table(tab, tmp, compression="zstd")
             elif fmt == "csv":
                 with atomic_path(path) as tmp:
-                    np.savetxt(tmp, np.asarray(data, float), delimiter=",", header=",".join(columns), comments="",
-                               fmt="%.9g")
+                    np.savetxt(
+                        tmp, np.asarray(data, float), delimiter=",", header=",".join(columns), comments="", fmt="%.9g"
+                    )
             elif fmt == "mat":
                 write_mat(path, {c: data[:, i] for i, c in enumerate(columns)}, meta=meta)
             else:

@@ -16,8 +16,9 @@ import os
 import signal
 import time
 from collections import OrderedDict
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from ..batch.jobs import error_text as _error_text
 from ..batch.jobs import warm_up  # noqa: F401 - the sweep's name for it
 from .spec import RunContext
 
-_REF_CACHE: "OrderedDict[str, Any]" = OrderedDict()
+_REF_CACHE: OrderedDict[str, Any] = OrderedDict()
 _REF_MAX = 64
 
 
@@ -80,8 +81,9 @@ def run_one(ctx: RunContext, index: int, rid: str, overrides: Mapping[str, Any])
     try:
         sc, r = _simulate(ctx, overrides, where)
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
-        return Outcome(index, "failed", error=_error_text(exc), metrics=_nan(ctx), key=rid,
-                       wall_s=time.perf_counter() - t0)
+        return Outcome(
+            index, "failed", error=_error_text(exc), metrics=_nan(ctx), key=rid, wall_s=time.perf_counter() - t0
+        )
 
     def reference(ref_over: tuple):
         merged = {**overrides, **dict(ref_over)}
@@ -105,5 +107,12 @@ def run_one(ctx: RunContext, index: int, rid: str, overrides: Mapping[str, Any])
     series = None
     if ctx.series_columns:
         series = np.column_stack([r[c] for c in ctx.series_columns])
-    return Outcome(index, "ok", metrics=vals, warning="; ".join(notes) or None, key=rid, series=series,
-                   wall_s=time.perf_counter() - t0)
+    return Outcome(
+        index,
+        "ok",
+        metrics=vals,
+        warning="; ".join(notes) or None,
+        key=rid,
+        series=series,
+        wall_s=time.perf_counter() - t0,
+    )

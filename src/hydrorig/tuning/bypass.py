@@ -38,13 +38,25 @@ from .linear import CriticalGain, bypass_operating_point, critical_gain_linear, 
 from .oscillation import bisect_critical_gain, classify_oscillation
 from .zn import TABLE_4_1_KCR, TABLE_4_1_PCR, Design, zn_all
 
-__all__ = ["bypass_critical_gain_linear", "bypass_critical_gain_simulated", "run_bypass_p", "bypass_designs",
-           "TABLE_4_1_KCR", "TABLE_4_1_PCR"]
+__all__ = [
+    "bypass_critical_gain_linear",
+    "bypass_critical_gain_simulated",
+    "run_bypass_p",
+    "bypass_designs",
+    "TABLE_4_1_KCR",
+    "TABLE_4_1_PCR",
+]
 
 
-def bypass_critical_gain_linear(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
-                                angle: float | None = None, sampled: bool = True,
-                                source: bool = False) -> CriticalGain:
+def bypass_critical_gain_linear(
+    pset: ParameterSet,
+    backpressure: float = 4e6,
+    speed: float = 100.0,
+    *,
+    angle: float | None = None,
+    sampled: bool = True,
+    source: bool = False,
+) -> CriticalGain:
     """Linearised K_cr [V/(rad/s)] and frequency of the bypass loop (Section 4.3.1); with
     ``source=True`` of the flow-source configuration the simulation runs.
 
@@ -54,8 +66,15 @@ def bypass_critical_gain_linear(pset: ParameterSet, backpressure: float = 4e6, s
     """
     pl = linearize_bypass(pset, backpressure, speed, angle=angle, source=source)
     cg = critical_gain_linear(pl, sampled=sampled)
-    cg.info.update({"speed_rad_s": speed, "valve_cmd_V": float(pl.op.u[1]),
-                    "bypass_flow_m3_s": _valve_flow(pl.op), "angle_rad": pl.op.state("plate.theta"), "source": source})
+    cg.info.update(
+        {
+            "speed_rad_s": speed,
+            "valve_cmd_V": float(pl.op.u[1]),
+            "bypass_flow_m3_s": _valve_flow(pl.op),
+            "angle_rad": pl.op.state("plate.theta"),
+            "source": source,
+        }
+    )
     return cg
 
 
@@ -63,12 +82,22 @@ def _valve_flow(op) -> float:
     from ..components import servo_valve
 
     v = op.circuit.value
-    return float(servo_valve.bypass_flow(op.state("bypass.spool"), op.pressure, v("bypass.inv_sqrt_rated"),
-                                         v("bypass.dp_lam")))
+    return float(
+        servo_valve.bypass_flow(op.state("bypass.spool"), op.pressure, v("bypass.inv_sqrt_rated"), v("bypass.dp_lam"))
+    )
 
 
-def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed: float = 100.0, *,
-                 angle: float | None = None, duration: float = 2.0, kick: float = 2.0, t_kick: float = 0.05):
+def run_bypass_p(
+    pset: ParameterSet,
+    kp: float,
+    backpressure: float = 4e6,
+    speed: float = 100.0,
+    *,
+    angle: float | None = None,
+    duration: float = 2.0,
+    kick: float = 2.0,
+    t_kick: float = 0.05,
+):
     """One engine run of the bypass P loop around its operating point (see module docstring):
     ``command.kind = "source-speed"`` at the held pump's flow, a plain P bypass controller
     with ``bypass.setpoint = speed - u0/kp`` (so that the P controller's steady output is the
@@ -86,15 +115,26 @@ def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed
         raise ValueError(f"gain {kp:g} V/(rad/s) too small to hold the valve open at {speed:g} rad/s with P control")
     dm = op.circuit.value("motor.dm")
     r0 = float(op.u[2]) / dm
-    sc = make_scenario(params=pset, **{
-        "scenario.name": "tune-bypass", "scenario.circuit": "full", "command.kind": "source-speed",
-        "load.backpressure": float(backpressure), "bypass.enabled": True, "bypass.controller": "p",
-        "bypass_controller.kp": f"{kp:.12g} V/(rad/s)", "bypass.setpoint": float(setpoint),
-        "scenario.duration": float(duration), "command.times": [0.0, float(t_kick)],
-        "command.values": [r0, r0 + kick]})
+    sc = make_scenario(
+        params=pset,
+        **{
+            "scenario.name": "tune-bypass",
+            "scenario.circuit": "full",
+            "command.kind": "source-speed",
+            "load.backpressure": float(backpressure),
+            "bypass.enabled": True,
+            "bypass.controller": "p",
+            "bypass_controller.kp": f"{kp:.12g} V/(rad/s)",
+            "bypass.setpoint": float(setpoint),
+            "scenario.duration": float(duration),
+            "command.times": [0.0, float(t_kick)],
+            "command.values": [r0, r0 + kick],
+        },
+    )
 
-    start = SteadyState(op.state("plate.theta"), op.pressure, op.state("motor.omega"), 0.0, 0.0,
-                        op.state("bypass.spool"))
+    start = SteadyState(
+        op.state("plate.theta"), op.pressure, op.state("motor.omega"), 0.0, 0.0, op.state("bypass.spool")
+    )
     try:
         r = simulate(sc, initial=start)
     except SimulationError:
@@ -103,9 +143,17 @@ def run_bypass_p(pset: ParameterSet, kp: float, backpressure: float = 4e6, speed
     return r.t, r["motor_speed_rad_s"], r["valve_cmd"]
 
 
-def bypass_critical_gain_simulated(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
-                                   angle: float | None = None, rtol: float = 0.01, duration: float = 2.0,
-                                   settle: float = 0.3, floor: float = 1e-3) -> CriticalGain:
+def bypass_critical_gain_simulated(
+    pset: ParameterSet,
+    backpressure: float = 4e6,
+    speed: float = 100.0,
+    *,
+    angle: float | None = None,
+    rtol: float = 0.01,
+    duration: float = 2.0,
+    settle: float = 0.3,
+    floor: float = 1e-3,
+) -> CriticalGain:
     """K_cr of the bypass loop by simulation and bisection (sustained or growing oscillation
     of the motor speed after a 2 rad/s flow step), in the engine's flow-source configuration;
     bracket from the linearised value of the same configuration.
@@ -129,9 +177,22 @@ def bypass_critical_gain_simulated(pset: ParameterSet, backpressure: float = 4e6
     if math.isnan(hi):
         return CriticalGain(float(backpressure), "simulate", math.nan, math.nan, "V/(rad/s)", {"runs": len(runs)})
     o = test(hi)
-    return CriticalGain(float(backpressure), "simulate", 0.5 * (lo + hi), o.frequency, "V/(rad/s)",
-                        {"runs": len(runs), "lo": lo, "hi": hi, "osc_hi": o, "osc_lo": test(lo),
-                         "speed_rad_s": speed, "linear_same_configuration": guess})
+    return CriticalGain(
+        float(backpressure),
+        "simulate",
+        0.5 * (lo + hi),
+        o.frequency,
+        "V/(rad/s)",
+        {
+            "runs": len(runs),
+            "lo": lo,
+            "hi": hi,
+            "osc_hi": o,
+            "osc_lo": test(lo),
+            "speed_rad_s": speed,
+            "linear_same_configuration": guess,
+        },
+    )
 
 
 def bypass_designs(cg: CriticalGain) -> list[Design]:

@@ -38,15 +38,20 @@ __all__ = ["ModeProbe", "RedesignCheck", "controller_p_gain", "probe_modes", "re
 
 
 def _pid_over(kp: float, ki: float = 0.0, kd: float = 0.0) -> dict:
-    return {"swash_controller.kind": "pid", "swash_controller.kp": f"{kp:.10g} V/deg",
-            "swash_controller.ki": f"{ki:.10g} V/(deg*s)", "swash_controller.kd": f"{kd:.10g} V*s/deg"}
+    return {
+        "swash_controller.kind": "pid",
+        "swash_controller.kp": f"{kp:.10g} V/deg",
+        "swash_controller.ki": f"{ki:.10g} V/(deg*s)",
+        "swash_controller.kd": f"{kd:.10g} V*s/deg",
+    }
 
 
 def _step_run(pset, backpressure, extra, duration, t_step, w0, w1):
     from ..engine import SimulationError, simulate
 
-    sc = full_scenario(pset, backpressure, w0, flywheel=True, duration=duration, times=(0.0, t_step),
-                       values=(w0, w1), extra=extra)
+    sc = full_scenario(
+        pset, backpressure, w0, flywheel=True, duration=duration, times=(0.0, t_step), values=(w0, w1), extra=extra
+    )
     try:
         return simulate(sc)
     except SimulationError:
@@ -92,11 +97,20 @@ def controller_p_gain(pset: ParameterSet, backpressure: float, speed: float = 10
         p = float(backpressure)
     from ..control.schedule import scheduled_gains
 
-    return float(scheduled_gains(p, pset)[0]) * math.pi / 180.0     # V/rad -> V/deg
+    return float(scheduled_gains(p, pset)[0]) * math.pi / 180.0  # V/rad -> V/deg
 
 
-def probe_modes(pset: ParameterSet, backpressure: float, *, k_start: float | None = None, k_max: float = 2.0,
-                duration: float = 6.0, t_step: float = 1.0, w0: float = 40.0, w1: float = 100.0) -> ModeProbe:
+def probe_modes(
+    pset: ParameterSet,
+    backpressure: float,
+    *,
+    k_start: float | None = None,
+    k_max: float = 2.0,
+    duration: float = 6.0,
+    t_step: float = 1.0,
+    w0: float = 40.0,
+    w1: float = 100.0,
+) -> ModeProbe:
     """Steps 1-2 of the Section 5.3 procedure (gains in V/deg); ``k_start`` None: the set's
     controller gain (:func:`controller_p_gain`)."""
     k = controller_p_gain(pset, backpressure, w1) if k_start is None else float(k_start)
@@ -105,12 +119,21 @@ def probe_modes(pset: ParameterSet, backpressure: float, *, k_start: float | Non
         tried.append(k)
         r = _step_run(pset, backpressure, _pid_over(k), duration, t_step, w0, w1)
         w = r["motor_speed_rad_s"] if r is not None else None
-        if r is None or has_limit_cycle(r.t, w, t_step + 1.0, duration).flag or \
-                has_limit_cycle(r.t, r["swash_deg"], t_step + 1.0, duration).flag:
+        if (
+            r is None
+            or has_limit_cycle(r.t, w, t_step + 1.0, duration).flag
+            or has_limit_cycle(r.t, r["swash_deg"], t_step + 1.0, duration).flag
+        ):
             sp = _peaks(w) if r is not None else np.empty(0)
             sw = _peaks(r["swash_deg"]) if r is not None else np.empty(0)
-            return ModeProbe(float(backpressure), float(k), tuple(map(float, sp)), tuple(map(float, sw)),
-                             len(tried) == 1, tuple(tried))
+            return ModeProbe(
+                float(backpressure),
+                float(k),
+                tuple(map(float, sp)),
+                tuple(map(float, sw)),
+                len(tried) == 1,
+                tuple(tried),
+            )
         k *= 1.5
     return ModeProbe(float(backpressure), math.nan, (), (), False, tuple(tried))
 
@@ -129,17 +152,33 @@ class RedesignCheck:
     design: Design | None = None
 
 
-def check_controller(pset: ParameterSet, backpressure: float, label: str, extra: dict | None = None,
-                     design: Design | None = None, *, duration: float = 6.0, t_step: float = 1.0,
-                     w0: float = 40.0, w1: float = 100.0) -> RedesignCheck:
+def check_controller(
+    pset: ParameterSet,
+    backpressure: float,
+    label: str,
+    extra: dict | None = None,
+    design: Design | None = None,
+    *,
+    duration: float = 6.0,
+    t_step: float = 1.0,
+    w0: float = 40.0,
+    w1: float = 100.0,
+) -> RedesignCheck:
     """Run the step with the set's controller (``extra`` None) or with overrides."""
     r = _step_run(pset, backpressure, extra or {}, duration, t_step, w0, w1)
     if r is None:
         return RedesignCheck(label, float(backpressure), True, math.inf, math.nan, math.nan, design)
     w = r["motor_speed_rad_s"]
     lc = has_limit_cycle(r.t, w, t_step + 1.0, duration)
-    return RedesignCheck(label, float(backpressure), bool(lc.flag), lc.amplitude, lc.frequency,
-                         float(np.mean(w[r.t >= t_step + 1.0])), design)
+    return RedesignCheck(
+        label,
+        float(backpressure),
+        bool(lc.flag),
+        lc.amplitude,
+        lc.frequency,
+        float(np.mean(w[r.t >= t_step + 1.0])),
+        design,
+    )
 
 
 def redesign(pset: ParameterSet, backpressure: float, **kw) -> tuple[ModeProbe, list[RedesignCheck]]:
@@ -160,6 +199,7 @@ def redesign(pset: ParameterSet, backpressure: float, **kw) -> tuple[ModeProbe, 
         modes.append(("motor-speed mode", probe.speed_peaks_hz[0]))
     for name, f in modes:
         d = ziegler_nichols(probe.kcr, 1.0 / f, "pid", backpressure)
-        checks.append(check_controller(pset, backpressure, f"ZN PID on the {name} ({f:.1f} Hz)",
-                                       _pid_over(d.kp, d.ki, d.kd), d))
+        checks.append(
+            check_controller(pset, backpressure, f"ZN PID on the {name} ({f:.1f} Hz)", _pid_over(d.kp, d.ki, d.kd), d)
+        )
     return probe, checks

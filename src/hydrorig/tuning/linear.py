@@ -46,10 +46,26 @@ from ..params import ParameterSet
 from ..units import DEG, MPA
 
 __all__ = [
-    "OperatingPoint", "LinearPlant", "CriticalGain", "pump_scenario", "full_scenario",
-    "pump_operating_point", "full_operating_point", "bypass_operating_point", "linearize",
-    "linearize_pump", "linearize_bypass", "linearize_full_swash", "critical_gain_discrete",
-    "critical_gain_linear", "critical_gain_continuous", "stable_range_discrete", "pump_critical_gain", "calibrate_amplifier_gain", "DEFAULT_ANGLE", "PLANT_INPUTS",
+    "OperatingPoint",
+    "LinearPlant",
+    "CriticalGain",
+    "pump_scenario",
+    "full_scenario",
+    "pump_operating_point",
+    "full_operating_point",
+    "bypass_operating_point",
+    "linearize",
+    "linearize_pump",
+    "linearize_bypass",
+    "linearize_full_swash",
+    "critical_gain_discrete",
+    "critical_gain_linear",
+    "critical_gain_continuous",
+    "stable_range_discrete",
+    "pump_critical_gain",
+    "calibrate_amplifier_gain",
+    "DEFAULT_ANGLE",
+    "PLANT_INPUTS",
 ]
 
 #: the inputs a loop may be opened at: the DC motor command, the valve command, the source
@@ -63,31 +79,65 @@ DEFAULT_ANGLE = 8.0 * DEG
 
 
 # --------------------------------------------------------------------------- scenarios
-def pump_scenario(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, *, duration: float = 1.0,
-                  times=(0.0,), values=None, name: str = "tune-pump", extra: dict | None = None):
+def pump_scenario(
+    pset: ParameterSet,
+    pressure: float,
+    angle: float = DEFAULT_ANGLE,
+    *,
+    duration: float = 1.0,
+    times=(0.0,),
+    values=None,
+    name: str = "tune-pump",
+    extra: dict | None = None,
+):
     """A ``pump-relief`` scenario (Section 3.1.2): the test relief valve at ``pressure`` [Pa],
     a P controller (gains set later) and an angle command [rad] (default: held at ``angle``)."""
     from ..scenarios import make_scenario
 
     vals = values if values is not None else (angle,)
-    f = {"scenario.name": name, "scenario.circuit": "pump-relief", "bench.relief_setting": float(pressure),
-         "scenario.duration": float(duration), "command.times": [float(t) for t in times],
-         "command.values": [float(v) for v in vals], "swash_controller.kind": "pid",
-         "swash_controller.kp": "0 V/deg", "swash_controller.ki": "0 V/(deg*s)", "swash_controller.kd": "0 V*s/deg"}
+    f = {
+        "scenario.name": name,
+        "scenario.circuit": "pump-relief",
+        "bench.relief_setting": float(pressure),
+        "scenario.duration": float(duration),
+        "command.times": [float(t) for t in times],
+        "command.values": [float(v) for v in vals],
+        "swash_controller.kind": "pid",
+        "swash_controller.kp": "0 V/deg",
+        "swash_controller.ki": "0 V/(deg*s)",
+        "swash_controller.kd": "0 V*s/deg",
+    }
     f.update(extra or {})
     return make_scenario(params=pset, **f)
 
 
-def full_scenario(pset: ParameterSet, backpressure: float, speed: float = 100.0, *, flywheel: bool = False,
-                  bypass: bool = False, duration: float = 1.0, name: str = "tune-full", extra: dict | None = None,
-                  times=(0.0,), values=None):
+def full_scenario(
+    pset: ParameterSet,
+    backpressure: float,
+    speed: float = 100.0,
+    *,
+    flywheel: bool = False,
+    bypass: bool = False,
+    duration: float = 1.0,
+    name: str = "tune-full",
+    extra: dict | None = None,
+    times=(0.0,),
+    values=None,
+):
     """A ``full`` circuit scenario at RV2 ``backpressure`` [Pa], speed command [rad/s]."""
     from ..scenarios import make_scenario
 
     vals = values if values is not None else (speed,)
-    f = {"scenario.name": name, "scenario.circuit": "full", "load.backpressure": float(backpressure),
-         "load.flywheel": bool(flywheel), "bypass.enabled": bool(bypass), "scenario.duration": float(duration),
-         "command.times": [float(t) for t in times], "command.values": [float(v) for v in vals]}
+    f = {
+        "scenario.name": name,
+        "scenario.circuit": "full",
+        "load.backpressure": float(backpressure),
+        "load.flywheel": bool(flywheel),
+        "bypass.enabled": bool(bypass),
+        "scenario.duration": float(duration),
+        "command.times": [float(t) for t in times],
+        "command.values": [float(v) for v in vals],
+    }
     f.update(extra or {})
     return make_scenario(params=pset, **f)
 
@@ -103,10 +153,10 @@ class OperatingPoint:
     circuit: Circuit
     x: np.ndarray
     u: np.ndarray
-    te: float                     # electrical time constant used [s]
+    te: float  # electrical time constant used [s]
     label: str = ""
-    setting: float = 0.0          # the pressure the operator set [Pa] (relief or RV2 setting)
-    ff_gain: float = 0.0          # d(theta_cmd)/dP of the D.10 feedforward [rad/Pa] (full circuit)
+    setting: float = 0.0  # the pressure the operator set [Pa] (relief or RV2 setting)
+    ff_gain: float = 0.0  # d(theta_cmd)/dP of the D.10 feedforward [rad/Pa] (full circuit)
 
     def __post_init__(self) -> None:
         # parts that start in equilibrium with their node (hose wall) are set from the pressure
@@ -156,8 +206,9 @@ def _te_at(c: Circuit, pressure: float, te: float | None) -> float:
     return 1.0 / float(inverse_time_constant(c.tables["drive.te_grid"], max(pressure, 0.0)))
 
 
-def pump_operating_point(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE,
-                         te: float | None = None) -> OperatingPoint:
+def pump_operating_point(
+    pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, te: float | None = None
+) -> OperatingPoint:
     """The pump against its test relief valve set at ``pressure`` [Pa], swashplate held at
     ``angle`` [rad] (Section 3.1.2).  The node pressure sits a little above the setting (the
     relief valve's override at the pump's flow); ``te`` [s] replaces T_e(P) of the set.
@@ -170,12 +221,12 @@ def pump_operating_point(pset: ParameterSet, pressure: float, angle: float = DEF
     u = np.array([ss.u_dc, 0.0, 0.0])
     te_used = _te_at(c, ss.pressure, te)
     c = _with_te(c, te)
-    return OperatingPoint(c, _x_from_ss(c, ss), u, te_used, f"pump-relief {pressure / MPA:g} MPa",
-                          float(pressure))
+    return OperatingPoint(c, _x_from_ss(c, ss), u, te_used, f"pump-relief {pressure / MPA:g} MPa", float(pressure))
 
 
-def full_operating_point(pset: ParameterSet, backpressure: float, speed: float = 100.0, *, flywheel: bool = False,
-                         te: float | None = None) -> OperatingPoint:
+def full_operating_point(
+    pset: ParameterSet, backpressure: float, speed: float = 100.0, *, flywheel: bool = False, te: float | None = None
+) -> OperatingPoint:
     """The full circuit running steadily at ``speed`` [rad/s] against RV2 at ``backpressure``
     (valve closed; the swashplate loop closes around the D.10 feedforward angle).
 
@@ -189,16 +240,29 @@ def full_operating_point(pset: ParameterSet, backpressure: float, speed: float =
     if not (v("plate.th_min") < ss.theta < v("plate.th_max")):
         raise ValueError(f"speed {speed:g} rad/s needs the swashplate at a stop ({math.degrees(ss.theta):.3g} deg)")
     ct = v("pump.c_tp") + v("motor.c_m")
-    ff = ct / v("pump.kq") * math.cos(ss.theta) ** 2     # d atan((D_m w + C_t P)/K_q) / dP
+    ff = ct / v("pump.kq") * math.cos(ss.theta) ** 2  # d atan((D_m w + C_t P)/K_q) / dP
     te_used = _te_at(c, ss.pressure, te)
     c = _with_te(c, te)
-    return OperatingPoint(c, _x_from_ss(c, ss), np.array([ss.u_dc, 0.0, 0.0]), te_used,
-                          f"full {backpressure / MPA:g} MPa, {speed:g} rad/s" + (", flywheel" if flywheel else ""),
-                          float(backpressure), ff)
+    return OperatingPoint(
+        c,
+        _x_from_ss(c, ss),
+        np.array([ss.u_dc, 0.0, 0.0]),
+        te_used,
+        f"full {backpressure / MPA:g} MPa, {speed:g} rad/s" + (", flywheel" if flywheel else ""),
+        float(backpressure),
+        ff,
+    )
 
 
-def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
-                           angle: float | None = None, flywheel: bool = False, source: bool = False) -> OperatingPoint:
+def bypass_operating_point(
+    pset: ParameterSet,
+    backpressure: float = 4e6,
+    speed: float = 100.0,
+    *,
+    angle: float | None = None,
+    flywheel: bool = False,
+    source: bool = False,
+) -> OperatingPoint:
     """Section 4.3.1: the full circuit, pump held at full stroke (``angle``, default the
     maximum stop), RV2 at ``backpressure``, the bypass valve open just enough that the motor
     runs at ``speed`` [rad/s].  ``source=True``: the engine's prescribed-flow source
@@ -213,7 +277,9 @@ def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed:
     proto = PROTOCOLS["source-speed" if source else "fixed-angle"]
     c = build_for(sc, proto, friction="exact")
     v = c.value
-    kq = flow_coefficient(pset["pump.speed"], pset["pump.n_pistons"], pset["pump.piston_area"], pset["pump.pitch_radius"])
+    kq = flow_coefficient(
+        pset["pump.speed"], pset["pump.n_pistons"], pset["pump.piston_area"], pset["pump.pitch_radius"]
+    )
     th = v("plate.th_max") if angle is None else float(angle)
     ss = steady_state_full(c, speed) if not source else None
     if source:
@@ -221,14 +287,16 @@ def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed:
         pm = v("load.setting") + dm * speed / v("load.k")
         pr = pm + (v("motor.bm") * speed + v("motor.t_fm")) / dm
     else:
-        pr = ss.pressure                                  # P and the motor at that speed
+        pr = ss.pressure  # P and the motor at that speed
     ct = pset["pump.leakage"] + pset["hydraulic_motor.leakage"]
     q_pump = kq * math.tan(th)
     q_v = q_pump - v("motor.dm") * speed - ct * pr
     free = steady_state_fixed_angle(c, th, kq=kq)
     if q_v <= 0.0:
-        raise ValueError(f"at {math.degrees(th):.3g} deg the pump gives only {free.omega:.4g} rad/s at "
-                         f"{backpressure / MPA:g} MPa: nothing left for the bypass at {speed:g} rad/s")
+        raise ValueError(
+            f"at {math.degrees(th):.3g} deg the pump gives only {free.omega:.4g} rad/s at "
+            f"{backpressure / MPA:g} MPa: nothing left for the bypass at {speed:g} rad/s"
+        )
     spool = q_v / (servo_valve.sqrt_drop(pr, v("bypass.dp_lam")) * v("bypass.inv_sqrt_rated"))
     ic = spool / v("bypass.kq")
     if ic >= v("bypass.i_rated"):
@@ -236,10 +304,16 @@ def bypass_operating_point(pset: ParameterSet, backpressure: float = 4e6, speed:
     x = SteadyState(th, pr, speed, 0.0, 0.0, spool).vector(c)
     u_s = 0.0
     if source:
-        u_s = q_pump - ct * pr                          # motor-flow part of the source (it adds C_t P itself)
+        u_s = q_pump - ct * pr  # motor-flow part of the source (it adds C_t P itself)
     u = np.array([0.0, ic / v("bypass.ka"), u_s])
-    return OperatingPoint(c, x, u, _te_at(c, pr, None), f"bypass {backpressure / MPA:g} MPa, {speed:g} rad/s"
-                          + (" (flow source)" if source else ""), float(backpressure))
+    return OperatingPoint(
+        c,
+        x,
+        u,
+        _te_at(c, pr, None),
+        f"bypass {backpressure / MPA:g} MPa, {speed:g} rad/s" + (" (flow source)" if source else ""),
+        float(backpressure),
+    )
 
 
 def expm(M: np.ndarray) -> np.ndarray:
@@ -258,7 +332,7 @@ def expm(M: np.ndarray) -> np.ndarray:
 def _expm_taylor(M: np.ndarray) -> np.ndarray:
     nrm = float(np.max(np.sum(np.abs(M), axis=1)))
     s = int(math.ceil(math.log2(nrm / 0.25))) if nrm > 0.25 else 0
-    X = M / 2.0 ** s
+    X = M / 2.0**s
     E = np.eye(M.shape[0])
     term = np.eye(M.shape[0])
     for k in range(1, 19):
@@ -363,7 +437,7 @@ class LinearPlant:
             d = self.delay
             Aa = np.zeros((n + d, n + d))
             Aa[:n, :n] = Ad
-            Aa[:n, n:n + 1] = Bd               # the oldest buffered command drives the plant
+            Aa[:n, n : n + 1] = Bd  # the oldest buffered command drives the plant
             for k in range(d - 1):
                 Aa[n + k, n + k + 1] = 1.0
             Ba = np.zeros((n + d, 1))
@@ -380,8 +454,15 @@ class LinearPlant:
             Ad, Bd, Cd, Dd = self.discrete()
             return control.ss(Ad, Bd, Cd, Dd, self.dt, inputs=[self.input], outputs=[self.output.replace(".", "_")])
         # python-control refuses dots in signal names: instance_state
-        return control.ss(self.A, self.B, self.C, self.D, inputs=[self.input], outputs=[self.output.replace(".", "_")],
-                          states=[s.replace(".", "_") for s in self.states])
+        return control.ss(
+            self.A,
+            self.B,
+            self.C,
+            self.D,
+            inputs=[self.input],
+            outputs=[self.output.replace(".", "_")],
+            states=[s.replace(".", "_") for s in self.states],
+        )
 
     def to_tf(self, discrete: bool = True):
         """The plant as a python-control ``TransferFunction`` (y/u; multiply by -sign for the loop)."""
@@ -402,8 +483,16 @@ class LinearPlant:
         return np.array([(Cd @ np.linalg.solve(z * np.eye(n) - Ad, Bd) + Dd)[0, 0] for z in zs])
 
 
-def linearize(op: OperatingPoint, input: str, output: str | np.ndarray, *, dt: float = 1e-3, delay: int = 0,
-              sign: float = 1.0, gain_unit: str = "V/rad") -> LinearPlant:
+def linearize(
+    op: OperatingPoint,
+    input: str,
+    output: str | np.ndarray,
+    *,
+    dt: float = 1e-3,
+    delay: int = 0,
+    sign: float = 1.0,
+    gain_unit: str = "V/rad",
+) -> LinearPlant:
     """SISO linear plant at ``op`` from ``input`` (a PLANT_INPUTS name) to ``output`` (a
     circuit state name such as ``plate.theta``, or a row over all the circuit's states), keeping
     the loop's states (:func:`_active_states`).
@@ -426,12 +515,31 @@ def linearize(op: OperatingPoint, input: str, output: str | np.ndarray, *, dt: f
     if dropped:
         raise ValueError(f"output uses states the configuration does not have: {[names[i] for i in dropped]}")
     j = PLANT_INPUTS.index(input)
-    return LinearPlant(A[np.ix_(keep, keep)], B[keep, j:j + 1], row[keep][None, :], np.zeros((1, 1)),
-                       tuple(names[i] for i in keep), input, out_name, dt, delay, sign, op, gain_unit)
+    return LinearPlant(
+        A[np.ix_(keep, keep)],
+        B[keep, j : j + 1],
+        row[keep][None, :],
+        np.zeros((1, 1)),
+        tuple(names[i] for i in keep),
+        input,
+        out_name,
+        dt,
+        delay,
+        sign,
+        op,
+        gain_unit,
+    )
 
 
-def linearize_pump(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, *, te: float | None = None,
-                   dt: float = 1e-3, delay: int = 0) -> LinearPlant:
+def linearize_pump(
+    pset: ParameterSet,
+    pressure: float,
+    angle: float = DEFAULT_ANGLE,
+    *,
+    te: float | None = None,
+    dt: float = 1e-3,
+    delay: int = 0,
+) -> LinearPlant:
     """Swashplate loop of the Chapter 3 test rig (pump against its relief valve at ``pressure``):
     DC motor command [V] to swashplate angle [rad]; states angle, speed, current, pressure.
 
@@ -442,8 +550,16 @@ def linearize_pump(pset: ParameterSet, pressure: float, angle: float = DEFAULT_A
     return linearize(op, "dc_cmd_V", "plate.theta", dt=dt, delay=delay, sign=1.0)
 
 
-def linearize_full_swash(pset: ParameterSet, backpressure: float, speed: float = 100.0, *, flywheel: bool = False,
-                         te: float | None = None, dt: float = 1e-3, delay: int = 0) -> LinearPlant:
+def linearize_full_swash(
+    pset: ParameterSet,
+    backpressure: float,
+    speed: float = 100.0,
+    *,
+    flywheel: bool = False,
+    te: float | None = None,
+    dt: float = 1e-3,
+    delay: int = 0,
+) -> LinearPlant:
     """Swashplate loop inside the full circuit (Section 5.3): command [V] to the loop's error
     signal theta - d(theta_ff)/dP P (the D.10 feedforward reads the measured pressure).
 
@@ -458,9 +574,17 @@ def linearize_full_swash(pset: ParameterSet, backpressure: float, speed: float =
     return linearize(op, "dc_cmd_V", row, dt=dt, delay=delay, sign=1.0)
 
 
-def linearize_bypass(pset: ParameterSet, backpressure: float = 4e6, speed: float = 100.0, *,
-                     angle: float | None = None, flywheel: bool = False, dt: float = 1e-3,
-                     delay: int = 0, source: bool = False) -> LinearPlant:
+def linearize_bypass(
+    pset: ParameterSet,
+    backpressure: float = 4e6,
+    speed: float = 100.0,
+    *,
+    angle: float | None = None,
+    flywheel: bool = False,
+    dt: float = 1e-3,
+    delay: int = 0,
+    source: bool = False,
+) -> LinearPlant:
     """Bypass loop of Section 4.3.1: valve command [V] to motor speed [rad/s], pump at full
     stroke (or the engine's flow source, ``source=True``); the controller acts on
     omega - omega_cmd (sign -1).
@@ -470,8 +594,7 @@ def linearize_bypass(pset: ParameterSet, backpressure: float = 4e6, speed: float
     the sample period of the loop (1 ms); ``delay``: extra whole samples of delay.
     """
     op = bypass_operating_point(pset, backpressure, speed, angle=angle, flywheel=flywheel, source=source)
-    return linearize(op, "valve_cmd_V", "motor.omega", dt=dt, delay=delay, sign=-1.0,
-                     gain_unit="V/(rad/s)")
+    return linearize(op, "valve_cmd_V", "motor.omega", dt=dt, delay=delay, sign=-1.0, gain_unit="V/(rad/s)")
 
 
 # --------------------------------------------------------------------------- critical gain
@@ -523,8 +646,9 @@ def _rho(Ad, Bd, Cd, Dd, k, sign) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(_closed_loop(Ad, Bd, Cd, Dd, k, sign)))))
 
 
-def stable_range_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale: float | None = None,
-                          rtol: float = 1e-10) -> tuple[float, float, float]:
+def stable_range_discrete(
+    Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale: float | None = None, rtol: float = 1e-10
+) -> tuple[float, float, float]:
     """(K_min, K_cr, f_cr [Hz]) of the sampled loop x+ = Ad x + Bd u, u = -sign K y: the first
     range of gains K > 0 in which every closed-loop eigenvalue lies inside the unit circle, and
     the frequency at which the loop leaves it at K_cr.
@@ -544,7 +668,7 @@ def stable_range_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale:
             g0 = abs(float((Cd @ np.linalg.solve(np.eye(n) - Ad, Bd) + Dd)[0, 0]))
         except np.linalg.LinAlgError:
             g0 = 0.0
-        if not (math.isfinite(g0) and g0 > 0):     # an integrating plant: scale by the gain at Nyquist
+        if not (math.isfinite(g0) and g0 > 0):  # an integrating plant: scale by the gain at Nyquist
             g0 = abs(float((Cd @ np.linalg.solve(-np.eye(n) - Ad, Bd) + Dd)[0, 0])) or 1.0
         k_scale = 1.0 / g0
 
@@ -558,8 +682,10 @@ def stable_range_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale:
     else:
         i = next((j for j, k in enumerate(ks) if rho(k) < 1.0), None)
         if i is None:
-            raise ValueError(f"the open loop is unstable (spectral radius {r0:.6f}) and no P gain in "
-                             f"[{ks[0]:.3g}, {ks[-1]:.3g}] stabilises it: no critical gain")
+            raise ValueError(
+                f"the open loop is unstable (spectral radius {r0:.6f}) and no P gain in "
+                f"[{ks[0]:.3g}, {ks[-1]:.3g}] stabilises it: no critical gain"
+            )
         prev = ks[i - 1] if i > 0 else 0.0
         kmin = brentq(lambda k: rho(k) - 1.0, prev, ks[i], rtol=rtol, xtol=1e-300) if prev > 0 else 0.0
         start = i
@@ -580,8 +706,9 @@ def stable_range_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale:
     return float(kmin), float(kcr), float(abs(np.angle(z)) / (2 * np.pi * dt))
 
 
-def critical_gain_discrete(Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale: float | None = None,
-                           rtol: float = 1e-10) -> tuple[float, float]:
+def critical_gain_discrete(
+    Ad, Bd, Cd, Dd, dt: float, sign: float = 1.0, k_scale: float | None = None, rtol: float = 1e-10
+) -> tuple[float, float]:
     """(K_cr, f_cr [Hz]) of the sampled loop x+ = Ad x + Bd u, u = -sign K y: the gain at which
     the first stable range of :func:`stable_range_discrete` ends (the smallest K at which a
     closed-loop eigenvalue reaches the unit circle, for a stable open loop).
@@ -637,15 +764,26 @@ def critical_gain_linear(plant: LinearPlant, *, sampled: bool = True, pressure: 
     else:
         kcr, f = critical_gain_continuous(plant.A, plant.B, plant.C, plant.D, plant.sign)
     p = pressure if pressure is not None else (plant.op.setting if plant.op is not None else math.nan)
-    info = {"te_s": plant.op.te if plant.op is not None else math.nan,
-            "node_pressure_Pa": plant.op.pressure if plant.op is not None else math.nan,
-            "dt_s": plant.dt, "delay": plant.delay, "kmin": kmin}
+    info = {
+        "te_s": plant.op.te if plant.op is not None else math.nan,
+        "node_pressure_Pa": plant.op.pressure if plant.op is not None else math.nan,
+        "dt_s": plant.dt,
+        "delay": plant.delay,
+        "kmin": kmin,
+    }
     return CriticalGain(float(p), "linearize" if sampled else "continuous", kcr, f, plant.gain_unit, info)
 
 
-def pump_critical_gain(pset: ParameterSet, pressure: float, angle: float = DEFAULT_ANGLE, *,
-                       te: float | None = None, dt: float = 1e-3, delay: int = 0,
-                       sampled: bool = True) -> CriticalGain:
+def pump_critical_gain(
+    pset: ParameterSet,
+    pressure: float,
+    angle: float = DEFAULT_ANGLE,
+    *,
+    te: float | None = None,
+    dt: float = 1e-3,
+    delay: int = 0,
+    sampled: bool = True,
+) -> CriticalGain:
     """Linearised critical gain of the swashplate P loop at relief ``pressure`` [Pa].
 
     ``pset``: the parameter set; ``angle`` [rad]: the held swashplate angle; ``te`` [s]: replaces
@@ -656,8 +794,14 @@ def pump_critical_gain(pset: ParameterSet, pressure: float, angle: float = DEFAU
 
 
 # --------------------------------------------------------------------------- amplifier gain
-def calibrate_amplifier_gain(pset: ParameterSet, kcr_target: float = 0.14, pressure: float = 0.0,
-                             angle: float = DEFAULT_ANGLE, *, sampled: bool = True) -> float:
+def calibrate_amplifier_gain(
+    pset: ParameterSet,
+    kcr_target: float = 0.14,
+    pressure: float = 0.0,
+    angle: float = DEFAULT_ANGLE,
+    *,
+    sampled: bool = True,
+) -> float:
     """The current-mode amplifier gain [A/V] at which the linearised P loop at ``pressure``
     [Pa] has ``Kcr = kcr_target`` [V/deg] (Table 3.1 at 0 MPa: 0.14; docs/modelling.md: the
     1 kHz loop, ``sampled=True``; ``sampled=False`` calibrates the continuous loop instead).
@@ -676,6 +820,5 @@ def calibrate_amplifier_gain(pset: ParameterSet, kcr_target: float = 0.14, press
     k0 = pset["amplifier.gain"]
     gain = k0 * kcr(pset) / kcr_target
     if abs(kcr(pset.derive({"amplifier.gain": gain})) / kcr_target - 1.0) > 1e-6:  # pragma: no cover
-        gain = brentq(lambda g: kcr(pset.derive({"amplifier.gain": g})) - kcr_target, 0.1 * gain, 10 * gain,
-                      rtol=1e-10)
+        gain = brentq(lambda g: kcr(pset.derive({"amplifier.gain": g})) - kcr_target, 0.1 * gain, 10 * gain, rtol=1e-10)
     return float(gain)

@@ -52,8 +52,17 @@ class Oscillation:
         return self.kind in ("sustained", "growing")
 
 
-def classify_oscillation(t, x, t0: float, t1: float, *, floor: float = 1e-3, decay_tol: float = 0.25,
-                         min_cycles: float = 3.0, min_periodicity: float = 0.5) -> Oscillation:
+def classify_oscillation(
+    t,
+    x,
+    t0: float,
+    t1: float,
+    *,
+    floor: float = 1e-3,
+    decay_tol: float = 0.25,
+    min_cycles: float = 3.0,
+    min_periodicity: float = 0.5,
+) -> Oscillation:
     """Classify the oscillation of ``x`` in ``t0 <= t < t1`` (see module docstring).
 
     ``floor`` is an absolute amplitude in the signal's unit (e.g. 1e-3 deg): below it there is
@@ -67,8 +76,9 @@ def classify_oscillation(t, x, t0: float, t1: float, *, floor: float = 1e-3, dec
     x = np.asarray(x, float)
     if not np.all(np.isfinite(x)):
         return Oscillation("growing", math.inf, math.nan, math.inf)
-    lc = has_limit_cycle(t, x, t0, t1, min_amplitude=floor, decay_tol=decay_tol, min_cycles=min_cycles,
-                         min_periodicity=min_periodicity)
+    lc = has_limit_cycle(
+        t, x, t0, t1, min_amplitude=floor, decay_tol=decay_tol, min_cycles=min_cycles, min_periodicity=min_periodicity
+    )
     m = (t >= t0) & (t < t1)
     freq = lc.frequency
     if not math.isfinite(freq) and m.sum() > 12:
@@ -95,8 +105,9 @@ def classify_oscillation(t, x, t0: float, t1: float, *, floor: float = 1e-3, dec
     return Oscillation(kind, float(lc.amplitude), float(freq), float(ratio), peak, float(lc.periodicity))
 
 
-def bisect_critical_gain(run, guess: float, *, rtol: float, max_runs: int, k_max_factor: float = 64.0,
-                         raise_if_always_unstable: bool = True):
+def bisect_critical_gain(
+    run, guess: float, *, rtol: float, max_runs: int, k_max_factor: float = 64.0, raise_if_always_unstable: bool = True
+):
     """Bracket then bisect the gain at which ``run(k) -> Oscillation`` turns unstable.
 
     Starts from ``[0.8, 1.25] x guess``, halves the lower end while it oscillates and grows the

@@ -57,9 +57,15 @@ def table_3_3_at(p_mpa: float, tol_mpa: float = 0.01) -> dict | None:
     if i is None:
         return None
     pcr = 2 * math.pi * float(t["period_listed_s"][i])
-    return {"controller": t["controller"][i], "kcr": float(t["critical_gain_V_per_deg"][i]), "pcr": pcr,
-            "freq_Hz": 1.0 / pcr, "kp": float(t["kp_V_per_deg"][i]), "ki": float(t["ki_V_per_deg_s"][i]),
-            "kd": float(t["kd_V_s_per_deg"][i])}
+    return {
+        "controller": t["controller"][i],
+        "kcr": float(t["critical_gain_V_per_deg"][i]),
+        "pcr": pcr,
+        "freq_Hz": 1.0 / pcr,
+        "kp": float(t["kp_V_per_deg"][i]),
+        "ki": float(t["ki_V_per_deg_s"][i]),
+        "kd": float(t["kd_V_s_per_deg"][i]),
+    }
 
 
 def parse_pressures(text: str | Sequence[float]) -> list[float]:

@@ -30,8 +30,15 @@ import numpy as np
 from ..units import DEG, MPA
 from .zn import Design
 
-__all__ = ["Schedule", "fit_schedule", "thesis_schedule", "schedule_from_pset", "compare_curves",
-           "schedule_from_designs", "design_schedule"]
+__all__ = [
+    "Schedule",
+    "fit_schedule",
+    "thesis_schedule",
+    "schedule_from_pset",
+    "compare_curves",
+    "schedule_from_designs",
+    "design_schedule",
+]
 
 
 @dataclass(frozen=True)
@@ -81,18 +88,23 @@ class Schedule:
 
     def apply(self, pset, name: str | None = None):
         """A parameter set with this schedule in its swashplate controller."""
-        return pset.derive(self.overrides(), name=name or f"{pset.name}+schedule", source=self.source or "tuning schedule")
+        return pset.derive(
+            self.overrides(), name=name or f"{pset.name}+schedule", source=self.source or "tuning schedule"
+        )
 
     def toml(self) -> str:
         """The ``[swash_controller]`` table of a parameter-set file."""
         lines = ["[swash_controller]"]
         for k, v in self.overrides().items():
-            lines.append(f'{k.split(".", 1)[1]} = {{ value = "{v}", source = "{self.source or "hydrorig tune schedule"}" }}')
+            lines.append(
+                f'{k.split(".", 1)[1]} = {{ value = "{v}", source = "{self.source or "hydrorig tune schedule"}" }}'
+            )
         return "\n".join(lines) + "\n"
 
 
-def fit_schedule(p_mpa: Sequence[float], kp: Sequence[float], ki: Sequence[float], kd: Sequence[float],
-                 source: str = "") -> Schedule:
+def fit_schedule(
+    p_mpa: Sequence[float], kp: Sequence[float], ki: Sequence[float], kd: Sequence[float], source: str = ""
+) -> Schedule:
     """Fit Eqs 3.2-3.4 to designs at pressures [MPa] (gains in V/deg, V/(deg s), V s/deg).
 
     Needs at least 3 pressures (the quadratic); all K_p and K_i must be > 0.
@@ -111,8 +123,17 @@ def fit_schedule(p_mpa: Sequence[float], kp: Sequence[float], ki: Sequence[float
     bp, lap = np.polyfit(x, np.log(p_), 1)
     bi, lai = np.polyfit(x, np.log(i_), 1)
     c2, c1, c0 = np.polyfit(x, d_, 2)
-    return Schedule(float(np.exp(lap)), float(bp), float(np.exp(lai)), float(bi), float(c2), float(c1), float(c0),
-                    tuple(float(v) for v in x), source)
+    return Schedule(
+        float(np.exp(lap)),
+        float(bp),
+        float(np.exp(lai)),
+        float(bi),
+        float(c2),
+        float(c1),
+        float(c0),
+        tuple(float(v) for v in x),
+        source,
+    )
 
 
 def schedule_from_designs(designs: Iterable[Design], source: str = "") -> Schedule:
@@ -121,8 +142,9 @@ def schedule_from_designs(designs: Iterable[Design], source: str = "") -> Schedu
     ``source``: a note kept with the schedule.
     """
     ds = list(designs)
-    return fit_schedule([d.pressure / MPA for d in ds], [d.kp for d in ds], [d.ki for d in ds], [d.kd for d in ds],
-                        source)
+    return fit_schedule(
+        [d.pressure / MPA for d in ds], [d.kp for d in ds], [d.ki for d in ds], [d.kd for d in ds], source
+    )
 
 
 def thesis_schedule() -> Schedule:
@@ -135,10 +157,16 @@ def schedule_from_pset(pset) -> Schedule:
 
     ``pset``: the parameter set (its ``swash_controller.*`` coefficients, SI).
     """
-    return Schedule(pset["swash_controller.kp_a"] * DEG, pset["swash_controller.kp_b"] * MPA,
-                    pset["swash_controller.ki_a"] * DEG, pset["swash_controller.ki_b"] * MPA,
-                    pset["swash_controller.kd_c2"] * DEG * MPA ** 2, pset["swash_controller.kd_c1"] * DEG * MPA,
-                    pset["swash_controller.kd_c0"] * DEG, source=f"parameter set {pset.name}")
+    return Schedule(
+        pset["swash_controller.kp_a"] * DEG,
+        pset["swash_controller.kp_b"] * MPA,
+        pset["swash_controller.ki_a"] * DEG,
+        pset["swash_controller.ki_b"] * MPA,
+        pset["swash_controller.kd_c2"] * DEG * MPA**2,
+        pset["swash_controller.kd_c1"] * DEG * MPA,
+        pset["swash_controller.kd_c0"] * DEG,
+        source=f"parameter set {pset.name}",
+    )
 
 
 def compare_curves(a: Schedule, b: Schedule, p_mpa: Sequence[float]) -> dict[str, np.ndarray]:
@@ -172,6 +200,9 @@ def design_schedule(critical: Iterable, kind: str = "pid", source: str = "") -> 
     """
     from .zn import ziegler_nichols
 
-    ds = [ziegler_nichols(c.kcr_deg, c.pcr, kind, c.pressure) for c in critical
-          if math.isfinite(c.kcr) and math.isfinite(c.pcr)]
+    ds = [
+        ziegler_nichols(c.kcr_deg, c.pcr, kind, c.pressure)
+        for c in critical
+        if math.isfinite(c.kcr) and math.isfinite(c.pcr)
+    ]
     return ds, schedule_from_designs(ds, source)

@@ -53,8 +53,15 @@ class SimulationSetup:
         return self.t_step + self.settle, self.duration
 
 
-def run_pump_p(pset: ParameterSet, pressure: float, kp: float, setup: SimulationSetup = SimulationSetup(), *,
-               friction: bool = True, extra: dict | None = None):
+def run_pump_p(
+    pset: ParameterSet,
+    pressure: float,
+    kp: float,
+    setup: SimulationSetup = SimulationSetup(),
+    *,
+    friction: bool = True,
+    extra: dict | None = None,
+):
     """One simulated run of the pump P loop at relief ``pressure`` [Pa] with gain ``kp`` [V/rad]:
     returns (Result, Oscillation of the swashplate angle in degrees).
 
@@ -69,8 +76,9 @@ def run_pump_p(pset: ParameterSet, pressure: float, kp: float, setup: Simulation
     if not friction:
         over["swashplate.coulomb"] = "0 N*m"
     over.update(extra or {})
-    sc = pump_scenario(pset, pressure, setup.angle, duration=setup.duration, times=(0.0, setup.t_step),
-                       values=(a0, a1), extra=over)
+    sc = pump_scenario(
+        pset, pressure, setup.angle, duration=setup.duration, times=(0.0, setup.t_step), values=(a0, a1), extra=over
+    )
     try:
         r = simulate(sc)
     except SimulationError:
@@ -80,9 +88,16 @@ def run_pump_p(pset: ParameterSet, pressure: float, kp: float, setup: Simulation
     return r, osc
 
 
-def critical_gain_simulated(pset: ParameterSet, pressure: float, setup: SimulationSetup = SimulationSetup(), *,
-                            friction: bool = True, guess: float | None = None, extra: dict | None = None,
-                            k_max_factor: float = 64.0) -> CriticalGain:
+def critical_gain_simulated(
+    pset: ParameterSet,
+    pressure: float,
+    setup: SimulationSetup = SimulationSetup(),
+    *,
+    friction: bool = True,
+    guess: float | None = None,
+    extra: dict | None = None,
+    k_max_factor: float = 64.0,
+) -> CriticalGain:
     """K_cr [V/rad] and the oscillation frequency at relief ``pressure`` [Pa] by simulation.
 
     Bisection on the gain until ``(hi - lo)/hi <= setup.rtol``; K_cr is the bracket's middle,
@@ -107,17 +122,38 @@ def critical_gain_simulated(pset: ParameterSet, pressure: float, setup: Simulati
         return run_pump_p(pset, pressure, k, setup, friction=friction, extra=extra)[1]
 
     try:
-        lo, hi, test = bisect_critical_gain(run, guess, rtol=setup.rtol, max_runs=setup.max_runs,
-                                            k_max_factor=k_max_factor)
+        lo, hi, test = bisect_critical_gain(
+            run, guess, rtol=setup.rtol, max_runs=setup.max_runs, k_max_factor=k_max_factor
+        )
     except RuntimeError:
-        raise RuntimeError(f"the loop oscillates at every gain down to {guess / k_max_factor * DEG:.3g} V/deg at "
-                           f"{pressure / 1e6:g} MPa: open-loop unstable?") from None
+        raise RuntimeError(
+            f"the loop oscillates at every gain down to {guess / k_max_factor * DEG:.3g} V/deg at "
+            f"{pressure / 1e6:g} MPa: open-loop unstable?"
+        ) from None
     runs = len(done)
     if math.isnan(hi):
-        info = {"runs": runs, "friction": friction, "step_deg": setup.step / DEG, "lo": lo,
-                "hi": math.nan, "osc_lo": test(lo), "osc_hi": None, "guess": guess}
+        info = {
+            "runs": runs,
+            "friction": friction,
+            "step_deg": setup.step / DEG,
+            "lo": lo,
+            "hi": math.nan,
+            "osc_lo": test(lo),
+            "osc_hi": None,
+            "guess": guess,
+        }
         return CriticalGain(float(pressure), "simulate", math.nan, math.nan, "V/rad", info)
     o = test(hi)
-    info = {"runs": runs, "friction": friction, "step_deg": setup.step / DEG, "lo": lo, "hi": hi,
-            "osc_lo": test(lo), "osc_hi": o, "psd_peak_hz": o.psd_peak_hz, "rtol": setup.rtol, "guess": guess}
+    info = {
+        "runs": runs,
+        "friction": friction,
+        "step_deg": setup.step / DEG,
+        "lo": lo,
+        "hi": hi,
+        "osc_lo": test(lo),
+        "osc_hi": o,
+        "psd_peak_hz": o.psd_peak_hz,
+        "rtol": setup.rtol,
+        "guess": guess,
+    }
     return CriticalGain(float(pressure), "simulate", 0.5 * (lo + hi), o.frequency, "V/rad", info)

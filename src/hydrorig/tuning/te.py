@@ -25,8 +25,18 @@ from scipy.optimize import brentq, minimize_scalar
 from ..params import ParameterSet
 from .linear import DEFAULT_ANGLE, LinearPlant, critical_gain_linear, linearize_pump
 
-__all__ = ["TeEstimate", "plant_with_te", "kcr_of_te", "identify_te", "identify_te_table",
-           "fit_eq31", "eval_eq31", "EQ31_PRINTED", "eq31_vs_table_3_2", "te_sensitivity"]
+__all__ = [
+    "TeEstimate",
+    "plant_with_te",
+    "kcr_of_te",
+    "identify_te",
+    "identify_te_table",
+    "fit_eq31",
+    "eval_eq31",
+    "EQ31_PRINTED",
+    "eq31_vs_table_3_2",
+    "te_sensitivity",
+]
 
 #: Eq 3.1 as printed, highest power first (P in MPa, T_e in s)
 EQ31_PRINTED = (-2.52e-7, 1.15e-5, -2.07e-4, 1.89e-3, -9.61e-3, 0.026)
@@ -124,9 +134,17 @@ def _solve(fun, target: float, prior: float | None = None) -> tuple[float, list[
     return best, roots
 
 
-def identify_te(pset: ParameterSet, pressure: float, kcr_deg: float, freq_hz: float = math.nan, *,
-                angle: float = DEFAULT_ANGLE, sampled: bool = True, dt: float = 1e-3,
-                prior: float | None = None) -> TeEstimate:
+def identify_te(
+    pset: ParameterSet,
+    pressure: float,
+    kcr_deg: float,
+    freq_hz: float = math.nan,
+    *,
+    angle: float = DEFAULT_ANGLE,
+    sampled: bool = True,
+    dt: float = 1e-3,
+    prior: float | None = None,
+) -> TeEstimate:
     """T_e at relief ``pressure`` [Pa] such that the model's loop is critical at ``kcr_deg``
     [V/deg] (and oscillates at ``freq_hz``, if given).  Where several T_e fit (K_cr(T_e) has a
     minimum near 40 ms at low pressure), the one nearest ``prior`` [s] (default: the set's
@@ -138,9 +156,13 @@ def identify_te(pset: ParameterSet, pressure: float, kcr_deg: float, freq_hz: fl
     plant = linearize_pump(pset, pressure, angle, dt=dt)
     prior = plant.op.te if prior is None else prior
     te_g, roots_g = _solve(lambda te: kcr_of_te(plant, te, sampled)[0], kcr_deg, prior)
-    te_f, roots_f = (_solve(lambda te: kcr_of_te(plant, te, sampled)[1], freq_hz, prior)
-                     if math.isfinite(freq_hz) else (math.nan, []))
+    te_f, roots_f = (
+        _solve(lambda te: kcr_of_te(plant, te, sampled)[1], freq_hz, prior)
+        if math.isfinite(freq_hz)
+        else (math.nan, [])
+    )
     if math.isfinite(freq_hz):
+
         def cost(x):
             k, f = kcr_of_te(plant, math.exp(x), sampled)
             return math.log(k / kcr_deg) ** 2 + math.log(f / freq_hz) ** 2
@@ -160,14 +182,37 @@ def identify_te(pset: ParameterSet, pressure: float, kcr_deg: float, freq_hz: fl
     km = fm = math.nan
     if math.isfinite(te_b):
         km, fm = kcr_of_te(plant, te_b, sampled)
-    return TeEstimate(float(pressure), float(kcr_deg), float(freq_hz), te_g, te_f, te_b, sg, sf, km, fm,
-                      {"sampled": sampled, "node_pressure_Pa": plant.op.pressure,
-                       "te_set_s": plant.op.te, "roots_gain": roots_g, "roots_freq": roots_f})
+    return TeEstimate(
+        float(pressure),
+        float(kcr_deg),
+        float(freq_hz),
+        te_g,
+        te_f,
+        te_b,
+        sg,
+        sf,
+        km,
+        fm,
+        {
+            "sampled": sampled,
+            "node_pressure_Pa": plant.op.pressure,
+            "te_set_s": plant.op.te,
+            "roots_gain": roots_g,
+            "roots_freq": roots_f,
+        },
+    )
 
 
-def identify_te_table(pset: ParameterSet, pressures: Sequence[float], kcr_deg: Sequence[float],
-                      freq_hz: Sequence[float] | None = None, *, angle: float = DEFAULT_ANGLE,
-                      sampled: bool = True, callback=None) -> list[TeEstimate]:
+def identify_te_table(
+    pset: ParameterSet,
+    pressures: Sequence[float],
+    kcr_deg: Sequence[float],
+    freq_hz: Sequence[float] | None = None,
+    *,
+    angle: float = DEFAULT_ANGLE,
+    sampled: bool = True,
+    callback=None,
+) -> list[TeEstimate]:
     """:func:`identify_te` at each pressure [Pa]; ``callback()`` after each (progress bars).
 
     ``pset``: the parameter set; ``pressures`` [Pa]; ``kcr_deg`` [V/deg] and ``freq_hz`` [Hz]: the
@@ -217,6 +262,14 @@ def eq31_vs_table_3_2() -> dict[str, np.ndarray]:
     c = fit_eq31(x, y)
     refit = eval_eq31(c, x)
     rounded = np.array([float(f"{v:.3g}") for v in c])
-    return {"pressure_MPa": x, "te_table_s": y, "te_eq31_s": printed, "rel_err_eq31": printed / y - 1.0,
-            "te_refit_s": refit, "rel_err_refit": refit / y - 1.0,
-            "te_refit_rounded_s": eval_eq31(rounded, x), "refit_coeffs": c, "refit_coeffs_rounded": rounded}
+    return {
+        "pressure_MPa": x,
+        "te_table_s": y,
+        "te_eq31_s": printed,
+        "rel_err_eq31": printed / y - 1.0,
+        "te_refit_s": refit,
+        "rel_err_refit": refit / y - 1.0,
+        "te_refit_rounded_s": eval_eq31(rounded, x),
+        "refit_coeffs": c,
+        "refit_coeffs_rounded": rounded,
+    }

@@ -23,8 +23,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Design", "RULES", "ziegler_nichols", "zn_all", "pcr_from_table_3_3", "table_3_3_designs",
-           "table_4_1_designs"]
+__all__ = [
+    "Design",
+    "RULES",
+    "ziegler_nichols",
+    "zn_all",
+    "pcr_from_table_3_3",
+    "table_3_3_designs",
+    "table_4_1_designs",
+]
 
 #: (Kp factor, Ki factor (x Kcr/Pcr), Kd factor (x Kcr Pcr))
 RULES: dict[str, tuple[float, float, float]] = {
@@ -95,15 +102,19 @@ def table_3_3_designs() -> list[tuple[dict, Design]]:
     out = []
     for i, _name in enumerate(t["controller"]):
         row = {k: (v[i] if not isinstance(v, list) else v[i]) for k, v in t.items()}
-        d = ziegler_nichols(float(t["critical_gain_V_per_deg"][i]), pcr_from_table_3_3(float(t["period_listed_s"][i])),
-                            "pid", float(t["pressure_MPa"][i]) * 1e6)
+        d = ziegler_nichols(
+            float(t["critical_gain_V_per_deg"][i]),
+            pcr_from_table_3_3(float(t["period_listed_s"][i])),
+            "pid",
+            float(t["pressure_MPa"][i]) * 1e6,
+        )
         out.append((row, d))
     return out
 
 
 #: Table 4.1 corrected (docs/conventions.md, errata)
-TABLE_4_1_KCR = 0.021   # V/(rad/s)
-TABLE_4_1_PCR = 0.035   # s
+TABLE_4_1_KCR = 0.021  # V/(rad/s)
+TABLE_4_1_PCR = 0.035  # s
 
 
 def table_4_1_designs() -> list[tuple[dict, Design]]:

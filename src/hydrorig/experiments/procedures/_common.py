@@ -43,8 +43,15 @@ def window_mean(t, x, w) -> float:
 
 
 # the step metrics of a run in metrics.csv: registry names or their aliases (analysis.registry.ALIASES)
-STEP_NAMES = ("rise_time_ms", "rise_time_10_90_ms", "percent_overshoot", "undershoot_percent", "settling_time_ms",
-              "peak", "peak_time_ms")
+STEP_NAMES = (
+    "rise_time_ms",
+    "rise_time_10_90_ms",
+    "percent_overshoot",
+    "undershoot_percent",
+    "settling_time_ms",
+    "peak",
+    "peak_time_ms",
+)
 
 
 def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
@@ -96,22 +103,34 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
             from scipy.signal import medfilt
 
             xs = medfilt(x, k + 1 - k % 2)
-            out["settling_time_ms"] = value_as("settling_time_ms", step_values(t, xs, ts, final=x1, initial=x0, band=band))
+            out["settling_time_ms"] = value_as(
+                "settling_time_ms", step_values(t, xs, ts, final=x1, initial=x0, band=band)
+            )
         rr = (x[t >= ts - 1e-9] - x0) / (x1 - x0)
         tt = t[t >= ts - 1e-9]
         above = np.nonzero(rr >= 1.0)[0]
         if above.size:
-            back = np.nonzero(rr[above[0]:] < 1.0)[0]
+            back = np.nonzero(rr[above[0] :] < 1.0)[0]
             out["overshoot_duration_ms"] = ((tt[above[0] + back[0]] if back.size else tt[-1]) - tt[above[0]]) * 1e3
         else:
             out["overshoot_duration_ms"] = NAN
     except ValueError:
-        out.update(rise_time_ms=NAN, rise_time_10_90_ms=NAN, percent_overshoot=NAN, undershoot_percent=NAN,
-                   settling_time_ms=NAN, peak=NAN, peak_time_ms=NAN, overshoot_duration_ms=NAN)
+        out.update(
+            rise_time_ms=NAN,
+            rise_time_10_90_ms=NAN,
+            percent_overshoot=NAN,
+            undershoot_percent=NAN,
+            settling_time_ms=NAN,
+            peak=NAN,
+            peak_time_ms=NAN,
+            overshoot_duration_ms=NAN,
+        )
     post = x[t >= ts]
     out["max_value"] = float(np.max(post)) if post.size else NAN
     frac = cfg.get("reached_fraction", 0.98)
-    out["reached"] = bool(np.isfinite(x1) and post.size and (np.max(post) - x0) >= frac * (x1 - x0)) if x1 > x0 else True
+    out["reached"] = (
+        bool(np.isfinite(x1) and post.size and (np.max(post) - x0) >= frac * (x1 - x0)) if x1 > x0 else True
+    )
     lw = cfg.get("lc_window")
     if lw:
         lcol = cfg.get("lc_signal") or col

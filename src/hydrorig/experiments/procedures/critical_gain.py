@@ -36,17 +36,29 @@ FIELDS: dict[str, Field] = {
 def _validate(exp) -> None:
     for m in exp.get("critical_gain.methods"):
         if m not in ("linearize", "simulate"):
-            raise ExperimentError(exp.origin, "critical_gain.methods", f"unknown method {m!r}", "'linearize', 'simulate'")
+            raise ExperimentError(
+                exp.origin, "critical_gain.methods", f"unknown method {m!r}", "'linearize', 'simulate'"
+            )
     if exp.get("critical_gain.primary") not in exp.get("critical_gain.methods"):
-        raise ExperimentError(exp.origin, "critical_gain.primary", "the primary method must be one of critical_gain.methods",
-                              ", ".join(exp.get("critical_gain.methods")))
+        raise ExperimentError(
+            exp.origin,
+            "critical_gain.primary",
+            "the primary method must be one of critical_gain.methods",
+            ", ".join(exp.get("critical_gain.methods")),
+        )
     if exp.points_key != "bench.relief_setting":
-        raise ExperimentError(exp.origin, "operating_points.key", f"{exp.points_key!r}: the critical-gain test "
-                              "sweeps the relief pressure", "'bench.relief_setting'")
+        raise ExperimentError(
+            exp.origin,
+            "operating_points.key",
+            f"{exp.points_key!r}: the critical-gain test sweeps the relief pressure",
+            "'bench.relief_setting'",
+        )
 
 
 def _plan(exp) -> int:
-    return len(exp.points) + (len(exp.get("te_identification.points") or ()) if exp.get("te_identification.enabled") else 0)
+    return len(exp.points) + (
+        len(exp.get("te_identification.points") or ()) if exp.get("te_identification.enabled") else 0
+    )
 
 
 def _nearest(pts, v):
@@ -60,14 +72,20 @@ def _run(ctx) -> None:
         from ... import tuning as T
     except ImportError as exc:  # pragma: no cover - the tuning package ships with hydrorig
         ctx.scalar("tuning_available", False)
-        ctx.note(f"Not available: hydrorig.tuning could not be imported ({exc}); the critical-gain claims are not judged.")
+        ctx.note(
+            f"Not available: hydrorig.tuning could not be imported ({exc}); the critical-gain claims are not judged."
+        )
         return
     ctx.scalar("tuning_available", True)
     pset = ctx.pset
     methods = exp.get("critical_gain.methods")
     angle = exp.get("critical_gain.angle")
-    setup = T.SimulationSetup(angle=angle, step=exp.get("critical_gain.step"), duration=exp.get("critical_gain.duration"),
-                              rtol=exp.get("critical_gain.rtol"))
+    setup = T.SimulationSetup(
+        angle=angle,
+        step=exp.get("critical_gain.step"),
+        duration=exp.get("critical_gain.duration"),
+        rtol=exp.get("critical_gain.rtol"),
+    )
     friction = exp.get("critical_gain.friction")
     pts = np.asarray(exp.points)
     n = pts.size
@@ -86,16 +104,25 @@ def _run(ctx) -> None:
                 ctx.note(f"linearised critical gain at {p / MPA:g} MPa: {exc}")
         if "simulate" in methods:
             try:
-                cs = T.critical_gain_simulated(pset, float(p), setup, friction=friction,
-                                               guess=res["linearize"][0][i] / DEG if np.isfinite(res["linearize"][0][i]) else None)
+                cs = T.critical_gain_simulated(
+                    pset,
+                    float(p),
+                    setup,
+                    friction=friction,
+                    guess=res["linearize"][0][i] / DEG if np.isfinite(res["linearize"][0][i]) else None,
+                )
                 res["simulate"][0][i], res["simulate"][1][i] = cs.kcr_deg, cs.freq_hz
                 row["sim_runs"] = cs.info.get("runs")
                 ctx.outcome.runs += int(cs.info.get("runs") or 0)
             except (ValueError, RuntimeError) as exc:
                 ctx.note(f"simulated critical gain at {p / MPA:g} MPa: {exc}")
-        row.update(kcr_linear_V_per_deg=res["linearize"][0][i], freq_linear_Hz=res["linearize"][1][i],
-                   kcr_simulated_V_per_deg=res["simulate"][0][i], freq_simulated_Hz=res["simulate"][1][i],
-                   te_set_ms=te_set[i] * 1e3)
+        row.update(
+            kcr_linear_V_per_deg=res["linearize"][0][i],
+            freq_linear_Hz=res["linearize"][1][i],
+            kcr_simulated_V_per_deg=res["simulate"][0][i],
+            freq_simulated_Hz=res["simulate"][1][i],
+            te_set_ms=te_set[i] * 1e3,
+        )
         ctx.row(**row)
         ctx.advance()
     x = pts / MPA
@@ -106,11 +133,13 @@ def _run(ctx) -> None:
     ctx.series("kcr", x, res[prim][0], "V/deg", label=f"K_cr ({prim})")
     ctx.series("freq", x, res[prim][1], "Hz", label=f"f_cr ({prim})")
     ctx.series("te_set", x, te_set, "s")
-    ctx.note(f"Critical gains: the primary values are by {'linearisation of the 1 kHz sampled loop' if prim == 'linearize' else 'simulation'} "
-             f"at {angle / DEG:g} deg (the middle of the 2 -> 14 deg step), as the thesis computed Table 3.3 and as the amplifier "
-             "gain was calibrated on Table 3.1 at 0 MPa; the simulated-rig values (raise K_p until the angle sustains an "
-             f"oscillation, {setup.step / DEG:g} deg step, Coulomb friction {'on' if friction else 'off'}) are in metrics.csv "
-             "and Figure 3.2. Coulomb friction damps small oscillations, so the simulated rig needs a larger gain at low pressure.")
+    ctx.note(
+        f"Critical gains: the primary values are by {'linearisation of the 1 kHz sampled loop' if prim == 'linearize' else 'simulation'} "
+        f"at {angle / DEG:g} deg (the middle of the 2 -> 14 deg step), as the thesis computed Table 3.3 and as the amplifier "
+        "gain was calibrated on Table 3.1 at 0 MPa; the simulated-rig values (raise K_p until the angle sustains an "
+        f"oscillation, {setup.step / DEG:g} deg step, Coulomb friction {'on' if friction else 'off'}) are in metrics.csv "
+        "and Figure 3.2. Coulomb friction damps small oscillations, so the simulated rig needs a larger gain at low pressure."
+    )
 
     # Ziegler-Nichols designs (Table 3.3) and the schedule (Eqs 3.2-3.4)
     rule = exp.get("ziegler_nichols.rule")
@@ -129,9 +158,17 @@ def _run(ctx) -> None:
     ctx.series("zn:kd", x[idx], kd[idx], "V s/deg")
     for j in idx:
         t33 = T.table_3_3_at(x[j], tol_mpa=0.02) or {}
-        ctx.row(point=exp.points_raw[j], variant=f"ZN {rule.upper()} design", pressure_MPa=x[j], kp_V_per_deg=kp[j],
-                ki_V_per_deg_s=ki[j], kd_V_s_per_deg=kd[j], kp_table_3_3=t33.get("kp"), ki_table_3_3=t33.get("ki"),
-                kd_table_3_3=t33.get("kd"))
+        ctx.row(
+            point=exp.points_raw[j],
+            variant=f"ZN {rule.upper()} design",
+            pressure_MPa=x[j],
+            kp_V_per_deg=kp[j],
+            ki_V_per_deg_s=ki[j],
+            kd_V_s_per_deg=kd[j],
+            kp_table_3_3=t33.get("kp"),
+            ki_table_3_3=t33.get("ki"),
+            kd_table_3_3=t33.get("kd"),
+        )
     if exp.get("schedule.fit"):
         # Eqs 3.2-3.4 fitted through this set's own designs (what E32/E33 judge); the thesis's
         # coefficients are its fit of its own Table 3.3, which the fitting code gives back from the
@@ -145,10 +182,12 @@ def _run(ctx) -> None:
                 ctx.scalar("schedule_model", mod)
                 from ...report import published as P
 
-                ctx.note(f"Eqs 3.2-3.4 fitted through this set's {len(ok)} Ziegler-Nichols designs "
-                         f"({', '.join(f'{x[j]:g}' for j in ok)} MPa): K_p = {mod.kp_a:.4g} exp({mod.kp_b:.4g} P), "
-                         f"K_i = {mod.ki_a:.4g} exp({mod.ki_b:.4g} P) (the thesis's fit of its Table 3.3: "
-                         f"{P.value('E32-a'):g} exp({P.value('E32-b'):g} P), {P.value('E33-a'):g} exp({P.value('E33-b'):g} P)).")
+                ctx.note(
+                    f"Eqs 3.2-3.4 fitted through this set's {len(ok)} Ziegler-Nichols designs "
+                    f"({', '.join(f'{x[j]:g}' for j in ok)} MPa): K_p = {mod.kp_a:.4g} exp({mod.kp_b:.4g} P), "
+                    f"K_i = {mod.ki_a:.4g} exp({mod.ki_b:.4g} P) (the thesis's fit of its Table 3.3: "
+                    f"{P.value('E32-a'):g} exp({P.value('E32-b'):g} P), {P.value('E33-a'):g} exp({P.value('E33-b'):g} P))."
+                )
             except ValueError as exc:
                 ctx.note(f"schedule fit of this set's designs: {exc}")
         else:
@@ -171,9 +210,16 @@ def _run(ctx) -> None:
                 est = T.identify_te(pset, float(p), k31, f31, angle=angle)
                 te_g.append(est.te_gain)
                 te_b.append(est.te_both)
-                ctx.row(point=f"{p / MPA:g} MPa", variant="T_e identification (Table 3.2 procedure)", pressure_MPa=p / MPA,
-                        kcr_table_3_1_V_per_deg=k31, te_from_gain_ms=est.te_gain * 1e3, te_from_gain_and_freq_ms=est.te_both * 1e3,
-                        te_table_3_2_ms=T.table_3_2_at(p / MPA, tol_mpa=0.02) * 1e3, sens_dlnK_dlnTe=est.sens_gain)
+                ctx.row(
+                    point=f"{p / MPA:g} MPa",
+                    variant="T_e identification (Table 3.2 procedure)",
+                    pressure_MPa=p / MPA,
+                    kcr_table_3_1_V_per_deg=k31,
+                    te_from_gain_ms=est.te_gain * 1e3,
+                    te_from_gain_and_freq_ms=est.te_both * 1e3,
+                    te_table_3_2_ms=T.table_3_2_at(p / MPA, tol_mpa=0.02) * 1e3,
+                    sens_dlnK_dlnTe=est.sens_gain,
+                )
             except (ValueError, RuntimeError) as exc:
                 te_g.append(np.nan)
                 te_b.append(np.nan)
@@ -181,9 +227,11 @@ def _run(ctx) -> None:
             ctx.advance()
         ctx.series("te:identified", xs, te_g, "s")
         ctx.series("te:identified_gain_and_freq", xs, te_b, "s")
-        ctx.note("T_e identification (Section 3.1.3, Table 3.2's procedure): at each pressure the electrical time constant at "
-                 "which this set's linearised loop is critical at the published Table 3.1 gain (gain only, as the thesis did; "
-                 "gain and frequency together in metrics.csv).")
+        ctx.note(
+            "T_e identification (Section 3.1.3, Table 3.2's procedure): at each pressure the electrical time constant at "
+            "which this set's linearised loop is critical at the published Table 3.1 gain (gain only, as the thesis did; "
+            "gain and frequency together in metrics.csv)."
+        )
     _figures(ctx, x, res, te_set)
 
 
@@ -206,69 +254,140 @@ def _table_claims(prefix: str, pressures) -> list[str]:
 def _figures(ctx, x, res, te_set) -> None:
     if not ctx.draw:
         return
+    from ... import tuning as T
     from ...params import load as load_params
     from ...params import thesis_table
     from ...report import published as P
     from ...report.plots import metric_panels
-    from ... import tuning as T
 
     t1, t2 = thesis_table("3.1"), thesis_table("3.2")
     s = ctx.outcome.series
     p1 = list(t1["pressure_MPa"])
     t32 = [c for c in ("T32-te0", "T32-te2", "T32-te4", "T32-te6", "T32-te8")]
-    metric_panels(ctx.figure_path("figure-3-2"), x, [
-        {"ylabel": "critical gain (V/deg)", "legend_loc": "outside",
-         "overlays": [P.points(_table_claims("T31-k", p1) or ["T31-k0"], t1["pressure_MPa"], t1["critical_gain_V_per_deg"],
-                               label="Table 3.1 (measured)")],
-         "curves": [{"label": "model, linearised 1 kHz loop", "y": res["linearize"][0]},
-                    {"label": "model, simulated rig (friction)", "y": res["simulate"][0], "marker": "s", "ls": "--"}]},
-        {"ylabel": "oscillation frequency (Hz)", "legend_loc": "outside",
-         "overlays": [P.points(_table_claims("T31-f", p1) or ["T31-f0"], t1["pressure_MPa"], t1["frequency_Hz"],
-                               label="Table 3.1 (measured)")],
-         "curves": [{"label": "model, linearised", "y": res["linearize"][1]},
-                    {"label": "model, simulated rig", "y": res["simulate"][1], "marker": "s", "ls": "--"}]},
-        {"ylabel": "T_e (ms)", "legend_loc": "outside",
-         "overlays": [P.points(t32, [P.condition_x(c) for c in t32], [1e3 * P.value(c) for c in t32],
-                               label="Table 3.2 (published)")],
-         "curves": [{"label": "this set's T_e(P)", "y": 1e3 * te_set}]
-            + ([{"label": "identified from Table 3.1 gains", "y": 1e3 * np.interp(x, s["te:identified"].x, s["te:identified"].y),
-                 "marker": "^", "ls": "none"}] if "te:identified" in s and s["te:identified"].x.size else [])},
-    ], xlabel="pressure (MPa)", title=f"Figure 3.2 / Table 3.1: critical gain, frequency and T_e ({ctx.pset.name})",
+    metric_panels(
+        ctx.figure_path("figure-3-2"),
+        x,
+        [
+            {
+                "ylabel": "critical gain (V/deg)",
+                "legend_loc": "outside",
+                "overlays": [
+                    P.points(
+                        _table_claims("T31-k", p1) or ["T31-k0"],
+                        t1["pressure_MPa"],
+                        t1["critical_gain_V_per_deg"],
+                        label="Table 3.1 (measured)",
+                    )
+                ],
+                "curves": [
+                    {"label": "model, linearised 1 kHz loop", "y": res["linearize"][0]},
+                    {"label": "model, simulated rig (friction)", "y": res["simulate"][0], "marker": "s", "ls": "--"},
+                ],
+            },
+            {
+                "ylabel": "oscillation frequency (Hz)",
+                "legend_loc": "outside",
+                "overlays": [
+                    P.points(
+                        _table_claims("T31-f", p1) or ["T31-f0"],
+                        t1["pressure_MPa"],
+                        t1["frequency_Hz"],
+                        label="Table 3.1 (measured)",
+                    )
+                ],
+                "curves": [
+                    {"label": "model, linearised", "y": res["linearize"][1]},
+                    {"label": "model, simulated rig", "y": res["simulate"][1], "marker": "s", "ls": "--"},
+                ],
+            },
+            {
+                "ylabel": "T_e (ms)",
+                "legend_loc": "outside",
+                "overlays": [
+                    P.points(
+                        t32,
+                        [P.condition_x(c) for c in t32],
+                        [1e3 * P.value(c) for c in t32],
+                        label="Table 3.2 (published)",
+                    )
+                ],
+                "curves": [{"label": "this set's T_e(P)", "y": 1e3 * te_set}]
+                + (
+                    [
+                        {
+                            "label": "identified from Table 3.1 gains",
+                            "y": 1e3 * np.interp(x, s["te:identified"].x, s["te:identified"].y),
+                            "marker": "^",
+                            "ls": "none",
+                        }
+                    ]
+                    if "te:identified" in s and s["te:identified"].x.size
+                    else []
+                ),
+            },
+        ],
+        xlabel="pressure (MPa)",
+        title=f"Figure 3.2 / Table 3.1: critical gain, frequency and T_e ({ctx.pset.name})",
         caption="The pump's P loop at each relief pressure: the critical gain and the frequency of the oscillation it "
-                "starts, by linearisation and on the simulated rig, against Table 3.1; the amplifier's electrical time "
-                "constant T_e of this set and the one identified from Table 3.1's gains, against Table 3.2.")
+        "starts, by linearisation and on the simulated rig, against Table 3.1; the amplifier's electrical time "
+        "constant T_e of this set and the one identified from Table 3.1's gains, against Table 3.2.",
+    )
     sched = ctx.outcome.scalars.get("schedule_model")
     eq = ctx.outcome.scalars.get("schedule_set")
     try:
-        printed = T.schedule_from_pset(load_params("thesis"))        # Eqs 3.2-3.4 as printed
+        printed = T.schedule_from_pset(load_params("thesis"))  # Eqs 3.2-3.4 as printed
     except Exception:  # pragma: no cover - the literal set ships with hydrorig
         printed = None
     xx = np.linspace(0, max(13.8, float(x.max()) if x.size else 13.8), 60)
     t3 = thesis_table("3.3")
     p3 = list(t3["pressure_MPa"])
-    same = printed is not None and eq is not None and all(
-        np.allclose(getattr(eq, k)(xx), getattr(printed, k)(xx), rtol=1e-9) for k in ("kp", "ki", "kd"))
+    same = (
+        printed is not None
+        and eq is not None
+        and all(np.allclose(getattr(eq, k)(xx), getattr(printed, k)(xx), rtol=1e-9) for k in ("kp", "ki", "kd"))
+    )
     panels = []
-    for key, lab, col, eqc in (("kp", "K_p (V/deg)", "kp_V_per_deg", ("E32-a", "E32-b")),
-                               ("ki", "K_i (V/(deg s))", "ki_V_per_deg_s", ("E33-a", "E33-b")),
-                               ("kd", "K_d (V s/deg)", "kd_V_s_per_deg", ())):
-        ovs = [P.points(_table_claims(f"T33-{key}", p3) or [f"T33-{key}0"], t3["pressure_MPa"], t3[col],
-                        label="Table 3.3 (the thesis's ZN designs)")]
+    for key, lab, col, eqc in (
+        ("kp", "K_p (V/deg)", "kp_V_per_deg", ("E32-a", "E32-b")),
+        ("ki", "K_i (V/(deg s))", "ki_V_per_deg_s", ("E33-a", "E33-b")),
+        ("kd", "K_d (V s/deg)", "kd_V_s_per_deg", ()),
+    ):
+        ovs = [
+            P.points(
+                _table_claims(f"T33-{key}", p3) or [f"T33-{key}0"],
+                t3["pressure_MPa"],
+                t3[col],
+                label="Table 3.3 (the thesis's ZN designs)",
+            )
+        ]
         if printed is not None:
             lab_eq = "Eqs 3.2-3.4 (the thesis's fit" + (", used by this set)" if same else ")")
             ovs.append(P.curve(eqc or ovs[0].claims, xx, getattr(printed, key)(xx), label=lab_eq))
         curves = []
         if eq is not None and not same:
-            curves.append({"label": "this set's schedule", "y": getattr(eq, key)(xx), "color": "0.2", "ls": "-", "marker": None})
+            curves.append(
+                {"label": "this set's schedule", "y": getattr(eq, key)(xx), "color": "0.2", "ls": "-", "marker": None}
+            )
         if sched is not None:
-            curves.append({"label": "fit through this model's ZN designs", "y": getattr(sched, key)(xx), "ls": "--",
-                           "marker": None})
+            curves.append(
+                {
+                    "label": "fit through this model's ZN designs",
+                    "y": getattr(sched, key)(xx),
+                    "ls": "--",
+                    "marker": None,
+                }
+            )
         panels.append({"ylabel": lab, "curves": curves, "overlays": ovs, "legend_loc": "outside"})
-    metric_panels(ctx.figure_path("figure-3-4"), xx, panels, xlabel="pressure (MPa)",
-                  title=f"Figure 3.4: nonlinear DC motor PID gains, Eqs 3.2-3.4 ({ctx.pset.name})",
-                  caption="The swashplate PID's gains against pressure: Table 3.3's five Ziegler-Nichols designs, the "
-                          "thesis's exponential and quadratic fit through them (Eqs 3.2-3.4), and the same fit through "
-                          "this model's own designs.")
+    metric_panels(
+        ctx.figure_path("figure-3-4"),
+        xx,
+        panels,
+        xlabel="pressure (MPa)",
+        title=f"Figure 3.4: nonlinear DC motor PID gains, Eqs 3.2-3.4 ({ctx.pset.name})",
+        caption="The swashplate PID's gains against pressure: Table 3.3's five Ziegler-Nichols designs, the "
+        "thesis's exponential and quadratic fit through them (Eqs 3.2-3.4), and the same fit through "
+        "this model's own designs.",
+    )
 
 
 PROCEDURE = Procedure("critical-gain", FIELDS, _run, _plan, _validate, __doc__ or "")

@@ -18,7 +18,9 @@ FIELDS: dict[str, Field] = {
     "measure.reference": Field("quantity", "rad/s", required=True, lo=0.0),
     "measure.window": Field("window", "s", required=True),
     "measure.valve_signal": column_field(default="valve_cmd"),
-    "measure.opening_threshold": Field("float", default=0.0, lo=0.0, doc="valve command (V) above which the valve counts as open"),
+    "measure.opening_threshold": Field(
+        "float", default=0.0, lo=0.0, doc="valve command (V) above which the valve counts as open"
+    ),
     "critical_gain.backpressure": Field("quantity", "Pa", default=4e6, lo=0.0),
     "critical_gain.speed": Field("quantity", "rad/s", default=100.0, lo=1.0),
     "critical_gain.methods": Field("texts", default=("linearize", "simulate")),
@@ -35,12 +37,17 @@ def _validate(exp) -> None:
         for name in (g.split(":", 1)[1] if ":" in g else g).split(","):
             name = name.strip()
             if name and name not in exp.variants:
-                raise ExperimentError(exp.origin, "figures.groups", f"variant {name!r} is not defined",
-                                      "names from [variants.*] separated by commas, e.g. '4.6: none, p, pi, pid'")
+                raise ExperimentError(
+                    exp.origin,
+                    "figures.groups",
+                    f"variant {name!r} is not defined",
+                    "names from [variants.*] separated by commas, e.g. '4.6: none, p, pi, pid'",
+                )
     iv = exp.get("figures.integrator_variant")
     if iv is not None and iv not in exp.variants:
-        raise ExperimentError(exp.origin, "figures.integrator_variant", f"variant {iv!r} is not defined",
-                              ", ".join(exp.variants))
+        raise ExperimentError(
+            exp.origin, "figures.integrator_variant", f"variant {iv!r} is not defined", ", ".join(exp.variants)
+        )
 
 
 def _plan(exp) -> int:
@@ -55,7 +62,7 @@ def _measure(r, ref: float, w, col: str, vcol: str, thr: float) -> dict:
     below = np.nonzero(xw < ref)[0]
     t_above = math.nan
     if below.size:
-        up = np.nonzero(xw[below[0]:] > ref)[0]
+        up = np.nonzero(xw[below[0] :] > ref)[0]
         if up.size:
             j = below[0] + up[0]
             t_above = float(tw[j - 1] + (ref - xw[j - 1]) / (xw[j] - xw[j - 1]) * (tw[j] - tw[j - 1]))
@@ -67,12 +74,15 @@ def _measure(r, ref: float, w, col: str, vcol: str, thr: float) -> dict:
     after = xw[tw >= t_above] if math.isfinite(t_above) else xw
     qp = r["pump_flow_m3_s"][m]
     qb = r["bypass_flow_m3_s"][m]
-    return {"overshoot_percent": 100.0 * (float(np.max(after)) - ref) / ref,
-            "undershoot_percent": 100.0 * (ref - float(np.min(xw))) / ref,
-            "t_first_above_s": t_above, "t_valve_open_s": t_open,
-            "opening_delay_s": t_open - t_above if math.isfinite(t_open) else math.nan,
-            "mean_speed_rad_s": float(np.mean(xw)),
-            "bypassed_percent": 100.0 * float(np.mean(qb) / np.mean(qp)) if np.mean(qp) > 0 else math.nan}
+    return {
+        "overshoot_percent": 100.0 * (float(np.max(after)) - ref) / ref,
+        "undershoot_percent": 100.0 * (ref - float(np.min(xw))) / ref,
+        "t_first_above_s": t_above,
+        "t_valve_open_s": t_open,
+        "opening_delay_s": t_open - t_above if math.isfinite(t_open) else math.nan,
+        "mean_speed_rad_s": float(np.mean(xw)),
+        "bypassed_percent": 100.0 * float(np.mean(qb) / np.mean(qp)) if np.mean(qp) > 0 else math.nan,
+    }
 
 
 def _run(ctx) -> None:
@@ -86,11 +96,15 @@ def _run(ctx) -> None:
             sc = ctx.scenario(vkeys, {"scenario.seed": seed}, name=f"{exp.name}-{vname}")
             r = ctx.simulate(sc, tag(exp.name, vname, f"r{k + 1}"))
             ctx.advance()
-            row = {"variant": vname, "repeat": k + 1, "seed": seed,
-                   "controller": sc.bypass_controller if sc.bypass else "none",
-                   "kp": sc.params["bypass_controller.kp"] if sc.bypass else math.nan,
-                   "ki": sc.params["bypass_controller.ki"] if sc.bypass else math.nan,
-                   "kd": sc.params["bypass_controller.kd"] if sc.bypass else math.nan}
+            row = {
+                "variant": vname,
+                "repeat": k + 1,
+                "seed": seed,
+                "controller": sc.bypass_controller if sc.bypass else "none",
+                "kp": sc.params["bypass_controller.kp"] if sc.bypass else math.nan,
+                "ki": sc.params["bypass_controller.ki"] if sc.bypass else math.nan,
+                "kd": sc.params["bypass_controller.kd"] if sc.bypass else math.nan,
+            }
             if r is None:
                 row["error"] = ctx.outcome.errors[-1][:200]
                 ctx.row(**row)
@@ -130,14 +144,22 @@ def _critical(ctx) -> None:
             continue
         ctx.scalar(f"kcr:{m}", cg.kcr)
         ctx.scalar(f"pcr:{m}", cg.pcr)
-        ctx.row(variant=f"bypass critical gain ({m})", kcr_V_per_rad_s=cg.kcr, freq_Hz=cg.freq_hz, pcr_s=cg.pcr,
-                backpressure_MPa=bp / MPA, speed_rad_s=sp)
+        ctx.row(
+            variant=f"bypass critical gain ({m})",
+            kcr_V_per_rad_s=cg.kcr,
+            freq_Hz=cg.freq_hz,
+            pcr_s=cg.pcr,
+            backpressure_MPa=bp / MPA,
+            speed_rad_s=sp,
+        )
     ctx.advance()
-    ctx.note(f"Bypass critical gain (Section 4.3.1, Table 4.1 corrected: K_cr = 0.021 V/(rad/s), P_cr = 0.035 s): "
-             f"{bp / MPA:g} MPa backpressure, motor at {sp:g} rad/s, the pump as a prescribed flow "
-             f"({'flow-source configuration of the engine' if src else 'pump at full stroke'}); linearised 1 kHz loop and "
-             "simulated P loop (hydrorig.tuning). The controllers of this experiment use Table 4.1's gains, as the "
-             "thesis's simulation did.")
+    ctx.note(
+        f"Bypass critical gain (Section 4.3.1, Table 4.1 corrected: K_cr = 0.021 V/(rad/s), P_cr = 0.035 s): "
+        f"{bp / MPA:g} MPa backpressure, motor at {sp:g} rad/s, the pump as a prescribed flow "
+        f"({'flow-source configuration of the engine' if src else 'pump at full stroke'}); linearised 1 kHz loop and "
+        "simulated P loop (hydrorig.tuning). The controllers of this experiment use Table 4.1's gains, as the "
+        "thesis's simulation did."
+    )
 
 
 def _published(fig: str, ref: float) -> list:
@@ -145,13 +167,19 @@ def _published(fig: str, ref: float) -> list:
     from ...report import published as P
 
     pc = ref / 100.0
-    none = [P.hline("F46-none-os", offset=ref, scale=pc, label=f"thesis, no bypass: +{P.published_text('F46-none-os')}"),
-            P.hline("F46-none-us", offset=ref, scale=-pc, label=f"thesis, no bypass: -{P.published_text('F46-none-us')}")]
+    none = [
+        P.hline("F46-none-os", offset=ref, scale=pc, label=f"thesis, no bypass: +{P.published_text('F46-none-os')}"),
+        P.hline("F46-none-us", offset=ref, scale=-pc, label=f"thesis, no bypass: -{P.published_text('F46-none-us')}"),
+    ]
     if fig == "4.6":
-        return none + [P.hline("F46-P", offset=ref, scale=pc, label=f"thesis, P: +{P.published_text('F46-P')}"),
-                       P.band("F46-PIPID", offset=ref, scale=pc, label=f"thesis, PI and PID: +{P.published_text('F46-PIPID')}")]
+        return none + [
+            P.hline("F46-P", offset=ref, scale=pc, label=f"thesis, P: +{P.published_text('F46-P')}"),
+            P.band("F46-PIPID", offset=ref, scale=pc, label=f"thesis, PI and PID: +{P.published_text('F46-PIPID')}"),
+        ]
     if fig == "4.10":
-        return none + [P.note("F410-best", "the resettable PID overshoots least (lower than the resettable PI and the P)")]
+        return none + [
+            P.note("F410-best", "the resettable PID overshoots least (lower than the resettable PI and the P)")
+        ]
     return []
 
 
@@ -171,19 +199,43 @@ def _figures(ctx, store, ref) -> None:
             fig, names = "", g
         fig = fig.strip()
         names = [n.strip() for n in names.split(",") if n.strip() in store]
-        lines = [{"t": store[n].t, "y": store[n][exp.get("measure.signal")], "label": n, "color": color[n],
-                  "ls": "-" if n != "none" else "--"} for n in names]
+        lines = [
+            {
+                "t": store[n].t,
+                "y": store[n][exp.get("measure.signal")],
+                "label": n,
+                "color": color[n],
+                "ls": "-" if n != "none" else "--",
+            }
+            for n in names
+        ]
         lines.append({"t": np.array(w), "y": np.array([ref, ref]), "label": "desired", "color": "k", "ls": ":"})
-        vl = [{"t": store[n].t, "y": store[n]["bypass_flow_m3_s"] / LPM, "label": n, "color": color[n]}
-              for n in names if n != "none"]
+        vl = [
+            {"t": store[n].t, "y": store[n]["bypass_flow_m3_s"] / LPM, "label": n, "color": color[n]}
+            for n in names
+            if n != "none"
+        ]
         p = ctx.figure_path(f"figure-{fig.replace('.', '-')}" if fig else tag(exp.name, *names))
-        time_panels(p, [{"ylabel": "motor speed (rad/s)", "xlim": w, "lines": lines, "legend_loc": "outside",
-                         "overlays": _published(fig, ref), "notes_loc": "lower left"},
-                        {"ylabel": "bypass flow (l/min)", "xlim": w, "lines": vl, "legend_loc": "outside"}],
-                    title=f"Figure {fig}: bypass controllers ({', '.join(n for n in names)}), 100 rad/s with a 10 rad/s "
-                          f"sine and a 2 rad/s bias, 4 MPa ({ctx.pset.name})", width=8.5, height=2.6,
-                    caption=f"Motor speed and bypass flow with the pump's flow swinging about 100 rad/s (5 Hz sine), "
-                            f"controllers {', '.join(names)}; the overshoot and undershoot are read against 100 rad/s.")
+        time_panels(
+            p,
+            [
+                {
+                    "ylabel": "motor speed (rad/s)",
+                    "xlim": w,
+                    "lines": lines,
+                    "legend_loc": "outside",
+                    "overlays": _published(fig, ref),
+                    "notes_loc": "lower left",
+                },
+                {"ylabel": "bypass flow (l/min)", "xlim": w, "lines": vl, "legend_loc": "outside"},
+            ],
+            title=f"Figure {fig}: bypass controllers ({', '.join(n for n in names)}), 100 rad/s with a 10 rad/s "
+            f"sine and a 2 rad/s bias, 4 MPa ({ctx.pset.name})",
+            width=8.5,
+            height=2.6,
+            caption=f"Motor speed and bypass flow with the pump's flow swinging about 100 rad/s (5 Hz sine), "
+            f"controllers {', '.join(names)}; the overshoot and undershoot are read against 100 rad/s.",
+        )
     iv = exp.get("figures.integrator_variant")
     if iv and iv in store:
         r = store[iv]
@@ -193,23 +245,56 @@ def _figures(ctx, store, ref) -> None:
         import re
 
         m = re.search(r"at ([0-9.]+) s", P.claim("F48-delay")["quantity"])
-        events = [P.vline("F48-delay", label=f"thesis: the plain PI opens the valve at {P.published_text('F48-delay')}")]
+        events = [
+            P.vline("F48-delay", label=f"thesis: the plain PI opens the valve at {P.published_text('F48-delay')}")
+        ]
         if m:
-            events.insert(0, P.vline("F48-delay", float(m.group(1)), label=f"thesis: the overshoot begins at {m.group(1)} s"))
+            events.insert(
+                0, P.vline("F48-delay", float(m.group(1)), label=f"thesis: the overshoot begins at {m.group(1)} s")
+            )
         for ev, ls in zip(events, ("--", ":")):
             ev.style = {"ls": ls}
-        time_panels(ctx.figure_path("figure-4-8"), [
-            {"ylabel": "motor speed (rad/s)", "xlim": w, "legend_loc": "outside", "overlays": events,
-             "lines": [{"t": r.t, "y": r["motor_speed_rad_s"], "label": iv},
-                       {"t": np.array(w), "y": np.array([ref, ref]), "color": "k", "ls": ":", "label": "desired"}]},
-            {"ylabel": "P output (V)", "xlim": w, "lines": [{"t": r.t, "y": kp * e}], "overlays": events, "legend": False},
-            {"ylabel": "I output (V)", "xlim": w, "lines": [{"t": r.t, "y": r["bypass_integrator_V"]}], "overlays": events,
-             "legend": False},
-            {"ylabel": "valve command (V)", "xlim": w, "lines": [{"t": r.t, "y": r["valve_cmd"]}], "overlays": events,
-             "legend": False},
-        ], title=f"Figure 4.8: the plain PI's integrator winds up during the undershoot ({ctx.pset.name})", height=1.8,
-            width=8.5, caption="Motor speed and the plain PI's proportional and integral outputs and valve command "
-                               "(conditioned, one-sided) through the first undershoot and overshoot.")
+        time_panels(
+            ctx.figure_path("figure-4-8"),
+            [
+                {
+                    "ylabel": "motor speed (rad/s)",
+                    "xlim": w,
+                    "legend_loc": "outside",
+                    "overlays": events,
+                    "lines": [
+                        {"t": r.t, "y": r["motor_speed_rad_s"], "label": iv},
+                        {"t": np.array(w), "y": np.array([ref, ref]), "color": "k", "ls": ":", "label": "desired"},
+                    ],
+                },
+                {
+                    "ylabel": "P output (V)",
+                    "xlim": w,
+                    "lines": [{"t": r.t, "y": kp * e}],
+                    "overlays": events,
+                    "legend": False,
+                },
+                {
+                    "ylabel": "I output (V)",
+                    "xlim": w,
+                    "lines": [{"t": r.t, "y": r["bypass_integrator_V"]}],
+                    "overlays": events,
+                    "legend": False,
+                },
+                {
+                    "ylabel": "valve command (V)",
+                    "xlim": w,
+                    "lines": [{"t": r.t, "y": r["valve_cmd"]}],
+                    "overlays": events,
+                    "legend": False,
+                },
+            ],
+            title=f"Figure 4.8: the plain PI's integrator winds up during the undershoot ({ctx.pset.name})",
+            height=1.8,
+            width=8.5,
+            caption="Motor speed and the plain PI's proportional and integral outputs and valve command "
+            "(conditioned, one-sided) through the first undershoot and overshoot.",
+        )
 
 
 PROCEDURE = Procedure("disturbance-rejection", FIELDS, _run, _plan, _validate, __doc__ or "")

@@ -12,7 +12,7 @@ from ._common import NAN, column_field, stop_fraction, tag
 
 FIELDS: dict[str, Field] = {
     "spectrum.signal": column_field(default="motor_speed_meas_rad_s"),
-    "spectrum.n": Field("int", default=4096, lo=64, hi=2 ** 20),
+    "spectrum.n": Field("int", default=4096, lo=64, hi=2**20),
     "spectrum.settle": Field("quantity", "s", default=0.5, lo=0.0),
     "spectrum.peaks": Field("int", default=12, lo=1, hi=100),
     "spectrum.min_prominence_db": Field("float", default=3.0, lo=0.0),
@@ -23,8 +23,14 @@ FIELDS: dict[str, Field] = {
     "figures.spectrum_at": Field("texts"),
 }
 
-SHORT = {"motor shaft": "motor", "pump shaft": "pump", "motor 2nd harmonic": "motor2", "motor 4th harmonic": "motor4",
-         "piston passing": "piston", "tachometer commutator": "commutator"}
+SHORT = {
+    "motor shaft": "motor",
+    "pump shaft": "pump",
+    "motor 2nd harmonic": "motor2",
+    "motor 4th harmonic": "motor4",
+    "piston passing": "piston",
+    "tachometer commutator": "commutator",
+}
 
 
 def _plan(exp) -> int:
@@ -38,28 +44,44 @@ def _analyse(r, exp, pset) -> dict:
     fs = r.scenario.control_rate
     x = r[exp.get("spectrum.signal")]
     i0 = int(round(settle * fs))
-    seg = x[i0:i0 + n]
+    seg = x[i0 : i0 + n]
     out: dict = {}
     if seg.size < n:
         out["error"] = f"only {seg.size} samples after {settle:g} s; Eq E.3 needs {n} (lengthen scenario.duration)"
         return out
     f, P = psd_e3(seg, fs, n)
     pdb = 10 * np.log10(np.maximum(P, 1e-300))
-    w_true = r["motor_speed_rad_s"][i0:i0 + n]
+    w_true = r["motor_speed_rad_s"][i0 : i0 + n]
     wm = float(np.mean(w_true))
     wp = float(pset["pump.speed"])
     nb = int(pset.get("ripple.commutator_bars", 22) or 22)
     try:
-        fpk, _ = find_peaks_psd(f, P, n=exp.get("spectrum.peaks"), min_prominence_db=exp.get("spectrum.min_prominence_db"),
-                                  f_range=(1.0, exp.get("spectrum.f_max")))
+        fpk, _ = find_peaks_psd(
+            f,
+            P,
+            n=exp.get("spectrum.peaks"),
+            min_prominence_db=exp.get("spectrum.min_prominence_db"),
+            f_range=(1.0, exp.get("spectrum.f_max")),
+        )
     except ValueError:
         fpk = np.empty(0)
-    attr = attribute_peaks(fpk, wp, wm, n_pistons=int(pset["pump.n_pistons"]), n_commutator=nb,
-                           tol_hz=exp.get("spectrum.tol_hz"), rel_tol=exp.get("spectrum.rel_tol"))
+    attr = attribute_peaks(
+        fpk,
+        wp,
+        wm,
+        n_pistons=int(pset["pump.n_pistons"]),
+        n_commutator=nb,
+        tol_hz=exp.get("spectrum.tol_hz"),
+        rel_tol=exp.get("spectrum.rel_tol"),
+    )
     fm, fp = wm / (2 * np.pi), wp / (2 * np.pi)
     expected = dict(zip(SOURCES, (fm, fp, 2 * fm, 4 * fm, int(pset["pump.n_pistons"]) * fp, nb * fm)))
-    out.update(mean_speed_rad_s=wm, rms_rad_s=float(np.std(seg)), peaks_Hz=";".join(f"{v:.2f}" for v in fpk),
-               unattributed=sum(1 for a in attr if a.source == "unattributed"))
+    out.update(
+        mean_speed_rad_s=wm,
+        rms_rad_s=float(np.std(seg)),
+        peaks_Hz=";".join(f"{v:.2f}" for v in fpk),
+        unattributed=sum(1 for a in attr if a.source == "unattributed"),
+    )
     h = f.size // 2
     for src, fe in expected.items():
         key = SHORT[src]
@@ -83,8 +105,11 @@ def _run(ctx) -> None:
     exp = ctx.exp
     variants = exp.variants or {"run": {}}
     npts = max(1, len(exp.points))
-    keys = [f"freq_{SHORT[s]}_Hz" for s in SOURCES] + [f"psd_{SHORT[s]}_dB" for s in SOURCES] + ["rms_rad_s", "mean_speed_rad_s",
-                                                                                                   "stop_fraction"]
+    keys = (
+        [f"freq_{SHORT[s]}_Hz" for s in SOURCES]
+        + [f"psd_{SHORT[s]}_dB" for s in SOURCES]
+        + ["rms_rad_s", "mean_speed_rad_s", "stop_fraction"]
+    )
     vals = {v: {k: np.full((npts, exp.repeats), NAN) for k in keys + ["limit_cycle"]} for v in variants}
     spectra = {}
     for i in range(npts):
@@ -116,20 +141,32 @@ def _run(ctx) -> None:
     for vname in variants:
         lc = np.nan_to_num(vals[vname]["limit_cycle"]).max(axis=1) > 0
         for key in keys:
-            unit = "Hz" if key.endswith("_Hz") else ("dB/Hz" if key.endswith("_dB") else "" if key == "stop_fraction" else "rad/s")
+            unit = (
+                "Hz"
+                if key.endswith("_Hz")
+                else ("dB/Hz" if key.endswith("_dB") else "" if key == "stop_fraction" else "rad/s")
+            )
             ctx.series(f"{vname}:{key}", x, aggregate(vals[vname][key]), unit, lc=lc, per_repeat=vals[vname][key])
         ctx.series(f"{vname}:limit_cycle", x, lc.astype(float), "", lc=lc)
-    ctx.note(f"PSD (Eq E.3, docs/conventions.md, PSD): {exp.get('spectrum.signal')} unfiltered (as the thesis), mean removed, "
-             f"N = L = {exp.get('spectrum.n')} samples after {exp.get('spectrum.settle'):g} s, two-sided, dB/Hz; peaks "
-             f"by prominence >= {exp.get('spectrum.min_prominence_db'):g} dB, attributed to a source within "
-             f"{exp.get('spectrum.tol_hz'):g} Hz + {100 * exp.get('spectrum.rel_tol'):g} % of its expected frequency "
-             "(from the set's pump speed and the run's mean motor speed). The ripple and noise sources are a "
-             "modelling choice (the thesis attributes them to wear; components/ripple.py).")
+    ctx.note(
+        f"PSD (Eq E.3, docs/conventions.md, PSD): {exp.get('spectrum.signal')} unfiltered (as the thesis), mean removed, "
+        f"N = L = {exp.get('spectrum.n')} samples after {exp.get('spectrum.settle'):g} s, two-sided, dB/Hz; peaks "
+        f"by prominence >= {exp.get('spectrum.min_prominence_db'):g} dB, attributed to a source within "
+        f"{exp.get('spectrum.tol_hz'):g} Hz + {100 * exp.get('spectrum.rel_tol'):g} % of its expected frequency "
+        "(from the set's pump speed and the run's mean motor speed). The ripple and noise sources are a "
+        "modelling choice (the thesis attributes them to wear; components/ripple.py)."
+    )
     _figures(ctx, spectra, vals, x)
 
 
-PEAK_CLAIMS = {"motor shaft": "F59-f1", "pump shaft": "F59-f2", "motor 2nd harmonic": "F59-f3",
-               "motor 4th harmonic": "F59-f4", "piston passing": "F59-f5", "tachometer commutator": "F59-f6"}
+PEAK_CLAIMS = {
+    "motor shaft": "F59-f1",
+    "pump shaft": "F59-f2",
+    "motor 2nd harmonic": "F59-f3",
+    "motor 4th harmonic": "F59-f4",
+    "piston passing": "F59-f5",
+    "tachometer commutator": "F59-f6",
+}
 
 
 def _label_positions(freqs, f_max: float, min_gap: float) -> list[float]:
@@ -139,7 +176,7 @@ def _label_positions(freqs, f_max: float, min_gap: float) -> list[float]:
     for f in freqs:
         pos.append(max(f, pos[-1] + min_gap) if pos else f)
     over = pos[-1] - 0.97 * f_max if pos else 0.0
-    if over > 0:                                   # shift back from the right edge, keeping the gaps
+    if over > 0:  # shift back from the right edge, keeping the gaps
         pos = [p - over for p in pos]
         for k in range(len(pos) - 2, -1, -1):
             pos[k] = min(pos[k], pos[k + 1] - min_gap)
@@ -165,7 +202,7 @@ def _figures(ctx, spectra, vals, x) -> None:
         fig, ax = plt.subplots(2, 1, figsize=(7.5, 6.4), layout="constrained", height_ratios=(1, 1.5))
         n0 = int(round(exp.get("spectrum.settle") * r.scenario.control_rate))
         sig = r[exp.get("spectrum.signal")]
-        ax[0].plot(r.t[n0:n0 + 1000], sig[n0:n0 + 1000], lw=0.7)
+        ax[0].plot(r.t[n0 : n0 + 1000], sig[n0 : n0 + 1000], lw=0.7)
         ax[0].set_xlabel("time (s)")
         ax[0].set_ylabel("motor speed (rad/s)")
         ax[0].set_title("(a) measured (tachometer) speed, 1 s of the steady record", fontsize=9)
@@ -179,43 +216,88 @@ def _figures(ctx, spectra, vals, x) -> None:
         xs = _label_positions([a.frequency for a in named], f_max, 0.045 * f_max)
         for a, xl in zip(named, xs):
             j = int(np.argmin(np.abs(f - a.frequency)))
-            j = max(0, j - 3) + int(np.argmax(pdb[max(0, j - 3):j + 4]))      # the peak's own bin
-            ax[1].annotate(f"{a.frequency:.0f} Hz {SHORT[a.source]}", xy=(f[j], pdb[j]), xytext=(xl, top + 5.0),
-                           textcoords="data", fontsize=6.5, rotation=90, ha="center", va="bottom",
-                           arrowprops=dict(arrowstyle="-", color="0.55", lw=0.6, shrinkA=0, shrinkB=2))
+            j = max(0, j - 3) + int(np.argmax(pdb[max(0, j - 3) : j + 4]))  # the peak's own bin
+            ax[1].annotate(
+                f"{a.frequency:.0f} Hz {SHORT[a.source]}",
+                xy=(f[j], pdb[j]),
+                xytext=(xl, top + 5.0),
+                textcoords="data",
+                fontsize=6.5,
+                rotation=90,
+                ha="center",
+                va="bottom",
+                arrowprops=dict(arrowstyle="-", color="0.55", lw=0.6, shrinkA=0, shrinkB=2),
+            )
         cids = [PEAK_CLAIMS[s] for s in SOURCES]
-        P.draw(ax[1], P.vticks(cids, [P.value(c) for c in cids],
-                               label="thesis peaks: " + ", ".join(f"{P.value(c):g}" for c in cids) + " Hz"))
+        P.draw(
+            ax[1],
+            P.vticks(
+                cids,
+                [P.value(c) for c in cids],
+                label="thesis peaks: " + ", ".join(f"{P.value(c):g}" for c in cids) + " Hz",
+            ),
+        )
         lo_p, hi_p = P.span("F510-pump")
-        P.draw(ax[1], P.xspan("F510-pump", lo_p, hi_p, label=f"thesis pump shaft: {P.published_text('F510-pump')} (0-12.1 MPa)"))
+        P.draw(
+            ax[1],
+            P.xspan("F510-pump", lo_p, hi_p, label=f"thesis pump shaft: {P.published_text('F510-pump')} (0-12.1 MPa)"),
+        )
         place_legend(ax[1], "lower right")
         ax[1].set_xlabel("frequency (Hz)")
         ax[1].set_ylabel("PSD (dB/Hz)")
         ax[1].set_title(f"(b) PSD, Eq E.3, N = {exp.get('spectrum.n')}; peaks attributed to their sources", fontsize=9)
-        fig.suptitle(wrap_title(f"Figure 5.9: steady 100 rad/s at {exp.points_raw[i]}, {vname} ({ctx.pset.name})", 70),
-                     fontsize=10)
-        save(fig, ctx.figure_path(f"figure-5-9_{tag(exp.points_raw[i])}"),
-             caption=f"One second of the unfiltered tachometer speed at a steady 100 rad/s, backpressure "
-                     f"{exp.points_raw[i]} ({vname}), and the PSD of 4096 samples (docs/conventions.md, PSD) with the "
-                     f"peaks the attribution names.")
+        fig.suptitle(
+            wrap_title(f"Figure 5.9: steady 100 rad/s at {exp.points_raw[i]}, {vname} ({ctx.pset.name})", 70),
+            fontsize=10,
+        )
+        save(
+            fig,
+            ctx.figure_path(f"figure-5-9_{tag(exp.points_raw[i])}"),
+            caption=f"One second of the unfiltered tachometer speed at a steady 100 rad/s, backpressure "
+            f"{exp.points_raw[i]} ({vname}), and the PSD of 4096 samples (docs/conventions.md, PSD) with the "
+            f"peaks the attribution names.",
+        )
     panels = []
     for s in SOURCES:
         key = f"psd_{SHORT[s]}_dB"
         curves = []
         for j, vn in enumerate(names):
             lc = np.nan_to_num(vals[vn]["limit_cycle"]).max(axis=1) > 0
-            curves.append({"label": vn, "per_repeat": vals[vn][key], "lc": lc, "ls": "-" if j == 0 else "--",
-                           "marker": "o" if j == 0 else "s"})
+            curves.append(
+                {
+                    "label": vn,
+                    "per_repeat": vals[vn][key],
+                    "lc": lc,
+                    "ls": "-" if j == 0 else "--",
+                    "marker": "o" if j == 0 else "s",
+                }
+            )
         ovs = []
         if s == SOURCES[0]:
-            ovs = [P.note("F510-trend", "PSD magnitudes increase with pressure at most frequencies"),
-                   P.note("F510-bypass", "larger with the bypass than without at most pressures")]
-        panels.append({"ylabel": "PSD (dB/Hz)", "title": s, "curves": curves, "legend": s == SOURCES[0], "overlays": ovs,
-                       "notes_loc": "upper left"})
-    metric_panels(ctx.figure_path("figure-5-10"), x, panels, ncols=2, xlabel=f"backpressure ({exp.points_unit})",
-                  title=f"Figure 5.10: PSD at the six ripple frequencies against pressure ({ctx.pset.name})",
-                  caption="The PSD at each source's frequency (largest value within the attribution tolerance) against "
-                          "the backpressure, with and without the bypass.")
+            ovs = [
+                P.note("F510-trend", "PSD magnitudes increase with pressure at most frequencies"),
+                P.note("F510-bypass", "larger with the bypass than without at most pressures"),
+            ]
+        panels.append(
+            {
+                "ylabel": "PSD (dB/Hz)",
+                "title": s,
+                "curves": curves,
+                "legend": s == SOURCES[0],
+                "overlays": ovs,
+                "notes_loc": "upper left",
+            }
+        )
+    metric_panels(
+        ctx.figure_path("figure-5-10"),
+        x,
+        panels,
+        ncols=2,
+        xlabel=f"backpressure ({exp.points_unit})",
+        title=f"Figure 5.10: PSD at the six ripple frequencies against pressure ({ctx.pset.name})",
+        caption="The PSD at each source's frequency (largest value within the attribution tolerance) against "
+        "the backpressure, with and without the bypass.",
+    )
 
 
 PROCEDURE = Procedure("ripple-spectrum", FIELDS, _run, _plan, None, __doc__ or "")
