@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..tables import thesis_table
 from ._jit import jit_inline
 from ._jit import jit_scalar as jit
 from .declare import Component, Equation, Options, Param, Port, Record, State
@@ -177,8 +178,6 @@ def te_grid(pset) -> np.ndarray:
 
 @functools.lru_cache(maxsize=16)
 def _te_grid(model: str, scale: float) -> np.ndarray:
-    from ..params import thesis_table
-
     grid = np.arange(0.0, TE_GRID_MAX + 0.5 * TE_GRID_STEP, TE_GRID_STEP)
     if model == "table":
         t = thesis_table("3.2")

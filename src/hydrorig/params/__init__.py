@@ -1,8 +1,8 @@
 """Parameter sets (TOML data, one source per value) and the thesis's tables."""
 
+from ..tables import thesis_table
 from .loader import DEFAULT_SET, LITERAL_SET, ParameterError, ParameterSet, load, shipped_sets
 from .schema import SPECS, Spec
-from .tables import thesis_table
 
 __all__ = [
     "DEFAULT_SET",

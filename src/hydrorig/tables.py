@@ -1,4 +1,9 @@
-"""The thesis's tables shipped as CSV data (Tables 3.1, 3.2, 3.3, 4.1; errata noted in the files)."""
+"""The thesis's tables shipped as CSV data (Tables 3.1, 3.2, 3.3, 4.1; errata noted in the files).
+
+A foundation: the component models (Table 3.2's T_e), the parameter sets, tuning and the
+experiments read them, so it imports nothing of hydrorig (``hydrorig.params.thesis_table`` is
+the same function).
+"""
 
 from __future__ import annotations
 
@@ -14,7 +19,7 @@ def thesis_table(number: str) -> dict[str, np.ndarray | list[str]]:
     """Columns of thesis Table ``number`` ("3.1", "3.2", "3.3" or "4.1"); numeric columns as arrays."""
     if number not in _FILES:
         raise KeyError(f"no shipped table {number!r}; shipped: {', '.join(_FILES)}")
-    text = (resources.files("hydrorig.params") / "data" / _FILES[number]).read_text()
+    text = (resources.files("hydrorig") / "data" / _FILES[number]).read_text()
     rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
     out: dict[str, np.ndarray | list[str]] = {}
     for col in rows[0]:
