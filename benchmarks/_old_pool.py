@@ -201,12 +201,12 @@ class LocalPool:
                     )
 
     def close(self) -> None:
-        for s, (p, c) in list(self._procs.items()):
+        for _s, (_p, c) in list(self._procs.items()):
             try:
                 c.send(None)
             except (OSError, BrokenPipeError, ValueError):
                 pass
-        for s, (p, c) in list(self._procs.items()):
+        for _s, (p, c) in list(self._procs.items()):
             p.join(timeout=2.0)
             if p.is_alive():
                 p.terminate()
@@ -220,7 +220,7 @@ class LocalPool:
         self._started = False
 
     def terminate(self) -> None:
-        for s, (p, c) in list(self._procs.items()):
+        for _s, (p, _c) in list(self._procs.items()):
             if p.is_alive():
                 p.terminate()
         self.close()

@@ -81,7 +81,7 @@ def accuracy_table(repeats: int) -> None:
                 r = hr.simulate(sc, substeps=n, locate_events=loc)
                 m = step_metrics(r.t, r["motor_speed_rad_s"], 2.0)
                 errs.append(max(abs(getattr(m, k) - getattr(ref, k)) / abs(getattr(ref, k)) for k in KEYS))
-            t = median_time(lambda: hr.simulate(scs[1], substeps=n, locate_events=loc), repeats)
+            t = median_time(lambda n=n, loc=loc: hr.simulate(scs[1], substeps=n, locate_events=loc), repeats)
             print(
                 f"  {n:>8} {'located' if loc else 'at ends':>8} "
                 + " ".join(f"{100 * e:15.3f}%" for e in errs)

@@ -298,7 +298,7 @@ def _component_dispatchers():
     out = []
     for m in pkgutil.iter_modules(components.__path__):
         mod = importlib.import_module(f"{components.__name__}.{m.name}")
-        for name, obj in sorted(vars(mod).items()):
+        for _name, obj in sorted(vars(mod).items()):
             pf = getattr(obj, "py_func", None)
             if pf is not None and pf.__module__ == mod.__name__:
                 out.append(obj)
@@ -544,7 +544,7 @@ def _listcomp(x):
 
 
 def _stringy(x):
-    label = "abc"
+    label = "abc"  # noqa: F841  the unsupported string constant the translator must reject
     return x
 
 

@@ -48,7 +48,10 @@ def test_a_new_bypass_controller_runs_in_the_engine():
     assert u.max() > 0.0  # it opened on the overshoot
     shut = hr.simulate(sc.with_(bypass=False))
     plain = hr.simulate(sc)
-    peak = lambda r: r["motor_speed_rad_s"].max()
+
+    def peak(r):
+        return r["motor_speed_rad_s"].max()
+
     assert peak(plain) < peak(new) < peak(shut)  # opens less than the thesis's PID, more than none
 
 

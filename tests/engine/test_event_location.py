@@ -37,5 +37,8 @@ def test_without_event_location_the_plant_step_shows():
     fine = _metrics(hr.simulate(sc, substeps=40), 2.0, "motor_speed_rad_s")
     located = _metrics(hr.simulate(sc, substeps=4), 2.0, "motor_speed_rad_s")
     plain = _metrics(hr.simulate(sc, substeps=4, locate_events=False), 2.0, "motor_speed_rad_s")
-    err = lambda m: max(abs(m[k] - fine[k]) / abs(fine[k]) for k in KEYS)
+
+    def err(m):
+        return max(abs(m[k] - fine[k]) / abs(fine[k]) for k in KEYS)
+
     assert err(located) < 0.005 < err(plain)

@@ -1,6 +1,5 @@
 """The calibration tool on a small synthetic problem, its targets file, and its output set."""
 
-
 import pytest
 
 import hydrorig as hr

@@ -77,7 +77,7 @@ def test_no_file_names_documents_a_user_does_not_have():
         rel = p.relative_to(ROOT).as_posix()
         (allowed if rel.startswith(ALLOW_LIST) else bad)[rel] = found
     if allowed:
-        warnings.warn(f"{len(allowed)} allow-listed file(s) still to clean: {', '.join(sorted(allowed))}")
+        warnings.warn(f"{len(allowed)} allow-listed file(s) still to clean: {', '.join(sorted(allowed))}", stacklevel=2)
     assert not bad, "\n".join(f"{f}: {'; '.join(v[:3])}" for f, v in sorted(bad.items()))
 
 

@@ -94,5 +94,5 @@ def test_limit_cycle_recipe_on_a_run_with_and_one_without():
 
 
 def test_every_recipe_is_documented():
-    for name, rc in RECIPES.items():
+    for rc in RECIPES.values():
         assert rc.doc and rc.family

@@ -24,7 +24,9 @@ from __future__ import annotations
 
 import functools
 import importlib
+import keyword
 import pkgutil
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
@@ -155,9 +157,6 @@ def _load(name_or_path: str | Path, p: Path) -> CircuitDef:
             return parse_circuit(read_toml(f, "circuit file", "a circuit TOML file", CircuitError), str(f))
     return parse_circuit(read_toml(p, "circuit file", "a circuit TOML file", CircuitError), str(p))
 
-
-import keyword
-import re
 
 _NAME = re.compile(r"^[a-z][a-z0-9]*$")
 _TABLE_KEY = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")

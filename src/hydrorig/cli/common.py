@@ -90,10 +90,10 @@ def user_errors() -> Iterator[None]:
             yield
     except ParameterError as exc:
         err_console.print(f"[bold red]error:[/] {escape(str(exc))}", soft_wrap=True)
-        raise typer.Exit(2)
+        raise typer.Exit(2) from None
     except SimulationError as exc:
         err_console.print(f"[bold red]simulation error:[/] {escape(str(exc))}", soft_wrap=True)
-        raise typer.Exit(3)
+        raise typer.Exit(3) from None
 
 
 def progress() -> Progress:

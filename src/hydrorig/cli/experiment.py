@@ -82,7 +82,9 @@ def run_cmd(
     try:
         data_formats(data)
     except ValueError:
-        raise typer.BadParameter(f"--data {data!r}: allowed parquet, csv, mat, a comma-separated list of them, or none")
+        raise typer.BadParameter(
+            f"--data {data!r}: allowed parquet, csv, mat, a comma-separated list of them, or none"
+        ) from None
     with user_errors():
         exp = load_experiment(name)
         pset = load_params(params)

@@ -62,6 +62,6 @@ def fmu_cmd(
             )
         except ExportError as exc:
             err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
-            raise typer.Exit(2)
+            raise typer.Exit(2) from None
     what = "sources only" if source_only else f"sources and a {platform_folder()} binary"
     console.print(f"wrote {path} (FMI 2.0 co-simulation, controllers {controllers}, {what})")

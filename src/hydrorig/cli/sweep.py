@@ -29,7 +29,7 @@ def user_errors() -> Iterator[None]:
             yield
     except ParameterError as exc:
         err_console.print(f"[bold red]error:[/] {escape(str(exc))}")
-        raise typer.Exit(2)
+        raise typer.Exit(2) from None
 
 
 def _nothing_finished(out: Path) -> bool:
@@ -157,7 +157,7 @@ def sweep_cmd(
         err_console.print(
             f"[yellow]interrupted[/]: finished runs are saved in {out / 'runs'}; rerun the same command to resume"
         )
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     s = res.stats
     console.print(
         f"sweep [bold]{s.name}[/] (parameter set [bold]{sp.base.params.name}[/]): {s.total} runs: {s.new} run now, {s.reused} already done; "

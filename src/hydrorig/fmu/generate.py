@@ -342,7 +342,7 @@ def make_model(sc, controllers: str = "thesis") -> Model:
 
     # ---- keys that only set a table at export
     frozen: dict[str, Any] = {}
-    for inst, comp in c.comps.items():
+    for comp in c.comps.values():
         if comp.make_tables is not None:
             rec = _Recording(pset)
             comp.make_tables(Options(friction=c.friction, params=rec, scenario=sc))

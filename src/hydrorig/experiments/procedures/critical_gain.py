@@ -260,7 +260,7 @@ def _figures(ctx, x, res, te_set) -> None:
     from ...report import published as P
     from ...report.plots import metric_panels
 
-    t1, t2 = thesis_table("3.1"), thesis_table("3.2")
+    t1 = thesis_table("3.1")
     s = ctx.outcome.series
     p1 = list(t1["pressure_MPa"])
     t32 = [c for c in ("T32-te0", "T32-te2", "T32-te4", "T32-te6", "T32-te8")]

@@ -196,7 +196,7 @@ def _figures(ctx, spectra, vals, x) -> None:
     want = exp.get("figures.spectrum_at") or ()
     plt = _mpl()
     f_max = exp.get("spectrum.f_max")
-    for (i, vname), (r, (f, pdb, fpk, attr)) in spectra.items():
+    for (i, vname), (r, (f, pdb, _fpk, attr)) in spectra.items():
         if vname != names[0] or (want and exp.points_raw[i] not in want):
             continue
         fig, ax = plt.subplots(2, 1, figsize=(7.5, 6.4), layout="constrained", height_ratios=(1, 1.5))
