@@ -201,6 +201,9 @@ def circuit_source(c: Circuit) -> str:
         if comp.powers is not None and i not in c.frozen
         for o in comp.powers.outputs
     ]
+    n_plain = len(observed)
+    gen.emit_closure(observed, held_vars, body, done)
+    plain_src = list(body)  # the right-hand side without the energy account (rhs_plain)
     observed += [p_ for p_ in powers if p_ not in observed]
     gen.emit_closure(observed, held_vars, body, done)
     rhs_src = body
@@ -388,6 +391,7 @@ def circuit_source(c: Circuit) -> str:
         "PARAMS": c.param_names,
         "EVENTS": tuple(m.replace("_", ".", 1) for m in margins),
         "POWERS": tuple(p_.replace("_", ".", 1) for p_ in powers),
+        "N_PLAIN": n_plain,
         "STORED": tuple(s_.replace("_", ".", 1) for s_ in stored_names),
     }
     head += [f"{k} = {v!r}" for k, v in meta.items()] + ["", ""]
@@ -398,6 +402,13 @@ def circuit_source(c: Circuit) -> str:
             rhs_src,
             derivs + observed,
             "State rates (STATES order), then the OBSERVED signals.",
+        ),
+        fn(
+            "rhs_plain",
+            ["p"] + tables + states + inputs + list(held_vars),
+            plain_src,
+            derivs + observed[:n_plain],
+            "As rhs without the energy account's terms: the OBSERVED signals up to N_PLAIN.",
         ),
         fn(
             "held",

@@ -119,14 +119,16 @@ def _controller_lines(b, indent: str) -> tuple[list[str], list[str], str, set[st
     return pro, call, f"out_{pre}[0]", {mod}
 
 
+STAGE_LOOP = True  # RK4's stages in a loop around one right-hand-side call (rk4_source)
 MAX_SPLITS = 3  # event locations per plant step
 AIM = 1.001  # fraction of the linearly estimated crossing a split ends at (just past it, so the
 # event is reached and its end-of-step rule applies there)
 
 
-def rk4_source(c: Circuit) -> str:
+def rk4_source(c: Circuit, energy: bool = True) -> str:
     """``rk4(p, <tables>, <states>, <inputs>, <held>, h)``: one classical RK4 step of size h ->
-    (new states, then the flows of the circuit's [volumes] integrated over the step)."""
+    (new states, then the flows of the circuit's [volumes] integrated over the step, then, with
+    ``energy``, the energy account's terms integrated with the same weights)."""
     k = c.kernel
     st = [s.replace(".", "_", 1) for s in k.STATES]
     tabs = "".join(f", {t.replace('.', '_', 1)}" for t in k.TABLES)
@@ -136,6 +138,9 @@ def rk4_source(c: Circuit) -> str:
     inputs = "u_dc, u_v, u_s, q_mult, t_rip"
     live = [s for s, inst in zip(st, (x.split(".")[0] for x in k.STATES)) if inst not in c.frozen]
     obs = [o.replace(".", "_", 1) for o in k.OBSERVED]
+    if not energy:  # the right-hand side without the account's terms (which follow the others)
+        obs = obs[: k.N_PLAIN]
+    rhs = "rhs" if energy else "rhs_plain"
     d = c.definition
     L = [
         "@njit(cache=True, nogil=True, inline='always')",
@@ -143,13 +148,36 @@ def rk4_source(c: Circuit) -> str:
         '    """One RK4 step of size h: new states, then the integrated [volumes] flows."""',
         "    h2 = 0.5 * h",
         "    h6 = h / 6.0",
-        f"    a = rhs(p{tabs}, {', '.join(st)}, {inputs}{H})",
     ]
-    for stage, prev, step in (("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
-        args = ", ".join(f"{s} + {step} * {prev}[{i}]" if s in live else s for i, s in enumerate(st))
-        L.append(f"    {stage} = rhs(p{tabs}, {args}, {inputs}{H})")
+    if STAGE_LOOP:
+        # the four stages in a loop around one call site of rhs: numba inlines (and types) the
+        # right-hand side once instead of four times, which is most of the cold compile; the
+        # arithmetic of each stage is the same expression as written out, so the numbers are too
+        nout = nst + len(obs)
+        L.append(f"    a = b = c = d = ({'0.0, ' * nout})")
+        L.append("    for stage in range(4):")
+        for j, (prev, step) in enumerate((("", ""), ("a", "h2"), ("b", "h2"), ("c", "h"))):
+            kw = "if" if j == 0 else ("elif" if j < 3 else "else")
+            L.append(f"        {kw} stage == {j}:" if kw != "else" else "        else:")
+            for i, s_ in enumerate(st):
+                L.append(
+                    f"            x{i} = {s_} + {step} * {prev}[{i}]"
+                    if prev and s_ in live
+                    else f"            x{i} = {s_}"
+                )
+        xs = ", ".join(f"x{i}" for i in range(nst))
+        L.append(f"        kk = {rhs}(p{tabs}, {xs}, {inputs}{H})")
+        for j, name in enumerate("abcd"):
+            kw = "if" if j == 0 else ("elif" if j < 3 else "else")
+            L.append(f"        {kw} stage == {j}:" if kw != "else" else "        else:")
+            L.append(f"            {name} = kk")
+    else:
+        L.append(f"    a = {rhs}(p{tabs}, {', '.join(st)}, {inputs}{H})")
+        for stage, prev, step in (("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
+            args = ", ".join(f"{s} + {step} * {prev}[{i}]" if s in live else s for i, s in enumerate(st))
+            L.append(f"    {stage} = {rhs}(p{tabs}, {args}, {inputs}{H})")
     out = [f"{s} + h6 * (a[{i}] + 2.0 * (b[{i}] + c[{i}]) + d[{i}])" if s in live else s for i, s in enumerate(st)]
-    for v, refs in d.volumes.items():
+    for refs in d.volumes.values():
         idx = []
         for r in refs:
             inst, name = r.split(".")
@@ -159,7 +187,7 @@ def rk4_source(c: Circuit) -> str:
             continue
         g = {x: " + ".join(f"{x}[{i}]" for i in idx) for x in "abcd"}
         out.append(f"h6 * (({g['a']}) + 2.0 * (({g['b']}) + ({g['c']})) + ({g['d']}))")
-    for pw in k.POWERS:  # the energy account's terms, with the same weights
+    for pw in k.POWERS if energy else ():  # the energy account's terms, with the same weights
         j = nst + obs.index(pw.replace(".", "_", 1))
         out.append(f"h6 * (a[{j}] + 2.0 * (b[{j}] + c[{j}]) + d[{j}])")
     L.append(f"    return ({', '.join(out)},)")
@@ -173,9 +201,11 @@ def loop_source(
     controllers: dict | None = None,
     ff_nominal: bool = False,
     locate_events: bool = True,
+    energy: bool = True,
 ) -> str:
     """Python source of ``run(...)`` for circuit ``c`` under ``proto`` with the bound
-    ``controllers`` (role -> control.loops.BoundController), recording ``columns``."""
+    ``controllers`` (role -> control.loops.BoundController), recording ``columns``; ``energy``:
+    integrate the energy account's terms (off: the loop computes none of them)."""
     controllers = controllers or {}
     cmods: set[str] = set()
     k = c.kernel
@@ -208,7 +238,7 @@ def loop_source(
     books = [b.replace(".", "_", 1) for b in k.BOOKS]
     for v in vols:
         a(f"    vol_{v} = 0.0")
-    pws = [pw.replace(".", "_", 1) for pw in k.POWERS]
+    pws = [pw.replace(".", "_", 1) for pw in k.POWERS] if energy else []
     for pw in pws:
         a(f"    en_{pw} = 0.0")
     for b in books:
@@ -295,7 +325,7 @@ def loop_source(
     # ---- record
     a(f"        hs = held(p{T}, {S}, {inputs})")
     hargs = "".join(f", hs[{i}]" for i in range(nh))
-    a(f"        f = rhs(p{T}, {S}, {inputs}{hargs})")
+    a(f"        f = {'rhs' if energy else 'rhs_plain'}(p{T}, {S}, {inputs}{hargs})")
     obs = [o.replace(".", "_", 1) for o in k.OBSERVED]
 
     def sig(refs: tuple[str, ...], f: str) -> str:
@@ -450,7 +480,7 @@ def loop_source(
             )
             for m in sorted(cmods)
         ],
-        f"from {k.__name__} import after, events, held, observe, rhs",
+        f"from {k.__name__} import after, events, held, observe, {'rhs' if energy else 'rhs_plain'}",
         "",
         f"P_LIMIT = {P_LIMIT!r}",
         f"AIM = {AIM!r}  # a split ends just past the estimated crossing",
@@ -464,7 +494,7 @@ def loop_source(
         f'{proto.name!r}.  Do not edit."""\n\n'
         f"# code fingerprint {fingerprint(sorted(cmods) + ['hydrorig.engine.core', 'hydrorig.components.ripple', 'hydrorig.control.feedforward'])}\n\n"
     )
-    return doc + "\n".join(head) + rk4_source(c) + "\n\n@njit(cache=True, nogil=True)\n" + "\n".join(L) + "\n"
+    return doc + "\n".join(head) + rk4_source(c, energy) + "\n\n@njit(cache=True, nogil=True)\n" + "\n".join(L) + "\n"
 
 
 _LOOPS: dict[tuple, Any] = {}
@@ -477,6 +507,7 @@ def compile_loop(
     controllers: dict | None = None,
     ff_nominal: bool = False,
     locate_events: bool = True,
+    energy: bool = True,
 ) -> Any:
     """The compiled ``run`` for ``c`` under ``proto`` (cached on disk by its source)."""
     controllers = controllers or {}
@@ -487,9 +518,10 @@ def compile_loop(
         tuple((r, b.kind, b.names, b.ctrl.step, b.ctrl.states) for r, b in sorted(controllers.items())),
         ff_nominal,
         locate_events,
+        energy,
     )
     if key not in _LOOPS:
-        src = loop_source(c, proto, columns, controllers, ff_nominal, locate_events)
+        src = loop_source(c, proto, columns, controllers, ff_nominal, locate_events, energy)
         _LOOPS[key] = load_module(src, f"{c.name}_{proto.name}_loop").run
     return _LOOPS[key]
 

@@ -31,7 +31,9 @@ class Result:
     substeps: int = 3
     circuit: Any = field(default=None, repr=False)
     names: tuple[str, ...] = COLUMNS  # the columns of ``data``: the standard ones, then the circuit's own
-    energy: dict = field(default_factory=dict)  # the energy account [J] (engine.simulate.energy_account)
+    energy: dict | None = field(
+        default_factory=dict
+    )  # the energy account [J] (engine.simulate.energy_account); None when not computed
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -103,6 +105,6 @@ class Result:
         title: str | None = None,
     ):
         """Speed, swashplate angle, pressure and bypass flow against time (like Figure 5.2)."""
-        from ..report.figures import plot_run
+        from ..plotting.figures import plot_run
 
         return plot_run([(self.scenario.name, self)] if others is None else others, path, title=title)

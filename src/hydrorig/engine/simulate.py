@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -218,6 +220,54 @@ def energy_account(c: Circuit, terms: Mapping[str, float], x0: np.ndarray, x1: n
     }
 
 
+@dataclass(frozen=True)
+class _Prepared:
+    """What a run of one scenario needs besides its output arrays: immutable once built."""
+
+    circuit: Circuit
+    run: Any
+    controllers: dict[str, BoundController]
+    initial: SteadyState
+    cmdx: np.ndarray
+    ripple: np.ndarray
+    noise: np.ndarray
+    n: int
+    n_sub: int
+    dt_c: float
+    columns: tuple[str, ...]
+    vnames: tuple[str, ...]
+
+
+#: id(scenario) -> (a weak reference to it, the run's choices, its preparation); scenarios and
+#: parameter sets are frozen, so a scenario run again (a loop over one prebuilt scenario) reuses
+#: its circuit, steady state, controllers and compiled loop
+_PREPARED: dict[int, tuple[weakref.ref, tuple, _Prepared]] = {}
+_PREPARED_MAX = 64
+
+
+def _prepared(sc: Scenario, substeps: int | None, locate_events: bool, energy: bool) -> _Prepared:
+    choices = (substeps, locate_events, energy)
+    hit = _PREPARED.get(id(sc))
+    if hit is not None and hit[0]() is sc and hit[1] == choices:
+        return hit[2]
+    proto = protocol_for(sc)
+    c = build_for(sc, proto)
+    ss = initial_state(c, sc, proto)
+    ctrls = controllers_for(c, sc, proto)
+    cmdx = command_extras(c, sc, proto)
+    n_sub = substeps_for(c, sc, substeps)
+    dt_c = 1.0 / sc.control_rate
+    n = int(round(sc.duration * sc.control_rate))
+    cols = columns_for(c.definition.record)
+    rip, noise = ripple_arrays(sc, n + 1, dt_c, dt_c / n_sub)
+    run = compile_loop(c, proto, cols, ctrls, feedforward_nominal(sc), locate_events, energy)
+    out = _Prepared(c, run, ctrls, ss, cmdx, rip, noise, n, n_sub, dt_c, cols, volume_names(c))
+    if len(_PREPARED) >= _PREPARED_MAX:
+        _PREPARED.clear()
+    _PREPARED[id(sc)] = (weakref.ref(sc), choices, out)
+    return out
+
+
 def simulate(
     scenario: Scenario | str,
     *,
@@ -226,6 +276,7 @@ def simulate(
     substeps: int | None = None,
     initial: SteadyState | None = None,
     locate_events: bool = True,
+    energy: bool = True,
 ) -> Result:
     """Run one scenario with the compiled engine.
 
@@ -244,6 +295,10 @@ def simulate(
     locate_events : bool
         Split a plant step where a friction, stop or floor event falls inside it (default);
         ``False``: events at the end of the step, as a plain fixed-step integrator.
+    energy : bool
+        Integrate the energy account inside the loop (default); ``False`` compiles a loop that
+        computes none of its terms (``Result.energy`` is then None), for batches that need only
+        the time series or metrics.
     """
     if isinstance(scenario, str):
         sc = (
@@ -259,22 +314,23 @@ def simulate(
             sc = sc.with_(params=load_params(params) if isinstance(params, str) else params)
         if overrides:
             sc = sc.set(overrides)
-    proto = protocol_for(sc)
-    c = build_for(sc, proto)
-    ss = initial or initial_state(c, sc, proto)
+    prep = _prepared(sc, substeps, locate_events, energy)
+    c, run, ctrls, n, n_sub, dt_c, cols, vnames = (
+        prep.circuit,
+        prep.run,
+        prep.controllers,
+        prep.n,
+        prep.n_sub,
+        prep.dt_c,
+        prep.columns,
+        prep.vnames,
+    )
+    ss = initial or prep.initial
     y0 = ss.vector(c)
-    ctrls = controllers_for(c, sc, proto)
-    cmdx = command_extras(c, sc, proto)
-    n_sub = substeps_for(c, sc, substeps)
-    dt_c = 1.0 / sc.control_rate
-    n = int(round(sc.duration * sc.control_rate))
-    cols = columns_for(c.definition.record)
+    rip, noise, cmdx = prep.ripple, prep.noise, prep.cmdx
     rec = np.zeros((n + 1, len(cols)))
-    vnames = volume_names(c)
     vol = np.zeros(len(vnames))
     err = np.zeros(len(c.state_names) + 1)
-    rip, noise = ripple_arrays(sc, n + 1, dt_c, dt_c / n_sub)
-    run = compile_loop(c, proto, cols, ctrls, feedforward_nominal(sc), locate_events)
     empty = np.zeros(0)
     k_sw = ctrls["swash"].vector if "swash" in ctrls else empty
     k_by = ctrls["bypass"].vector if "bypass" in ctrls else empty
@@ -304,9 +360,10 @@ def simulate(
         raise SimulationError(err[0] * dt_c, state, sc.name)
     volumes = {k: 0.0 for k in ("pump", "motor", "bypass", "leak", "relief", "cavitation")}
     allv = dict(zip(vnames, map(float, vol)))
-    energy = {k: v for k, v in allv.items() if k.split(".")[-1].startswith(("in_", "out_", "loss_"))}
-    volumes.update({k: v for k, v in allv.items() if k not in energy})
-    acct = energy_account(c, energy, y0, np.array(err[1:], float))  # the loop leaves the final state in err[1:]
+    terms = {k: v for k, v in allv.items() if k.split(".")[-1].startswith(("in_", "out_", "loss_"))}
+    volumes.update({k: v for k, v in allv.items() if k not in terms})
+    # the loop leaves the final state in err[1:]
+    acct = energy_account(c, terms, y0, np.array(err[1:], float)) if energy else None
     return Result(
         scenario=sc, data=rec, volumes=volumes, initial=ss, substeps=n_sub, circuit=c, names=cols, energy=acct
     )
