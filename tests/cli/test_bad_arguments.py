@@ -41,6 +41,7 @@ BASE: dict[str, list[str]] = {
     "experiment list": ["experiment", "list"],
     "experiment run": ["experiment", "run", "FILE:pump-step"],
     "export fmu": ["export", "fmu", "--out", "m.fmu", "--source-only"],
+    "study architectures": ["study", "architectures", "--short", "--circuits", "pump-controlled", "--task", "step"],
 }
 
 #: options that take a quantity with a unit, per command

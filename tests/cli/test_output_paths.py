@@ -103,6 +103,10 @@ def commands(inp: dict[str, str]) -> dict[str, tuple[list[str], dict[str, tuple[
         "identify sensor": (["identify", "sensor", "angle", "--simulate"], dict(ident)),
         "experiment run": (["experiment", "run", "pump-step", "--quick", "--data", "none"], {"--out": ("dir", "exp")}),
         "export fmu": (["export", "fmu", "--source-only"], {"--out": ("file", "m.fmu")}),
+        "study architectures": (
+            ["study", "architectures", "--short", "--circuits", "pump-controlled", "--task", "step", "--load", "constant"],
+            {"--out": ("dir", "study")},
+        ),
     }
 
 

@@ -8,6 +8,7 @@ from . import experiment as experiment_cli
 from . import export as export_cli
 from . import identify as identify_cli
 from . import params as params_cli
+from . import study as study_cli
 from . import tune as tune_cli
 from .analyze import analyze_cmd
 from .calibrate import calibrate_cmd
@@ -31,6 +32,7 @@ app.add_typer(identify_cli.app, name="identify")
 app.command("calibrate")(calibrate_cmd)
 app.add_typer(experiment_cli.app, name="experiment")
 app.add_typer(export_cli.app, name="export")
+app.add_typer(study_cli.app, name="study")
 app.command("reproduce")(reproduce_cmd)
 app.command("analyze")(analyze_cmd)
 app.command("dashboard")(dashboard_cmd)

@@ -1,0 +1,103 @@
+"""``hydrorig study``: studies beyond the thesis (``architectures``: the Chapter 1 circuits on one task)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.markup import escape
+from rich.table import Table
+
+from ..study import LOADS, NOT_AVAILABLE, TASKS, run_architectures
+from .common import cli_command, console, progress, user_errors
+
+app = typer.Typer(help="Studies beyond the thesis (docs/study.md).", no_args_is_help=True)
+
+_TASK_CHOICES = {"step": ("step",), "duty-cycle": ("duty-cycle",), "all": TASKS}
+_LOAD_CHOICES = {"constant": ("constant",), "flywheel": ("flywheel",), "both": LOADS}
+
+
+def _choice(option: str, text: str, choices: dict[str, tuple[str, ...]]) -> tuple[str, ...]:
+    if text not in choices:
+        raise typer.BadParameter(f"{option} {text!r}: allowed {', '.join(choices)}")
+    return choices[text]
+
+
+@cli_command(
+    {"out": "dir"},
+    interrupted="the queued runs were cancelled and nothing was left in {out}; rerun the same command "
+    "(--short for the smoke test)",
+)
+def architectures_cmd(
+    out: Path = typer.Option(
+        Path("out/study"),
+        "--out",
+        "-o",
+        help="folder to write architectures.html, the table (CSV, Parquet) and the figures into "
+        "(several files; created if missing; an existing file is refused)",
+    ),
+    circuits: Optional[str] = typer.Option(
+        None,
+        "--circuits",
+        help="comma-separated entry names (study/data/architectures.toml) or circuit names (default: every entry)",
+    ),
+    task: str = typer.Option("all", "--task", help="step (the Chapter 5 step), duty-cycle, or all"),
+    load: str = typer.Option("both", "--load", help="constant, flywheel, or both"),
+    short: bool = typer.Option(
+        False, "--short", help="two backpressures and a 5 s duty cycle (a smoke test, not the study's result)"
+    ),
+    workers: int = typer.Option(
+        0, "--workers", "-w", min=0, help="local worker processes (0: this process; N >= 2: a local pool)"
+    ),
+) -> None:
+    """Run every circuit of the study on the task; write the table, the figures and the chapter
+    "Beyond the thesis: architectures" (architectures.html)."""
+    tasks = _choice("--task", task, _TASK_CHOICES)
+    loads = _choice("--load", load, _LOAD_CHOICES)
+    names = [n.strip() for n in circuits.split(",")] if circuits else None
+    with user_errors():  # a bad --circuits name (StudyError) or scenario: one line, exit 2
+        with progress() as bar:
+            job = bar.add_task("architectures", total=1)
+            res = run_architectures(
+                out,
+                names,
+                tasks=tasks,
+                loads=loads,
+                short=short,
+                executor=workers if workers >= 2 else None,
+                on_start=lambda n: bar.update(job, total=max(n, 1)),
+                advance=lambda n: bar.advance(job, n),
+            )
+    t = Table(title=f"architectures: {res.n_runs} runs in {res.wall_s:.1f} s" + (" (--short)" if short else ""))
+    for c in ("entry", "task", "load", "backpressure", "efficiency", "overshoot", "settling"):
+        t.add_column(c)
+    shown: set[str] = set()
+    for r in res.rows:
+        if r["status"] == NOT_AVAILABLE:
+            t.add_row(r["entry"], "-", "-", "-", NOT_AVAILABLE, "", "")
+            continue
+        if r["status"] != "ok":
+            t.add_row(r["entry"], r["task"], r["load"], r["backpressure"], escape(str(r["status"])), "", "")
+            continue
+        key = f"{r['entry']}/{r['task']}/{r['load']}"
+        if r["task"] == "step" and key in shown:  # the first backpressure per entry and load (the table has all)
+            continue
+        shown.add(key)
+        t.add_row(
+            r["entry"],
+            r["task"],
+            r["load"],
+            r["backpressure"],
+            f"{100 * r['efficiency']:.1f} %",
+            f"{r['overshoot_percent']:.1f} %",
+            f"{1000 * r['settling_time_s']:.0f} ms",
+        )
+    console.print(t)
+    for check in res.order + res.pump:
+        found = check.text if check.verdict == "not checked" else f"{check.verdict} ({check.text})"
+        console.print(f"{escape(check.claim)}: {escape(found)}", soft_wrap=True)
+    console.print(f"wrote {res.html}, {res.csv.name}, {res.parquet.name} and {len(res.figures)} figures")
+
+
+app.command("architectures")(architectures_cmd)
