@@ -2,7 +2,7 @@
 Calibrating two parameters to a known target
 ============================================
 
-:func:`hydrorig.identify.calibrate.calibrate` fits free parameters (each with bounds and a
+:func:`hydrorig.calibration.calibrate` fits free parameters (each with bounds and a
 justification) to measured metrics: a global stage (differential evolution) then a local one.
 Here the "measurement" is made by the virtual rig itself with known values of the amplifier
 gain and the swashplate's viscous friction, from pump step responses at two relief
@@ -11,7 +11,7 @@ dozen evaluations); a real calibration (``hydrorig calibrate --targets ...``) ru
 """
 
 import hydrorig as hr
-from hydrorig.identify.calibrate import MetricTarget, TargetSpec, calibrate, metric_of, parse_free
+from hydrorig.calibration import MetricTarget, TargetSpec, calibrate, metric_of, parse_free
 
 TRUE = {"amplifier.gain": 2.5, "swashplate.viscous": 0.30}  # A/V, N m s/rad
 truth = hr.load_params("thesis").derive(TRUE)

@@ -49,12 +49,15 @@ API_ORDER = (
     "hydrorig.experiments",
     "hydrorig.tuning",
     "hydrorig.identify",
+    "hydrorig.claims",
+    "hydrorig.calibration",
     "hydrorig.sweep",
     "hydrorig.batch",
     "hydrorig.io",
     "hydrorig.circuit",
     "hydrorig.control",
     "hydrorig.fmu",
+    "hydrorig.plotting",
     "hydrorig.dashboard",
 )
 

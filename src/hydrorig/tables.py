@@ -1,16 +1,20 @@
-"""The thesis's tables shipped as CSV data (Tables 3.1, 3.2, 3.3, 4.1; errata noted in the files).
+"""The thesis's tables (3.1, 3.2, 3.3, 4.1; errata noted in the files) and its published claims
+(``claims.csv``), shipped as CSV data in ``hydrorig/data``.
 
-A foundation: the component models (Table 3.2's T_e), the parameter sets, tuning and the
-experiments read them, so it imports nothing of hydrorig (``hydrorig.params.thesis_table`` is
-the same function).
+A foundation: the component models (Table 3.2's T_e), the parameter sets, tuning, the
+experiments' figures and the claims' scoring read them, so it imports nothing of hydrorig
+(``hydrorig.params.thesis_table`` and ``hydrorig.claims.load_claims`` are these functions).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 from importlib import resources
 
 import numpy as np
+
+__all__ = ["thesis_table", "load_claims"]
 
 _FILES = {"3.1": "table_3_1.csv", "3.2": "table_3_2.csv", "3.3": "table_3_3.csv", "4.1": "table_4_1.csv"}
 
@@ -29,3 +33,13 @@ def thesis_table(number: str) -> dict[str, np.ndarray | list[str]]:
         except ValueError:
             out[col] = vals
     return out
+
+
+def load_claims(path=None) -> list[dict]:
+    """The published claims (package data ``hydrorig/data/claims.csv`` unless ``path``)."""
+    if path is None:
+        text = (resources.files("hydrorig") / "data" / "claims.csv").read_text()
+    else:
+        with open(path) as fh:
+            text = fh.read()
+    return list(csv.DictReader(io.StringIO(text)))

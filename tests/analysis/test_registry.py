@@ -30,7 +30,7 @@ def test_every_metric_has_a_unit_a_definition_and_options():
 
 
 def test_the_tools_name_the_registry():
-    from hydrorig.identify.calibrate import METRICS as CAL
+    from hydrorig.calibration import METRICS as CAL
     from hydrorig.sweep.metrics import RECIPES
 
     assert RECIPES is METRICS
@@ -64,7 +64,7 @@ def test_experiment_names_are_registry_aliases(run):
 
 def test_calibration_metric_targets_keep_their_definitions(run):
     """metric_of through the registry gives what its own formulas gave (windows, final value)."""
-    from hydrorig.identify.calibrate import MetricTarget, metric_of
+    from hydrorig.calibration import MetricTarget, metric_of
 
     t, y = run.t, run["pump_pressure_Pa"]
     w0 = 0.2 + 0.5 * (t[-1] - 0.2)

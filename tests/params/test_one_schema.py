@@ -11,10 +11,10 @@ import pytest
 from typer.testing import CliRunner
 
 import hydrorig as hr
+from hydrorig.calibration import FreeParameter, Problem, load_targets
 from hydrorig.cli.main import app
 from hydrorig.experiments import load_experiment
 from hydrorig.experiments.spec import check_scenario_keys
-from hydrorig.identify.calibrate import FreeParameter, Problem, load_targets
 from hydrorig.params import ParameterError
 from hydrorig.schema import BareNumberWarning, max_motor_speed, read_bool
 from hydrorig.sweep import load_sweep, run_sweep

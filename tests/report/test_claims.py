@@ -1,6 +1,6 @@
 """The claims file and its evaluators."""
 
-from hydrorig.report.claims import CLAIM_COLUMNS, EVALUATORS, VERDICTS, evaluate_claims, load_claims
+from hydrorig.claims.evaluate import CLAIM_COLUMNS, EVALUATORS, VERDICTS, evaluate_claims, load_claims
 
 
 def test_package_copy_has_every_published_claim():

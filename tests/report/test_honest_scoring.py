@@ -16,9 +16,8 @@ import numpy as np
 import pytest
 
 import hydrorig as hr
-from hydrorig.experiments.context import Series
-from hydrorig.report import claims as C
-from hydrorig.report.claims import (
+from hydrorig.claims import evaluate as C
+from hydrorig.claims.evaluate import (
     EFFICIENCY,
     EVALUATORS,
     RATIO,
@@ -31,6 +30,7 @@ from hydrorig.report.claims import (
     verdict_trend,
     verdict_value,
 )
+from hydrorig.experiments.context import Series
 
 CLAIMS = {c["claim_id"]: c for c in load_claims()}
 P8 = np.array([0, 1.73, 3.46, 5.19, 6.92, 8.65, 10.38, 12.11])
@@ -265,7 +265,7 @@ def test_schedule_coefficients_change_with_the_swashplate_model():
 
 # --------------------------------------------------------------------------- the basis of each claim per set
 def _targets(pset):
-    from hydrorig.identify.calibrate import Problem, load_targets
+    from hydrorig.calibration import Problem, load_targets
 
     out = set()
     for f in C.targets_of(pset):

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
+from hydrorig.claims.evaluate import load_claims
 from hydrorig.experiments import load_experiment, shipped_experiments
-from hydrorig.report import published as P
-from hydrorig.report.claims import load_claims
+from hydrorig.plotting import published as P
+from hydrorig.plotting.plots import read_meta
 from hydrorig.report.html import EXPERIMENT_OF_CLAIM
-from hydrorig.report.plots import read_meta
 
 
 def _claims_of_figure(exp_name: str, fig: str) -> set[str]:
@@ -85,7 +85,7 @@ def test_overlays_take_their_numbers_from_the_claims():
 
 
 def test_a_drawn_overlay_is_recorded_in_the_png(tmp_path):
-    from hydrorig.report.plots import metric_panels
+    from hydrorig.plotting.plots import metric_panels
 
     p = metric_panels(
         tmp_path / "f.png",

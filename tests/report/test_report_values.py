@@ -5,8 +5,8 @@ from __future__ import annotations
 import re
 import subprocess
 
+from hydrorig.claims.evaluate import LIMIT_CYCLE, _fmt, _fmt_list
 from hydrorig.report import html as H
-from hydrorig.report.claims import LIMIT_CYCLE, _fmt, _fmt_list
 
 
 def test_round_off_is_zero_and_no_number_is_nan():
@@ -58,7 +58,7 @@ def test_targets_line_for_every_set(both_sets, report_html):
 
 
 def test_summary_gives_the_three_bases_apart(both_sets, report_html):
-    from hydrorig.report.claims import basis_counts
+    from hydrorig.claims.evaluate import basis_counts
 
     text = report_html.read_text(encoding="utf-8")
     for s in both_sets.sets:

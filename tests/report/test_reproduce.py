@@ -9,7 +9,7 @@ import shutil
 
 import pytest
 
-from hydrorig.report.claims import CLAIM_COLUMNS, load_claims
+from hydrorig.claims.evaluate import CLAIM_COLUMNS, load_claims
 from hydrorig.report.html import CHAPTERS
 from hydrorig.report.reproduce import reproduce
 

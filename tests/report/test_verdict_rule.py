@@ -1,9 +1,9 @@
-"""The verdict rule on synthetic values (hydrorig.report.claims)."""
+"""The verdict rule on synthetic values (hydrorig.claims)."""
 
 import numpy as np
 import pytest
 
-from hydrorig.report.claims import (
+from hydrorig.claims.evaluate import (
     DEFAULT,
     EFFICIENCY,
     RULE_TEXT,

@@ -49,7 +49,7 @@ def calibrate_cmd(
     ),
 ) -> None:
     """Fit free parameters to targets (global then local stage, parallel evaluations); write the set."""
-    from ..identify.calibrate import load_targets, parse_free
+    from ..calibration import load_targets, parse_free
     from ..params import load as load_params
 
     with user_errors():
@@ -96,7 +96,7 @@ def calibrate_cmd(
 
 
 def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
-    from ..identify.calibrate import calibrate
+    from ..calibration import calibrate
     from .common import progress
 
     with progress() as bar:

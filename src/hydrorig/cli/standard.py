@@ -17,7 +17,7 @@ def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa"
     from ..analysis import has_limit_cycle, step_metrics
     from ..engine import SimulationError, simulate
     from ..io import atomic_path
-    from ..report.figures import plot_run
+    from ..plotting.figures import plot_run
     from ..scenarios import load_scenario
 
     rows: list[dict] = []

@@ -1,5 +1,5 @@
-"""Identification of model parameters from test data (Appendices A, B.4, D.2), and the
-circuit calibration against published or measured results (:mod:`hydrorig.identify.calibrate`).
+"""Identification of model parameters from test data (Appendices A, B.4, D.2); the
+whole-circuit calibration against published or measured results is :mod:`hydrorig.calibration`.
 
 Each procedure is two functions: one makes the test data on the virtual rig exactly as the
 thesis ran the test (``*_test``), one identifies parameters from data -- simulated, or a rig

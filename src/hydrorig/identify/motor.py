@@ -321,7 +321,7 @@ def identify_motor_friction(
             f"hysteresis: the opening branch's Coulomb pressure is {d / MPA:+.3f} MPa from the closing branch's"
         )
     if figure is not None:
-        from .figures import plot_motor_friction
+        from ..plotting.identify import plot_motor_friction
 
         ident.figure = plot_motor_friction(ident, figure)
     return ident

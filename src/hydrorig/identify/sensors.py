@@ -251,7 +251,7 @@ def identify_sensor(
         details["fit"] = fit
     ident = Identification(f"sensor:{k.name}", k.thesis, est, fmt_files(logs), details=details)
     if figure is not None:
-        from .figures import plot_sensor
+        from ..plotting.identify import plot_sensor
 
         ident.figure = plot_sensor(ident, k, figure)
     return ident

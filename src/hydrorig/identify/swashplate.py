@@ -307,7 +307,7 @@ def identify_swashplate_friction(
         },
     )
     if figure is not None:
-        from .figures import plot_friction
+        from ..plotting.identify import plot_friction
 
         ident.figure = plot_friction(ident, logs, figure)
     return ident
@@ -481,7 +481,7 @@ def identify_pressure_torque(
         f"two-stage (per-angle lines) route: S1 {bi[0]:.4g}, S2 {bi[1]:.4g}, Kp1 {-bs[0]:.4g}, Kp2 {bs[1]:.4g}"
     )
     if figure is not None:
-        from .figures import plot_pressure_torque
+        from ..plotting.identify import plot_pressure_torque
 
         ident.figure = plot_pressure_torque(ident, figure)
     return ident

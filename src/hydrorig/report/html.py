@@ -14,8 +14,8 @@ import os
 import re
 from pathlib import Path
 
+from ..claims import AUDIT, BASES, BASIS_TEXT, OBSERVATIONS, RULE_TEXT, SCATTER, basis_counts
 from ..io import atomic_path
-from .claims import AUDIT, BASES, BASIS_TEXT, OBSERVATIONS, RULE_TEXT, SCATTER, basis_counts
 
 __all__ = [
     "write_report",
@@ -258,7 +258,7 @@ def _targets(res, rows) -> list[dict]:
 
 # --------------------------------------------------------------------------- experiments
 def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
-    from .plots import read_meta
+    from ..plotting.plots import read_meta
 
     cl = [c for c in claims if EXPERIMENT_OF_CLAIM.get(c.get("experiment", ""), c.get("experiment", "")) == n]
     claim_rows = []

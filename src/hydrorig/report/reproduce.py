@@ -19,8 +19,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..claims import CLAIM_COLUMNS, OBSERVATION_COLUMNS, evaluate_claims, evaluate_observations, load_claims
 from ..io import atomic_path
-from .claims import CLAIM_COLUMNS, OBSERVATION_COLUMNS, evaluate_claims, evaluate_observations, load_claims
 
 __all__ = ["ReproduceResult", "reproduce", "write_claims_csv", "verdict_counts"]
 

@@ -180,7 +180,7 @@ def _run(ctx) -> None:
                 for k_ in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0"):
                     ctx.scalar(f"schedule_model.{k_}", getattr(mod, k_))
                 ctx.scalar("schedule_model", mod)
-                from ...report import published as P
+                from ...plotting import published as P
 
                 ctx.note(
                     f"Eqs 3.2-3.4 fitted through this set's {len(ok)} Ziegler-Nichols designs "
@@ -237,7 +237,7 @@ def _run(ctx) -> None:
 
 def _table_claims(prefix: str, pressures) -> list[str]:
     """The claim ids of a published table's rows (T31-k0 ... at the table's pressures)."""
-    from ...report import published as P
+    from ...plotting import published as P
 
     out = []
     for k, p in enumerate(pressures):
@@ -257,8 +257,8 @@ def _figures(ctx, x, res, te_set) -> None:
     from ... import tuning as T
     from ...params import load as load_params
     from ...params import thesis_table
-    from ...report import published as P
-    from ...report.plots import metric_panels
+    from ...plotting import published as P
+    from ...plotting.plots import metric_panels
 
     t1 = thesis_table("3.1")
     s = ctx.outcome.series

@@ -164,7 +164,7 @@ def _critical(ctx) -> None:
 
 def _published(fig: str, ref: float) -> list:
     """The published speeds of Figures 4.6 and 4.10 on the speed axis (percent of ``ref``)."""
-    from ...report import published as P
+    from ...plotting import published as P
 
     pc = ref / 100.0
     none = [
@@ -186,8 +186,8 @@ def _published(fig: str, ref: float) -> list:
 def _figures(ctx, store, ref) -> None:
     if not ctx.draw or not store:
         return
-    from ...report import published as P
-    from ...report.plots import COLORS, time_panels
+    from ...plotting import published as P
+    from ...plotting.plots import COLORS, time_panels
 
     exp = ctx.exp
     w = exp["measure.window"]

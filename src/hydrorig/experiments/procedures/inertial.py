@@ -216,8 +216,8 @@ def _run(ctx) -> None:
 def _figures(ctx, store, x) -> None:
     if not ctx.draw:
         return
-    from ...report import published as P
-    from ...report.plots import time_panels
+    from ...plotting import published as P
+    from ...plotting.plots import time_panels
 
     exp = ctx.exp
     ts = exp["measure.step_at"]

@@ -76,8 +76,8 @@ def _run(ctx) -> None:
         f"on the thesis's 0-20 deg plot when it exceeds {vis:g} deg (a modelling of 'no visual difference')."
     )
     if ctx.draw:
-        from ...report import published as P
-        from ...report.plots import time_panels
+        from ...plotting import published as P
+        from ...plotting.plots import time_panels
 
         names = exp.get("figures.response_at") or ()
         for i, r in runs.items():

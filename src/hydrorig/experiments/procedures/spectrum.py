@@ -187,14 +187,14 @@ def _figures(ctx, spectra, vals, x) -> None:
     if not ctx.draw:
         return
     from ...analysis import SOURCES
-    from ...report import published as P
-    from ...report.figures import _mpl
-    from ...report.plots import COLORS, metric_panels, place_legend, save, wrap_title
+    from ...plotting import published as P
+    from ...plotting.backend import pyplot
+    from ...plotting.plots import COLORS, metric_panels, place_legend, save, wrap_title
 
     exp = ctx.exp
     names = list(vals)
     want = exp.get("figures.spectrum_at") or ()
-    plt = _mpl()
+    plt = pyplot()
     f_max = exp.get("spectrum.f_max")
     for (i, vname), (r, (f, pdb, _fpk, attr)) in spectra.items():
         if vname != names[0] or (want and exp.points_raw[i] not in want):

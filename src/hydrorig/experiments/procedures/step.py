@@ -505,7 +505,7 @@ def _ripple_check(ctx, x) -> None:
     if exp.get("ripple_check.enabled"):
         p = ctx.figure_path("ripple-efficiency-check")
         if p is not None:
-            from ...report.plots import metric_panels
+            from ...plotting.plots import metric_panels
 
             metric_panels(
                 p,
@@ -541,8 +541,8 @@ def _lc_of(vals, v):
 
 
 def _fig_pump(ctx, store, vals, x) -> None:
-    from ...report import published as P
-    from ...report.plots import metric_panels, time_panels
+    from ...plotting import published as P
+    from ...plotting.plots import metric_panels, time_panels
 
     exp = ctx.exp
     v = next(iter(vals))
@@ -634,8 +634,8 @@ def _fig_pump(ctx, store, vals, x) -> None:
 
 
 def _fig_valve(ctx, store, vals, x) -> None:
-    from ...report import published as P
-    from ...report.plots import metric_panels, time_panels
+    from ...plotting import published as P
+    from ...plotting.plots import metric_panels, time_panels
 
     exp = ctx.exp
     v = next(iter(vals))
@@ -735,8 +735,8 @@ def _fig_valve(ctx, store, vals, x) -> None:
 
 
 def _fig_poc(ctx, store, vals, x) -> None:
-    from ...report import published as P
-    from ...report.figures import plot_run
+    from ...plotting import published as P
+    from ...plotting.figures import plot_run
 
     runs = [(vn, store[(0, vn, 0)]) for vn in vals if (0, vn, 0) in store]
     if runs:
@@ -757,9 +757,9 @@ def _fig_poc(ctx, store, vals, x) -> None:
 
 
 def _fig_constant(ctx, store, vals, x) -> None:
-    from ...report import published as P
-    from ...report.figures import plot_run
-    from ...report.plots import metric_panels, time_panels
+    from ...plotting import published as P
+    from ...plotting.figures import plot_run
+    from ...plotting.plots import metric_panels, time_panels
 
     exp = ctx.exp
     names = list(vals)

@@ -8,25 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from ..units import LPM, MPA
-
-
-def _mpl():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update(
-        {
-            "font.size": 9,
-            "axes.grid": True,
-            "grid.alpha": 0.3,
-            "lines.linewidth": 1.1,
-            "savefig.dpi": 120,
-            "figure.dpi": 100,
-        }
-    )
-    return plt
+from . import published as pub
+from .backend import pyplot
+from .plots import save, wrap_title
 
 
 def plot_run(
@@ -41,12 +25,10 @@ def plot_run(
     """Four stacked panels: motor speed (with command), swashplate angle, pump pressure, bypass flow.
 
     ``runs`` is a list of (label, Result); ``overlays`` maps a panel index (0: speed, 1: angle,
-    2: pressure, 3: bypass flow) to published values (:mod:`hydrorig.report.published`).
+    2: pressure, 3: bypass flow) to published values (:mod:`hydrorig.plotting.published`).
     Written atomically as a palette PNG when ``path`` is given (the figure is then closed).
     """
-    from . import published as pub
-
-    plt = _mpl()
+    plt = pyplot()
     fig, ax = plt.subplots(4, 1, figsize=(7.0, 7.8), sharex=True, layout="constrained")
     styles = ["-", "--", "-.", ":"]
     for n, (label, r) in enumerate(runs):
@@ -79,8 +61,6 @@ def plot_run(
     ax[3].set_xlabel("time (s)")
     ax[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)
     sc = r0.scenario
-    from .plots import save, wrap_title
-
     fig.suptitle(wrap_title(title or f"{sc.name} ({sc.params.name})", 70), fontsize=10)
     if path is not None:
         save(fig, path, caption=caption)

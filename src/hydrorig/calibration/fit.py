@@ -1,7 +1,7 @@
 """Circuit calibration: fit a named, bounded set of uncertain parameters to target results.
 
 The *targets* are published claims (``data/claims.csv``, judged by the reproduction report's
-own rule, :mod:`hydrorig.report.claims`) over the experiments that produce them, and/or
+own rule, :mod:`hydrorig.claims`) over the experiments that produce them, and/or
 measured metrics of scenario runs (a rise time, an overshoot, a steady value of a rig log).
 The misfit is a weighted sum of squared normalised residuals, one per target:
 
@@ -21,7 +21,7 @@ residual vector, trust region within the bounds), reports the misfit before and 
 sensitivity of the misfit and of the residuals to each parameter, and writes a parameter
 set derived from the base with every deviation listed (bound, fitted value, justification).
 
-A *targets file* (TOML)::
+A *targets file* (TOML, read by :mod:`hydrorig.claims.targets`)::
 
     [calibration]
     base = "thesis"                          # set to start from
@@ -70,12 +70,19 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.registry import METRICS as _REGISTRY
-from ..params import SPECS, ParameterError, ParameterSet
+from ..claims.targets import (
+    METRICS,
+    R_CLIP,
+    CalibrationError,
+    FreeParameter,
+    MetricTarget,
+    TargetSpec,
+    load_targets,
+    metric_of,
+    parse_free,
+)
+from ..params import SPECS, ParameterSet
 from ..params import load as load_params
-from ..schema import suggest
-from ..schema import to_si as schema_to_si
-from ..units import UnitError, from_si, to_si
 
 __all__ = [
     "FreeParameter",
@@ -91,345 +98,13 @@ __all__ = [
     "METRICS",
 ]
 
-R_CLIP = 3.0
 COUNT_LAMBDA = 0.1
-LOSSES = ("squared", "count")
 AMP_SOURCE = (
     "NOT PUBLISHED. Recalibrated with the other deviations (docs/conventions.md, timing): the linearised 1 kHz P loop "
     "(ZOH, full pump-relief plant at 0 MPa) has Kcr = 0.14 V/deg (Table 3.1); "
     "hydrorig.tuning.calibrate_amplifier_gain()"
 )
 VERDICT_LEVEL = {"yes": 0.0, "partly": 1.0, "no": 2.0}
-
-
-class CalibrationError(ParameterError):
-    """A targets file or free-parameter specification that cannot be used."""
-
-
-# ----------------------------------------------------------------------------- free parameters
-@dataclass(frozen=True)
-class FreeParameter:
-    """A parameter the fit may move: key, bounds (SI), log scale, and the physical justification."""
-
-    key: str
-    lo: float
-    hi: float
-    why: str = ""
-    log: bool = False
-
-    def to_unit(self, x: float) -> float:
-        """SI value -> [0, 1] on the fit's scale."""
-        if self.log:
-            return (math.log(x) - math.log(self.lo)) / (math.log(self.hi) - math.log(self.lo))
-        return (x - self.lo) / (self.hi - self.lo)
-
-    def from_unit(self, u: float) -> float:
-        u = min(max(float(u), 0.0), 1.0)
-        if self.log:
-            return math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
-        return self.lo + u * (self.hi - self.lo)
-
-    def shown(self, x: float) -> str:
-        sp = SPECS[self.key]
-        u = sp.display_unit
-        return f"{from_si(x, u, sp.unit):.6g} {u}".strip() if sp.unit else f"{x:.6g}"
-
-    @property
-    def bounds_text(self) -> str:
-        return f"[{self.shown(self.lo)}, {self.shown(self.hi)}]"
-
-
-def _si(where: str, key: str, raw: Any) -> float:
-    """A bound of a free parameter, read by the one converter (unit, range: as in a parameter file)."""
-    sp = SPECS.get(key)
-    if sp is None:
-        raise CalibrationError(
-            where,
-            key,
-            "not a parameter-set key",
-            suggest(key, SPECS, fallback="a dotted key of a parameter set, e.g. fluid.bulk_modulus"),
-        )
-    if not sp.numeric:
-        raise CalibrationError(where, key, "a text-valued key cannot be fitted", "a numeric key")
-    return float(schema_to_si(raw, sp, where, error=CalibrationError))
-
-
-def parse_free(text: str, where: str = "--free", why: str = "") -> FreeParameter:
-    """``"fluid.bulk_modulus[0.5 GPa:1.45 GPa]"`` (``log:`` prefix inside the brackets for a log scale)."""
-    s = text.strip()
-    if "[" not in s or not s.endswith("]"):
-        raise CalibrationError(
-            where,
-            s,
-            "expected KEY[lo:hi]",
-            'e.g. fluid.bulk_modulus["0.5 GPa":"1.45 GPa"] or fluid.bulk_modulus[0.5 GPa:1.45 GPa]',
-        )
-    key, rng = s[:-1].split("[", 1)
-    key = key.strip()
-    log = False
-    if rng.startswith("log:"):
-        log, rng = True, rng[4:]
-    parts = [p.strip().strip('"').strip("'") for p in rng.split(":")]
-    if len(parts) != 2:
-        raise CalibrationError(where, key, f"bounds {rng!r}: expected lo:hi", "e.g. [0.5 GPa:1.45 GPa]")
-    return _free(where, key, parts[0], parts[1], why, log)
-
-
-def _free(where: str, key: str, lo_raw: Any, hi_raw: Any, why: str, log: bool) -> FreeParameter:
-    lo, hi = _si(where, key, lo_raw), _si(where, key, hi_raw)
-    if not lo < hi:
-        raise CalibrationError(where, key, f"bounds {lo_raw!r}:{hi_raw!r} must satisfy lo < hi", "finite lo < hi")
-    if log and lo <= 0:
-        raise CalibrationError(where, key, "a log scale needs lo > 0", "lo > 0")
-    return FreeParameter(key, lo, hi, why, log)
-
-
-# ----------------------------------------------------------------------------- metric targets
-# the metrics a metric target may name: entries of the one registry (hydrorig.analysis.registry)
-METRICS = (
-    "rise_time",
-    "rise_time_10_90",
-    "percent_overshoot",
-    "overshoot",
-    "undershoot_percent",
-    "settling_time",
-    "final",
-    "peak",
-    "peak_time",
-    "mean",
-    "max",
-    "min",
-    "limit_cycle",
-)
-assert all(m in _REGISTRY for m in METRICS)
-
-
-@dataclass(frozen=True)
-class MetricTarget:
-    """A measured metric of one scenario run: ``metric`` of ``column`` after the command's step."""
-
-    name: str
-    scenario: str
-    keys: Mapping[str, Any]
-    metric: str
-    column: str
-    value: float
-    tolerance: float
-    relative: bool = True
-    weight: float = 1.0
-    window: tuple[float, float] | None = None
-
-    def residual(self, sim: float) -> float:
-        if sim is None or not math.isfinite(sim):
-            return R_CLIP
-        scale = self.tolerance * (abs(self.value) if self.relative else 1.0)
-        return max(-R_CLIP, min(R_CLIP, (sim - self.value) / scale)) if scale > 0 else 0.0
-
-
-def metric_of(result, target: MetricTarget) -> float:
-    """Evaluate ``target.metric`` on a :class:`~hydrorig.Result` (SI; the step is the command's first change),
-    by the registry's definition (:mod:`hydrorig.analysis.registry`): step metrics with the final value
-    the Eq 2.1 mean over the window (default: the second half of the post-step record); ``mean``,
-    ``max``, ``min`` over the window, both ends included; ``limit_cycle`` from the window's start
-    to the end of the record.  Raises ValueError when the metric cannot be computed."""
-    from ..analysis.registry import MetricSpec, measure
-
-    sc = result.scenario
-    t = result.t
-    ts = [x for x, a, b in zip(sc.command_times[1:], sc.command_values, sc.command_values[1:]) if a != b]
-    t_step = ts[0] if ts else sc.command_times[0]
-    w0, w1 = target.window or (t_step + 0.5 * (t[-1] - t_step), t[-1])
-    name = target.metric
-    if name in ("mean", "max", "min"):
-        # the last sample at or before w1 is inside: half a period past it
-        spec = MetricSpec(
-            name, name, column=target.column, window=(("abs", w0), ("abs", w1 + 0.5 * float(t[1] - t[0])))
-        )
-    elif name == "limit_cycle":
-        spec = MetricSpec(name, name, column=target.column, window=(("abs", w0), ("abs", float(t[-1]))))
-    else:
-        spec = MetricSpec(name, name, column=target.column, t_step=t_step, final_window=(w0, t[-1] + 1e-9))
-    vals, notes = measure(result, (spec,))
-    if notes:
-        raise ValueError(notes[0])
-    return float(vals[name])
-
-
-@dataclass(frozen=True)
-class Limit:
-    """A constraint on experiment series: every point of ``series`` must stay <= ``max``
-    (e.g. no limit cycle, ``limit_cycle <= 0.5``); each point over it costs ``weight``."""
-
-    name: str
-    experiment: str
-    series: tuple[str, ...]
-    max: float
-    weight: float = 5.0
-
-
-# ----------------------------------------------------------------------------- the target spec
-@dataclass
-class TargetSpec:
-    """A parsed targets file (module docstring)."""
-
-    origin: str = "python"
-    base: str = "thesis"
-    fixed: dict[str, dict[str, Any]] = field(default_factory=dict)
-    free: list[FreeParameter] = field(default_factory=list)
-    basis: tuple[str, ...] = ("prediction",)
-    claims: tuple[str, ...] = ()
-    exclude: tuple[str, ...] = ()
-    experiments: dict[str, dict[str, Any]] = field(default_factory=dict)
-    holdout_experiments: dict[str, dict[str, Any]] = field(default_factory=dict)
-    holdout_claims: tuple[str, ...] = ()
-    metrics: list[MetricTarget] = field(default_factory=list)
-    limits: list[Limit] = field(default_factory=list)
-    weights: dict[str, float] = field(default_factory=dict)
-    maxiter: int = 10
-    popsize: int = 4
-    seed: int = 1
-    local: bool = True
-    description: str = ""
-    recalibrate_amplifier: bool = False
-    loss: str = "squared"
-
-    @property
-    def uses_claims(self) -> bool:
-        return bool(self.claims)
-
-
-_CAL_KEYS = {
-    "base",
-    "basis",
-    "claims",
-    "exclude",
-    "maxiter",
-    "popsize",
-    "seed",
-    "local",
-    "description",
-    "weights",
-    "recalibrate_amplifier",
-    "loss",
-}
-
-
-def load_targets(path: str | Path) -> TargetSpec:
-    """Read and check a targets file; one :class:`CalibrationError` names the file and key."""
-    label = str(path)
-    from ..params.loader import read_toml
-
-    data = read_toml(path, label, "a targets TOML file (docs/identify.md)", CalibrationError)
-    known = {"calibration", "fixed", "free", "experiments", "holdout", "target", "limit"}
-    for k in data:
-        if k not in known:
-            raise CalibrationError(label, k, "unknown section", "sections: " + ", ".join(sorted(known)))
-    cal = data.get("calibration", {})
-    for k in cal:
-        if k not in _CAL_KEYS:
-            raise CalibrationError(label, f"calibration.{k}", "unknown key", "keys: " + ", ".join(sorted(_CAL_KEYS)))
-    spec = TargetSpec(origin=label)
-    spec.base = str(cal.get("base", "thesis"))
-    spec.basis = tuple(cal.get("basis", ["prediction"]))
-    spec.claims = tuple(cal.get("claims", []))
-    spec.exclude = tuple(cal.get("exclude", []))
-    spec.maxiter = int(cal.get("maxiter", 10))
-    spec.popsize = int(cal.get("popsize", 4))
-    spec.seed = int(cal.get("seed", 1))
-    spec.local = bool(cal.get("local", True))
-    spec.description = str(cal.get("description", ""))
-    spec.recalibrate_amplifier = bool(cal.get("recalibrate_amplifier", False))
-    spec.loss = str(cal.get("loss", "squared"))
-    if spec.loss not in LOSSES:
-        raise CalibrationError(label, "calibration.loss", f"unknown loss {spec.loss!r}", "one of " + ", ".join(LOSSES))
-    spec.weights = {str(k): float(v) for k, v in (cal.get("weights") or {}).items()}
-    for key, raw in (data.get("fixed") or {}).items():
-        if key not in SPECS:
-            _si(f"{label} [fixed]", key, 0.0)
-        if not isinstance(raw, Mapping) or "value" not in raw:
-            raise CalibrationError(
-                label, f"fixed.{key}", "expected { value = ..., why = ... }", "a value and its justification"
-            )
-        if not str(raw.get("why", "")).strip():
-            raise CalibrationError(label, f"fixed.{key}", "a held deviation needs its justification", 'why = "..."')
-        spec.fixed[key] = {"value": raw["value"], "why": str(raw["why"])}
-    for key, raw in (data.get("free") or {}).items():
-        if not isinstance(raw, Mapping) or "lo" not in raw or "hi" not in raw:
-            raise CalibrationError(
-                label, f"free.{key}", "expected { lo = ..., hi = ..., why = ... }", "bounds and a justification"
-            )
-        spec.free.append(
-            _free(f"{label} [free]", key, raw["lo"], raw["hi"], str(raw.get("why", "")), bool(raw.get("log", False)))
-        )
-    spec.experiments = {str(k): dict(v) for k, v in (data.get("experiments") or {}).items()}
-    ho = data.get("holdout") or {}
-    spec.holdout_experiments = {str(k): dict(v) for k, v in (ho.get("experiments") or {}).items()}
-    spec.holdout_claims = tuple(ho.get("claims", []))
-    for i, t in enumerate(data.get("limit") or []):
-        where = f"{label} [[limit]] #{i + 1}"
-        try:
-            ser = t["series"]
-            spec.limits.append(
-                Limit(
-                    str(t.get("name", f"limit {i + 1}")),
-                    str(t["experiment"]),
-                    tuple([ser] if isinstance(ser, str) else ser),
-                    float(t["max"]),
-                    float(t.get("weight", 5.0)),
-                )
-            )
-        except KeyError as exc:
-            raise CalibrationError(
-                where, str(exc.args[0]), "missing key", "experiment, series, max (weight, name)"
-            ) from None
-    for i, t in enumerate(data.get("target") or []):
-        where = f"{label} [[target]] #{i + 1}"
-        try:
-            name = str(t.get("name", f"target {i + 1}"))
-            metric = t["metric"]
-            if metric not in METRICS:
-                raise CalibrationError(where, "metric", f"unknown metric {metric!r}", "one of " + ", ".join(METRICS))
-            col = str(t.get("column", "motor_speed_rad_s"))
-            from ..engine.result import COLUMNS
-
-            if col not in COLUMNS:
-                raise CalibrationError(
-                    where, "column", f"unknown column {col!r}", "a result column: " + ", ".join(COLUMNS)
-                )
-            unit = _metric_unit(metric, col)
-            value = to_si(t["value"], unit) if isinstance(t["value"], str) else float(t["value"])
-            tol_raw = t.get("tolerance", 0.1)
-            relative = not isinstance(tol_raw, str)
-            tol = float(tol_raw) if relative else to_si(tol_raw, unit)
-            win = t.get("window")
-            window = (to_si(win[0], "s"), to_si(win[1], "s")) if win else None
-            spec.metrics.append(
-                MetricTarget(
-                    name,
-                    str(t.get("scenario", "standard-step")),
-                    dict(t.get("set", {})),
-                    metric,
-                    col,
-                    value,
-                    tol,
-                    relative,
-                    float(t.get("weight", 1.0)),
-                    window,
-                )
-            )
-        except KeyError as exc:
-            raise CalibrationError(
-                where, str(exc.args[0]), "missing key", "name, scenario, set, metric, column, value, tolerance"
-            ) from None
-        except UnitError as exc:
-            raise CalibrationError(where, "value", str(exc), "a quantity in the metric's unit") from None
-    return spec
-
-
-def _metric_unit(metric: str, column: str) -> str:
-    """The unit a target's value is written in: the registry's unit of the metric (% as a plain number)."""
-    u = _REGISTRY[metric].unit_for(column)
-    return "dimensionless" if u in ("", "%") else u
 
 
 # ----------------------------------------------------------------------------- evaluation
@@ -572,7 +247,7 @@ class Problem:
     # -- targets
     def claims(self) -> list[dict]:
         if self._claims is None:
-            from ..report.claims import load_claims
+            from ..claims import load_claims
 
             rows = load_claims()
             sel = [
@@ -653,8 +328,8 @@ class Problem:
         }
 
     def evaluate(self, u: Sequence[float], split: str = "fit", *, pset: ParameterSet | None = None) -> Evaluation:
+        from ..claims import evaluate_claims
         from ..experiments import run_experiment
-        from ..report.claims import evaluate_claims
 
         t0 = time.perf_counter()
         ps = pset if pset is not None else self.pset(u)
@@ -732,8 +407,8 @@ def _eval_split(problem: Problem, u, split: str) -> Evaluation:
 
 # what an evaluation imports: loaded once in the fork server of the local pool
 PRELOAD = (
-    "hydrorig.identify.calibrate",
-    "hydrorig.report.claims",
+    "hydrorig.calibration.fit",
+    "hydrorig.claims",
     "hydrorig.experiments.procedures",
     "hydrorig.tuning",
 )

@@ -5,7 +5,7 @@ Two kinds, as in the thesis: time histories (Figures 3.7, 4.3, 4.6, 4.10, 4.11, 
 marker and the average as a line (Figures 3.8, 3.9, 5.4-5.8, 5.10).  Points where the run
 limit-cycled are drawn hollow and labelled, so a number that is not a settled response's is
 never shown as if it were.  The thesis's published values are drawn in grey from
-``data/claims.csv`` (:mod:`hydrorig.report.published`: bands, dashed lines, diamonds, event
+``data/claims.csv`` (:mod:`hydrorig.plotting.published`: bands, dashed lines, diamonds, event
 lines, notes); each PNG carries its caption (``Description``) and the claims it draws
 (``hydrorig.published``) as text metadata, which the report reads.
 """
@@ -21,7 +21,7 @@ import numpy as np
 
 from ..io import atomic_path
 from . import published as pub
-from .figures import _mpl
+from .backend import pyplot
 
 __all__ = [
     "save",
@@ -63,9 +63,9 @@ def save(fig, path: str | Path | None, *, caption: str = "") -> Path | None:
     The image is rendered by matplotlib, then reduced to an adaptive palette of
     :data:`PALETTE_COLORS` colours (about a third of the RGBA file's size).  Text metadata:
     ``Title`` (the suptitle), ``Description`` (``caption``: what the figure shows) and
-    ``hydrorig.published`` (the claims it draws, :func:`hydrorig.report.published.draw`).
+    ``hydrorig.published`` (the claims it draws, :func:`hydrorig.plotting.published.draw`).
     """
-    plt = _mpl()
+    plt = pyplot()
     if path is None:
         plt.close(fig)
         return None
@@ -156,12 +156,12 @@ def metric_panels(
 
     Each panel: ``{"ylabel": str, "curves": [{"label", "per_repeat" (points x repeats) or "y",
     "lc" (bool per point), "color", "marker" (None: a line only), "ls"}], "overlays": [published
-    values, :mod:`hydrorig.report.published`], "legend": bool, "legend_loc": a location or
+    values, :mod:`hydrorig.plotting.published`], "legend": bool, "legend_loc": a location or
     'outside', "title", "ylim", "fallback_ylim"}``.  Every repeated test is a marker, the
     average a line; points where the run limit-cycled are hollow (and clipped to the plot's
     edge if far off).
     """
-    plt = _mpl()
+    plt = pyplot()
     n = len(panels)
     nrows = int(np.ceil(n / ncols))
     fig, axes = plt.subplots(
@@ -245,7 +245,7 @@ def time_panels(
     "xlim", "ylim", "title", "legend", "legend_loc" (a location or 'outside'), "xlabel",
     "overlays": [published values]}``.  Every panel's x axis is labelled (``xlabel`` unless the
     panel names its own); with ``sharex`` only the bottom row."""
-    plt = _mpl()
+    plt = pyplot()
     n = len(panels)
     nrows = int(np.ceil(n / ncols))
     fig, axes = plt.subplots(

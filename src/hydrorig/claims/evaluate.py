@@ -45,19 +45,18 @@ interpolation, so fitted too) or ``predicted`` (neither).  The predicted score i
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
 import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ..tables import load_claims
+from .targets import find_targets, load_targets
 
 __all__ = [
     "CLAIM_COLUMNS",
@@ -169,17 +168,6 @@ class Judgement:
     note: str
     value: float | None = None
     pinned: str = ""
-
-
-# --------------------------------------------------------------------------- claims file
-def load_claims(path=None) -> list[dict]:
-    """The published claims (package data ``hydrorig/data/claims.csv`` unless ``path``)."""
-    if path is None:
-        text = (resources.files("hydrorig") / "data" / "claims.csv").read_text()
-    else:
-        with open(path) as fh:
-            text = fh.read()
-    return list(csv.DictReader(io.StringIO(text)))
 
 
 # --------------------------------------------------------------------------- verdict rules
@@ -1380,18 +1368,6 @@ def _chosen_for(pset, claims: Sequence[dict]) -> dict[str, list[tuple[str, bool]
     return out
 
 
-def _find_targets(name: str, pset) -> Path | None:
-    cands = [Path(name)]
-    if pset is not None and pset.origin:
-        cands.append(Path(pset.origin).parent / name)
-    for pkg in ("hydrorig.identify", "hydrorig.params"):
-        try:
-            cands.append(Path(str(resources.files(pkg) / "data" / name)))
-        except (ModuleNotFoundError, TypeError):  # pragma: no cover
-            pass
-    return next((p for p in cands if p.is_file()), None)
-
-
 def _single_point(claim: dict) -> float | None:
     """The claim's one operating point in MPa ('5.18 MPa', 'flywheel 3.45 MPa'), or None."""
     m = re.match(r"^\s*(?:flywheel\s+)?([0-9.]+)\s*MPa\s*$", claim.get("condition", ""))
@@ -1408,12 +1384,10 @@ def targets_of(pset) -> list[dict]:
     names = sorted({m.group(1) for src in pset.sources.values() for m in _TARGETS_REF.finditer(src or "")})
     out = []
     for name in names:
-        path = _find_targets(name, pset)
+        path = find_targets(name, pset)
         if path is None:
             out.append({"path": name, "spec": None, "used": False, "why": f"targets file {name} not found"})
             continue
-        from ..identify.calibrate import load_targets
-
         spec = load_targets(path)
         changed = [f.key for f in spec.free if f"({name}" not in pset.sources.get(f.key, "")]
         out.append(

@@ -3,7 +3,7 @@
 import pytest
 
 import hydrorig as hr
-from hydrorig.identify.calibrate import (
+from hydrorig.calibration import (
     CalibrationError,
     FreeParameter,
     MetricTarget,
@@ -109,7 +109,7 @@ def test_parse_free_and_bad_targets(tmp_path):
 def test_shipped_targets_file_parses():
     from importlib import resources
 
-    path = resources.files("hydrorig.identify") / "data" / "thesis-calibration.toml"
+    path = resources.files("hydrorig.calibration") / "data" / "thesis-calibration.toml"
     spec = load_targets(str(path))
     assert spec.uses_claims and spec.basis == ("prediction",) and len(spec.free) >= 3
     assert all(f.why for f in spec.free) and all(v["why"] for v in spec.fixed.values())
@@ -124,9 +124,9 @@ def test_split_judges_a_trend_only_on_three_points():
     (1.725, 5.175 MPa only); F39-trend (0-13.8 MPa) is both."""
     from importlib import resources
 
-    from hydrorig.identify.calibrate import Problem
+    from hydrorig.calibration import Problem
 
-    spec = load_targets(str(resources.files("hydrorig.identify") / "data" / "thesis-calibration.toml"))
+    spec = load_targets(str(resources.files("hydrorig.calibration") / "data" / "thesis-calibration.toml"))
     pb = Problem(spec)
     claims = {c["claim_id"]: c for c in pb.claims()}
     assert pb.in_split(claims["F38-trend"], "fit") and not pb.in_split(claims["F38-trend"], "holdout")

@@ -2,7 +2,7 @@
 
 Each overlay is built from a row of ``data/claims.csv`` (never from a number typed into the
 plotting code), drawn in grey (bands, dashed lines, diamond markers, dotted event lines, a
-note in the panel's corner) and registered on the figure, so that :func:`~hydrorig.report.plots.save`
+note in the panel's corner) and registered on the figure, so that :func:`~hydrorig.plotting.plots.save`
 writes the claim ids it shows into the PNG's metadata (``hydrorig.published``) and the report
 can say, under each figure, which published values it carries.  For example::
 
@@ -22,6 +22,8 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
+
+from ..tables import load_claims
 
 __all__ = [
     "Overlay",
@@ -52,8 +54,6 @@ BAND = "0.86"
 
 @lru_cache(maxsize=1)
 def _claims() -> dict[str, dict]:
-    from .claims import load_claims
-
     return {c["claim_id"]: c for c in load_claims()}
 
 
