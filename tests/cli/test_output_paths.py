@@ -104,7 +104,17 @@ def commands(inp: dict[str, str]) -> dict[str, tuple[list[str], dict[str, tuple[
         "experiment run": (["experiment", "run", "pump-step", "--quick", "--data", "none"], {"--out": ("dir", "exp")}),
         "export fmu": (["export", "fmu", "--source-only"], {"--out": ("file", "m.fmu")}),
         "study architectures": (
-            ["study", "architectures", "--short", "--circuits", "pump-controlled", "--task", "step", "--load", "constant"],
+            [
+                "study",
+                "architectures",
+                "--short",
+                "--circuits",
+                "pump-controlled",
+                "--task",
+                "step",
+                "--load",
+                "constant",
+            ],
             {"--out": ("dir", "study")},
         ),
     }
@@ -232,6 +242,59 @@ def test_read_only_folder(tmp_path, monkeypatch, command, option):
         assert "not writable" in res.output
     finally:
         ro.chmod(0o755)
+
+
+@pytest.mark.parametrize("command,option", _cases())
+def test_read_only_folder_for_any_user(tmp_path, monkeypatch, command, option):
+    """The same check where the user may write anywhere (root, as on CI): the folder is reported
+    not writable by the operating system's access check, which the command asks before it runs."""
+    work = tmp_path / "w"
+    _inputs(work / "in")
+    ro = work / "ro"
+    ro.mkdir()
+    real = os.access
+
+    def access(path, mode, *a, **k):
+        if Path(path).absolute() == ro.absolute() and mode & os.W_OK:
+            return False
+        return real(path, mode, *a, **k)
+
+    monkeypatch.setattr(os, "access", access)
+    bad = ro / "x"
+    before = _tree(work)
+    res = _invoke(work, command, option, bad, monkeypatch)
+    _assert_refused(res, bad, before, work)
+    assert "not writable" in res.output and str(ro) in res.output
+
+
+@pytest.mark.parametrize(
+    "command,option",
+    [("simulate", "--out"), ("tune zn", "--out"), ("identify sensor", "--out"), ("experiment run", "--out")],
+)
+def test_permission_denied_at_the_write(tmp_path, monkeypatch, command, option):
+    """Permission lost while the command ran (the folder's mode changed under it): the rename of
+    the finished file is refused; one message names the path and nothing is left behind."""
+    work = tmp_path / "w"
+    inp = _inputs(work / "in")
+    _, good = commands(inp)[command][1][option]
+    target = work / "locked" / good
+    real = os.replace
+
+    def denied(src, dst, *a, **k):
+        if str(dst).startswith(str(work / "locked")):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(dst))
+        return real(src, dst, *a, **k)
+
+    monkeypatch.setattr(os, "replace", denied)
+    before = _tree(work)
+    res = _invoke(work, command, option, target, monkeypatch)
+    assert res.exit_code == 2, res.output
+    assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
+    assert "Traceback" not in res.output
+    assert res.output.count("error:") == 1 and "Permission denied" in res.output, res.output
+    line = next(ln for ln in res.output.splitlines() if "error:" in ln)
+    assert str(work / "locked") in line, line
+    assert _tree(work) == before, "something was left behind"
 
 
 # --------------------------------------------------------------------------- a full disk
