@@ -143,7 +143,7 @@ def summarize(
         raise ValueError(f"step time {ts:g} s is outside the record [{t[0]:g}, {t[-1]:g}) s")
     dt = sample_period(t)
     w = steady_window or (ts + 0.75 * (t[-1] - ts), float(t[-1] + dt))
-    steady = x[window_mask(t, *w, min_len=2)]
+    steady = x[window_mask(t, w[0], w[1], min_len=2)]
     xss, sig = steady_state(steady), rms_ripple(steady)
     i0 = int(np.searchsorted(t, ts - 1e-9 * dt, side="left"))
     if i0 == 0:

@@ -323,12 +323,12 @@ def _num_literal(value: Any) -> tuple[str, str] | None:
         text = str(abs(v)) + ("LL" if abs(v) >= 2**31 else "")
         return (f"(-{text})" if v < 0 else text), "int"
     if isinstance(value, (float, np.floating)):
-        v = float(value)
-        if math.isnan(v):
+        x = float(value)
+        if math.isnan(x):
             return "NAN", "double"
-        if math.isinf(v):
-            return ("INFINITY" if v > 0 else "(-INFINITY)"), "double"
-        text = repr(v)  # shortest round-trip repr: exact in C too
+        if math.isinf(x):
+            return ("INFINITY" if x > 0 else "(-INFINITY)"), "double"
+        text = repr(x)  # shortest round-trip repr: exact in C too
         if "." not in text and "e" not in text:
             text += ".0"
         return (f"({text})" if text.startswith("-") else text), "double"
@@ -612,6 +612,12 @@ class _FunctionPrinter:
             return node.id
         return None
 
+    def len_name(self, array: str) -> str:
+        """The C name of array parameter ``array``'s length (set wherever :meth:`_scan` saw it read)."""
+        name = self.pmap[array].len_name
+        assert name is not None, array
+        return name
+
     def _call_target(self, node: ast.Call) -> Any:
         ok, obj = self.resolve(node.func)
         if not ok:
@@ -636,22 +642,23 @@ class _FunctionPrinter:
                                 self.array_len.add(an)
                             if p.writable:
                                 self.array_write.add(an)
-                elif obj is builtins.len and node.args and self.array_name(node.args[0]):
-                    self.array_len.add(node.args[0].id)
-            elif isinstance(node, ast.Attribute) and self.array_name(node.value) and node.attr in ("shape", "size"):
-                self.array_len.add(node.value.id)
-            elif isinstance(node, ast.Subscript) and self.array_name(node.value):
+                elif obj is builtins.len and node.args and (an := self.array_name(node.args[0])):
+                    self.array_len.add(an)
+            elif (
+                isinstance(node, ast.Attribute)
+                and (an := self.array_name(node.value))
+                and node.attr in ("shape", "size")
+            ):
+                self.array_len.add(an)
+            elif isinstance(node, ast.Subscript) and (an := self.array_name(node.value)):
                 idx = _const_int(node.slice)
                 if idx is not None and idx < 0:
-                    self.array_len.add(node.value.id)
+                    self.array_len.add(an)
                 if isinstance(node.ctx, ast.Store):
-                    self.array_write.add(node.value.id)
-            elif (
-                isinstance(node, ast.AugAssign)
-                and isinstance(node.target, ast.Subscript)
-                and self.array_name(node.target.value)
-            ):
-                self.array_write.add(node.target.value.id)
+                    self.array_write.add(an)
+            elif isinstance(node, ast.AugAssign) and isinstance(node.target, ast.Subscript):
+                if an := self.array_name(node.target.value):
+                    self.array_write.add(an)
 
     def bind_args(self, node: ast.Call, pf: Callable) -> tuple[Callable, dict[str, ast.AST]]:
         """Map a call's arguments onto the callee's positional parameters (constant defaults filled)."""
@@ -671,7 +678,7 @@ class _FunctionPrinter:
         for p, a in zip(params, node.args):
             bound[p.name] = a
         for k in node.keywords:
-            if k.arg not in sig.parameters or k.arg in bound:
+            if k.arg is None or k.arg not in sig.parameters or k.arg in bound:  # (None refused above)
                 raise self.err(node, f"bad keyword argument {k.arg} for {pf.__qualname__}", "call")
             bound[k.arg] = k.value
         for p in params:
@@ -742,7 +749,7 @@ class _FunctionPrinter:
                             out[t.id] = n_out
                         else:
                             plain.add(t.id)
-            elif isinstance(node, (ast.AugAssign, ast.For)) and isinstance(getattr(node, "target", None), ast.Name):
+            elif isinstance(node, (ast.AugAssign, ast.For)) and isinstance(node.target, ast.Name):
                 plain.add(node.target.id)
         both = (set(out) & plain) | (set(out) & set(self.param_names))
         if both:
@@ -862,10 +869,11 @@ class _FunctionPrinter:
         if isinstance(s, ast.AnnAssign):
             if s.value is None:
                 return []
-            targets = [s.target]
+            targets: list[ast.expr] = [s.target]
         else:
             targets = s.targets
         value = s.value
+        assert value is not None  # a bare annotation returned above
         out: list[str] = []
         first, rest = targets[0], targets[1:]
         if isinstance(first, ast.Tuple):
@@ -873,7 +881,10 @@ class _FunctionPrinter:
         elif isinstance(first, ast.Name) and first.id in self.tuple_locals:
             if rest:
                 raise self.unsupported(rest[0], "chained tuple assignment")
+            # a tuple local only ever holds the result of a tuple-returning call (_tuple_locals)
+            assert isinstance(value, ast.Call)
             pf = _py_function(self._call_target(value))
+            assert pf is not None
             return [f"{self.call_user(value, pf, extra=self.cnames[first.id])};"]
         else:
             out.append(self.store(first, self.expr(value)[0]) + ";")
@@ -923,6 +934,7 @@ class _FunctionPrinter:
 
     def ret(self, s: ast.Return) -> list[str]:
         v = s.value
+        assert v is not None  # a bare return is refused by _return_arity
         if self.n_out == 0:
             code, ty = self.expr(v)
             return [f"return {code};"]
@@ -935,7 +947,10 @@ class _FunctionPrinter:
             for i, code in enumerate(temps):
                 out.append(f"{self.out_name}[{i}] = {code};")
             return out + ["return;"]
+        # with n_out > 0, every return is a tuple or a tuple-returning call (_return_arity)
+        assert isinstance(v, ast.Call)
         pf = _py_function(self._call_target(v))
+        assert pf is not None
         return [f"{self.call_user(v, pf, extra=self.out_name)};", "return;"]
 
     def for_range(self, s: ast.For, depth: int) -> list[str]:
@@ -1008,8 +1023,8 @@ class _FunctionPrinter:
                 return self.cnames[node.id], self.types.get(node.id, "double")
             return self.global_value(node)
         if isinstance(node, ast.Attribute):
-            if isinstance(node.value, ast.Name) and self.array_name(node.value) and node.attr == "size":
-                return self.pmap[node.value.id].len_name, "int"
+            if (an := self.array_name(node.value)) and node.attr == "size":
+                return self.len_name(an), "int"
             return self.global_value(node)
         if isinstance(node, ast.Subscript):
             return self.subscript(node)
@@ -1037,8 +1052,8 @@ class _FunctionPrinter:
         if isinstance(node, ast.BoolOp):
             vals = [self.expr(v) for v in node.values]
             if all(t == "bool" for _, t in vals):
-                op = " && " if isinstance(node.op, ast.And) else " || "
-                return "(" + op.join(c for c, _ in vals) + ")", "bool"
+                sep = " && " if isinstance(node.op, ast.And) else " || "
+                return "(" + sep.join(c for c, _ in vals) + ")", "bool"
             code = vals[0][0]  # Python value semantics: a and b -> b if a else a
             for c, _ in vals[1:]:
                 code = f"({code} ? {c} : {code})" if isinstance(node.op, ast.And) else f"({code} ? {code} : {c})"
@@ -1074,10 +1089,10 @@ class _FunctionPrinter:
                     "subscript",
                 )
             return f"{self.cnames[v.id]}[{c % n}]", "double"
-        if isinstance(v, ast.Attribute) and self.array_name(v.value) and v.attr == "shape":
+        if isinstance(v, ast.Attribute) and (an := self.array_name(v.value)) and v.attr == "shape":
             if _const_int(node.slice) not in (0, -1):
                 raise self.err(node, "unsupported construct: shape of a dimension other than the first", "shape")
-            return self.pmap[v.value.id].len_name, "int"
+            return self.len_name(an), "int"
         an = self.array_name(v)
         if an is not None:
             if isinstance(node.slice, (ast.Slice, ast.Tuple)):
@@ -1092,13 +1107,14 @@ class _FunctionPrinter:
         ok, obj = self.resolve(v)
         if ok and isinstance(obj, tuple):
             c = _const_int(node.slice)
-            if c is None or not -len(obj) <= c < len(obj) or _num_literal(obj[c]) is None:
+            lit = _num_literal(obj[c]) if c is not None and -len(obj) <= c < len(obj) else None
+            if lit is None:
                 raise self.err(
                     node,
                     "unsupported construct: global tuple indexed by something other than a constant in range",
                     "subscript",
                 )
-            return _num_literal(obj[c])
+            return lit
         raise self.unsupported(node, "subscript of something other than an array parameter")
 
     def binop(self, node: ast.BinOp, where: ast.AST) -> tuple[str, str]:
@@ -1129,18 +1145,20 @@ class _FunctionPrinter:
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
             v = self.const_float(node.operand)
             return None if v is None else (-v if isinstance(node.op, ast.USub) else v)
+        value: Any
         if isinstance(node, ast.Constant):
-            v = node.value
+            value = node.value
         elif isinstance(node, (ast.Name, ast.Attribute)):
             try:
-                ok, v = self.resolve(node)
+                ok, value = self.resolve(node)
             except CPrintError:
                 return None
             if not ok:
                 return None
         else:
             return None
-        return float(v) if isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) else None
+        ok_type = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+        return float(value) if ok_type else None
 
     def power(self, left: ast.AST, right: ast.AST, result_int: bool = True) -> tuple[str, str]:
         """``**`` as numba compiles it: integer exponents by square-and-multiply, float ones through
@@ -1189,8 +1207,8 @@ class _FunctionPrinter:
         if any(isinstance(a, ast.Starred) for a in node.args):
             raise self.unsupported(node, "starred arguments")
         if obj is builtins.len:
-            if len(node.args) == 1 and self.array_name(node.args[0]):
-                return self.pmap[node.args[0].id].len_name, "int"
+            if len(node.args) == 1 and (an := self.array_name(node.args[0])):
+                return self.len_name(an), "int"
             raise self.err(node, "unsupported construct: len() of something other than an array parameter", "len")
         args = [self.expr(a) for a in node.args]
         n = len(args)
@@ -1255,7 +1273,7 @@ class _FunctionPrinter:
                     raise self.err(arg, "writable array passed from a read-only one", "array argument")
                 parts.append(mine.c_name)
                 if p.len_name:
-                    parts.append(mine.len_name)
+                    parts.append(self.len_name(an))
             else:
                 if self.array_name(arg):
                     raise self.err(arg, f"unsupported construct: array passed for scalar {p.name}", "array argument")
@@ -1287,7 +1305,7 @@ def _const_int(node: ast.AST) -> int | None:
     return None
 
 
-def _load(target: ast.AST) -> ast.AST:
+def _load(target: ast.expr) -> ast.expr:
     """The Load-context twin of an assignment target."""
     if isinstance(target, ast.Name):
         return ast.copy_location(ast.Name(target.id, ast.Load()), target)

@@ -225,7 +225,7 @@ def declare(opts: Options) -> Component:
         rate = Equation(current_rate_voltage_amplifier_limited, ("d_i",))
     else:
         rate = Equation(current_rate_voltage_amplifier, ("d_i",))
-    eqs = (Equation(drive_torque, ("torque",)), rate)
+    eqs: tuple[Equation, ...] = (Equation(drive_torque, ("torque",)), rate)
     if current:
         # T_e(P) at the pressure of each evaluation (a smooth function of the state)
         eqs += (Equation(inverse_time_constant, ("inv_te",)),)

@@ -107,7 +107,7 @@ class Component:
     """A part of a circuit, declared (module docstring)."""
 
     type: str
-    doc: str
+    doc: str | None  # the declaring function's docstring (None under python -OO)
     params: tuple[Param, ...] = ()
     states: tuple[State, ...] = ()
     ports: tuple[Port, ...] = ()

@@ -101,7 +101,7 @@ def declare(opts: Options) -> Component:
 
 def declare_load(opts: Options) -> Component:
     """RV2 at the motor outlet (Section 5.1.3): the pressure it makes at the motor's flow."""
-    params = (Param("setting", "load.backpressure", "Pa", "the load: RV2's setting"),) + _COMMON
+    params: tuple[Param, ...] = (Param("setting", "load.backpressure", "Pa", "the load: RV2's setting"),) + _COMMON
     if opts.friction == "tanh":
         params += (
             Param("dm", "hydraulic_motor.displacement", "m^3/rad", "flow scale of the smoothing"),
@@ -117,7 +117,7 @@ def declare_load(opts: Options) -> Component:
             d["q_eps"] = v["dm"] * v["eps"]
         return d
 
-    derived = (Param("k", None, "m^3/(s*Pa)"), Param("resistance", None, "Pa*s/m^3"))
+    derived: tuple[Param, ...] = (Param("k", None, "m^3/(s*Pa)"), Param("resistance", None, "Pa*s/m^3"))
     if opts.friction == "tanh":
         derived += (Param("q_eps", None, "m^3/s"),)
     return Component(

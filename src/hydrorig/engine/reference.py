@@ -51,8 +51,8 @@ def simulate_reference(
     y = ss.vector(c)
     typical = {"rad": 0.35, "rad/s": 10.0, "A": 10.0, "Pa": 1e7, "m^3/s": 3e-4, "m^3/s^2": 0.1, "m^3": 1e-14}
     units = list(c.state_units)
-    for i, n in enumerate(c.state_names):
-        if n.endswith("omega") and n.startswith("motor"):
+    for i, name in enumerate(c.state_names):
+        if name.endswith("omega") and name.startswith("motor"):
             units[i] = "motor"
     scale = np.array(
         [

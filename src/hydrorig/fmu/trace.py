@@ -148,10 +148,10 @@ class Sym:
         return _bin(">=", self, o)
 
     def __eq__(self, o):
-        return _bin("==", self, o)  # type: ignore[override]
+        return _bin("==", self, o)
 
     def __ne__(self, o):
-        return _bin("!=", self, o)  # type: ignore[override]
+        return _bin("!=", self, o)
 
     __hash__ = object.__hash__
 

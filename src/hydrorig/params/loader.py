@@ -127,6 +127,7 @@ class ParameterSet:
         out = []
         for k, v in self.values.items():
             b = base.values.get(k)
+            assert b is not None, k  # every loaded set holds every key of the schema
             same = (
                 (v == b)
                 if isinstance(v, str) or isinstance(b, str)

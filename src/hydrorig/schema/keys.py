@@ -402,8 +402,8 @@ def suggest(
             return f"keys of [{section}]: " + ", ".join(same)
     if fallback is not None:
         return fallback
-    sections = sorted({k.split(".")[0] for k in names})
-    return "sections: " + ", ".join(sections) if any("." in k for k in names) else "one of " + ", ".join(names)
+    section_names = sorted({k.split(".")[0] for k in names})
+    return "sections: " + ", ".join(section_names) if any("." in k for k in names) else "one of " + ", ".join(names)
 
 
 # ----------------------------------------------------------------------------- registry
