@@ -22,6 +22,10 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
+import pyarrow as pa
+import pyarrow.parquet as pq
+from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
+
 from ..circuit.definition import load_circuit
 from ..io import atomic_path
 from ..params import SPECS as PARAM_SPECS
@@ -32,6 +36,7 @@ from .compare import OrderingCheck, published_efficiency, table_1_1_checks
 from .entries import Entry, circuit_available
 from .figures import LOSS_REFERENCE_MPA, duty_cycle_figure, loss_figure, pareto_figure, place_name
 from .run import NOT_AVAILABLE, RunSpec, StudyRun, scenario_of, task_file
+from .schedule import load_scheduled
 
 __all__ = ["write_table", "write_traces", "write_chapter", "CHAPTER", "largest_losses", "headline_rows"]
 
@@ -41,9 +46,6 @@ TITLE = "Beyond the thesis: architectures"
 
 def write_table(rows: Sequence[Mapping[str, Any]], out: Path) -> tuple[Path, Path]:
     """``architectures.csv`` and ``architectures.parquet`` (every row, every column)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     cols = list(rows[0]) if rows else []
     csv_path, pq_path = out / "architectures.csv", out / "architectures.parquet"
     with atomic_path(csv_path) as tmp:
@@ -66,9 +68,6 @@ def write_table(rows: Sequence[Mapping[str, Any]], out: Path) -> tuple[Path, Pat
 
 def write_traces(traces: Mapping[tuple[str, str], Mapping[str, Sequence[float]]], out: Path) -> Path | None:
     """The duty cycle's traces in one long Parquet table."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     if not traces:
         return None
     cols: dict[str, list] = {"entry": [], "load": []}
@@ -163,8 +162,6 @@ def _uri(path: Path) -> str:
 
 
 def _environment():
-    from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
-
     return Environment(
         loader=PackageLoader("hydrorig.study", "templates"),
         autoescape=select_autoescape(["html", "j2"]),
@@ -175,8 +172,6 @@ def _environment():
 
 
 def _tasks(short: bool, tasks: Sequence[str]) -> list[dict]:
-    from .schedule import load_scheduled
-
     out = []
     for t in tasks:
         path = task_file(t, short)

@@ -36,6 +36,7 @@ class OrderingCheck:
 
     @property
     def verdict(self) -> str:
+        """``holds``, ``holds in part``, ``does not hold`` or ``not checked``."""
         if self.note:
             return "not checked"
         if self.checked == 0:
@@ -46,6 +47,7 @@ class OrderingCheck:
 
     @property
     def text(self) -> str:
+        """The finding in words: where it holds and, with both efficiencies, where not."""
         if self.note:
             return self.note
         if self.checked == 0:
@@ -96,7 +98,8 @@ def _check(check: OrderingCheck, table: Mapping[str, Mapping[str, float]], avail
 def table_1_1_checks(
     rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry], available: set[str]
 ) -> tuple[list[OrderingCheck], list[OrderingCheck]]:
-    """(Table 1.1's pairwise orderings, pump control against each Table 1.1 circuit).
+    """(Table 1.1's pairwise orderings, pump control against each Table 1.1 circuit), checked on
+    the study's ``rows`` (efficiency: a fraction) for the ``entries``.
 
     ``available``: the entries whose circuit exists (the others are "not checked: circuit not
     available"); an ordering is checked where both entries ran."""

@@ -52,6 +52,7 @@ class Entry:
 
     @property
     def title(self) -> str:
+        """What tables and figures call the entry: its label, or its name."""
         return self.label or self.name
 
 
@@ -60,8 +61,8 @@ def _circuit_dir() -> Path:
 
 
 def circuit_available(name: str) -> bool:
-    """True when the circuit's definition file exists now (read at every call: circuits that
-    are added while a session runs count)."""
+    """True when the definition file of the circuit ``name`` exists now (read at every call:
+    circuits that are added while a session runs count)."""
     return (_circuit_dir() / f"{name}.toml").is_file()
 
 
@@ -114,13 +115,14 @@ def load_entries(path: str | Path | None = None) -> dict[str, Entry]:
 
 
 def allowed_names(entries: Mapping[str, Entry]) -> list[str]:
-    """What ``--circuits`` accepts: the entries, then the speed circuits that are not an entry's name."""
+    """What ``--circuits`` accepts: the names of ``entries``, then the speed circuits that are not an entry's name."""
     return list(entries) + [c for c in speed_circuits() if c not in entries]
 
 
 def resolve(names: Sequence[str] | None, entries: Mapping[str, Entry], option: str = "--circuits") -> list[Entry]:
     """The entries ``names`` asks for (entry names or plain circuit names; None or empty: every
-    entry); a name that is neither raises :class:`StudyError` naming the allowed ones."""
+    entry of ``entries``); a name that is neither raises :class:`StudyError` naming the allowed
+    ones, with ``option`` (the command-line option) as where it came from."""
     if not names:
         return list(entries.values())
     circuits = set(speed_circuits())

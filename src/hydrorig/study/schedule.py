@@ -95,8 +95,9 @@ def load_scheduled(
     path: str | Path, overrides: Mapping[str, Any] | None = None
 ) -> tuple[Scenario, Schedule | None, dict[str, Any]]:
     """A scenario file with an optional ``[schedule]`` table and an optional ``[study]`` table
-    -> (scenario at the first backpressure, schedule or None, the ``[study]`` table as written);
-    ``overrides`` as :func:`hydrorig.load_scenario`'s."""
+    -> (scenario at the first backpressure, schedule or None, the ``[study]`` table as written).
+
+    ``path``: the TOML file; ``overrides``: dotted keys, as :func:`hydrorig.load_scenario`'s."""
     path = Path(path)
     label = path.name
     data = dict(read_toml(path, label, "a scenario TOML file", ScenarioError))
@@ -213,7 +214,7 @@ def _merge_energy(parts: Sequence[dict], jumps: float) -> dict:
 
 
 def simulate_scheduled(sc: Scenario, schedule: Schedule | None) -> Result:
-    """Run ``sc`` with RV2's setting following ``schedule`` (None: one ordinary run).
+    """Run the scenario ``sc`` with RV2's setting following ``schedule`` (None: one ordinary run).
 
     The result has the whole run's samples (times from 0), the summed volumes and the merged
     energy account (its ``restart_jump`` [J] is the stored energy the restarts added; the
