@@ -84,7 +84,8 @@ def declare_scheduled(opts: ControllerOptions) -> Controller:
 
 
 def scheduled_gains(pressure_pa: float, pset) -> tuple[float, float, float]:
-    """Eqs 3.2-3.4 gains [V/rad, V/(rad s), V s/rad] of parameter set ``pset`` at a pressure [Pa]."""
+    """Eqs 3.2-3.4 gains (K_p [V/rad], K_i [V/(rad s)], K_d [V s/rad]) of parameter set ``pset``
+    at pump pressure ``pressure_pa`` [Pa]."""
     v = read_constants(declare_scheduled(ControllerOptions(pset)), ControllerOptions(pset))
     return scheduled_gains_c(
         float(pressure_pa), v["kp_a"], v["kp_b"], v["ki_a"], v["ki_b"], v["kd_c2"], v["kd_c1"], v["kd_c0"], v["p_max"]

@@ -122,12 +122,16 @@ class Measurement:
     sensors: Mapping[str, Sensor] = field(default_factory=lambda: dict(SENSORS))
 
     def with_(self, **kw) -> Measurement:
+        """A copy with the fields ``kw`` replaced."""
         return replace(self, **kw)
 
     def _rng(self, name: str) -> np.random.Generator:
         return np.random.default_rng([self.seed, sum(map(ord, name))])
 
     def measure(self, name: str, x: np.ndarray, *, salt: int = 0) -> np.ndarray:
+        """The SI signal ``x`` as recorded through transducer ``name`` (gain, offset, scatter,
+        16-bit DAQ) and converted back to SI with the nominal calibration; ``salt``: varies the
+        noise between recordings of one seed."""
         s = self.sensors[name]
         x = np.asarray(x, float)
         if not self.noise or self.scale == 0.0:

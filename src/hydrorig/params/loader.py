@@ -95,6 +95,7 @@ class ParameterSet:
         return self.values[key]
 
     def get(self, key: str, default: Any = None) -> Any:
+        """The SI value (or text) of dotted ``key``, ``default`` where the set has none."""
         return self.values.get(key, default)
 
     def derive(
@@ -207,6 +208,9 @@ def _resolve(name_or_path: str | Path) -> tuple[Path, str]:
 
 def load(name_or_path: str | Path = "thesis", overrides: Mapping[str, Any] | None = None) -> ParameterSet:
     """Load a shipped set by name (``"thesis"``) or a TOML file, then apply ``overrides``.
+
+    ``name_or_path``: a shipped set's name or the path of a TOML file; ``overrides``: dotted
+    key -> value, a number in the key's SI unit or a text with its unit (``"5 MPa"``).
 
     Raises
     ------

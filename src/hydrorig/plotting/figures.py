@@ -27,6 +27,8 @@ def plot_run(
     ``runs`` is a list of (label, Result); ``overlays`` maps a panel index (0: speed, 1: angle,
     2: pressure, 3: bypass flow) to published values (:mod:`hydrorig.plotting.published`).
     Written atomically as a palette PNG when ``path`` is given (the figure is then closed).
+    ``title``: default the scenario and set names; ``caption``: the file's description;
+    ``xlim``: the time range shown [s].
     """
     plt = pyplot()
     fig, ax = plt.subplots(4, 1, figsize=(7.0, 7.8), sharex=True, layout="constrained")

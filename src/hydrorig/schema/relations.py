@@ -75,7 +75,8 @@ def _below_rv1(key: str) -> Callable[[Mapping[str, Any]], str | None]:
 
 
 def max_motor_speed(v: Mapping[str, Any]) -> float:
-    """The fastest motor speed the pump can hold (rad/s): its flow at full stroke less the
+    """The fastest motor speed the pump can hold [rad/s] for the values ``v`` (dotted key -> SI
+    value): its flow at full stroke less the
     leakage at the load pressure, over the motor displacement,
     ``(K_p tan(theta_max) - (C_tp + C_m) P_load) / D_m`` with ``K_p = omega_p N A_p R_p / pi``
     (Eq B.13, B.15, D.6)."""
@@ -186,7 +187,9 @@ def check_relations(
     given: Iterable[str] = (),
     error: type[ParameterError] = ParameterError,
 ) -> None:
-    """Raise ONE ``error`` for the first relation ``values`` break (naming both keys)."""
+    """Raise ONE ``error`` for the first of ``relations`` that ``values`` (dotted key -> SI value)
+    break, naming ``where`` and the key at fault: one of ``given`` (the keys the user wrote)
+    if it is among the relation's keys, else its first."""
     given = set(given)
     for r in relations:
         try:
