@@ -71,7 +71,7 @@ def architectures_cmd(
             )
     t = Table(title=f"architectures: {res.n_runs} runs in {res.wall_s:.1f} s" + (" (--short)" if short else ""))
     for c in ("entry", "task", "load", "backpressure", "efficiency", "overshoot", "settling"):
-        t.add_column(c)
+        t.add_column(c, no_wrap=c in ("entry", "task"))
     shown: set[str] = set()
     for r in res.rows:
         if r["status"] == NOT_AVAILABLE:

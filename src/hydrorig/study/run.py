@@ -228,7 +228,14 @@ def run_one(spec: RunSpec) -> dict:
     sc, sched = scenario_of(spec)
     r = simulate_scheduled(sc, sched)
     row = measure_run(r, sc, sched)
-    return {"metrics": row, "trace": _trace(r) if spec.task == "duty-cycle" else None, "label": _bp_label(spec, sched)}
+    unrec = (r.energy or {}).get("restart_unrecorded", ())
+    note = ("at the load change, not in the record so restarted in equilibrium: " + ", ".join(unrec)) if unrec else ""
+    return {
+        "metrics": row,
+        "trace": _trace(r) if spec.task == "duty-cycle" else None,
+        "label": _bp_label(spec, sched),
+        "note": note,
+    }
 
 
 def _bp_label(spec: RunSpec, sched: Schedule | None) -> str:
@@ -283,7 +290,7 @@ def run_study_rows(
     for s, o in zip(specs, outs):
         if o.ok:
             v = o.value
-            row = _blank(s.entry, s.label, s.circuit, s.task, s.load, s.backpressure, v["label"], "ok", "")
+            row = _blank(s.entry, s.label, s.circuit, s.task, s.load, s.backpressure, v["label"], "ok", v["note"])
             row.update(v["metrics"])
             if v["trace"] is not None:
                 traces[(s.entry, s.load)] = v["trace"]

@@ -36,7 +36,7 @@ from ..engine.result import Result
 from ..scenarios import Scenario, ScenarioError, build_scenario
 from ..schema import Key, flatten_keys, read_toml, to_si
 
-__all__ = ["Schedule", "Continuation", "load_scheduled", "simulate_scheduled", "SCHEDULE_KEYS"]
+__all__ = ["Schedule", "Continuation", "load_scheduled", "simulate_scheduled", "unrecorded_states", "SCHEDULE_KEYS"]
 
 #: the keys of a ``[schedule]`` table
 SCHEDULE_KEYS = {
@@ -190,6 +190,13 @@ def _segment(sc: Scenario, t0: float, t1: float, backpressure: float) -> Scenari
     )
 
 
+def unrecorded_states(r: Result) -> tuple[str, ...]:
+    """The states of ``r``'s circuit a continuation cannot take from the record (they restart in
+    equilibrium with the others, or at zero)."""
+    got = _recorded_states(r)
+    return tuple(s for s in r.circuit.state_names if s not in got)
+
+
 def _merge_energy(parts: Sequence[dict], jumps: float) -> dict:
     terms: dict[str, float] = {}
     for e in parts:
@@ -210,6 +217,7 @@ def _merge_energy(parts: Sequence[dict], jumps: float) -> dict:
         "residual": sum(e["residual"] for e in parts),
         "restart_jump": jumps,
         "segments": len(parts),
+        "restart_unrecorded": (),
     }
 
 
@@ -253,6 +261,7 @@ def simulate_scheduled(sc: Scenario, schedule: Schedule | None) -> Result:
     data[:, 0] = np.arange(data.shape[0]) * (1.0 / sc.control_rate)  # the sample times as one run's (k dt_c)
     volumes = {k: sum(r.volumes.get(k, 0.0) for r in results) for k in results[0].volumes}
     energy = _merge_energy([r.energy for r in results if r.energy is not None], jumps)
+    energy["restart_unrecorded"] = unrecorded_states(results[0])
     first = results[0]
     return Result(
         scenario=sc,
