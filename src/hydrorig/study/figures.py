@@ -20,6 +20,19 @@ __all__ = ["place_name", "pareto_figure", "loss_figure", "duty_cycle_figure", "p
 #: the step's backpressure the loss breakdown shows (Figure 5.2's)
 LOSS_REFERENCE_MPA = 5.18
 _MARKERS = {"constant": "o", "flywheel": "s"}
+#: one colour per entry, far apart (up to ten entries; the report's palette has near neighbours)
+ENTRY_COLORS = (
+    "#1f77b4",
+    "#d62728",
+    "#2ca02c",
+    "#9467bd",
+    "#ff7f0e",
+    "#17becf",
+    "#7f7f7f",
+    "#8c564b",
+    "#e377c2",
+    "#bcbd22",
+)
 
 
 def _plt():
@@ -31,7 +44,7 @@ def _ok(rows: Sequence[Mapping[str, Any]], **where) -> list[Mapping[str, Any]]:
 
 
 def _colour(entries: Sequence[str]) -> dict[str, str]:
-    return {e: COLORS[i % len(COLORS)] for i, e in enumerate(entries)}
+    return {e: ENTRY_COLORS[i % len(ENTRY_COLORS)] for i, e in enumerate(entries)}
 
 
 def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
@@ -106,6 +119,12 @@ def pareto_figure(rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry], p
     )
 
 
+def _j(row: Mapping[str, Any], col: str) -> float:
+    """A row's energy term [J], 0 where the circuit has no such place (NaN or absent)."""
+    v = row.get(col)
+    return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else 0.0
+
+
 def place_name(col: str) -> str:
     """A loss column's place as a reader names it: ``loss_motor_viscous_J`` -> ``motor viscous``."""
     # loss_motor_viscous_J -> motor viscous
@@ -141,9 +160,9 @@ def loss_figure(rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry], pat
         }
     )
     # the largest places first (over every bar), the rest stacked as one
-    total = {p: sum(float(r.get(p) or 0.0) / r["energy_in_J"] for _, got in panels for _, r in got) for p in places}
+    total = {p: sum(_j(r, p) / r["energy_in_J"] for _, got in panels for _, r in got) for p in places}
     places.sort(key=lambda p: -total[p])
-    shown, rest = places[:8], places[8:]
+    shown, rest = places[:9], places[9:]
     fig, axes = plt.subplots(
         1, len(panels), figsize=(4.6 * len(panels) + 1.6, 4.4), layout="constrained", squeeze=False
     )
@@ -155,19 +174,11 @@ def loss_figure(rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry], pat
         ax.bar(x, out, color="#dddddd", edgecolor="#555555", hatch="//", label="work on the load (out)")
         base += out
         for i, p in enumerate(shown):
-            v = np.array([100.0 * float(r.get(p) or 0.0) / r["energy_in_J"] for _, r in got])
-            v = np.where(np.isfinite(v), v, 0.0)
+            v = np.array([100.0 * _j(r, p) / r["energy_in_J"] for _, r in got])
             ax.bar(x, v, bottom=base, color=pal[i % len(pal)], label=place_name(p))
             base += v
         if rest:
-            v = np.array(
-                [
-                    100.0
-                    * sum(float(r.get(p) or 0.0) for p in rest if math.isfinite(float(r.get(p) or 0.0)))
-                    / r["energy_in_J"]
-                    for _, r in got
-                ]
-            )
+            v = np.array([100.0 * sum(_j(r, p) for p in rest) / r["energy_in_J"] for _, r in got])
             ax.bar(x, v, bottom=base, color="#999999", label="other losses")
         ax.set_xticks(x, [e.title for e, _ in got], rotation=30, ha="right", fontsize=7)
         ax.set_ylabel("% of the input energy")
@@ -215,7 +226,13 @@ def duty_cycle_figure(
     axes[0][0].set_ylabel("motor speed [rad/s]")
     axes[1][0].set_ylabel("pump pressure [MPa]")
     axes[2][0].set_ylabel("pump flow [l/min]")
-    place_legend(axes[0][-1], "outside")
+    seen: dict[str, Any] = {}  # one legend for every panel (a circuit may have run with one load only)
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    axes[0][-1].legend(
+        list(seen.values()), list(seen), fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0
+    )
     fig.suptitle(wrap_title("The duty cycle: steps, ramps, holds and the load change, every circuit"))
     return save(
         fig,
