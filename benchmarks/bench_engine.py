@@ -4,6 +4,7 @@ Prints, all measured on this machine:
   0. the accuracy-cost table: plant steps per control period against the Section 2.5 metrics'
      largest error (against 40 steps) at 0, 5.18 and 12.11 MPa and the time per run, with the
      events located inside the steps and without;
+     each time with the energy account (the default) and without it (simulate(energy=False));
      the cold start (a fresh process with empty numba and kernel caches) of `hydrorig simulate`;
      the by-name call `hr.simulate("standard-step", params="thesis")` against a prebuilt scenario;
      with --baseline TREE, the same standard run of another checkout (e.g. the previous commit,
@@ -64,7 +65,7 @@ def accuracy_table(repeats: int) -> None:
     print(
         f"  {'steps/ms':>8} {'events':>8} "
         + " ".join(f"{bp:>16}" for bp in ("0 MPa", "5.18 MPa", "12.11 MPa"))
-        + f" {'ms/run':>8}"
+        + f" {'ms/run':>8} {'no acct':>8}"
     )
     scs = [
         hr.load_scenario("standard-step", params="thesis-calibrated", overrides={"load.backpressure": bp})
@@ -82,11 +83,16 @@ def accuracy_table(repeats: int) -> None:
                 m = step_metrics(r.t, r["motor_speed_rad_s"], 2.0)
                 errs.append(max(abs(getattr(m, k) - getattr(ref, k)) / abs(getattr(ref, k)) for k in KEYS))
             t = median_time(lambda n=n, loc=loc: hr.simulate(scs[1], substeps=n, locate_events=loc), repeats)
+            hr.simulate(scs[1], substeps=n, locate_events=loc, energy=False)
+            t_off = median_time(
+                lambda n=n, loc=loc: hr.simulate(scs[1], substeps=n, locate_events=loc, energy=False), repeats
+            )
             print(
                 f"  {n:>8} {'located' if loc else 'at ends':>8} "
                 + " ".join(f"{100 * e:15.3f}%" for e in errs)
-                + f" {t * 1e3:8.2f}"
+                + f" {t * 1e3:8.2f} {t_off * 1e3:8.2f}"
             )
+    print("  ms/run: one 4 s run at 5.18 MPa with the energy account (the default); no acct: simulate(energy=False)")
 
 
 def cold_start() -> float:
@@ -167,6 +173,8 @@ def main() -> None:
     sc_def, sc_tanh = standard(True), standard(True, "tanh")
     hr.simulate(sc_def), hr.simulate(sc_tanh)  # warm-up: compile / load the numba cache
     t_def = median_time(lambda: hr.simulate(sc_def), a.repeats)
+    hr.simulate(sc_def, energy=False)
+    t_off = median_time(lambda: hr.simulate(sc_def, energy=False), a.repeats)
     sc_nob = standard(False)
     sc_rip = sc_def.set({"ripple.enabled": True})
     hr.simulate(sc_rip)
@@ -183,6 +191,7 @@ def main() -> None:
     print(
         f"  engine, default model (exact friction, {hr.simulate(sc_def).substeps} plant steps/ms), bypass on : {t_def * 1e3:8.2f} ms  (median of {a.repeats}; target <= 3.5 ms)"
     )
+    print(f"  engine, default model, without the energy account (target <= 2 ms): {t_off * 1e3:8.2f} ms")
     print(f"  engine, default model, bypass off                          : {t_nob * 1e3:8.2f} ms")
     print(f"  engine, default model, bypass on, ripple sources on         : {t_rip * 1e3:8.2f} ms")
     print(f"  engine, tanh-regularised friction ({n_sub_tanh} substeps/ms, stiff)  : {t_tanh * 1e3:8.2f} ms")
