@@ -17,7 +17,7 @@ import hydrorig as hr
 from hydrorig.cli.main import app
 from hydrorig.study import NOT_AVAILABLE, circuit_available, load_entries
 from hydrorig.study.run import METRIC_COLUMNS, task_file
-from hydrorig.study.schedule import load_scheduled, simulate_scheduled
+from hydrorig.study.schedule import Schedule, load_scheduled, simulate_scheduled
 
 runner = CliRunner()
 
@@ -136,3 +136,15 @@ def test_duty_cycle_schedule_continues_the_run():
     e = r.energy
     assert abs(e["residual"]) < 1e-4 * e["in"]
     assert abs(e["restart_jump"]) < 1e-3 * e["in"]
+
+
+@pytest.mark.parametrize("flywheel", [False, True])
+def test_a_restart_without_a_load_change_follows_the_plain_run(flywheel):
+    """The continuation itself: segments at one backpressure follow the unsegmented run (the
+    controllers' states other than the held integrator restart from zero, in a hold)."""
+    sc, sched, _ = load_scheduled(task_file("duty-cycle", short=True), {"load.flywheel": flywheel})
+    same = Schedule((0.0, sched.times[1]), (sched.backpressure[0], sched.backpressure[0]))
+    r = simulate_scheduled(sc, same)
+    plain = hr.simulate(sc)
+    assert np.max(np.abs(r["motor_speed_rad_s"] - plain["motor_speed_rad_s"])) < 0.5  # rad/s
+    assert r.energy["in"] == pytest.approx(plain.energy["in"], rel=1e-3)

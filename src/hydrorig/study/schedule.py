@@ -9,8 +9,10 @@ state the previous segment ended in:
 - the plant's states are taken from the last recorded sample for every state the circuit
   records (angle, current, pressure, speeds, spool, ...); a state it does not record (the hose
   wall's creep volume) starts in equilibrium with the others, as at t = 0;
-- each controller's held integrator starts at the DC command last applied (the state that
-  holds the plate, as at t = 0); the controllers' other states (last error, derivative filter)
+- each controller's held integrator starts at the command last applied: the DC motor's (the
+  state that holds the plate, as at t = 0), or, where the circuit's own speed loop drives a
+  ``source`` actuator (a metering valve, an electric drive: not recorded), the command that
+  holds that part where it is; the controllers' other states (last error, derivative filter)
   start at zero, so a load change is placed in a hold, where they are near zero;
 - the energy account sums the segments' terms; the stored energy at a restart may differ from
   where the previous segment ended (the re-equilibrated states): that difference is booked as
@@ -24,11 +26,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 from ..circuit.steady_state import SteadyState
 from ..engine import simulate
@@ -155,12 +158,38 @@ def _recorded_states(r: Result) -> dict[str, float]:
     return out
 
 
+def _held_source_command(c, x: np.ndarray, guess: float) -> float:
+    """The command on the circuit's ``source`` actuator (a metering valve, an electric drive,
+    driven by the circuit's own speed loop) that holds the actuated part at state ``x``: the
+    value that brings that part's rates nearest zero (the loop's held integrator at a hold)."""
+    inst = c.actuators["source"].split(".")[0]
+    idx = [i for i, n in enumerate(c.state_names) if n.split(".")[0] == inst]
+    if not idx:
+        return guess
+
+    def cost(u: float) -> float:
+        d = c.rates(x, {"source": float(u)})[0][idx]
+        return float(np.sum(np.square(d)))
+
+    # a scan first (a saturated part has flat stretches), then the best cell refined
+    span = 5.0 * max(abs(guess), 1.0)
+    grid = np.linspace(guess - span, guess + span, 401)
+    costs = np.array([cost(u) for u in grid])
+    k = int(np.argmin(costs))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-9 * span})
+    best = float(res.x) if res.success and math.isfinite(res.x) else float(grid[k])
+    return best if cost(best) <= costs[k] else float(grid[k])
+
+
 def continuation_of(r: Result) -> Continuation:
-    """Where the next segment starts: the last sample of ``r``."""
+    """Where the next segment starts: the last sample of ``r``; the held command is the DC
+    motor's last one, or, for a circuit whose speed loop drives a ``source`` actuator, the
+    command that holds that part where it is (the engine does not record it)."""
     st = _recorded_states(r)
     last = {n: float(r[n][-1]) for n in ("dc_cmd_V",) if n in r.names}
     ss = r.initial
-    return Continuation(
+    cont = Continuation(
         theta=st.get("plate.theta", getattr(ss, "theta", 0.0)),
         pressure=st.get("line.pressure", getattr(ss, "pressure", 0.0)),
         omega=st.get("motor.omega", getattr(ss, "omega", 0.0)),
@@ -170,6 +199,11 @@ def continuation_of(r: Result) -> Continuation:
         names=tuple(st),
         values=tuple(st.values()),
     )
+    c = r.circuit
+    if "source" in c.actuators and "dc" not in c.actuators and hasattr(c, "rates"):
+        u = _held_source_command(c, cont.vector(c), float(getattr(ss, "u_dc", 0.0)))
+        cont = replace(cont, u_dc=u)
+    return cont
 
 
 def _segment(sc: Scenario, t0: float, t1: float, backpressure: float) -> Scenario:
