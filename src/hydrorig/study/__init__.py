@@ -110,7 +110,7 @@ def run_architectures(
     run = run_study_rows(
         chosen, tasks, loads, short=short, executor=executor, on_start=on_start, advance=advance, cancel=cancel
     )
-    w = write_chapter(out, run, chosen, short=short, tasks=tasks)
+    w = write_chapter(out, run, chosen, short=short, tasks=tasks, published=list(entries.values()))
     return StudyResult(
         out=out,
         rows=run.rows,

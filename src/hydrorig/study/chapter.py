@@ -184,9 +184,13 @@ SCHEDULE_NOTE = (
     "The duty cycle's load change: the engine holds RV2's setting (load.backpressure) for a whole run, "
     "and neither the scenario keys nor the command profile can schedule it; the study runs the cycle in "
     "segments of constant backpressure ([schedule] in the cycle's file), each continuing from the state the "
-    "previous one ended in (the recorded states; an unrecorded one, the hose wall's, in equilibrium; the "
-    "swashplate integrator at the last DC command; the controllers' other states from zero, the change "
-    "falling in a hold).  The stored energy the restart adds is booked beside the account (restart_jump_J)."
+    "previous one ended in: the recorded states as they were, an unrecorded one (the hose wall's, a valve "
+    "spool's velocity: the row's note names them) in equilibrium; each speed or swashplate loop's held "
+    "integrator at the command that holds its part (the last DC command; for a metering valve or an "
+    "electric drive, whose command the engine does not record, the command that brings that part's rates "
+    "nearest zero); the controllers' other states from zero, the change falling in a hold.  A restart "
+    "without a change of load follows the plain run within 0.5 rad/s (tests/study).  The stored energy "
+    "the restart adds is booked beside the account (restart_jump_J)."
 )
 
 
@@ -197,9 +201,12 @@ def write_chapter(
     *,
     short: bool,
     tasks: Sequence[str],
+    published: Sequence[Entry] = (),
 ) -> dict[str, Any]:
     """Write the table, the traces, the figures and the chapter into ``out``; returns the paths
-    and the ordering checks."""
+    and the ordering checks.  ``run``: the study's rows and traces; ``entries``: the entries that
+    were asked for; ``short``, ``tasks``: the task as run; ``published``: every entry of the
+    entries file (for Table 1.1's values; default ``entries``)."""
     out.mkdir(parents=True, exist_ok=True)
     rows = run.rows
     csv_path, pq_path = write_table(rows, out)
@@ -219,7 +226,9 @@ def write_chapter(
                 {"id": fid, "path": path, "uri": _uri(path), "title": meta["title"], "caption": meta["description"]}
             )
     order, pump = table_1_1_checks(rows, entries, {e.name for e in entries if circuit_available(e.circuit)})
-    valve = sorted((e for e in entries if math.isfinite(published_efficiency(e))), key=published_efficiency)
+    valve = sorted(
+        (e for e in published or entries if math.isfinite(published_efficiency(e))), key=published_efficiency
+    )
     infos = [_entry_info(e, short) for e in entries]
     residuals = [
         abs(r["residual_percent"]) for r in rows if r["status"] == "ok" and math.isfinite(r["residual_percent"])
@@ -238,6 +247,7 @@ def write_chapter(
             "status",
             "efficiency",
             "rise_time_s",
+            "rise_time_10_90_s",
             "overshoot_percent",
             "undershoot_percent",
             "settling_time_s",

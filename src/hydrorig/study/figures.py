@@ -66,7 +66,9 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
 def pareto_figure(rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry], path: str | Path) -> Path | None:
     """Efficiency against overshoot and against settling time for the step: one marker per
     circuit and backpressure (filled: constant load, square: flywheel), the entry's points
-    joined in order of backpressure, the non-dominated points ringed."""
+    joined in order of backpressure, the non-dominated points ringed (None: no step ran)."""
+    if not _ok(rows, task="step"):
+        return None
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(9.0, 4.2), layout="constrained", sharey=True)
     col = _colour([e.name for e in entries])

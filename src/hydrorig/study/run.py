@@ -60,6 +60,7 @@ TRACE_RATE = 100.0  # Hz: the kept traces' sample rate
 #: the metric columns, in table order (units in the names)
 METRIC_COLUMNS = (
     "rise_time_s",
+    "rise_time_10_90_s",
     "overshoot_percent",
     "undershoot_percent",
     "settling_time_s",
@@ -180,6 +181,7 @@ def measure_run(r, sc, sched: Schedule | None) -> dict[str, float]:
     cmd_after = sc.command_values[k]
     out = {
         "rise_time_s": float(sv.rise_time),
+        "rise_time_10_90_s": float(sv.rise_time_10_90),
         "overshoot_percent": float(sv.percent_overshoot),
         "undershoot_percent": float(sv.undershoot_percent),
         "settling_time_s": float(sv.settling_time),
