@@ -1,8 +1,8 @@
 """ruff (lint and format) and mypy, as configured in pyproject.toml, on the whole tree.
 
-Expected to fail while the tree is not yet clean: each test prints what remains, per file,
-and passes (XPASS) once it is clean; then delete the xfail mark.  The files kept clean
-already (the documentation builder, its examples, the docs tests) are checked strictly below.
+The tree is clean: any finding fails, and the message lists what remains, per file.  The checks
+need the ``test`` extras (``pip install -e ".[test]"``, which bring ruff and mypy); without ruff
+or mypy the tests that need it are skipped.
 """
 
 from __future__ import annotations
@@ -18,17 +18,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CLEAN = [
-    "src/hydrorig/docs.py",
-    "docs/conf.py",
-    "docs/examples",
-    "docs/img/standard_test_figure.py",
-    "tests/docs",
-    "tests/test_lint.py",
-]
+TREE = ["src", "tests", "docs", "benchmarks"]
 
 
 def _ruff() -> list[str]:
+    if importlib.util.find_spec("ruff") is not None:
+        return [sys.executable, "-m", "ruff"]
     exe = shutil.which("ruff")
     if exe is None:
         pytest.skip('ruff is not installed (pip install -e ".[test]")')
@@ -45,33 +40,23 @@ def _run(cmd: list[str]) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
 
 
-def _per_file(lines: list[str], pattern: str) -> str:
+def _per_file(p: subprocess.CompletedProcess, pattern: str) -> str:
+    lines = p.stdout.splitlines()
     count = collections.Counter(m.group(1) for m in (re.match(pattern, s) for s in lines) if m)
-    return "\n".join(f"{n:5d}  {f}" for f, n in count.most_common()) + f"\n{sum(count.values())} in {len(count)} files"
+    per_file = "\n".join(f"{n:5d}  {f}" for f, n in count.most_common())
+    return f"{per_file}\n{sum(count.values())} in {len(count)} files\n\n{p.stdout[-4000:]}{p.stderr[-2000:]}"
 
 
-@pytest.mark.xfail(strict=False, reason="tree not yet clean")
 def test_ruff_lint():
-    p = _run(_ruff() + ["check", "--output-format", "concise", "src", "tests", "docs", "benchmarks"])
-    assert p.returncode == 0, _per_file(p.stdout.splitlines(), r"^([^:]+):\d+:\d+: ")
+    p = _run(_ruff() + ["check", "--output-format", "concise", *TREE])
+    assert p.returncode == 0, _per_file(p, r"^([^:]+):\d+:\d+: ")
 
 
-@pytest.mark.xfail(strict=False, reason="tree not yet clean")
 def test_ruff_format():
-    p = _run(_ruff() + ["format", "--check", "src", "tests", "docs", "benchmarks"])
-    assert p.returncode == 0, _per_file(p.stdout.splitlines(), r"^Would reformat: (.+)$")
+    p = _run(_ruff() + ["format", "--check", *TREE])
+    assert p.returncode == 0, _per_file(p, r"^(?:Would reformat: |\s*--> )([^:]+?)(?::\d+:\d+)?$")
 
 
-@pytest.mark.xfail(strict=False, reason="tree not yet clean")
 def test_mypy():
     p = _run(_mypy())
-    assert p.returncode == 0, _per_file(p.stdout.splitlines(), r"^([^:]+):\d+: error")
-
-
-def test_the_clean_files_stay_clean():
-    p = _run(_ruff() + ["check", *CLEAN])
-    assert p.returncode == 0, p.stdout
-    p = _run(_ruff() + ["format", "--check", *CLEAN])
-    assert p.returncode == 0, p.stdout
-    p = _run(_mypy() + ["src/hydrorig/docs.py"])
-    assert p.returncode == 0, p.stdout
+    assert p.returncode == 0, _per_file(p, r"^([^:]+):\d+: error")

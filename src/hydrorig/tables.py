@@ -11,6 +11,8 @@ from __future__ import annotations
 import csv
 import io
 from importlib import resources
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -19,13 +21,14 @@ __all__ = ["thesis_table", "load_claims"]
 _FILES = {"3.1": "table_3_1.csv", "3.2": "table_3_2.csv", "3.3": "table_3_3.csv", "4.1": "table_4_1.csv"}
 
 
-def thesis_table(number: str) -> dict[str, np.ndarray | list[str]]:
-    """Columns of thesis Table ``number`` ("3.1", "3.2", "3.3" or "4.1"); numeric columns as arrays."""
+def thesis_table(number: str) -> dict[str, Any]:
+    """Columns of thesis Table ``number`` ("3.1", "3.2", "3.3" or "4.1"); numeric columns as
+    float arrays, the others as lists of texts (which, the data says: typed ``Any``)."""
     if number not in _FILES:
         raise KeyError(f"no shipped table {number!r}; shipped: {', '.join(_FILES)}")
     text = (resources.files("hydrorig") / "data" / _FILES[number]).read_text()
     rows = list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
-    out: dict[str, np.ndarray | list[str]] = {}
+    out: dict[str, Any] = {}
     for col in rows[0]:
         vals = [r[col] for r in rows]
         try:
@@ -35,7 +38,7 @@ def thesis_table(number: str) -> dict[str, np.ndarray | list[str]]:
     return out
 
 
-def load_claims(path=None) -> list[dict]:
+def load_claims(path: str | Path | None = None) -> list[dict]:
     """The published claims (package data ``hydrorig/data/claims.csv`` unless ``path``)."""
     if path is None:
         text = (resources.files("hydrorig") / "data" / "claims.csv").read_text()

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import Any
+from typing import Any, TypeVar
 
+import numpy as np
 import pint
 
 _UREG: pint.UnitRegistry[Any] = pint.UnitRegistry()
@@ -98,8 +99,11 @@ def to_si(value: Any, si_unit: str, *, require_unit: bool = False) -> float:
     return num * _factor(unit, si_unit)
 
 
-def from_si(value: float, unit: str, si_unit: str) -> float:
-    """Convert an SI value to a display ``unit``."""
+_Value = TypeVar("_Value", float, np.ndarray)
+
+
+def from_si(value: _Value, unit: str, si_unit: str) -> _Value:
+    """Convert an SI ``value`` (a number or an array) in ``si_unit`` to a display ``unit``."""
     return value / _factor(unit, si_unit)
 
 

@@ -80,7 +80,7 @@ def _missing_parents(path: Path) -> list[Path]:
     return out[::-1]
 
 
-def _about(filename, path: Path) -> bool:
+def _about(filename: str | bytes | None, path: Path) -> bool:
     """Whether an error's ``filename`` is the write of ``path``: none given, the temporary
     file, or a folder above ``path``."""
     if filename is None:

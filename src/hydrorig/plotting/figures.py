@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -12,9 +13,12 @@ from . import published as pub
 from .backend import pyplot
 from .plots import save, wrap_title
 
+if TYPE_CHECKING:  # the result draws itself with plot_run: no import at run time
+    from ..engine.result import Result
+
 
 def plot_run(
-    runs: Sequence[tuple[str, object]],
+    runs: Sequence[tuple[str, Result]],
     path: str | Path | None = None,
     *,
     title: str | None = None,

@@ -62,8 +62,8 @@ def judge_targets(rows: Mapping[str, dict], outcomes: Mapping[str, Any]) -> list
         }
     )
     bad = [c for c in TREND_CLAIMS if rows.get(c, {}).get("verdict") != "yes"]
-    eff = [rows.get(c, {}).get("_value") for c in EFFICIENCY_CLAIMS]
-    eff = [float(v) if v is not None and math.isfinite(float(v)) else math.nan for v in eff]
+    eff_raw = [rows.get(c, {}).get("_value") for c in EFFICIENCY_CLAIMS]
+    eff = [float(v) if v is not None and math.isfinite(float(v)) else math.nan for v in eff_raw]
     falling = all(np.isfinite(eff)) and eff[0] > eff[1] > eff[2]
     det = [f"{c}: {rows.get(c, {}).get('verdict', 'not judged')}" for c in TREND_CLAIMS]
     det.append(
