@@ -10,6 +10,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..study import LOADS, NOT_AVAILABLE, TASKS, run_architectures
+from ..study.figures import LOSS_REFERENCE_MPA
 from .common import cli_command, console, progress, user_errors
 
 app = typer.Typer(help="Studies beyond the thesis (docs/study.md).", no_args_is_help=True)
@@ -69,29 +70,44 @@ def architectures_cmd(
                 on_start=lambda n: bar.update(job, total=max(n, 1)),
                 advance=lambda n: bar.advance(job, n),
             )
-    t = Table(title=f"architectures: {res.n_runs} runs in {res.wall_s:.1f} s" + (" (--short)" if short else ""))
-    for c in ("entry", "task", "load", "backpressure", "efficiency", "overshoot", "settling"):
-        t.add_column(c, no_wrap=c in ("entry", "task"))
-    shown: set[str] = set()
+    t = Table(
+        title=f"architectures: {res.n_runs} runs in {res.wall_s:.1f} s"
+        + (" (--short)" if short else "")
+        + f"; the step at {LOSS_REFERENCE_MPA:g} MPa and the duty cycle (every row: {res.csv.name})"
+    )
+    for c, right in (
+        ("entry", False),
+        ("task", False),
+        ("load", False),
+        ("MPa", False),
+        ("eff. %", True),
+        ("OS %", True),
+        ("ts ms", True),
+    ):
+        t.add_column(c, no_wrap=True, justify="right" if right else "left")
     for r in res.rows:
         if r["status"] == NOT_AVAILABLE:
-            t.add_row(r["entry"], "-", "-", "-", NOT_AVAILABLE, "", "")
+            t.add_row(r["entry"], NOT_AVAILABLE, "", "", "", "", "")
             continue
+        at_ref = r["task"] == "step" and abs(r["backpressure_MPa"] - LOSS_REFERENCE_MPA) < 1e-6
+        if not (at_ref or r["task"] == "duty-cycle"):
+            continue
+        task = "step" if r["task"] == "step" else "cycle"
+        load = "const" if r["load"] == "constant" else "fly"
+        mpa = (
+            f"{LOSS_REFERENCE_MPA:g}" if r["task"] == "step" else r["backpressure"].replace(" MPa", "").replace(" ", "")
+        )
         if r["status"] != "ok":
-            t.add_row(r["entry"], r["task"], r["load"], r["backpressure"], escape(str(r["status"])), "", "")
+            t.add_row(r["entry"], task, load, mpa, "failed", "", "")
             continue
-        key = f"{r['entry']}/{r['task']}/{r['load']}"
-        if r["task"] == "step" and key in shown:  # the first backpressure per entry and load (the table has all)
-            continue
-        shown.add(key)
         t.add_row(
             r["entry"],
-            r["task"],
-            r["load"],
-            r["backpressure"],
-            f"{100 * r['efficiency']:.1f} %",
-            f"{r['overshoot_percent']:.1f} %",
-            f"{1000 * r['settling_time_s']:.0f} ms",
+            task,
+            load,
+            mpa,
+            f"{100 * r['efficiency']:.1f}",
+            f"{r['overshoot_percent']:.1f}",
+            f"{1000 * r['settling_time_s']:.0f}",
         )
     console.print(t)
     for check in res.order + res.pump:
