@@ -279,6 +279,7 @@ def write_chapter(
         "figures": figs,
         "table_1_1_text": ", ".join(f"{e.table_1_1.get('column')} {e.table_1_1.get('efficiency')}" for e in valve),
         "checks": [_check_dict(c) for c in order + pump],
+        "ranking": ranking(rows, entries),
         "rows": rows,
         "table_columns": table_columns,
     }
@@ -295,6 +296,25 @@ def write_chapter(
         "order": order,
         "pump": pump,
     }
+
+
+def ranking(rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry]) -> list[dict]:
+    """Each entry's efficiency [fraction] per task and load (the step's: the mean over its
+    backpressures), with Table 1.1's published value; sorted by the step's with the constant load."""
+    out = []
+    for e in entries:
+        d: dict[str, Any] = {"entry": e.name, "label": e.title, "published": e.table_1_1.get("efficiency", "")}
+        for task in ("step", "duty-cycle"):
+            for load in ("constant", "flywheel"):
+                v = [
+                    float(r["efficiency"])
+                    for r in rows
+                    if r["entry"] == e.name and r["task"] == task and r["load"] == load and r["status"] == "ok"
+                ]
+                d[f"{task}/{load}"] = sum(v) / len(v) if v else math.nan
+        out.append(d)
+    key = "step/constant"
+    return sorted(out, key=lambda d: -d[key] if math.isfinite(d[key]) else math.inf)
 
 
 def _check_dict(c: OrderingCheck) -> dict:
