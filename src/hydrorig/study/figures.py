@@ -65,51 +65,43 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
 
 def pareto_figure(rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry], path: str | Path) -> Path | None:
     """Efficiency against overshoot and against settling time for the step: one marker per
-    circuit and backpressure (filled: constant load, square: flywheel), the entry's points
-    joined in order of backpressure, the non-dominated points ringed (None: no step ran)."""
+    circuit and backpressure, the entry's points joined in order of backpressure (the lowest
+    and highest labelled in MPa), a row per load, the points no other point of the panel beats
+    on both ringed (None: no step ran)."""
     if not _ok(rows, task="step"):
         return None
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(9.0, 4.2), layout="constrained", sharey=True)
+    loads = [ld for ld in ("constant", "flywheel") if _ok(rows, task="step", load=ld)]
+    fig, axes = plt.subplots(
+        len(loads), 2, figsize=(9.6, 3.6 * len(loads) + 0.6), layout="constrained", sharey=True, squeeze=False
+    )
     col = _colour([e.name for e in entries])
-    for ax, (xkey, xlabel) in zip(
-        axes, (("overshoot_percent", "overshoot [%]"), ("settling_time_s", "settling time (2 %) [s]"))
-    ):
-        pts: list[tuple[float, float]] = []
-        for e in entries:
-            for load in ("constant", "flywheel"):
+    for row_axes, load in zip(axes, loads):
+        for ax, (xkey, xlabel) in zip(
+            row_axes, (("overshoot_percent", "overshoot [%]"), ("settling_time_s", "settling time (2 %) [s]"))
+        ):
+            pts: list[tuple[float, float]] = []
+            for e in entries:
                 rs = sorted(_ok(rows, entry=e.name, task="step", load=load), key=lambda r: r["backpressure_MPa"])
                 if not rs:
                     continue
                 x = np.array([r[xkey] for r in rs], float)
                 y = 100.0 * np.array([r["efficiency"] for r in rs], float)
                 ax.plot(x, y, "-", color=col[e.name], lw=0.6, alpha=0.5)
-                ax.plot(
-                    x,
-                    y,
-                    _MARKERS[load],
-                    color=col[e.name],
-                    ms=5,
-                    mfc=col[e.name] if load == "constant" else "white",
-                    label=f"{e.title}, {load} load",
-                )
-                for r, xi, yi in zip(rs, x, y):
-                    if r is rs[0] or r is rs[-1]:
-                        ax.annotate(
-                            f"{r['backpressure_MPa']:g}",
-                            (xi, yi),
-                            fontsize=6,
-                            xytext=(3, 2),
-                            textcoords="offset points",
-                        )
+                ax.plot(x, y, _MARKERS[load], color=col[e.name], ms=4.5, label=e.title)
+                for r, xi, yi in ((rs[0], x[0], y[0]), (rs[-1], x[-1], y[-1])):
+                    ax.annotate(
+                        f"{r['backpressure_MPa']:g}", (xi, yi), fontsize=6, xytext=(3, 2), textcoords="offset points"
+                    )
                 pts.extend(zip(x.tolist(), y.tolist()))
-        front = pareto_front(pts)
-        if front:
-            fx, fy = zip(*[pts[i] for i in front])
-            ax.plot(fx, fy, "o", ms=10, mfc="none", mec="#444444", mew=0.8, label="not beaten on both")
-        ax.set_xlabel(xlabel)
-    axes[0].set_ylabel("energy efficiency out / in [%]")
-    place_legend(axes[1], "outside")
+            front = pareto_front(pts)
+            if front:
+                fx, fy = zip(*[pts[i] for i in front])
+                ax.plot(fx, fy, "o", ms=10, mfc="none", mec="#444444", mew=0.8, label="not beaten on both")
+            ax.set_xlabel(xlabel)
+            ax.set_title(f"{load} load", fontsize=9)
+        row_axes[0].set_ylabel("energy efficiency out / in [%]")
+    place_legend(axes[0][1], "outside")
     fig.suptitle(
         wrap_title("Efficiency against performance: the Chapter 5 step at every backpressure (MPa at the ends)")
     )
@@ -117,7 +109,8 @@ def pareto_figure(rows: Sequence[Mapping[str, Any]], entries: Sequence[Entry], p
         fig,
         path,
         caption="Energy efficiency (load work / input energy over the run) against the step's overshoot and "
-        "settling time, one marker per circuit and backpressure; ringed: points no other point beats on both.",
+        "settling time, one marker per circuit and backpressure (a row per load); ringed: points no other "
+        "point of the panel beats on both.",
     )
 
 
