@@ -9,19 +9,11 @@ controllers, and a compiled simulation engine.
 >>> r["motor_speed_rad_s"][-1]  # doctest: +SKIP
 """
 
-from importlib.metadata import PackageNotFoundError
-from importlib.metadata import version as _version
-
+from ._version import __version__
 from .engine import COLUMNS, Result, SimulationError, simulate
 from .params import ParameterError, ParameterSet, shipped_sets
 from .params import load as load_params
 from .scenarios import Scenario, ScenarioError, load_scenario, make_scenario, shipped_scenarios
-
-try:
-    #: the installed version, written once in pyproject.toml
-    __version__ = _version("hydrorig")
-except PackageNotFoundError:  # a source tree on sys.path that was never installed
-    __version__ = "0+unknown"
 
 __all__ = [
     "COLUMNS",

@@ -34,6 +34,14 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+import hydrorig
+
+from . import components, control
+from .components.declare import Component, Equation, Options
+from .control.declare import ControllerOptions
+from .params import SPECS, load
+from .scenarios import SCENARIO_KEYS, load_scenario
+
 #: the repository's ``docs/`` folder (an editable install or a checkout)
 DOCS_DIR = Path(__file__).resolve().parents[2] / "docs"
 
@@ -65,8 +73,6 @@ API_ORDER = (
 def api_packages() -> tuple[str, ...]:
     """``hydrorig`` and every subpackage that declares an ``__all__``, in :data:`API_ORDER`
     first, then by name."""
-    import hydrorig
-
     found = []
     for m in sorted(pkgutil.iter_modules(hydrorig.__path__), key=lambda m: m.name):
         if m.ispkg and getattr(importlib.import_module(f"hydrorig.{m.name}"), "__all__", None):
@@ -257,10 +263,6 @@ def _prune(folder: Path, keep: set[str]) -> None:
 def _options() -> Any:
     """The build-time options a part is declared with on its page: the literal set, the
     standard scenario, exact friction."""
-    from .components.declare import Options
-    from .params import load
-    from .scenarios import load_scenario
-
     return Options(params=load("thesis"), scenario=load_scenario("standard-step"))
 
 
@@ -293,8 +295,6 @@ _EVENT_NOTES = {
 def component_page(module_name: str) -> str:
     """The reST page of one module of :mod:`hydrorig.components`, generated from its
     docstring and from what its ``declare()`` functions return (``COMPONENTS``)."""
-    from .components.declare import Component, Equation
-
     mod = importlib.import_module(f"hydrorig.components.{module_name}")
     doc = _doc(mod)
     first, _, rest = doc.partition("\n")
@@ -415,8 +415,6 @@ def _signature(fn: Callable[..., Any]) -> str:
 
 def component_modules() -> list[str]:
     """The modules of :mod:`hydrorig.components` that hold parts, by name."""
-    from . import components
-
     return sorted(m.name for m in pkgutil.iter_modules(components.__path__) if m.name not in NOT_PARTS)
 
 
@@ -425,8 +423,6 @@ def component_modules() -> list[str]:
 
 def controller_page(module_name: str) -> str:
     """The reST page of one module of :mod:`hydrorig.control` that declares controllers."""
-    from .control.declare import ControllerOptions
-
     mod = importlib.import_module(f"hydrorig.control.{module_name}")
     doc = _doc(mod)
     first, _, rest = doc.partition("\n")
@@ -482,8 +478,6 @@ def controller_page(module_name: str) -> str:
 
 def controller_modules() -> list[str]:
     """The modules of :mod:`hydrorig.control` that declare controllers (``CONTROLLERS``)."""
-    from . import control
-
     names = []
     for m in sorted(pkgutil.iter_modules(control.__path__), key=lambda m: m.name):
         mod = importlib.import_module(f"hydrorig.control.{m.name}")
@@ -603,8 +597,6 @@ def api_pages() -> dict[str, str]:
 def parameter_keys_page() -> str:
     """Every parameter-set key (:data:`hydrorig.params.SPECS`) with its unit, range and meaning,
     and its value and source in the literal set."""
-    from .params import SPECS, load
-
     thesis = load("thesis")
     out = [
         ".. _all-parameter-keys:\n\n",
@@ -655,8 +647,6 @@ def _scenario_key_row(key: str, info: Any) -> tuple[str, ...]:
 
 def scenario_keys_page() -> str:
     """Every scenario key (:data:`hydrorig.scenarios.SCENARIO_KEYS`) with its kind, unit and range."""
-    from .scenarios import SCENARIO_KEYS
-
     out = [
         ".. _all-scenario-keys:\n\n",
         _title("All scenario keys"),
@@ -727,8 +717,6 @@ def build(
     int
         Sphinx's exit status (0: built without a warning).
     """
-    from sphinx.cmd.build import build_main
-
     docs_dir = Path(docs_dir)
     if not (docs_dir / "conf.py").exists():
         raise FileNotFoundError(
@@ -745,6 +733,8 @@ def build(
         args[:0] = ["-D", "plot_gallery=0"]
     elif rerun:
         args[:0] = ["-D", "sphinx_gallery_conf.run_stale_examples=1"]
+    from sphinx.cmd.build import build_main  # lazy: Sphinx is a doc tool (the test extras), not a dependency
+
     return build_main(args)
 
 

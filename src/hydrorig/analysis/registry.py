@@ -25,6 +25,7 @@ with a note; :func:`measure` never raises for one.
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 from collections.abc import Callable, Iterable, Mapping
@@ -33,7 +34,10 @@ from typing import Any
 
 import numpy as np
 
+from . import metrics as A
 from ._checks import window_mask
+from .efficiency import relative_efficiency_flow, relative_efficiency_pointwise, relative_efficiency_ratio_of_means
+from .metrics import step_metrics
 
 __all__ = [
     "Metric",
@@ -246,7 +250,6 @@ def metric(name: str) -> Metric:
         return METRICS[name]
     if name in ALIASES:
         return METRICS[ALIASES[name][0]]
-    import difflib
 
     close = difflib.get_close_matches(str(name), list(METRICS), n=3, cutoff=0.6)
     raise KeyError(
@@ -388,8 +391,6 @@ def step_values(t, x, t_step: float, final=None, initial=None, band: float = 0.0
     """The step family on plain arrays: :func:`~hydrorig.analysis.step_metrics` (Section 2.5,
     Figure 2.8), whose fields are the step metrics' names (``rise_time``, ``percent_overshoot``,
     ``settling_time``, ``peak``, ``final``, ...)."""
-    from .metrics import step_metrics
-
     return step_metrics(t, x, t_step, final=final, initial=initial, band=band, final_window=final_window)
 
 
@@ -420,13 +421,6 @@ class Evaluator:
         return _resolve(m.window[0], t, ts), _resolve(m.window[1], t, ts)
 
     def _one(self, m: MetricSpec, r, sc, t, cache):
-        from . import metrics as A
-        from .efficiency import (
-            relative_efficiency_flow,
-            relative_efficiency_pointwise,
-            relative_efficiency_ratio_of_means,
-        )
-
         rc = METRICS[m.recipe]
         col = m.column or default_column(sc)
         if rc.family == "step":

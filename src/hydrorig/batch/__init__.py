@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from typing import Any
 
+from ..analysis.registry import specs_of
 from .jobs import Chunk, Job, Outcome, warm_up
 from .pool import (
     BatchError,
@@ -100,8 +101,6 @@ def run_many(
 
     Never raises for a bad item: its outcome has ``status = "failed"`` and the error.
     """
-    from ..analysis.registry import specs_of
-
     items = list(items)
     specs = specs_of(metrics)
     keep = (not specs) if keep is None else bool(keep)

@@ -9,6 +9,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..analysis.registry import measure
+from ..engine import simulate
+
 __all__ = ["Job", "Outcome", "Chunk", "run_chunk", "error_text", "warm_up"]
 
 
@@ -89,8 +92,6 @@ def _one(index: int, item: Any, chunk: Chunk, shared: Any, has_shared: bool) -> 
         if isinstance(item, Job):
             value = item(shared, has_shared)
         else:  # a scenario (or a shipped scenario's name)
-            from ..engine import simulate
-
             value = simulate(item)
     except Exception as exc:  # noqa: BLE001 - recorded, the batch goes on
         return Outcome(
@@ -109,8 +110,6 @@ def _one(index: int, item: Any, chunk: Chunk, shared: Any, has_shared: bool) -> 
     out = Outcome(index, "ok", pid=pid)
     is_result = hasattr(value, "t") and hasattr(value, "scenario")
     if chunk.metrics and is_result:
-        from ..analysis.registry import measure
-
         out.metrics, notes = measure(value, chunk.metrics)
         out.warning = "; ".join(notes) or None
     out.value = value if (chunk.keep or not is_result) else None
@@ -126,7 +125,6 @@ def run_chunk(chunk: Chunk, shared: Any = None, has_shared: bool = False) -> lis
 def warm_up() -> float:
     """Load the compiled engine in this process (numba cache): a very short run. Returns seconds."""
     t0 = time.perf_counter()
-    from ..engine import simulate
 
     try:
         simulate("standard-step", overrides={"scenario.duration": "0.01 s", "command.times": ["0 s", "0.005 s"]})

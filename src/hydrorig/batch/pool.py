@@ -19,6 +19,7 @@ import contextlib
 import logging
 import math
 import multiprocessing as mp
+import multiprocessing.spawn as sp
 import os
 import signal
 import sys
@@ -28,7 +29,7 @@ import types
 from collections.abc import Callable
 from typing import Any
 
-from .jobs import Chunk, Outcome, run_chunk
+from .jobs import Chunk, Outcome, run_chunk, warm_up
 
 __all__ = [
     "SerialExecutor",
@@ -165,6 +166,8 @@ class DaskExecutor:
         """Connect to the scheduler (the client given, or a new one); idempotent."""
         if self.client is not None:
             return self
+        # dask and distributed are imported when a Dask pool starts: about a second at import,
+        # which a serial batch, import hydrorig and the CLI's start do not pay
         from distributed import Client
 
         s = self._scheduler
@@ -312,8 +315,6 @@ def _no_main_in_workers() -> None:
     """Dask's nannies start (and restart) worker processes from their own thread, at any time:
     leave the caller's main script out of what a Dask worker process is prepared with, as
     :func:`_without_main` does for the fork server itself."""
-    import multiprocessing.spawn as sp
-
     if getattr(sp.get_preparation_data, "_hydrorig", False):
         return
     orig = sp.get_preparation_data
@@ -434,7 +435,6 @@ class LocalPool(DaskExecutor):
 
         self._plugin = _Deaths()
         self.cluster.scheduler.add_plugin(self._plugin, name="hydrorig-worker-deaths")
-        from .jobs import warm_up
 
         self.warm_s = list(self.client.run(warm_up).values())  # every worker up, warm and answering
         self.startup_s = time.perf_counter() - t0

@@ -62,14 +62,19 @@ import datetime as _dt
 import fnmatch
 import math
 import os
+import re
 import time
+import uuid
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.optimize import differential_evolution, least_squares
 
+from ..batch import Job, LocalPool, SerialExecutor, run_many
+from ..claims import evaluate_claims, load_claims
 from ..claims.targets import (
     METRICS,
     R_CLIP,
@@ -81,8 +86,13 @@ from ..claims.targets import (
     metric_of,
     parse_free,
 )
+from ..engine import SimulationError, simulate
+from ..experiments import load_experiment, run_experiment, shipped_experiments
+from ..experiments.spec import Field, _convert, point_unit
 from ..params import SPECS, ParameterSet
 from ..params import load as load_params
+from ..scenarios import load_scenario
+from ..tuning import calibrate_amplifier_gain
 
 __all__ = [
     "FreeParameter",
@@ -177,9 +187,6 @@ def _claim_residual(row: Mapping[str, Any]) -> float:
 
 def _experiment_variant(name: str, opts: Mapping[str, Any]):
     """The shipped experiment ``name`` with the targets file's options (points, methods...)."""
-    from ..experiments import load_experiment
-    from ..experiments.spec import Field, _convert, point_unit
-
     e = load_experiment(name)
     vals = dict(e.values)
     pts, raw = e.points, e.points_raw
@@ -225,7 +232,6 @@ class Problem:
         )
         self._claims = None
         self._exps: dict[str, dict] = {}
-        import uuid
 
         self.token = uuid.uuid4().hex  # names this problem's copy in a worker process
 
@@ -235,7 +241,6 @@ class Problem:
         ps = self.fixed_set.derive(over, name=name)
         if self.spec.recalibrate_amplifier and "amplifier.gain" not in over:
             # docs/conventions.md, timing: the amplifier gain is calibrated on Table 3.1 at 0 MPa (linearised 1 kHz loop)
-            from ..tuning import calibrate_amplifier_gain
 
             g = calibrate_amplifier_gain(ps)
             ps = ps.derive({"amplifier.gain": {"value": g, "source": AMP_SOURCE}}, name=name)
@@ -247,8 +252,6 @@ class Problem:
     # -- targets
     def claims(self) -> list[dict]:
         if self._claims is None:
-            from ..claims import load_claims
-
             rows = load_claims()
             sel = [
                 r
@@ -265,8 +268,6 @@ class Problem:
 
     def experiments(self, split: str) -> dict:
         if split not in self._exps:
-            from ..experiments import shipped_experiments
-
             shipped = set(shipped_experiments())
             if split == "fit":
                 needed = sorted(
@@ -295,8 +296,6 @@ class Problem:
     def in_split(self, claim: Mapping[str, Any], split: str) -> bool:
         """Whether the claim can be judged in ``split``: a claim at one operating point (its
         condition "5.18 MPa") belongs to the split whose experiment runs that point."""
-        import re
-
         if split == "fit" and self._listed_holdout(claim["claim_id"]):
             return False
         e = self.experiments(split).get(claim["experiment"])
@@ -328,9 +327,6 @@ class Problem:
         }
 
     def evaluate(self, u: Sequence[float], split: str = "fit", *, pset: ParameterSet | None = None) -> Evaluation:
-        from ..claims import evaluate_claims
-        from ..experiments import run_experiment
-
         t0 = time.perf_counter()
         ps = pset if pset is not None else self.pset(u)
         terms: list[Term] = []
@@ -371,9 +367,6 @@ class Problem:
         return Evaluation(mis, terms, counts, rows, time.perf_counter() - t0)
 
     def _metric(self, mt: MetricTarget, ps: ParameterSet) -> float:
-        from ..engine import SimulationError, simulate
-        from ..scenarios import load_scenario
-
         try:
             sc = load_scenario(mt.scenario, dict(mt.keys), params=ps)
             return metric_of(simulate(sc), mt)
@@ -419,8 +412,6 @@ class _Pool:
     worker processes, or in this process with workers=1; counted for the progress bar."""
 
     def __init__(self, problem: Problem, workers: int, progress: Callable[[int, float], None] | None):
-        from ..batch import LocalPool, SerialExecutor
-
         self.problem = problem
         self.workers = max(1, int(workers))
         self.progress = progress
@@ -429,13 +420,9 @@ class _Pool:
         self.ex = LocalPool(self.workers, preload=PRELOAD).start() if self.workers > 1 else SerialExecutor()
 
     def _run(self, jobs, on_done=None):
-        from ..batch import run_many
-
         return run_many(jobs, executor=self.ex, shared=self.problem, chunk=1, on_done=on_done)
 
     def map_eval(self, us) -> list[Evaluation]:
-        from ..batch import Job
-
         def tick(outs):
             for o in outs:
                 self.count += 1
@@ -451,8 +438,6 @@ class _Pool:
         return [e.misfit for e in self.map_eval(list(us))]
 
     def split(self, u, split: str) -> Evaluation:
-        from ..batch import Job
-
         o = self._run([Job(_eval_split, np.asarray(u, float), split)])[0]
         if not o.ok:
             raise CalibrationError(
@@ -625,8 +610,6 @@ def calibrate(
     is what the thesis campaign needs); ``progress(n, best)`` is called after each evaluation;
     ``on_stage(name, evaluations)`` when a stage begins (for a progress bar's total).
     """
-    from scipy.optimize import differential_evolution, least_squares
-
     t0 = time.perf_counter()
     problem = Problem(spec, free)
     n = len(problem.free)

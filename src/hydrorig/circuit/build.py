@@ -23,7 +23,7 @@ import numpy as np
 
 from ..components.declare import Component, Options
 from . import codegen
-from .definition import CircuitDef, CircuitError, Connection, component_types, load_circuit
+from .definition import CircuitDef, CircuitError, Connection, check_structure, component_types, load_circuit
 
 #: scenario keys a component parameter may name, and the Scenario attribute that holds each
 SCENARIO_KEYS = {
@@ -282,7 +282,6 @@ def build(
         d.record,
         d.volumes,
     )
-    from .definition import check_structure
 
     check_structure(dd, comps)
     values: dict[str, dict[str, float]] = {}

@@ -25,16 +25,20 @@ declarations.  The same source is what :mod:`hydrorig.circuit.cprint` prints as 
 from __future__ import annotations
 
 import hashlib
+import importlib
 import importlib.util
 import os
+import re
 import sys
 import tempfile
+import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._version import __version__
 from ..components.declare import Equation
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # for the annotations only: circuit.build imports this module
     from .build import Circuit
 
 INPUTS = ("dc", "valve", "source", "q_mult", "t_rip")
@@ -445,8 +449,6 @@ def circuit_source(c: Circuit) -> str:
 
 
 def _uses(text: str, var: str) -> bool:
-    import re
-
     return re.search(rf"\b{re.escape(var)}\b", text) is not None
 
 
@@ -454,10 +456,6 @@ def fingerprint(modules) -> str:
     """A hash of the source of every module a generated file calls, and of hydrorig's version:
     written into the generated text, so that a changed component, controller or release gives a
     new file and numba's on-disk cache (which does not look at callees) is not reused."""
-    import importlib
-
-    from .. import __version__
-
     h = hashlib.sha1(str(__version__).encode())
     for m in sorted(set(modules)):
         mod = sys.modules.get(m) or importlib.import_module(m)
@@ -499,8 +497,6 @@ def load_module(source: str, stem: str) -> Any:
         return _LOADED[name]
     path = cache_dir() / f"{name}.py"
     if not path.exists() or path.read_text() != source:
-        import threading
-
         tmp = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")
         tmp.write_text(source)
         os.replace(tmp, path)

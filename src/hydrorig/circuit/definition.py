@@ -33,6 +33,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .. import components
 from ..components.declare import Component, Options
 from ..params import ParameterError
 from ..params.loader import read_toml
@@ -49,8 +50,6 @@ class CircuitError(ParameterError):
 @functools.lru_cache(maxsize=1)
 def component_types() -> dict[str, Callable[[Options], Component]]:
     """Every component type: ``COMPONENTS`` of each module in ``hydrorig.components``."""
-    from .. import components
-
     out: dict[str, Callable[[Options], Component]] = {}
     for m in sorted(pkgutil.iter_modules(components.__path__), key=lambda m: m.name):
         mod = importlib.import_module(f"{components.__name__}.{m.name}")

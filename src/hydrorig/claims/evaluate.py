@@ -45,6 +45,7 @@ interpolation, so fitted too) or ``predicted`` (neither).  The predicted score i
 
 from __future__ import annotations
 
+import fnmatch
 import itertools
 import math
 import re
@@ -54,8 +55,13 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
+from scipy.stats import rankdata
 
+from ..analysis import SOURCES
+from ..experiments import load_experiment
+from ..experiments.procedures.spectrum import SHORT
 from ..tables import load_claims
+from ..units import to_si
 from .targets import find_targets, load_targets
 
 __all__ = [
@@ -288,8 +294,6 @@ def _permutations(n: int) -> np.ndarray:
 
 
 def _ranks(a: np.ndarray) -> np.ndarray:
-    from scipy.stats import rankdata
-
     return rankdata(a)
 
 
@@ -932,9 +936,6 @@ def _peak_freq(short: str):
 
 
 def _psd_trend(c: Ctx, claim) -> Judgement:
-    from ..analysis import SOURCES
-    from ..experiments.procedures.spectrum import SHORT
-
     n_yes, n_part, texts, miss = 0, 0, [], False
     for src in SOURCES:
         s = c.series(RS, f"no-bypass:psd_{SHORT[src]}_dB")
@@ -966,9 +967,6 @@ def _psd_trend(c: Ctx, claim) -> Judgement:
 
 
 def _psd_bypass(c: Ctx, claim) -> Judgement:
-    from ..analysis import SOURCES
-    from ..experiments.procedures.spectrum import SHORT
-
     a0 = c.series(RS, "bypass:psd_pump_dB")
     idx = _points(a0)
     larger, judged, bad = 0, 0, []
@@ -1406,14 +1404,10 @@ def targets_of(pset) -> list[dict]:
 
 def _fit_points(spec, exp_name: str) -> list[float] | None:
     """The operating points (MPa) at which the calibration ran ``exp_name``; None: no points."""
-    from ..units import to_si
-
     pts = (spec.experiments.get(exp_name) or {}).get("points")
     if pts is not None:
         return [to_si(p, "Pa") / 1e6 if isinstance(p, str) else float(p) / 1e6 for p in pts]
     try:
-        from ..experiments import load_experiment
-
         e = load_experiment(exp_name)
     except Exception:  # an experiment that is not shipped: no points to bound the claim
         return None
@@ -1424,8 +1418,6 @@ def claim_bases(pset, claims: Sequence[dict] | None = None) -> dict[str, tuple[s
     """claim id -> (basis, reason) for a parameter set: 'derived', 'fitted' or 'predicted'
     (module docstring).  ``pset`` None: the claims file's basis (derived / predicted) and the
     claims met by construction whatever the set."""
-    import fnmatch
-
     claims = list(claims if claims is not None else load_claims())
     chosen = _chosen_for(pset, claims)
     files = targets_of(pset)
@@ -1625,8 +1617,6 @@ def _obs_chatter(c: Ctx):
 
 
 def _obs_stops(c: Ctx):
-    from ..experiments.procedures.spectrum import SHORT  # noqa: F401 - the spectrum procedure defines the series
-
     parts, bad, total = [], 0, 0
     ch5 = {CL: ("no-bypass", "bypass"), RS: ("no-bypass", "bypass"), IL: ("original-no-bypass", "original-bypass")}
     for exp, variants in ((PS, ("run",)), (POC, ("no-bypass", "bypass")), *ch5.items()):
@@ -1679,9 +1669,6 @@ def _obs_pump_flow(c: Ctx):
 
 
 def _obs_ripple(c: Ctx):
-    from ..analysis import SOURCES
-    from ..experiments.procedures.spectrum import SHORT
-
     texts = {}
     for v in ("no-bypass", "bypass"):
         ss = [c.series(RS, f"{v}:psd_{SHORT[src]}_dB") for src in SOURCES]

@@ -50,7 +50,10 @@ from pathlib import Path
 from typing import Any
 
 from ..analysis.registry import METRICS as _REGISTRY
+from ..analysis.registry import MetricSpec, measure
+from ..engine.result import COLUMNS
 from ..params import SPECS, ParameterError
+from ..params.loader import read_toml
 from ..schema import suggest
 from ..schema import to_si as schema_to_si
 from ..units import UnitError, from_si, to_si
@@ -217,8 +220,6 @@ def metric_of(result, target: MetricTarget) -> float:
     the Eq 2.1 mean over the window (default: the second half of the post-step record); ``mean``,
     ``max``, ``min`` over the window, both ends included; ``limit_cycle`` from the window's start
     to the end of the record.  Raises ValueError when the metric cannot be computed."""
-    from ..analysis.registry import MetricSpec, measure
-
     sc = result.scenario
     t = result.t
     ts = [x for x, a, b in zip(sc.command_times[1:], sc.command_values, sc.command_values[1:]) if a != b]
@@ -302,7 +303,6 @@ _CAL_KEYS = {
 def load_targets(path: str | Path) -> TargetSpec:
     """Read and check a targets file; one :class:`CalibrationError` names the file and key."""
     label = str(path)
-    from ..params.loader import read_toml
 
     data = read_toml(path, label, "a targets TOML file (docs/calibration.md)", CalibrationError)
     known = {"calibration", "fixed", "free", "experiments", "holdout", "target", "limit"}
@@ -375,8 +375,6 @@ def load_targets(path: str | Path) -> TargetSpec:
             if metric not in METRICS:
                 raise CalibrationError(where, "metric", f"unknown metric {metric!r}", "one of " + ", ".join(METRICS))
             col = str(t.get("column", "motor_speed_rad_s"))
-            from ..engine.result import COLUMNS
-
             if col not in COLUMNS:
                 raise CalibrationError(
                     where, "column", f"unknown column {col!r}", "a result column: " + ", ".join(COLUMNS)

@@ -21,6 +21,8 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from ..io import DataError, atomic_path
+from ..io.readers import parse_mapping, read_log
 from .common import cli_command, console, err_console, user_errors
 
 #: the keys of ``--json`` (SI; ``percent_overshoot`` in percent; null where undefined)
@@ -82,8 +84,6 @@ def read_signal(file: Path, signal: str, time: str | None = None, units: str | N
     """(DataLog, ColumnSpec of the signal): ``signal`` and ``time`` as ``COLUMN`` or
     ``COLUMN[unit]`` (TDMS: ``group/channel``, or the channel alone when unique); ``units``
     overrides the signal's unit (from the header or the brackets)."""
-    from ..io.readers import parse_mapping, read_log
-
     spec = parse_mapping({"signal": signal})["signal"]
     if units:
         spec = replace(spec, unit=units.strip())
@@ -161,9 +161,9 @@ def analyze_cmd(
     the step (Section 2.5, Figures 2.8 and 3.9), in SI.  A log without a step (its increment
     within 3 RMS ripples) gets the steady value and ripple only.
     """
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..analysis import lowpass
     from ..analysis.summary import detect_step, summarize
-    from ..io import DataError
 
     window = _parse_window(steady)
     if not 0 < band < 1:
@@ -283,10 +283,9 @@ def write_figures(
 ) -> list[Path]:
     """The PSD (Eq E.3 over the steady window) and the step response, PNG, written atomically;
     titled with the file and the column."""
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: matplotlib only when a figure is drawn (the CLI's start)
 
     from ..analysis import find_peaks_psd, one_sided_view, psd_e3
-    from ..io import atomic_path
 
     out = Path(out)
     stem = f"{_safe(file.stem)}_{_safe(column)}"

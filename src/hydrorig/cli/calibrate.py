@@ -3,7 +3,7 @@
     hydrorig calibrate --targets TARGETS.toml [--free KEY[lo:hi] ...] --out SET.toml
 
 The targets file names the base set, the claims (or measured metrics) to fit, held deviations
-and free parameters with their justification (docs/identify.md); ``--free`` adds or replaces
+and free parameters with their justification (docs/calibration.md); ``--free`` adds or replaces
 free parameters.  Prints the fitted values with their bounds and sensitivities, the misfit and
 the claims agreement before and after (fitted and held-out), and writes the set.
 """
@@ -17,7 +17,9 @@ from typing import Optional
 import typer
 from rich.table import Table
 
-from .common import cli_command, console, user_errors
+from ..io import atomic_write_text
+from ..params import load as load_params
+from .common import cli_command, console, progress, user_errors
 
 
 @cli_command(
@@ -27,7 +29,7 @@ from .common import cli_command, console, user_errors
     "--popsize runs shorter)",
 )
 def calibrate_cmd(
-    targets: Path = typer.Option(..., "--targets", "-t", help="targets file (TOML, docs/identify.md)"),
+    targets: Path = typer.Option(..., "--targets", "-t", help="targets file (TOML, docs/calibration.md)"),
     free: Optional[list[str]] = typer.Option(
         None,
         "--free",
@@ -49,8 +51,8 @@ def calibrate_cmd(
     ),
 ) -> None:
     """Fit free parameters to targets (global then local stage, parallel evaluations); write the set."""
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..calibration import load_targets, parse_free
-    from ..params import load as load_params
 
     with user_errors():
         spec = load_targets(targets)
@@ -79,7 +81,6 @@ def calibrate_cmd(
                     continue
                 lines.append(ln)
             header = "\n".join(lines)
-        from ..io import atomic_write_text
 
         atomic_write_text(
             out,
@@ -89,15 +90,12 @@ def calibrate_cmd(
     _print(res)
     console.print(f"wrote {out}")
     if report is not None:
-        from ..io import atomic_write_text
-
         atomic_write_text(report, json.dumps(res.summary(), indent=2, default=str))
         console.print(f"wrote {report}")
 
 
 def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
     from ..calibration import calibrate
-    from .common import progress
 
     with progress() as bar:
         task = {"id": None}

@@ -7,6 +7,7 @@ import inspect
 import os
 import shutil
 import sys
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -17,6 +18,11 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from ..engine import SimulationError
+from ..io.atomic import remove_stale_temps
+from ..params import ParameterError
+from ..schema import BareNumberWarning, parse_assignments
 
 console = Console(stderr=False)
 err_console = Console(stderr=True)
@@ -33,13 +39,10 @@ SET_HELP = (
 def parse_sets(items: list[str] | None) -> dict[str, str]:
     """``["load.backpressure=6.9 MPa", ...]`` -> dict; values stay strings (units allowed; a list
     comma-separated or as a TOML list, read by the key's converter)."""
-    out: dict[str, str] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise typer.BadParameter(f'--set {item!r}: expected KEY=VALUE, e.g. load.backpressure="6.9 MPa"')
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip().strip('"').strip("'")
-    return out
+    try:
+        return parse_assignments(items)
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc)) from None
 
 
 def parse_formats(option: str, text: str, allowed: tuple[str, ...], none: bool = False) -> list[str]:
@@ -61,10 +64,6 @@ def parse_formats(option: str, text: str, allowed: tuple[str, ...], none: bool =
 @contextmanager
 def one_line_warnings() -> Iterator[None]:
     """Show hydrorig's input warnings (a bare number read as SI) as one yellow line each."""
-    import warnings
-
-    from ..schema import BareNumberWarning
-
     with warnings.catch_warnings():
         shown = warnings.showwarning
 
@@ -82,9 +81,6 @@ def one_line_warnings() -> Iterator[None]:
 def user_errors() -> Iterator[None]:
     """Turn hydrorig's input errors into one clear line and exit code 2 (and its input warnings
     into one line each)."""
-    from ..engine import SimulationError
-    from ..params import ParameterError
-
     try:
         with one_line_warnings():
             yield
@@ -161,8 +157,6 @@ class _Target:
     created: list[Path] = field(default_factory=list)  # folders above (and, for "dir", the folder) made by the run
 
     def snapshot(self) -> None:
-        from ..io.atomic import remove_stale_temps
-
         folder = self.path if self.kind == "dir" else self.path.parent
         p, missing = folder, []
         while not p.exists() and p != p.parent:
@@ -180,7 +174,6 @@ class _Target:
     def undo(self) -> None:
         """Remove what the failed run left: a folder it created, the entries it added to an
         existing folder, a file it wrote; files that were there before stay."""
-        from ..io.atomic import remove_stale_temps
 
         def rm(p: Path) -> None:
             try:
@@ -277,8 +270,6 @@ def cli_command(
 
         @functools.wraps(fn)
         def wrapper(*args, **kwargs):
-            from rich.markup import escape
-
             targets = [
                 _Target(Path(kwargs[p]), kind, options[p]) for p, kind in outputs.items() if kwargs.get(p) is not None
             ]

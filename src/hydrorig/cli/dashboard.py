@@ -6,6 +6,7 @@ from typing import Optional
 
 import typer
 
+from ..params import load as load_params
 from .common import console, err_console, user_errors
 
 
@@ -17,7 +18,8 @@ def dashboard_cmd(
     no_browser: bool = typer.Option(False, "--no-browser", help="do not open the page in the web browser"),
 ) -> None:
     """Serve a live virtual rig on http://127.0.0.1:PORT/ : change a field, see the run (Ctrl+C stops it)."""
-    from ..params import load as load_params
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
+    from ..dashboard import serve
 
     if params is not None:
         with user_errors():
@@ -32,7 +34,6 @@ def dashboard_cmd(
             'install them with: pip install "hydrorig[dashboard]"'
         )
         raise typer.Exit(2) from None
-    from ..dashboard import serve
 
     console.print(f"parameter set: [bold]{params or 'thesis-calibrated'}[/]")
     serve(port=port, params=params, open_browser=not no_browser)

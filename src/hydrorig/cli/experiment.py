@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
+from ..params import load as load_params
 from .common import check_output, cli_command, console, progress, user_errors
 
 app = typer.Typer(help="The thesis's test campaign, one experiment at a time (Chapters 3-5).", no_args_is_help=True)
@@ -15,6 +16,7 @@ app = typer.Typer(help="The thesis's test campaign, one experiment at a time (Ch
 @app.command("list")
 def list_cmd() -> None:
     """List the shipped experiments (name, thesis reference, title)."""
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..experiments import load_experiment, shipped_experiments
 
     t = Table(title="experiments (hydrorig experiment run NAME --out DIR)")
@@ -77,7 +79,6 @@ def run_cmd(
     """Run one experiment: metrics.csv, thesis-style figures and every run's time series in OUT/NAME."""
     from ..experiments import load_experiment, plan_steps, run_experiment
     from ..experiments.runner import data_formats
-    from ..params import load as load_params
 
     try:
         data_formats(data)

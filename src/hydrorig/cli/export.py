@@ -44,6 +44,7 @@ def fmu_cmd(
     source_only: bool = typer.Option(False, "--source-only", help="write the C sources only, no binary"),
 ) -> None:
     """Write an FMI 2.0 co-simulation FMU (C sources and, built here with cc, a binary for this platform)."""
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..fmu import ExportError, export_fmu
     from ..fmu.export import platform_folder
 

@@ -19,6 +19,8 @@ from typing import Optional
 import typer
 from rich.table import Table
 
+from ..io import atomic_write_text
+from ..params import load
 from .common import cli_command, console, parse_sets, progress, user_errors
 
 app = typer.Typer(
@@ -106,7 +108,10 @@ def _finish(ident, out: Optional[Path], base: str, title: str) -> None:
 
 
 def _make(what: str, fn, params: str, sets, seed: int, noise: float, data_out: Optional[Path], **kw):
-    from ..identify import Measurement
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
+    from ..identify import (
+        Measurement,
+    )
 
     with progress() as bar:
         task = bar.add_task(f"virtual rig: {what}", total=None)
@@ -123,7 +128,9 @@ def _make(what: str, fn, params: str, sets, seed: int, noise: float, data_out: O
 
 def _read(files, fields, mapping, optional=(), sensors=None):
     """Logs from files through ``--map``; ``sensors``: the ``--sensors`` fragment paths."""
-    from ..identify import load_sensor_calibrations
+    from ..identify import (
+        load_sensor_calibrations,
+    )
     from ..identify._data import as_logs
 
     cal = load_sensor_calibrations(sensors) if sensors else None
@@ -160,7 +167,11 @@ def friction_cmd(
     window: str = typer.Option("4,16", help="angle window (deg) used for Eq B.20"),
 ) -> None:
     """T_fc and B_p from forward/backward ramps at several speeds (Appendix B.4.1, Eq B.20)."""
-    from ..identify import FRICTION_FIELDS, friction_test, identify_swashplate_friction
+    from ..identify import (
+        FRICTION_FIELDS,
+        friction_test,
+        identify_swashplate_friction,
+    )
 
     _need(files, simulate)
     with user_errors():
@@ -205,8 +216,12 @@ def pressure_cmd(
     min_pressure: float = typer.Option(0.0, help="leave out points below this pressure (MPa)"),
 ) -> None:
     """S_1, S_2, K_p1, K_p2 from 1 deg/s ramps at relief settings 0-7.6 MPa (Appendix B.4.2, Eqs B.21-B.23)."""
-    from ..identify import FRICTION_FIELDS, fragment_overrides, identify_pressure_torque, pressure_torque_test
-    from ..params import load
+    from ..identify import (
+        FRICTION_FIELDS,
+        fragment_overrides,
+        identify_pressure_torque,
+        pressure_torque_test,
+    )
 
     _need(files, simulate)
     with user_errors():
@@ -242,7 +257,11 @@ def motor_cmd(
     cycles: int = typer.Option(3, help="open/close cycles of the simulated test (step 6)"),
 ) -> None:
     """T_sm, T_fm and B_m from the needle-valve pressure-speed test with hysteresis (Section D.2, Figure D.3)."""
-    from ..identify import MOTOR_FIELDS, identify_motor_friction, motor_friction_test
+    from ..identify import (
+        MOTOR_FIELDS,
+        identify_motor_friction,
+        motor_friction_test,
+    )
 
     _need(files, simulate)
     with user_errors():
@@ -274,9 +293,13 @@ def sensor_cmd(
     v_fs: float = typer.Option(10.0, "--vfs", help="flow meter full-scale voltage V_fs (Eq A.1)"),
 ) -> None:
     """Calibration line with its error band, or the flow meter's Eq A.1 (Appendix A)."""
-    from ..identify import SENSOR_KINDS, identify_sensor, sensor_calibration_test, sensor_fragment
+    from ..identify import (
+        SENSOR_KINDS,
+        identify_sensor,
+        sensor_calibration_test,
+        sensor_fragment,
+    )
     from ..identify.sensors import CAL_FIELDS
-    from ..io import atomic_write_text
 
     _need(files, simulate)
     if kind not in SENSOR_KINDS:

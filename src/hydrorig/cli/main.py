@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import typer
 
+from ..citations import CITATIONS
+from ..scenarios import load_scenario, shipped_scenarios
 from . import experiment as experiment_cli
 from . import export as export_cli
 from . import identify as identify_cli
@@ -12,6 +14,7 @@ from . import study as study_cli
 from . import tune as tune_cli
 from .analyze import analyze_cmd
 from .calibrate import calibrate_cmd
+from .common import console
 from .dashboard import dashboard_cmd
 from .reproduce import reproduce_cmd
 from .simulate import simulate_cmd
@@ -41,9 +44,6 @@ app.command("dashboard")(dashboard_cmd)
 @app.command("scenarios")
 def scenarios_cmd() -> None:
     """List the shipped scenarios."""
-    from ..scenarios import load_scenario, shipped_scenarios
-    from .common import console
-
     for name in shipped_scenarios():
         console.print(f"[bold]{name}[/]: {load_scenario(name).description}")
 
@@ -51,9 +51,6 @@ def scenarios_cmd() -> None:
 @app.command("citations")
 def citations_cmd() -> None:
     """The sources hydrorig implements."""
-    from ..citations import CITATIONS
-    from .common import console
-
     for c in CITATIONS:
         console.print(f"- {c}")
 

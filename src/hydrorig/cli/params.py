@@ -7,6 +7,7 @@ from typing import Optional
 import typer
 from rich.table import Table
 
+from ..params import SPECS, load, shipped_sets
 from .common import console, parse_sets, user_errors
 
 app = typer.Typer(help="Parameter sets: list, show.", no_args_is_help=True)
@@ -15,8 +16,6 @@ app = typer.Typer(help="Parameter sets: list, show.", no_args_is_help=True)
 @app.command("list")
 def list_cmd() -> None:
     """The shipped parameter sets."""
-    from ..params import load, shipped_sets
-
     for name in shipped_sets():
         console.print(f"[bold]{name}[/]: {load(name).description}")
 
@@ -27,8 +26,6 @@ def show_cmd(
     set_: Optional[list[str]] = typer.Option(None, "--set", help="override values before showing"),
 ) -> None:
     """Print every value of a set with its unit, symbol and source."""
-    from ..params import SPECS, load
-
     with user_errors():
         p = load(name, parse_sets(set_))
     t = Table(title=f"parameter set {p.name} ({p.origin})", show_lines=False)

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Optional
 
 import typer
 from rich.table import Table
 
+from ..params import shipped_sets
 from .common import cli_command, console, progress, user_errors
 
 
@@ -37,15 +39,13 @@ def reproduce_cmd(
     ),
 ) -> None:
     """Run every experiment for every parameter set; write report.html (self-contained) and claims.csv."""
-    from ..params import shipped_sets
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..report.reproduce import reproduce
 
     if data not in ("parquet", "csv", "none"):
         raise typer.BadParameter(f"--data {data!r}: allowed parquet, csv, none")
     sets = params or shipped_sets()
     if jobs == 0:
-        import os
-
         jobs = os.cpu_count() or 1
     with user_errors():
         with progress() as bar:

@@ -7,6 +7,8 @@ from typing import Optional
 
 import typer
 
+from ..engine import simulate
+from ..scenarios import load_scenario
 from .common import SET_HELP, cli_command, console, parse_formats, parse_sets, user_errors
 
 FORMATS = ("csv", "parquet", "mat")
@@ -39,9 +41,8 @@ def simulate_cmd(
     parquet: bool = typer.Option(True, hidden=True, help="--no-parquet: leave Parquet out of --format"),
 ) -> None:
     """Run one scenario; write <name>.csv, <name>.parquet (and <name>.mat with --format ...,mat) and <name>.png to OUT."""
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..analysis import step_metrics
-    from ..engine import simulate
-    from ..scenarios import load_scenario
 
     formats = parse_formats("--format", format_, FORMATS)
     if not parquet and "parquet" in formats:

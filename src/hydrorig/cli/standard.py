@@ -9,16 +9,18 @@ from typing import Optional
 import typer
 from rich.table import Table
 
+from ..engine import SimulationError, simulate
+from ..io import atomic_path
+from ..params import DEFAULT_SET
+from ..scenarios import load_scenario
 from .common import cli_command, console, progress, user_errors
 
 
 def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa") -> list[dict]:
     """Run standard-step with and without bypass for each set; write data, plots and metrics."""
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..analysis import has_limit_cycle, step_metrics
-    from ..engine import SimulationError, simulate
-    from ..io import atomic_path
     from ..plotting.figures import plot_run
-    from ..scenarios import load_scenario
 
     rows: list[dict] = []
     out.mkdir(parents=True, exist_ok=True)
@@ -107,8 +109,6 @@ def standard_cmd(
     backpressure: str = typer.Option("5.18 MPa", help="RV2 backpressure"),
 ) -> None:
     """The thesis's standard test (step 40 -> 100 rad/s at 2 s, 5.18 MPa), with and without bypass."""
-    from ..params import DEFAULT_SET
-
     sets = params or [DEFAULT_SET]
     console.print("parameter set" + ("s" if len(sets) > 1 else "") + ": [bold]" + ", ".join(sets) + "[/]")
     with user_errors():

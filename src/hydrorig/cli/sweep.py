@@ -8,8 +8,10 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+from rich.markup import escape
 
-from .common import cli_command, console, err_console
+from ..params import ParameterError
+from .common import cli_command, console, err_console, one_line_warnings
 
 
 @contextmanager
@@ -19,11 +21,6 @@ def user_errors() -> Iterator[None]:
     Like :func:`hydrorig.cli.common.user_errors`, with the message escaped: sweep messages
     name TOML tables such as ``[base]``, which rich would otherwise take for markup.
     """
-    from rich.markup import escape
-
-    from ..params import ParameterError
-    from .common import one_line_warnings
-
     try:
         with one_line_warnings():
             yield
@@ -84,7 +81,10 @@ def sweep_cmd(
     """Run the sweep SPEC into OUT: one row per run in OUT/results.parquet (inputs, metrics,
     status, error). Finished runs are kept as they finish (OUT/runs/); rerunning the same
     command after an interruption skips them."""
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..sweep import execute_sweep, load_sweep, shipped_sweeps
+    from ..sweep.keys import check_runs
+    from ..sweep.store import recorded_sweep
 
     if list_:
         for name in shipped_sweeps():
@@ -108,9 +108,6 @@ def sweep_cmd(
             console.print(f"  {r.index:5d} {r.run_id}  " + ", ".join(f"{k} = {v}" for k, v in r.written.items()))
         if len(runs) > 10:
             console.print(f"  ... and {len(runs) - 10} more")
-        from rich.markup import escape
-
-        from ..sweep.keys import check_runs
 
         with user_errors():
             bad = check_runs(sp)
@@ -128,12 +125,9 @@ def sweep_cmd(
         return
     if out is None:
         raise typer.BadParameter("give the result folder", param_hint="--out")
-    from ..sweep.store import recorded_sweep
 
     other = recorded_sweep(out)
     if other is not None and other != sp.name and not force:
-        from rich.markup import escape
-
         err_console.print(
             f"[bold red]error:[/] --out {escape(str(out))}: holds the results of sweep {escape(repr(other))}, "
             f"not {escape(repr(sp.name))}; give another folder, or --force to replace its results.parquet",
@@ -170,7 +164,6 @@ def sweep_cmd(
             f"{s.batches} batches of up to {s.batch_size})"
             + (f"; {s.worker_restarts} worker restarts" if s.worker_restarts else "")
         )
-    from rich.markup import escape
 
     for e in s.errors[:5]:
         console.print(f"  [red]failed[/] {escape(e)}")

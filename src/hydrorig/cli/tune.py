@@ -17,6 +17,9 @@ from typing import Optional
 import typer
 from rich.table import Table
 
+from ..io import atomic_path, atomic_write_text
+from ..params import ParameterError, load, thesis_table
+from ..units import DEG, UnitError, to_si
 from .common import cli_command, console, parse_sets, progress, user_errors
 
 app = typer.Typer(
@@ -60,14 +63,10 @@ NOT_WRITTEN = "stopped; {out} was not written; rerun the same command"
 
 # --------------------------------------------------------------------------- helpers
 def _pset(params: str, sets: Optional[list[str]]):
-    from ..params import load
-
     return load(params, parse_sets(sets))
 
 
 def _write_csv(path: Path, columns: list[str], rows: list[dict]) -> Path:
-    from ..io import atomic_path
-
     with atomic_path(path) as tmp:
         with open(tmp, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
@@ -96,6 +95,7 @@ def _pct(a, b) -> str:
 
 
 def _pressures(text: str) -> list[float]:
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..tuning.reference import parse_pressures
 
     try:
@@ -105,8 +105,6 @@ def _pressures(text: str) -> list[float]:
 
 
 def _angle(text: str) -> float:
-    from ..units import UnitError, to_si
-
     try:
         return to_si(text, "rad", require_unit=True)
     except UnitError as exc:
@@ -125,9 +123,13 @@ def critical_gain_rows(
     callback=None,
 ) -> list[dict]:
     """Critical gains of the pump loop at each pressure by each method, as CSV rows."""
-    from ..tuning import DEFAULT_ANGLE, SimulationSetup, critical_gain_simulated, pump_critical_gain
+    from ..tuning import (
+        DEFAULT_ANGLE,
+        SimulationSetup,
+        critical_gain_simulated,
+        pump_critical_gain,
+    )
     from ..tuning.reference import table_3_1_at, table_3_3_at
-    from ..units import DEG
 
     ang = DEFAULT_ANGLE if angle is None else angle
     rows = []
@@ -265,7 +267,12 @@ def zn_cmd(
     With no options: Table 3.3 recomputed from its K_cr and P_cr = 2 pi x the listed period
     (docs/conventions.md, errata), and Table 4.1 from K_cr = 0.021, P_cr = 0.035 s.
     """
-    from ..tuning import table_3_3_designs, table_4_1_designs, ziegler_nichols, zn_all
+    from ..tuning import (
+        table_3_3_designs,
+        table_4_1_designs,
+        ziegler_nichols,
+        zn_all,
+    )
     from ..tuning.reference import table_3_3_at
 
     rows: list[dict] = []
@@ -374,9 +381,12 @@ def schedule_cmd(
 ) -> None:
     """Fit Eqs 3.2-3.4 to PID designs over pressure and hand the schedule to the swashplate
     controller (prints the parameter-set overrides; --toml writes them)."""
-    from ..io import atomic_write_text
-    from ..params import thesis_table
-    from ..tuning import compare_curves, design_schedule, fit_schedule, thesis_schedule
+    from ..tuning import (
+        compare_curves,
+        design_schedule,
+        fit_schedule,
+        thesis_schedule,
+    )
     from ..tuning.reference import table_3_3_at
 
     rows: list[dict] = []
@@ -484,8 +494,13 @@ def te_cmd(
     out: Path = typer.Option(Path("out/tune/te.csv"), "--out", "-o", help="CSV file to write (" + ONE_FILE + ")"),
 ) -> None:
     """Identify T_e(P) from critical gains (Section 3.1.3), fit Eq 3.1, compare with Table 3.2."""
-    from ..params import thesis_table
-    from ..tuning import calibrate_amplifier_gain, eq31_vs_table_3_2, eval_eq31, fit_eq31, identify_te
+    from ..tuning import (
+        calibrate_amplifier_gain,
+        eq31_vs_table_3_2,
+        eval_eq31,
+        fit_eq31,
+        identify_te,
+    )
     from ..tuning.reference import table_3_2_at
     from ..tuning.te import EQ31_PRINTED
 
@@ -608,8 +623,6 @@ def te_cmd(
 
 
 def _read_critical_csv(path: Path) -> tuple[list[float], list[float], list[float]]:
-    from ..params import ParameterError
-
     try:
         with open(path, newline="") as fh:
             rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
@@ -658,9 +671,13 @@ def bypass_cmd(
     ),
 ) -> None:
     """Bypass valve loop (Section 4.3.1): Kcr, Pcr at 4 MPa, pump at full stroke; P, PI, PID vs Table 4.1."""
-    from ..tuning import bypass_critical_gain_linear, bypass_critical_gain_simulated, bypass_designs, zn_all
+    from ..tuning import (
+        bypass_critical_gain_linear,
+        bypass_critical_gain_simulated,
+        bypass_designs,
+        zn_all,
+    )
     from ..tuning.zn import TABLE_4_1_KCR, TABLE_4_1_PCR
-    from ..units import UnitError, to_si
 
     try:
         bp = to_si(backpressure, "Pa", require_unit=True)

@@ -23,10 +23,14 @@ import functools
 import importlib
 import pkgutil
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 from ..components.declare import Equation, Param
+from ..params.schema import SPECS
+from ..scenarios.loader import SCENARIO_KEYS
+from ..schema.keys import register as register_key
 
 #: the signals the engine offers each role's controller, SI (angles in rad)
 SIGNALS = {
@@ -69,11 +73,10 @@ class ControllerOptions:
 def controller_types() -> dict[tuple[str, str], Callable[[ControllerOptions], Controller]]:
     """Every controller: ``CONTROLLERS`` of each module of ``hydrorig.control``, and those
     registered with :func:`register`."""
-    from .. import control
-
     out: dict[tuple[str, str], Callable] = {}
-    for m in sorted(pkgutil.iter_modules(control.__path__), key=lambda m: m.name):
-        mod = importlib.import_module(f"{control.__name__}.{m.name}")
+    # the package's modules, found by their folder and imported by name (a registry of plug-ins)
+    for m in sorted(pkgutil.iter_modules([str(Path(__file__).parent)]), key=lambda m: m.name):
+        mod = importlib.import_module(f"{__package__}.{m.name}")
         out.update(getattr(mod, "CONTROLLERS", {}))
     out.update(_REGISTERED)
     return out
@@ -94,12 +97,6 @@ def register(role: str, kind: str, declare: Callable[[ControllerOptions], Contro
 def _allow_kind(role: str, kind: str) -> None:
     """Make ``kind`` a value the set's ``<role>_controller.kind`` (and, for the bypass, the
     scenario's ``bypass.controller``) accepts."""
-    from dataclasses import replace
-
-    from ..params.schema import SPECS
-    from ..scenarios.loader import SCENARIO_KEYS
-    from ..schema.keys import register as register_key
-
     for table, name, family in (
         (SPECS, f"{role}_controller.kind", "parameter"),
         (SCENARIO_KEYS, "bypass.controller" if role == "bypass" else None, "scenario"),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from ..components._jit import jit
+from ..components.pump import flow_coefficient
 
 
 @jit
@@ -22,8 +23,6 @@ def angle_for_speed_c(omega: float, p: float, kq: float, ct: float, dm: float, t
 
 def angle_for_speed(omega: float, pressure: float, pset) -> float:
     """Eq D.10 for parameter set ``pset``: angle [rad] for speed [rad/s] at pressure [Pa]."""
-    from ..components.pump import flow_coefficient
-
     kq = flow_coefficient(
         pset["pump.speed"], pset["pump.n_pistons"], pset["pump.piston_area"], pset["pump.pitch_radius"]
     )

@@ -7,6 +7,8 @@ Only :mod:`.app` needs the web library (the ``dashboard`` extra).
 
 from __future__ import annotations
 
+from .app import serve as _serve
+
 
 def serve(port: int = 5006, params: str | None = None, open_browser: bool = True, **kwargs) -> None:
     """Serve the dashboard on http://127.0.0.1:``port``/ until interrupted (Ctrl+C).
@@ -23,8 +25,6 @@ def serve(port: int = 5006, params: str | None = None, open_browser: bool = True
     **kwargs
         Passed on to :func:`hydrorig.dashboard.app.serve` (``address``, ``warm``).
     """
-    from .app import serve as _serve
-
     _serve(port=port, params=params, open_browser=open_browser, **kwargs)
 
 

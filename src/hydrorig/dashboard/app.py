@@ -11,10 +11,17 @@ page and puts one message beside the field.
 from __future__ import annotations
 
 import io
+import multiprocessing
 import os
+import signal
 import threading
 import time
+import webbrowser
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import nullcontext
 from functools import partial
+from html import escape
 from typing import Any
 
 import numpy as np
@@ -55,9 +62,6 @@ def rig() -> Any:
         if _STOPPED.is_set():
             raise RuntimeError("the dashboard is stopping")
         if _POOL is None:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-
             _POOL = ProcessPoolExecutor(
                 max_workers=1,
                 mp_context=multiprocessing.get_context("spawn"),
@@ -70,7 +74,6 @@ def rig() -> Any:
 def submit(fn, *args) -> Any:
     """``fn(*args)`` in the rig's process (a new process if the last one died)."""
     global _POOL
-    from concurrent.futures.process import BrokenProcessPool
 
     try:
         return rig().submit(fn, *args)
@@ -568,8 +571,6 @@ class Dashboard:
 
     def _hold(self):
         if self.doc is None:
-            from contextlib import nullcontext
-
             return nullcontext()
         return pn.io.hold(self.doc)
 
@@ -707,8 +708,6 @@ class Dashboard:
 
 
 def _esc(s: Any) -> str:
-    from html import escape
-
     return escape(str(s))
 
 
@@ -774,8 +773,6 @@ def serve(
     warm: bool = True,
 ) -> None:
     """Serve the dashboard on ``address:port`` until interrupted; open it in the browser."""
-    import webbrowser
-
     if warm:
         submit(M.warm_up).add_done_callback(lambda f: WARM.set())
     origins = [f"{address}:{port}", f"localhost:{port}", f"127.0.0.1:{port}"]
@@ -799,7 +796,6 @@ def serve(
     if open_browser:
         server.io_loop.add_callback(lambda: webbrowser.open(url))
     server.start()
-    import signal
 
     def stop(*_):  # SIGTERM stops the loop as Ctrl+C does, and the rig with it
         server.io_loop.add_callback_from_signal(server.io_loop.stop)

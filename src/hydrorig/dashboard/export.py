@@ -104,7 +104,7 @@ def run_bytes(run: Run, fmt: str) -> bytes:
 
 def figure_png(run: Run, pinned: Run | None = None, window: tuple[float, float] | None = None, dpi: int = 110) -> bytes:
     """The page's time plots as one PNG (full resolution; the pinned run in grey; the zoom's window)."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only for the PNG export
 
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure

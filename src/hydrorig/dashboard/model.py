@@ -9,9 +9,13 @@ same numbers.  Nothing here imports the web library.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
+import threading
 import time
 import tomllib
+import traceback
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -22,22 +26,27 @@ import numpy as np
 
 import hydrorig as hr
 
-#: the shipped circuits (circuit/data/*.toml)
-try:
-    from ..circuit import shipped_circuits as _shipped_circuits
+from ..analysis import (
+    efficiency_windows,
+    one_sided_view,
+    psd_e3,
+    relative_efficiency_flow,
+    relative_efficiency_pointwise,
+    relative_efficiency_ratio_of_means,
+)
+from ..analysis.summary import summarize
+from ..circuit import shipped_circuits
+from ..scenarios.loader import BYPASS_KINDS as _BK
+from ..schema import parse_assignments
+from ..units import to_si
+from .schematic import schematic_svg
 
-    CIRCUITS: tuple[str, ...] = tuple(_shipped_circuits())
-except Exception:  # pragma: no cover - the circuit package is being reorganised
-    CIRCUITS = ("full", "full-accumulator", "motor-needle", "pump-relief", "valve-bench")
+#: the shipped circuits (circuit/data/*.toml)
+CIRCUITS: tuple[str, ...] = tuple(shipped_circuits())
 
 #: the bench circuits take their own commands; every other circuit is of the full circuit's family
 BENCH = ("pump-relief", "valve-bench", "motor-needle")
-try:
-    from ..scenarios.loader import BYPASS_KINDS as _BK
-
-    BYPASS_KINDS: tuple[str, ...] = tuple(_BK)
-except Exception:  # pragma: no cover
-    BYPASS_KINDS = ("default", "resettable-pid", "resettable-pi", "pid", "pi", "p")
+BYPASS_KINDS: tuple[str, ...] = tuple(_BK)
 COMMAND_KINDS = ("default", "speed", "source-speed", "angle", "fixed-angle")
 
 #: the scenarios the page offers: label, the shipped scenario it overrides, its command form
@@ -145,8 +154,6 @@ _BASE: dict[tuple[str, float], dict[str, Any]] = {}
 
 def _mpa(text: Any, default: float) -> float:
     try:
-        from ..units import to_si
-
         return float(to_si(text, "Pa")) / 1e6 if isinstance(text, str) else float(text) / 1e6
     except Exception:
         return default
@@ -275,13 +282,11 @@ def _points(text: str) -> tuple[list[str], list[str]]:
 
 def parse_overrides(text: str) -> dict[str, str]:
     """``KEY=VALUE`` lines (the ``--set`` syntax and its error text) -> dict."""
-    from ..cli.common import parse_sets
-
     items = [ln.strip() for ln in str(text or "").splitlines() if ln.strip() and not ln.strip().startswith("#")]
     try:
-        return parse_sets(items)
-    except Exception as exc:  # typer.BadParameter: the --set message
-        raise FieldError("overrides", getattr(exc, "message", None) or str(exc)) from None
+        return parse_assignments(items)
+    except ValueError as exc:  # the --set message
+        raise FieldError("overrides", str(exc)) from None
 
 
 @dataclass
@@ -448,16 +453,6 @@ def _safe(f, *a, **k) -> float:
 
 def analyse(built: Built, r: hr.Result, paired: hr.Result | None) -> tuple[dict[str, float], tuple, dict[str, float]]:
     """Section 2.5 metrics of the primary signal, the efficiencies, the PSD and end-of-run values."""
-    from ..analysis import (
-        efficiency_windows,
-        one_sided_view,
-        psd_e3,
-        relative_efficiency_flow,
-        relative_efficiency_pointwise,
-        relative_efficiency_ratio_of_means,
-    )
-    from ..analysis.summary import summarize
-
     sc = built.scenario
     col, _, _, scale = PRIMARY.get(sc.circuit, PRIMARY_FULL)
     t = r.t
@@ -679,8 +674,6 @@ _SETS: Sets | None = None
 
 def draw(r: Run, window: tuple[float, float] | None) -> dict[str, Any]:
     """What the page shows of a run: the decimated plot data, the schematic, the PSD."""
-    from .schematic import schematic_svg
-
     sc = r.built.scenario
     pkey = PRESSURE.get(sc.circuit, PRESSURE_FULL)[0]
     pval = {
@@ -701,9 +694,6 @@ def compute(form: Mapping[str, Any], window: tuple[float, float] | None = None) 
 
     The run comes back without its compiled circuit and without the plotted columns (the page
     recomputes them), so that it pickles small."""
-    import dataclasses
-    import traceback
-
     global _SETS
     if _SETS is None:
         _SETS = Sets()
@@ -727,8 +717,6 @@ def compute(form: Mapping[str, Any], window: tuple[float, float] | None = None) 
 
 def follow_parent(parent: int) -> None:
     """In the rig's process: end it when the server that started it is gone (however it ended)."""
-    import os
-    import threading
 
     def watch() -> None:
         while os.getppid() == parent:

@@ -13,6 +13,8 @@ import math
 from collections.abc import Mapping
 from html import escape
 
+from ..circuit import load_circuit
+
 #: a valve command or flow above these counts as open (V, m^3/s)
 OPEN_V, OPEN_Q = 0.01, 1e-7
 
@@ -22,8 +24,6 @@ BLUE, GREY, INK, RED, GREEN = "#1f5fa8", "#9a9a9a", "#222", "#c0392b", "#1e8449"
 def _types(circuit: str) -> dict[str, str]:
     """Instance name -> component type of a shipped circuit ({} where it cannot be read)."""
     try:
-        from ..circuit import load_circuit
-
         return {i.name: i.type for i in load_circuit(circuit).instances}
     except Exception:
         return {}

@@ -3,6 +3,7 @@ engine's exact cumulative volumes (for flow-balance checks)."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -10,6 +11,8 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_path
+from ..io.matfile import write_mat
+from ..plotting.figures import plot_run
 from . import columns as L
 
 COLUMNS = L.STANDARD
@@ -70,9 +73,7 @@ class Result:
 
     def write_parquet(self, path: str | Path, extra: bool = False) -> Path:
         """Parquet with the standard column names and the scenario as metadata (atomic write)."""
-        import json
-
-        import pyarrow as pa
+        import pyarrow as pa  # lazy: pyarrow only for a Parquet export (import hydrorig does not pay)
         import pyarrow.parquet as pq
 
         tab = pa.table(self.table(extra))
@@ -92,8 +93,6 @@ class Result:
         struct (column -> unit string, e.g. ``units.pump_pressure_Pa = 'Pa'``), a ``columns``
         cell array of the names in order, and a ``meta`` struct (scenario and parameter-set
         names).  ``extra`` adds the extra columns, as for :meth:`write_csv`."""
-        from ..io.matfile import write_mat
-
         meta = {"scenario": self.scenario.name, "params": self.scenario.params.name}
         return write_mat(path, self.table(extra), meta=meta)
 
@@ -105,6 +104,4 @@ class Result:
         title: str | None = None,
     ):
         """Speed, swashplate angle, pressure and bypass flow against time (like Figure 5.2)."""
-        from ..plotting.figures import plot_run
-
         return plot_run([(self.scenario.name, self)] if others is None else others, path, title=title)

@@ -6,6 +6,7 @@ import math
 import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ from ..circuit.steady_state import (
 from ..components import ripple as ripple_model
 from ..control.loops import BoundController, bind, bypass_kind, swash_kind
 from ..params import ParameterSet
+from ..params import load as load_params
 from ..scenarios import Scenario, load_scenario
 from .columns import columns_for
 from .core import COMMAND_SLOTS, RIPPLE_SLOTS, compile_loop, volume_names
@@ -180,8 +182,6 @@ _SCENARIOS: dict[tuple, tuple[tuple, Scenario]] = {}
 def _load_cached(name: str, params: str | None) -> Scenario:
     """``load_scenario(name, params=params)``, parsed once while its files are unchanged on disk
     (scenarios and parameter sets are immutable once loaded)."""
-    from importlib import resources
-
     data = [
         Path(str(resources.files("hydrorig.scenarios").joinpath("data"))),
         Path(str(resources.files("hydrorig.params").joinpath("data"))),
@@ -309,8 +309,6 @@ def simulate(
     else:
         sc = scenario
         if params is not None:
-            from ..params import load as load_params
-
             sc = sc.with_(params=load_params(params) if isinstance(params, str) else params)
         if overrides:
             sc = sc.set(overrides)

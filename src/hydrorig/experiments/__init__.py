@@ -17,8 +17,9 @@ See docs/experiments.md for the file format.
 """
 
 from .context import Context, ExperimentResult, Series
+from .loader import load_experiment
 from .runner import plan_steps, run_experiment
-from .spec import Experiment, ExperimentError, load_experiment, shipped_experiments
+from .spec import Experiment, ExperimentError, shipped_experiments
 
 __all__ = [
     "Experiment",

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -24,10 +25,27 @@ from typing import Any
 
 import numpy as np
 
+from ..batch import Job, run_many
+from ..engine import SimulationError, simulate
 from ..io import atomic_path
+from ..scenarios import make_scenario
+from ..units import to_si
 from .spec import Experiment
 
 __all__ = ["Series", "ExperimentResult", "Context", "column_unit", "to_display"]
+
+
+DATA_FORMATS = ("parquet", "csv", "mat", "none")
+
+
+def data_formats(data: str) -> tuple[str, ...]:
+    """``"parquet"``, ``"csv,mat"``, ``"none"`` -> the time-series formats to write (``()`` for none)."""
+    items = tuple(dict.fromkeys(s.strip().lower() for s in str(data).split(",") if s.strip()))
+    if items == ("none",):
+        return ()
+    if not items or any(s not in DATA_FORMATS[:-1] for s in items):
+        raise ValueError(f"data={data!r}; allowed: parquet, csv, mat, a comma-separated list of them, or none")
+    return items
 
 
 @dataclass
@@ -141,8 +159,6 @@ def to_display(x, column: str, unit: str):
 
 
 def _factor(unit: str, si: str) -> float:
-    from ..units import to_si
-
     return to_si(f"1 {unit}", si)
 
 
@@ -183,8 +199,6 @@ class Context:
 
     def scenario(self, *overrides: Mapping[str, Any], name: str | None = None, base: Mapping[str, Any] | None = None):
         """A scenario: ``[rig]`` (or ``base``) + overrides, on this context's parameter set."""
-        from ..scenarios import make_scenario
-
         flat = dict(self.exp.rig if base is None else base)
         for o in overrides:
             flat.update(o)
@@ -193,8 +207,6 @@ class Context:
 
     def simulate(self, sc, tag: str | None = None, **kw):
         """Run ``sc``; a :class:`~hydrorig.SimulationError` is recorded and gives None."""
-        from ..engine import SimulationError, simulate
-
         self.outcome.runs += 1
         try:
             r = simulate(sc, **kw)
@@ -208,8 +220,6 @@ class Context:
         """Run many ``(scenario, tag)`` pairs through the batch runner (:func:`hydrorig.batch.run_many`,
         on this context's executor: this process by default); ``[(result or None, error or None)]``
         in order, recorded as :meth:`simulate` records one run."""
-        from ..batch import Job, run_many
-
         runs = list(runs)
         outs = run_many([Job(_simulate_job, sc) for sc, _ in runs], executor=self.executor)
         got = []
@@ -231,8 +241,6 @@ class Context:
 
     def _write(self, r, tag: str | None) -> None:
         if tag and self.out is not None:
-            from .runner import data_formats
-
             for fmt in data_formats(self.data):
                 path = self.out / "data" / f"{tag}.{fmt}"
                 {"parquet": r.write_parquet, "csv": r.write_csv, "mat": r.write_mat}[fmt](path, extra=True)
@@ -280,8 +288,6 @@ class Context:
 def _simulate_job(sc):
     """A run of :meth:`Context.simulate_many` (in a worker or here): (result, None) or (None, the
     :class:`~hydrorig.SimulationError`'s message)."""
-    from ..engine import SimulationError, simulate
-
     try:
         return simulate(sc), None
     except SimulationError as exc:
@@ -291,8 +297,6 @@ def _simulate_job(sc):
 def share(paths) -> None:
     """Make written files readable like any file the user creates (the atomic writer's temporary
     files are private, mode 0600)."""
-    import os
-
     mask = os.umask(0)
     os.umask(mask)
     for p in paths:

@@ -5,23 +5,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from ..params import DEFAULT_SET
-from .context import Context, ExperimentResult
-from .spec import Experiment, load_experiment
+from ..params import DEFAULT_SET, ParameterSet
+from ..params import load as load_params
+from .context import Context, ExperimentResult, data_formats
+from .loader import load_experiment
+from .procedures import PROCEDURES
+from .spec import Experiment
 
 __all__ = ["run_experiment", "plan_steps", "data_formats"]
-
-DATA_FORMATS = ("parquet", "csv", "mat", "none")
-
-
-def data_formats(data: str) -> tuple[str, ...]:
-    """``"parquet"``, ``"csv,mat"``, ``"none"`` -> the time-series formats to write (``()`` for none)."""
-    items = tuple(dict.fromkeys(s.strip().lower() for s in str(data).split(",") if s.strip()))
-    if items == ("none",):
-        return ()
-    if not items or any(s not in DATA_FORMATS[:-1] for s in items):
-        raise ValueError(f"data={data!r}; allowed: parquet, csv, mat, a comma-separated list of them, or none")
-    return items
 
 
 def _resolve(exp: Experiment | str | Path, quick: bool) -> Experiment:
@@ -31,8 +22,6 @@ def _resolve(exp: Experiment | str | Path, quick: bool) -> Experiment:
 
 def plan_steps(exp: Experiment | str | Path, quick: bool = False) -> int:
     """Progress steps the experiment will report (runs, roughly)."""
-    from .procedures import PROCEDURES
-
     e = _resolve(exp, quick)
     return max(1, int(PROCEDURES[e.procedure].plan(e)))
 
@@ -60,10 +49,6 @@ def run_experiment(
     the procedure's independent runs go (:func:`hydrorig.batch.run_many`'s argument: None, this
     process (default); a worker count, a :class:`~hydrorig.batch.LocalPool` or a Dask address).
     """
-    from ..params import ParameterSet
-    from ..params import load as load_params
-    from .procedures import PROCEDURES
-
     data_formats(data)
     e = _resolve(exp, quick)
     pset = params if isinstance(params, ParameterSet) else load_params(params)

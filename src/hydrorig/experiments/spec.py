@@ -43,25 +43,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..params import SPECS as PARAM_SPECS
-from ..params import ParameterError
-from ..params.loader import flatten, read_toml
-from ..schema import Key, lookup, suggest, to_si
-from ..units import UnitError
-from ..units import to_si as _unit_factor_si
+from ..params import ParameterError, load
+from ..params.loader import flatten
+from ..scenarios import make_scenario
+from ..schema import Key, lookup, to_si
+from ..units import from_si
 
 __all__ = [
     "ExperimentError",
     "Field",
     "Experiment",
     "COMMON_FIELDS",
-    "load_experiment",
     "shipped_experiments",
     "experiment_path",
 ]
@@ -160,8 +158,6 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 @lru_cache(maxsize=1)
 def _thesis_set():
-    from ..params import load
-
     return load("thesis")
 
 
@@ -179,8 +175,6 @@ def _placeholder_command(flat: Mapping[str, Any]) -> dict[str, Any]:
 
 def check_scenario_keys(where: str, section: str, keys: Mapping[str, Any], base: Mapping[str, Any] | None = None):
     """Build a trial scenario from ``base`` + ``keys``; a bad key is reported as ``section.key``."""
-    from ..scenarios import make_scenario
-
     flat = dict(base or {})
     flat.update(keys)
     flat.update(_placeholder_command(flat))
@@ -193,8 +187,6 @@ def check_scenario_keys(where: str, section: str, keys: Mapping[str, Any], base:
 
 def point_unit(key: str) -> str:
     """The SI unit of an operating-point key (a scenario or parameter key)."""
-    import hydrorig.scenarios  # noqa: F401 - registers the scenario keys
-
     k = lookup(key)
     return k.unit if k is not None else ""
 
@@ -248,7 +240,6 @@ class Experiment:
         """An operating-point value (SI) in the display unit (``operating_points.unit``)."""
         if not self.points_unit or not self.points_key:
             return v
-        from ..units import from_si
 
         return from_si(v, self.points_unit, point_unit(self.points_key) or "dimensionless")
 
@@ -265,7 +256,6 @@ class Experiment:
             )
             raw = tuple(vals)
         seeds = self.seeds[:reps] if len(self.seeds) >= reps else tuple(range(1, reps + 1))
-        from dataclasses import replace
 
         return replace(self, points=pts, points_raw=raw, seeds=seeds, quick=True)
 
@@ -301,123 +291,3 @@ def experiment_path(name_or_path: str | Path) -> tuple[Path, str]:
     if text in shipped_experiments():
         return Path(str(_experiments_dir() / f"{text}.toml")), f"{text}.toml"
     return Path(text), text
-
-
-def load_experiment(name_or_path: str | Path) -> Experiment:
-    """Load and validate a shipped experiment (``"pump-step"``) or an experiment TOML file."""
-    from .procedures import PROCEDURES
-
-    path, label = experiment_path(name_or_path)
-    data = read_toml(
-        path, label, "a shipped experiment (" + ", ".join(shipped_experiments()) + ") or a TOML file", ExperimentError
-    )
-    if not isinstance(data.get("experiment"), Mapping):
-        raise ExperimentError(label, "experiment", "missing section", "every experiment file starts with [experiment]")
-    rig = _flatten(data.pop("rig", {}) or {})
-    variants_raw = data.pop("variants", {}) or {}
-    if not isinstance(variants_raw, Mapping) or not all(isinstance(v, Mapping) for v in variants_raw.values()):
-        raise ExperimentError(
-            label,
-            "variants",
-            "expected tables [variants.NAME] of scenario keys",
-            "e.g. [variants.bypass] bypass.enabled = true",
-        )
-    variants = {str(k): _flatten(v) for k, v in variants_raw.items()}
-    flat = _flatten(data)
-    proc_name = flat.get("experiment.procedure")
-    fields = dict(COMMON_FIELDS)
-    fields["experiment.procedure"] = Field("choice", required=True, choices=tuple(PROCEDURES))
-    if proc_name in PROCEDURES:
-        fields.update(PROCEDURES[proc_name].fields)
-    values: dict[str, Any] = {}
-    for key, raw in flat.items():
-        f = fields.get(key)
-        if f is None:
-            raise ExperimentError(
-                label,
-                key,
-                "unknown key",
-                suggest(
-                    key,
-                    sorted(fields),
-                    fallback="sections: " + ", ".join(sorted({k.split(".")[0] for k in fields} | {"rig", "variants"})),
-                ),
-            )
-        values[key] = _convert(label, key, f, raw)
-    for key, f in fields.items():
-        if key not in values:
-            if f.required:
-                raise ExperimentError(label, key, "missing key", f"{f.allowed()} (required)")
-            values[key] = f.default
-    # rig and variants: real scenario keys, checked by building a trial scenario
-    check_scenario_keys(label, "rig", rig)
-    for vname, vkeys in variants.items():
-        check_scenario_keys(label, f"variants.{vname}", vkeys, base=rig)
-    # operating points
-    pkey = values.get("operating_points.key")
-    praw = values.get("operating_points.values")
-    if (pkey is None) != (praw is None):
-        missing = "operating_points.values" if praw is None else "operating_points.key"
-        raise ExperimentError(label, missing, "missing key", "operating_points needs both key and values")
-    points: tuple[float, ...] = ()
-    if pkey is not None:
-        from ..scenarios.loader import SCENARIO_KEYS
-
-        if pkey not in SCENARIO_KEYS and pkey not in PARAM_SPECS:
-            raise ExperimentError(
-                label,
-                "operating_points.key",
-                f"{pkey!r} is not a scenario or parameter key",
-                suggest(
-                    pkey, list(SCENARIO_KEYS) + list(PARAM_SPECS), fallback="a scenario key, e.g. 'load.backpressure'"
-                ),
-            )
-        f = Field("quantities", point_unit(pkey))
-        points = _convert(label, "operating_points.values", f, list(praw))
-        for raw_v in praw:
-            try:
-                check_scenario_keys(label, "operating_points", {pkey: raw_v}, base=rig)
-            except ExperimentError as exc:
-                if exc.key != f"operating_points.{pkey}":
-                    raise
-                raise ExperimentError(
-                    label, "operating_points.values", f"{pkey} = {raw_v!r}: {exc.problem}", exc.allowed
-                ) from None
-        if values.get("quick.values"):
-            _convert(label, "quick.values", f, list(values["quick.values"]))
-        unit = values.get("operating_points.unit") or ""
-        if unit:
-            try:
-                _unit_factor_si(f"1 {unit}", point_unit(pkey) or "dimensionless")
-            except UnitError as exc:
-                raise ExperimentError(
-                    label, "operating_points.unit", str(exc), f"a unit convertible to {point_unit(pkey)}"
-                ) from None
-    count = values["repeats.count"]
-    seeds = values.get("repeats.seeds")
-    if seeds is None:
-        seeds = tuple(range(1, count + 1))
-    elif len(seeds) != count:
-        raise ExperimentError(label, "repeats.seeds", f"{len(seeds)} seeds for {count} repeats", "one seed per repeat")
-    proc = PROCEDURES[values["experiment.procedure"]]
-    exp = Experiment(
-        name=values["experiment.name"],
-        title=values["experiment.title"],
-        thesis=values["experiment.thesis"],
-        chapter=values["experiment.chapter"],
-        procedure=values["experiment.procedure"],
-        description=values["experiment.description"] or "",
-        values=values,
-        rig=rig,
-        variants=variants,
-        points_key=pkey,
-        points=tuple(points),
-        points_raw=tuple(praw or ()),
-        points_unit=values.get("operating_points.unit") or "",
-        seeds=tuple(seeds),
-        origin=label,
-        raw=data,
-    )
-    if proc.validate is not None:
-        proc.validate(exp)
-    return exp

@@ -20,11 +20,17 @@ import zipfile
 from collections.abc import Mapping
 from datetime import UTC, datetime
 from importlib import resources
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
 from ..circuit import cprint
+from ..engine.core import P_LIMIT
+from ..params import load as load_params
+from ..params.schema import SPECS
+from ..scenarios import load_scenario
+from ..units import _UREG, from_si
 from .generate import ARRAYS, ExportError, Model, Var, c_code, make_model
 
 ROLE_CODES = {
@@ -72,8 +78,6 @@ def export_fmu(
     are dotted-key values (units allowed); ``controllers``: ``"thesis"`` (the 1 kHz
     controllers inside, the speed command in) or ``"none"`` (the actuators in).  ``compile``:
     build the binary for this platform (else a source-only FMU)."""
-    from ..scenarios import load_scenario
-
     ov = dict(overrides or {})
     if circuit is not None:
         ov["scenario.circuit"] = circuit
@@ -82,8 +86,6 @@ def export_fmu(
     else:
         sc = scenario
         if params is not None:
-            from ..params import load as load_params
-
             sc = sc.with_(params=load_params(params))
         if ov:
             sc = sc.set(ov)
@@ -271,8 +273,6 @@ def sources(model: Model, ident: str) -> dict[str, str]:
 
 
 def _p_limit_text() -> str:
-    from ..engine.core import P_LIMIT
-
     return f"{P_LIMIT / 1e6:g} MPa"
 
 
@@ -304,8 +304,6 @@ def _base_unit(unit: str) -> str:
     if not unit:
         return ""
     try:
-        from ..units import _UREG
-
         u = _UREG.Unit(unit)
         q = _UREG.Quantity(1.0, u).to_base_units()
         dims = dict(q.dimensionality)
@@ -329,9 +327,6 @@ def _base_unit(unit: str) -> str:
 
 
 def _display_units(model: Model) -> dict[str, dict[str, float]]:
-    from ..params.schema import SPECS
-    from ..units import from_si
-
     out: dict[str, dict[str, float]] = {}
     for v in model.variables:
         if v.unit:
@@ -349,8 +344,6 @@ def _display_units(model: Model) -> dict[str, dict[str, float]]:
 
 
 def _display_of(v: Var) -> str | None:
-    from ..params.schema import SPECS
-
     s = SPECS.get(v.name)
     if s is not None and s.edge_unit and s.edge_unit != v.unit:
         return s.edge_unit
@@ -463,8 +456,6 @@ def model_description(model: Model, ident: str, guid: str) -> str:
 
 def _version() -> str:
     try:
-        from importlib.metadata import version
-
         return version("hydrorig")
     except Exception:
         return "0"

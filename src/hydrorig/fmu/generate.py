@@ -54,6 +54,8 @@ from ..control.declare import ControllerOptions
 from ..engine import core
 from ..engine.columns import columns_for, unit_of
 from ..engine.protocols import protocol_for
+from ..params.loader import _check_consistency
+from ..params.schema import SPECS
 from . import trace as T
 
 sim = importlib.import_module("hydrorig.engine.simulate")
@@ -604,10 +606,6 @@ def make_model(sc, controllers: str = "thesis") -> Model:
 
     # ---- the set's consistency rules (keys not read by the FMU stay constants)
     keys.allocate = False
-    try:
-        from ..params.loader import _check_consistency
-    except ImportError:  # pragma: no cover - the rules moved
-        _check_consistency = None
     if _check_consistency is not None:
         vals = {key: (keys.leaf(key) if key in keys.order else val) for key, val in pset.values.items()}
         add(
@@ -802,8 +800,6 @@ def _keys_of(c: Circuit, inst: str, prm) -> tuple[str, ...]:
 
 
 def _specs() -> dict:
-    from ..params.schema import SPECS
-
     return SPECS
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -11,15 +12,13 @@ import numpy as np
 from ..io import DataError, DataLog, read_log, write_log_csv
 from ..params import ParameterSet
 from ..params import load as load_params
+from ..params.loader import read_toml
+from ..units import from_si
 
 
 def _b3_controller() -> dict[str, str]:
     """The preliminary controller of Appendix B.3 (identify/data/appendix-b3-controller.toml), with
     which the thesis ran the swashplate during the identification tests, as set overrides."""
-    from importlib import resources
-
-    from ..params.loader import read_toml
-
     res = resources.files("hydrorig.identify").joinpath("data", "appendix-b3-controller.toml")
     with resources.as_file(res) as f:
         raw = read_toml(f, "controller file", "a TOML file of value tables")
@@ -73,8 +72,6 @@ def make_log(
     comment: str = "",
 ) -> DataLog:
     """A DataLog of a virtual-rig test; written as CSV under ``out_dir`` when given (display units)."""
-    from ..units import from_si
-
     path = name
     if out_dir is not None:
         out = Path(out_dir)

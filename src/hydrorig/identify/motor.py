@@ -31,8 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
+import hydrorig as hr
+
 from ..io import DataLog
 from ..params import ParameterSet
+from ..plotting.identify import plot_motor_friction
 from ._data import MPA, as_logs, as_pset, fmt_files, make_log, moving_average
 from .measurement import Measurement
 from .result import Estimate, Identification, IdentificationError, linear_regression
@@ -65,8 +68,6 @@ def motor_friction_test(
     over ``open_time`` s (step 4) and closed over ``close_time`` s (step 5).  ``supply`` [Pa] (step 1, default the scenario's 13.8 MPa).  Columns t,
     pressure (motor inlet), speed (tachometer), opening (the needle command).
     """
-    import hydrorig as hr
-
     pset = as_pset(params, overrides)
     meas = measurement or Measurement()
     pts = [(0.0, 0.0)]
@@ -321,7 +322,5 @@ def identify_motor_friction(
             f"hysteresis: the opening branch's Coulomb pressure is {d / MPA:+.3f} MPa from the closing branch's"
         )
     if figure is not None:
-        from ..plotting.identify import plot_motor_friction
-
         ident.figure = plot_motor_friction(ident, figure)
     return ident

@@ -31,7 +31,10 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from ..io import atomic_write_text
 from ..params import SPECS, ParameterError
+from ..params.loader import _flatten, _suggest, read_toml
+from ..units import from_si
 
 __all__ = ["Estimate", "Identification", "fragment_overrides", "linear_regression", "IdentificationError"]
 
@@ -74,8 +77,6 @@ class Estimate:
         return cls(name, float(value), se, float(value) - q * se, float(value) + q * se, **kw)
 
     def shown(self, x: float | None = None) -> float:
-        from ..units import from_si
-
         v = self.value if x is None else x
         return from_si(v, self.display, self.unit) if self.display and self.display != self.unit else v
 
@@ -170,8 +171,6 @@ class Identification:
         return "\n".join(lines) + "\n"
 
     def write(self, path: str | Path, base: str | None = "thesis") -> Path:
-        from ..io import atomic_write_text
-
         atomic_write_text(path, self.to_toml(base=base))
         return Path(path)
 
@@ -203,10 +202,7 @@ def fragment_overrides(path: str | Path) -> dict[str, dict[str, Any]]:
 
     Raises :class:`~hydrorig.ParameterError` naming the file and key for an unknown key.
     """
-    from ..params.loader import _flatten, _suggest
-
     label = str(path)
-    from ..params.loader import read_toml
 
     data = read_toml(path, label, "a fragment written by hydrorig identify")
     data.pop("meta", None)

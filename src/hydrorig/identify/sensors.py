@@ -36,6 +36,10 @@ import numpy as np
 
 from ..analysis import flowmeter_sqrt_fit, linear_fit
 from ..io import DataLog
+from ..params import ParameterError
+from ..params.loader import read_toml
+from ..plotting.identify import plot_sensor
+from ..units import UnitError, parse_quantity, to_si
 from ._data import as_logs, fmt_files, make_log
 from .result import Estimate, Identification, IdentificationError
 
@@ -251,8 +255,6 @@ def identify_sensor(
         details["fit"] = fit
     ident = Identification(f"sensor:{k.name}", k.thesis, est, fmt_files(logs), details=details)
     if figure is not None:
-        from ..plotting.identify import plot_sensor
-
         ident.figure = plot_sensor(ident, k, figure)
     return ident
 
@@ -374,7 +376,6 @@ def _entry(
         raise IdentificationError(
             label, key, f"{raw!r} has no unit", f'a quantity string in {unit}, e.g. "{raw} {unit}"'
         )
-    from ..units import UnitError, parse_quantity, to_si
 
     try:
         num, u = parse_quantity(raw)
@@ -457,9 +458,6 @@ def load_sensor_calibrations(paths: str | Path | Iterable[str | Path]) -> dict[s
         missing slope/intercept (q_fs), a value without a unit or with one of the wrong
         dimension, a zero slope, the same kind in two files.
     """
-    from ..params import ParameterError
-    from ..params.loader import read_toml
-
     if isinstance(paths, (str, Path)):
         paths = [paths]
     out: dict[str, SensorCalibration] = {}

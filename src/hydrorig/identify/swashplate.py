@@ -33,9 +33,12 @@ from pathlib import Path
 
 import numpy as np
 
+import hydrorig as hr
+
 from ..io import DataLog
 from ..params import ParameterSet
-from ._data import B3_CONTROLLER, DEG, MPA, as_logs, as_pset, fmt_files, make_log
+from ..plotting.identify import plot_friction, plot_pressure_torque
+from ._data import B3_CONTROLLER, DEG, MPA, as_logs, as_pset, fmt_files, make_log, moving_average
 from .measurement import Measurement
 from .result import Estimate, Identification, IdentificationError, linear_regression
 
@@ -58,8 +61,6 @@ _LABEL_P = "Appendix B.4.2, Eqs B.21-B.23, Figures B.7-B.9, Table B.1"
 
 
 def _ramp_run(pset: ParameterSet, times, values, relief: float, seed: int, ripple: bool):
-    import hydrorig as hr
-
     sc = hr.make_scenario(
         **{
             "scenario.name": "identification-ramp",
@@ -145,8 +146,6 @@ def _passes(log: DataLog, lo: float, hi: float, what: str) -> tuple[np.ndarray, 
 
 
 def _smooth(x: np.ndarray, n: int) -> np.ndarray:
-    from ._data import moving_average
-
     return moving_average(x, n)
 
 
@@ -307,8 +306,6 @@ def identify_swashplate_friction(
         },
     )
     if figure is not None:
-        from ..plotting.identify import plot_friction
-
         ident.figure = plot_friction(ident, logs, figure)
     return ident
 
@@ -481,7 +478,5 @@ def identify_pressure_torque(
         f"two-stage (per-angle lines) route: S1 {bi[0]:.4g}, S2 {bi[1]:.4g}, Kp1 {-bs[0]:.4g}, Kp2 {bs[1]:.4g}"
     )
     if figure is not None:
-        from ..plotting.identify import plot_pressure_torque
-
         ident.figure = plot_pressure_torque(ident, figure)
     return ident

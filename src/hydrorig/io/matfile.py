@@ -88,8 +88,6 @@ def write_mat(
     ValueError
         An invalid or reserved name, columns of different lengths.
     """
-    from scipy.io import savemat
-
     names = list(columns)
     if not names:
         raise ValueError("no columns to write")
@@ -110,6 +108,8 @@ def write_mat(
     content: dict[str, object] = {**data, "units": unit_struct, "columns": cell}
     if meta:
         content["meta"] = {str(k): str(v) for k, v in meta.items()}
+    from scipy.io import savemat  # lazy: scipy.io (about 0.5 s) only for a .mat export; import hydrorig does not pay
+
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             savemat(fh, content, format="5", do_compression=True, oned_as="column")

@@ -47,9 +47,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..params import ParameterError
-from ..schema import suggest
+from ..schema import ParameterError, suggest
 from ..units import UnitError, si_unit_for, to_si
+from .atomic import atomic_path
+from .matfile import column_unit
 
 __all__ = [
     "DataError",
@@ -317,7 +318,7 @@ def _read_csv(p: Path, label: str):
 
 def _read_tdms(p: Path, label: str):
     try:
-        from nptdms import TdmsFile
+        from nptdms import TdmsFile  # lazy: for a TDMS log only (import hydrorig does not pay)
     except ImportError:  # pragma: no cover - npTDMS is a dependency
         raise DataError(label, "-", "reading TDMS needs npTDMS", "pip install npTDMS") from None
     try:
@@ -368,8 +369,6 @@ def _name_unit(column: str) -> str:
     """The unit a column's name says, as hydrorig writes its result columns (``motor_speed_rad_s``:
     rad/s, ``pump_pressure_Pa``: Pa, ``swash_deg``: deg, ``t_s``: s); ``""`` otherwise (a bare
     ``_s`` ending is only read as seconds in ``t_s``)."""
-    from .matfile import column_unit
-
     name = column.rsplit("/", 1)[-1]
     u = column_unit(name)
     return u if u != "s" or name == "t_s" else ""
@@ -620,8 +619,6 @@ def write_log_csv(
     """Write ``signals`` (name -> array) to ``path`` as a CSV with ``name [unit]`` headers (atomic),
     e.g. a virtual-rig log; ``units``: name -> unit of the header; ``header_comment``: lines
     written first, each as a ``#`` comment line."""
-    from .atomic import atomic_path
-
     names = list(signals)
     data = np.column_stack([np.asarray(signals[k], float) for k in names])
     units = units or {}

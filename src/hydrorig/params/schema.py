@@ -9,8 +9,11 @@ Symbols follow the thesis's nomenclature (Appendices B-D).
 
 from __future__ import annotations
 
+import importlib
 import math
+import pkgutil
 
+from .. import components
 from ..schema import Key, register
 
 #: one parameter: SI unit, bounds, meaning (the one key type, :class:`hydrorig.schema.Key`);
@@ -305,11 +308,6 @@ def _component_specs() -> list[Spec]:
     """Keys that component modules add themselves (``parameter_specs()`` in their module returns
     the fields of a :class:`Spec` as dicts, so components import nothing from here), so a new
     component declares its parameters in one place."""
-    import importlib
-    import pkgutil
-
-    from .. import components
-
     out: list[Spec] = []
     for m in sorted(pkgutil.iter_modules(components.__path__), key=lambda m: m.name):
         mod = importlib.import_module(f"{components.__name__}.{m.name}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -13,12 +13,22 @@ from . import published as pub
 from .backend import pyplot
 from .plots import save, wrap_title
 
-if TYPE_CHECKING:  # the result draws itself with plot_run: no import at run time
-    from ..engine.result import Result
+
+class Run(Protocol):
+    """What :func:`plot_run` draws: a :class:`hydrorig.Result` (its columns by name, its sample
+    times, its scenario); named by shape, as the engine sits above the drawing."""
+
+    @property
+    def scenario(self) -> Any: ...
+
+    @property
+    def t(self) -> np.ndarray: ...
+
+    def __getitem__(self, name: str) -> np.ndarray: ...
 
 
 def plot_run(
-    runs: Sequence[tuple[str, Result]],
+    runs: Sequence[tuple[str, Run]],
     path: str | Path | None = None,
     *,
     title: str | None = None,

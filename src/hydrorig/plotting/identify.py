@@ -12,7 +12,7 @@ from ..units import MPA
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only when a figure is drawn (as in plotting.backend)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -65,12 +65,14 @@ def save(fig, path: str | Path | None, *, caption: str = "") -> Path | None:
     ``Title`` (the suptitle), ``Description`` (``caption``: what the figure shows) and
     ``hydrorig.published`` (the claims it draws, :func:`hydrorig.plotting.published.draw`).
     """
+    # lazy: Pillow (with matplotlib) only when a figure is written; import hydrorig does not pay
+    from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
+
     plt = pyplot()
     if path is None:
         plt.close(fig)
         return None
-    from PIL import Image
-    from PIL.PngImagePlugin import PngInfo
 
     title = fig._suptitle.get_text() if getattr(fig, "_suptitle", None) is not None else ""
     buf = io.BytesIO()

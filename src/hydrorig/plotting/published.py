@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import re
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -279,7 +280,6 @@ def write_notes(ax, texts: Sequence[str], loc: str = "lower right") -> None:
     """The published statements of a panel, one per line, in a light box."""
     if not texts:
         return
-    import textwrap
 
     body = "\n".join(textwrap.fill(t, 52) for t in texts)
     x, ha = (0.99, "right") if "right" in loc else (0.01, "left")

@@ -11,11 +11,22 @@ import base64
 import datetime as _dt
 import math
 import os
+import platform
 import re
+import subprocess
+import sys
+from importlib import metadata
 from pathlib import Path
 
+from .._version import __version__
 from ..claims import AUDIT, BASES, BASIS_TEXT, OBSERVATIONS, RULE_TEXT, SCATTER, basis_counts
+from ..experiments import load_experiment, shipped_experiments
 from ..io import atomic_path
+from ..params import SPECS
+from ..params import load as load_params
+from ..plotting.plots import read_meta
+from ..scenarios import make_scenario
+from .targets import judge_targets
 
 __all__ = [
     "write_report",
@@ -245,8 +256,6 @@ def _largest(rows, s, n=5) -> dict:
 
 
 def _targets(res, rows) -> list[dict]:
-    from .targets import judge_targets
-
     return [
         {
             "set": s,
@@ -258,8 +267,6 @@ def _targets(res, rows) -> list[dict]:
 
 # --------------------------------------------------------------------------- experiments
 def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
-    from ..plotting.plots import read_meta
-
     cl = [c for c in claims if EXPERIMENT_OF_CLAIM.get(c.get("experiment", ""), c.get("experiment", "")) == n]
     claim_rows = []
     for c in cl:
@@ -367,9 +374,6 @@ def _experiment(n, e, res, claims, rows_by_set, report_dir: Path) -> dict:
 
 # --------------------------------------------------------------------------- parameter sets
 def _parameter_tables(res) -> dict:
-    from ..params import SPECS
-    from ..params import load as load_params
-
     psets = [res.psets.get(s) or load_params(s) for s in res.sets]
     rows = []
     for key, sp in SPECS.items():
@@ -410,7 +414,6 @@ def _parameter_tables(res) -> dict:
 # --------------------------------------------------------------------------- provenance
 def _git(root: Path) -> dict:
     """Commit and dirtiness of the checkout hydrorig runs from (a plain install has none)."""
-    import subprocess
 
     def git(*args):
         return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10)
@@ -434,12 +437,6 @@ def _git(root: Path) -> dict:
 def provenance(res) -> dict:
     """What produced the report: hydrorig's version and commit, the libraries, the solver
     settings, the seeds and the parameter sets (their files)."""
-    import platform
-    import sys
-    from importlib import metadata
-
-    from .. import __version__
-
     libs = []
     for name in LIBRARIES:
         try:
@@ -464,8 +461,6 @@ def provenance(res) -> dict:
 
 def _solver_settings(res) -> list[dict]:
     """The solver settings of each experiment's runs (from its base scenario), grouped."""
-    from ..experiments import load_experiment
-
     groups: dict[tuple, list[str]] = {}
     for n in _experiment_names(res):
         try:
@@ -503,9 +498,6 @@ def _solver_settings(res) -> list[dict]:
 
 
 def _base_scenario(e, res):
-    from ..params import load as load_params
-    from ..scenarios import make_scenario
-
     if not e.rig:
         return None
     ps = next(iter(res.psets.values()), None) or load_params("thesis")
@@ -517,8 +509,6 @@ def _base_scenario(e, res):
 
 
 def _experiment_names(res) -> list[str]:
-    from ..experiments import shipped_experiments
-
     names = list(shipped_experiments())
     names += sorted({n for s in res.outcomes.values() for n in s} - set(names))
     return names
@@ -527,8 +517,6 @@ def _experiment_names(res) -> list[str]:
 # --------------------------------------------------------------------------- the page
 def report_context(res, claims: list[dict], report_dir: Path) -> dict:
     """Everything the template shows, as plain data."""
-    from ..experiments import load_experiment
-
     rows = res.rows
     rows_by_set = {s: {r["claim_id"]: r for r in rows if r["params"] == s} for s in res.sets}
     names = _experiment_names(res)
@@ -566,6 +554,7 @@ def report_context(res, claims: list[dict], report_dir: Path) -> dict:
 
 
 def _environment():
+    # lazy: jinja2 only when a report page is written (the CLI's start does not pay)
     from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 
     env = Environment(

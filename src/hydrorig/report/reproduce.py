@@ -19,8 +19,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..batch import Job, LocalPool, run_many
 from ..claims import CLAIM_COLUMNS, OBSERVATION_COLUMNS, evaluate_claims, evaluate_observations, load_claims
+from ..experiments import load_experiment, plan_steps, run_experiment, shipped_experiments
+from ..experiments.context import share
 from ..io import atomic_path
+from ..params import ParameterError, shipped_sets
+from ..params import load as load_params
+from .html import write_report
 
 __all__ = ["ReproduceResult", "reproduce", "write_claims_csv", "verdict_counts"]
 
@@ -71,8 +77,6 @@ PRELOAD = ("hydrorig.report.reproduce", "hydrorig.experiments.procedures", "hydr
 
 def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, advance=None):
     """Run one experiment (in a worker process or inline); returns (Outcome or None, error, seconds)."""
-    from ..experiments import run_experiment
-
     t0 = time.perf_counter()
     try:
         o = run_experiment(name, pset, out, quick=quick, data=data, figures=figures, advance=advance)
@@ -114,11 +118,6 @@ def reproduce(
     on a local pool, one experiment per task).  ``on_start(total)`` and
     ``advance(n)`` drive a progress bar (steps = runs, roughly); ``describe(text)`` names what runs.
     """
-    from ..experiments import plan_steps, shipped_experiments
-    from ..params import load as load_params
-    from ..params import shipped_sets
-    from .html import write_report
-
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -126,8 +125,6 @@ def reproduce(
     loaded = {s: load_params(s) for s in sets}  # a bad set name fails here, before anything runs
     set_name = {s: p.name for s, p in loaded.items()}
     if len(set(set_name.values())) != len(sets):
-        from ..params import ParameterError
-
         raise ParameterError(
             "--params",
             "-",
@@ -135,7 +132,6 @@ def reproduce(
             "sets with distinct [meta] names",
         )
     names = list(experiments or shipped_experiments())
-    from ..experiments import load_experiment
 
     for n in names:
         load_experiment(n)  # a bad experiment file fails here too
@@ -165,7 +161,6 @@ def reproduce(
 
     if jobs > 1 and len(jobs_list) > 1:
         # one experiment per task on a local pool (hydrorig.batch); each runs its own runs serially
-        from ..batch import Job, LocalPool, run_many
 
         def done(outs):
             for o in outs:
@@ -203,7 +198,6 @@ def reproduce(
     write_claims_csv(out / "observations.csv", res.observations, OBSERVATION_COLUMNS)
     res.wall_s = time.perf_counter() - t0
     res.report = write_report(out / "report.html", res, claims)
-    from ..experiments.context import share
 
     share([res.report, res.claims_csv, out / "observations.csv"])
     res.wall_s = time.perf_counter() - t0

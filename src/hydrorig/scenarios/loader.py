@@ -29,6 +29,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..params import DEFAULT_SET, ParameterError, ParameterSet
 from ..params import SPECS as PARAM_SPECS
 from ..params import load as load_params
@@ -208,10 +210,6 @@ class Scenario:
 
     def command_at(self, t: float) -> float:
         """The command value at time t (step or linear interpolation)."""
-        import math
-
-        import numpy as np
-
         ts, vs = self.command_times, self.command_values
         if self.interpolation == "linear":
             r = float(np.interp(t, ts, vs))

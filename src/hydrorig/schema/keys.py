@@ -467,6 +467,19 @@ VALUE_FIELDS = ("value", "source", "ci95", "stderr")
 _VALUE_ALLOWED = 'the fields value, source (identified fragments: also ci95, stderr): { value = "...", source = "..." }'
 
 
+def parse_assignments(items: Iterable[str] | None) -> dict[str, str]:
+    """``["load.backpressure=6.9 MPa", ...]`` -> dict; values stay strings (units allowed; a list
+    comma-separated or as a TOML list, read by the key's converter).  An item without ``=`` is a
+    ValueError with the ``--set`` message (the CLI's option, the dashboard's overrides box)."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f'--set {item!r}: expected KEY=VALUE, e.g. load.backpressure="6.9 MPa"')
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip().strip('"').strip("'")
+    return out
+
+
 def flatten_keys(
     data: Mapping[str, Any], where: str, *, error: type[ParameterError] = ParameterError, unwrap: bool = False
 ) -> dict[str, Any]:

@@ -10,6 +10,8 @@ The sweep file format is described in :mod:`hydrorig.sweep.spec`, the metric rec
 :mod:`hydrorig.sweep.metrics`, the folder layout in :mod:`hydrorig.sweep.store`.
 """
 
+from pathlib import Path
+
 from ..batch import DaskExecutor as DaskCluster
 from ..batch import LocalPool, default_workers
 from ..batch import SerialExecutor as InProcess
@@ -45,8 +47,6 @@ __all__ = [
 def read_results(out_dir):
     """The consolidated table of the sweep folder ``out_dir`` (``out_dir/results.parquet``) as a
     pyarrow Table: one row per run, the varied keys in SI (their unit in the field metadata)."""
-    from pathlib import Path
-
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # lazy: pyarrow only to read the results (the CLI's start)
 
     return pq.read_table(Path(out_dir) / "results.parquet")

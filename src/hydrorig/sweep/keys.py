@@ -19,6 +19,7 @@ from ..scenarios.loader import SCENARIO_KEYS as _KEYS
 from ..schema import Key, to_si
 from ..schema import suggest as _suggest
 from .errors import SweepError
+from .worker import _error_text, build_scenario
 
 
 @dataclass(frozen=True)
@@ -112,8 +113,6 @@ def convert(where: str, label: str, info: KeyInfo, raw: Any) -> Any:
 def check_runs(spec) -> list[tuple[Any, str]]:
     """Build every run's scenario as a worker would (ranges, relations between keys), running
     nothing: ``(run, error text)`` of each run the real sweep would record as failed."""
-    from .worker import _error_text, build_scenario
-
     ctx = spec.context()
     bad = []
     for r in spec.runs():

@@ -27,6 +27,7 @@ NaN and a note in the run's ``warning`` column; the run still counts as ``ok``.
 
 from __future__ import annotations
 
+import difflib
 import re
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -155,8 +156,6 @@ def parse_metric(where: str, name: str, raw: Any, reference_parser: Callable[[st
     opts = dict(raw)
     recipe = opts.pop("recipe", name)
     if recipe not in RECIPES:
-        import difflib
-
         close = difflib.get_close_matches(str(recipe), RECIPES, n=3, cutoff=0.6)
         raise SweepError(
             where,

@@ -7,18 +7,21 @@ import math
 import sys
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from ..batch import BatchError, DaskExecutor, Job, LocalPool, Outcome, SerialExecutor, default_workers, run_many
+from ..params import load as load_params
 from ..scenarios import Scenario, load_scenario
 from . import keys as K
 from .errors import SweepError
 from .metrics import parse_metric
-from .spec import RunContext, SweepSpec, load_sweep
+from .spec import RunContext, SweepSpec, load_sweep, parse_series_formats
 from .store import Store, outcome_dict, table
 from .worker import run_one
 
@@ -86,16 +89,6 @@ class _Bar:
     """A rich progress bar on stderr: done, failed, rate, elapsed, ETA."""
 
     def __init__(self, name: str, total: int, done: int, failed: int):
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
         self.p = Progress(
             TextColumn("[bold]{task.description}"),
             BarColumn(),
@@ -188,14 +181,8 @@ def execute_sweep(
     t_start = time.perf_counter()
     spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
     if keep_series is not None and keep_series != spec.keep_series:
-        from dataclasses import replace
-
         spec = replace(spec, keep_series=bool(keep_series))
     if series_format is not None:
-        from dataclasses import replace
-
-        from .spec import parse_series_formats
-
         spec = replace(spec, series_formats=parse_series_formats(spec.source, "--series-format", series_format))
     if workers is not None and (isinstance(workers, bool) or int(workers) < 0):
         raise SweepError(spec.source, "--workers", f"invalid worker count {workers!r}", "0 (this process) or more")
@@ -399,8 +386,6 @@ def evaluate(
     where = "evaluate()"
     base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, params=params)
     if params is not None and isinstance(scenario, Scenario):
-        from ..params import load as load_params
-
         base = base.with_(params=load_params(params) if isinstance(params, (str, Path)) else params)
     m_raw = {m: m for m in metrics} if not isinstance(metrics, Mapping) else metrics
 

@@ -47,13 +47,20 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import stats
+from scipy.stats import qmc
 
-from ..params import ParameterError, ParameterSet, shipped_sets
+from ..engine.columns import RESULT_COLUMNS
+from ..engine.result import COLUMNS
+from ..params import ParameterError, shipped_sets
+from ..params import load as load_params
 from ..scenarios import Scenario, load_scenario, shipped_scenarios
+from ..schema import read_toml, suggest
 from ..units import UnitError, parse_quantity, to_si
 from . import keys as K
 from .errors import SweepError
 from .metrics import MetricSpec, default_metrics, metrics_fingerprint, parse_metric
+from .worker import RunContext
 
 SAMPLINGS = ("grid", "random", "lhs")
 DISTS = {
@@ -118,7 +125,6 @@ class Distribution:
             return list(p["low"] + u * (p["high"] - p["low"]))
         if self.dist == "loguniform":
             return list(np.exp(np.log(p["low"]) + u * (np.log(p["high"]) - np.log(p["low"]))))
-        from scipy import stats
 
         if self.dist == "normal":
             if "low" in p or "high" in p:
@@ -144,18 +150,6 @@ class Run:
     overrides: Mapping[str, Any]  # as handed to the scenario builder
     inputs: Mapping[str, Any]  # SI (what the table stores)
     written: Mapping[str, str]  # as written in the sweep file (or generated, with its unit)
-
-
-@dataclass(frozen=True)
-class RunContext:
-    """Everything a worker needs to build and measure the runs of one sweep (picklable)."""
-
-    fingerprint: str
-    base_raw: Mapping[str, Any]
-    base_params: ParameterSet
-    metrics: tuple[MetricSpec, ...]
-    series_columns: tuple[str, ...] | None = None
-    hooks: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -222,8 +216,6 @@ class SweepSpec:
             return [[]]
         d = len(self.dists)
         if self.sampling == "lhs":
-            from scipy.stats import qmc
-
             u = qmc.LatinHypercube(d=d, rng=np.random.default_rng(self.seed)).random(self.samples)
         else:
             u = np.random.default_rng(self.seed).random((self.samples, d))
@@ -330,7 +322,6 @@ def load_sweep(
         else:
             path, label = Path(s), s
         label = where or label
-        from ..schema import read_toml
 
         data, text = read_toml(
             path,
@@ -365,8 +356,6 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
         raise SweepError(where, "sweep", "missing [sweep] table", 'a [sweep] table with at least scenario = "..."')
     for k in sw:
         if k not in _SWEEP_KEYS:
-            from ..schema import suggest
-
             raise SweepError(
                 where,
                 f"sweep.{k}",
@@ -399,8 +388,6 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
     try:
         pset = None
         if params_ref is not None:
-            from ..params import load as load_params
-
             pset = load_params(params_ref)
         base0 = load_scenario(scenario_ref, params=pset)
     except ParameterError as exc:
@@ -512,8 +499,6 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
     keep = sw.get("keep_series", False)
     if not isinstance(keep, bool):
         raise SweepError(where, "sweep.keep_series", f"expected true or false, got {keep!r}", "true, false")
-    from ..engine.columns import RESULT_COLUMNS
-    from ..engine.result import COLUMNS
 
     cols = sw.get("series_columns")
     if cols is not None:

@@ -27,11 +27,13 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..batch import Outcome
 from ..io import atomic_path
+from ..io.matfile import write_mat
 from .errors import SweepError
 from .spec import Run, SweepSpec
 
@@ -235,10 +237,6 @@ class Store:
     ) -> Path:
         """One run's time series (``data``: rows x ``columns``, the result columns' units) in each
         of ``formats`` (parquet, csv, mat), atomically; returns the first file."""
-        import numpy as np
-
-        from ..io.matfile import write_mat
-
         paths = self.series_paths(run_id, formats)
         for path in paths:
             fmt = path.suffix[1:]

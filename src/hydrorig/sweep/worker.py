@@ -1,6 +1,6 @@
 """What runs in a worker process (local or Dask) for each run of a sweep: build its scenario,
 simulate, measure (a :class:`~hydrorig.batch.Job` of :func:`run_one`, run by
-:func:`hydrorig.batch.run_many` with the sweep's :class:`~hydrorig.sweep.spec.RunContext` as the
+:func:`hydrorig.batch.run_many` with the sweep's :class:`RunContext` as the
 shared object).
 
 :func:`run_one` never raises for a bad run: a run whose scenario is invalid (value out of
@@ -17,6 +17,7 @@ import signal
 import time
 from collections import OrderedDict
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,23 @@ from ..analysis.registry import Evaluator
 from ..batch import Outcome
 from ..batch.jobs import error_text as _error_text
 from ..batch.jobs import warm_up  # noqa: F401 - the sweep's name for it
-from .spec import RunContext
+from ..engine import simulate
+from ..params import ParameterSet
+from ..scenarios import build_scenario as _build_scenario
+from .metrics import MetricSpec
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """Everything a worker needs to build and measure the runs of one sweep (picklable)."""
+
+    fingerprint: str
+    base_raw: Mapping[str, Any]
+    base_params: ParameterSet
+    metrics: tuple[MetricSpec, ...]
+    series_columns: tuple[str, ...] | None = None
+    hooks: Mapping[str, Any] = field(default_factory=dict)
+
 
 _REF_CACHE: OrderedDict[str, Any] = OrderedDict()
 _REF_MAX = 64
@@ -34,8 +51,6 @@ _REF_MAX = 64
 
 def build_scenario(ctx: RunContext, overrides: Mapping[str, Any], where: str):
     """The run's scenario: the base's raw keys plus the overrides, on the base parameter set."""
-    from ..scenarios import build_scenario as _build_scenario
-
     raw = {**ctx.base_raw, **overrides}
     base_params = None if "scenario.params" in overrides else ctx.base_params
     return _build_scenario(raw, where, base_params)
@@ -46,8 +61,6 @@ def _ref_key(ctx: RunContext, overrides: Mapping[str, Any]) -> str:
 
 
 def _simulate(ctx: RunContext, overrides: Mapping[str, Any], where: str):
-    from ..engine import simulate
-
     sc = build_scenario(ctx, overrides, where)
     return sc, simulate(sc)
 

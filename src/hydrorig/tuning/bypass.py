@@ -33,7 +33,11 @@ import math
 
 import numpy as np
 
+from ..circuit.steady_state import SteadyState
+from ..components import servo_valve
+from ..engine import SimulationError, simulate
 from ..params import ParameterSet
+from ..scenarios import make_scenario
 from .linear import CriticalGain, bypass_operating_point, critical_gain_linear, linearize_bypass
 from .oscillation import bisect_critical_gain, classify_oscillation
 from .zn import TABLE_4_1_KCR, TABLE_4_1_PCR, Design, zn_all
@@ -79,8 +83,6 @@ def bypass_critical_gain_linear(
 
 
 def _valve_flow(op) -> float:
-    from ..components import servo_valve
-
     v = op.circuit.value
     return float(
         servo_valve.bypass_flow(op.state("bypass.spool"), op.pressure, v("bypass.inv_sqrt_rated"), v("bypass.dp_lam"))
@@ -104,10 +106,6 @@ def run_bypass_p(
     valve command u0 the operating point needs), started in that steady state, the source
     stepped up by ``kick`` rad/s of motor flow at ``t_kick``.  Returns (t, motor speed [rad/s],
     valve command [V]); the speed is all nan if the run failed."""
-    from ..circuit.steady_state import SteadyState
-    from ..engine import SimulationError, simulate
-    from ..scenarios import make_scenario
-
     op = bypass_operating_point(pset, backpressure, speed, angle=angle, source=True)
     u0 = float(op.u[1])
     setpoint = speed - u0 / kp

@@ -30,8 +30,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis import find_peaks_psd, has_limit_cycle, psd_e3
+from ..control.schedule import scheduled_gains
+from ..engine import SimulationError, simulate
 from ..params import ParameterSet
-from .linear import full_scenario
+from .linear import full_operating_point, full_scenario
 from .zn import Design, ziegler_nichols
 
 __all__ = ["ModeProbe", "RedesignCheck", "controller_p_gain", "probe_modes", "redesign", "check_controller"]
@@ -47,8 +49,6 @@ def _pid_over(kp: float, ki: float = 0.0, kd: float = 0.0) -> dict:
 
 
 def _step_run(pset, backpressure, extra, duration, t_step, w0, w1):
-    from ..engine import SimulationError, simulate
-
     sc = full_scenario(
         pset, backpressure, w0, flywheel=True, duration=duration, times=(0.0, t_step), values=(w0, w1), extra=extra
     )
@@ -89,13 +89,11 @@ def controller_p_gain(pset: ParameterSet, backpressure: float, speed: float = 10
     of the full circuit at ``speed`` against ``backpressure`` (Eq 3.2 for the scheduled kind)."""
     if pset["swash_controller.kind"] != "scheduled":
         return float(pset["swash_controller.kp"]) * math.pi / 180.0
-    from .linear import full_operating_point
 
     try:
         p = full_operating_point(pset, backpressure, speed, flywheel=True).pressure
     except ValueError:
         p = float(backpressure)
-    from ..control.schedule import scheduled_gains
 
     return float(scheduled_gains(p, pset)[0]) * math.pi / 180.0  # V/rad -> V/deg
 

@@ -43,6 +43,7 @@ from ..components.pump import flow_coefficient
 from ..engine.protocols import PROTOCOLS
 from ..engine.simulate import build_for
 from ..params import ParameterSet
+from ..scenarios import make_scenario
 from ..units import DEG, MPA
 
 __all__ = [
@@ -92,8 +93,6 @@ def pump_scenario(
 ):
     """A ``pump-relief`` scenario (Section 3.1.2): the test relief valve at ``pressure`` [Pa],
     a P controller (gains set later) and an angle command [rad] (default: held at ``angle``)."""
-    from ..scenarios import make_scenario
-
     vals = values if values is not None else (angle,)
     f = {
         "scenario.name": name,
@@ -125,8 +124,6 @@ def full_scenario(
     values=None,
 ):
     """A ``full`` circuit scenario at RV2 ``backpressure`` [Pa], speed command [rad/s]."""
-    from ..scenarios import make_scenario
-
     vals = values if values is not None else (speed,)
     f = {
         "scenario.name": name,
@@ -448,7 +445,7 @@ class LinearPlant:
 
     def to_control(self, discrete: bool = True):
         """The plant as a python-control ``StateSpace`` (discrete with dt, or continuous)."""
-        import control
+        import control  # lazy: python-control imports matplotlib (seconds); only these two conversions use it
 
         if discrete:
             Ad, Bd, Cd, Dd = self.discrete()

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..units import DEG, MPA
-from .zn import Design
+from .zn import Design, ziegler_nichols
 
 __all__ = [
     "Schedule",
@@ -198,8 +198,6 @@ def design_schedule(critical: Iterable, kind: str = "pid", source: str = "") -> 
     ``critical``: the :class:`CriticalGain` values (K_cr SI, pressure [Pa]); ``kind``: ``"p"``,
     ``"pi"`` or ``"pid"``; ``source``: a note kept with the schedule.
     """
-    from .zn import ziegler_nichols
-
     ds = [
         ziegler_nichols(c.kcr_deg, c.pcr, kind, c.pressure)
         for c in critical

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..engine import SimulationError, simulate
 from ..params import ParameterSet
 from ..units import DEG
 from .linear import DEFAULT_ANGLE, CriticalGain, pump_critical_gain, pump_scenario
@@ -69,8 +70,6 @@ def run_pump_p(
     (:class:`SimulationSetup`); ``friction``: with the swashplate's Coulomb friction (``False``:
     without); ``extra``: further dotted-key overrides (units allowed).
     """
-    from ..engine import SimulationError, simulate
-
     a0, a1 = setup.angle - 0.5 * setup.step, setup.angle + 0.5 * setup.step
     over = {"swash_controller.kp": f"{kp * DEG:.12g} V/deg"}
     if not friction:

@@ -18,11 +18,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from dataclasses import replace as _r
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from ..params import ParameterSet
+from ..params import ParameterSet, thesis_table
 from .linear import DEFAULT_ANGLE, LinearPlant, critical_gain_linear, linearize_pump
 
 __all__ = [
@@ -54,7 +55,6 @@ def plant_with_te(plant: LinearPlant, te: float) -> LinearPlant:
     A, B = plant.A.copy(), plant.B.copy()
     A[j, :] *= s
     B[j, :] *= s
-    from dataclasses import replace as _r
 
     return plant.with_(A=A, B=B, op=_r(plant.op, te=float(te)))
 
@@ -254,8 +254,6 @@ def eq31_vs_table_3_2() -> dict[str, np.ndarray]:
     coefficients rounded to 3 significant figures as printed (to show the rounding is what
     breaks Eq 3.1 at high pressure).  Columns: pressure_MPa, te_table_s, te_eq31_s,
     rel_err_eq31, te_refit_s, rel_err_refit, te_refit_rounded_s."""
-    from ..params import thesis_table
-
     t = thesis_table("3.2")
     x, y = np.asarray(t["pressure_MPa"]), np.asarray(t["te_s"])
     printed = eval_eq31(EQ31_PRINTED, x)

@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..params import thesis_table
+
 __all__ = [
     "Design",
     "RULES",
@@ -96,8 +98,6 @@ def pcr_from_table_3_3(period_listed: float) -> float:
 
 def table_3_3_designs() -> list[tuple[dict, Design]]:
     """Each Table 3.3 row with the ZN PID computed from its K_cr and P_cr = 2 pi x listed."""
-    from ..params import thesis_table
-
     t = thesis_table("3.3")
     out = []
     for i, _name in enumerate(t["controller"]):
@@ -119,8 +119,6 @@ TABLE_4_1_PCR = 0.035  # s
 
 def table_4_1_designs() -> list[tuple[dict, Design]]:
     """Table 4.1's rows with the designs recomputed from K_cr = 0.021, P_cr = 0.035 s."""
-    from ..params import thesis_table
-
     t = thesis_table("4.1")
     out = []
     for i, name in enumerate(t["controller"]):

@@ -7,7 +7,11 @@ import math
 from typing import Any
 
 import numpy as np
+from scipy.signal import medfilt
 
+from ...analysis import has_limit_cycle, lowpass, ripple_band, rms_ripple
+from ...analysis._checks import sample_period
+from ...analysis.registry import step_values, value_as
 from ...engine import COLUMNS
 from ..context import column_unit, to_display
 from ..spec import Field
@@ -23,8 +27,6 @@ def signal(r, column: str, unit: str = "", filter_hz: float = 0.0) -> np.ndarray
     """Result column in a display unit, optionally zero-phase low-passed (the thesis: 250 Hz)."""
     x = np.asarray(to_display(r[column], column, unit), float)
     if filter_hz and filter_hz > 0:
-        from ...analysis import lowpass
-
         fs = r.scenario.control_rate
         if filter_hz < fs / 2:
             x = lowpass(x, fs, filter_hz)
@@ -62,10 +64,6 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
     final ("command"|"window"), final_window, band, band_ripple_factor, despike_s, steady_window, lc_signal, lc_window,
     lc_min_amplitude, reached_fraction.  Times in the result: ms; percentages: %.
     """
-    from ...analysis import ripple_band, rms_ripple
-    from ...analysis._checks import sample_period
-    from ...analysis.registry import step_values, value_as
-
     t = r.t
     col, unit = cfg["signal"], cfg.get("unit", "")
     x = signal(r, col, unit, cfg.get("filter_hz", 0.0))
@@ -100,8 +98,6 @@ def step_measure(r, sc, cfg: dict[str, Any]) -> dict[str, Any]:
         if k >= 2:
             # isolated single-sample spurts (the tachometer's PWM spurts, Section 5.2.3) are not
             # motion: the band test runs on a running median of k samples (odd)
-            from scipy.signal import medfilt
-
             xs = medfilt(x, k + 1 - k % 2)
             out["settling_time_ms"] = value_as(
                 "settling_time_ms", step_values(t, xs, ts, final=x1, initial=x0, band=band)
@@ -163,8 +159,6 @@ def unsettled(t, y, t0: float, t1: float, min_amplitude: float | None = None):
     window's last third whatever its regularity (a chaotic swing between the stops is no
     settled response either).
     """
-    from ...analysis import has_limit_cycle
-
     kw = {} if min_amplitude is None else {"min_amplitude": min_amplitude}
     lc = has_limit_cycle(t, y, t0, t1, **kw)
     m = (t >= t0) & (t < t1)

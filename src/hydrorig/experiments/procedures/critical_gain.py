@@ -13,9 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ... import tuning as T
+from ...params import load as load_params
+from ...params import thesis_table
+from ...plotting import published as P
+from ...plotting.plots import metric_panels
 from ...units import DEG, MPA
 from ..spec import ExperimentError, Field
-from . import Procedure
+from .base import Procedure
 
 FIELDS: dict[str, Field] = {
     "critical_gain.methods": Field("texts", default=("linearize", "simulate")),
@@ -68,14 +73,6 @@ def _nearest(pts, v):
 
 def _run(ctx) -> None:
     exp = ctx.exp
-    try:
-        from ... import tuning as T
-    except ImportError as exc:  # pragma: no cover - the tuning package ships with hydrorig
-        ctx.scalar("tuning_available", False)
-        ctx.note(
-            f"Not available: hydrorig.tuning could not be imported ({exc}); the critical-gain claims are not judged."
-        )
-        return
     ctx.scalar("tuning_available", True)
     pset = ctx.pset
     methods = exp.get("critical_gain.methods")
@@ -180,8 +177,6 @@ def _run(ctx) -> None:
                 for k_ in ("kp_a", "kp_b", "ki_a", "ki_b", "kd_c2", "kd_c1", "kd_c0"):
                     ctx.scalar(f"schedule_model.{k_}", getattr(mod, k_))
                 ctx.scalar("schedule_model", mod)
-                from ...plotting import published as P
-
                 ctx.note(
                     f"Eqs 3.2-3.4 fitted through this set's {len(ok)} Ziegler-Nichols designs "
                     f"({', '.join(f'{x[j]:g}' for j in ok)} MPa): K_p = {mod.kp_a:.4g} exp({mod.kp_b:.4g} P), "
@@ -237,8 +232,6 @@ def _run(ctx) -> None:
 
 def _table_claims(prefix: str, pressures) -> list[str]:
     """The claim ids of a published table's rows (T31-k0 ... at the table's pressures)."""
-    from ...plotting import published as P
-
     out = []
     for k, p in enumerate(pressures):
         cid = f"{prefix}{k}"
@@ -254,11 +247,6 @@ def _table_claims(prefix: str, pressures) -> list[str]:
 def _figures(ctx, x, res, te_set) -> None:
     if not ctx.draw:
         return
-    from ... import tuning as T
-    from ...params import load as load_params
-    from ...params import thesis_table
-    from ...plotting import published as P
-    from ...plotting.plots import metric_panels
 
     t1 = thesis_table("3.1")
     s = ctx.outcome.series

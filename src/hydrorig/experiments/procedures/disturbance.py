@@ -5,13 +5,17 @@ critical gain and period (Section 4.3.1, Table 4.1)."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
+from ... import tuning as T
+from ...plotting import published as P
+from ...plotting.plots import COLORS, time_panels
 from ...units import LPM, MPA
 from ..spec import ExperimentError, Field
-from . import Procedure
 from ._common import column_field, tag
+from .base import Procedure
 
 FIELDS: dict[str, Field] = {
     "measure.signal": column_field(default="motor_speed_rad_s"),
@@ -122,12 +126,6 @@ def _run(ctx) -> None:
 
 def _critical(ctx) -> None:
     exp = ctx.exp
-    try:
-        from ... import tuning as T
-    except ImportError as exc:  # pragma: no cover
-        ctx.scalar("tuning_available", False)
-        ctx.note(f"Not available: hydrorig.tuning could not be imported ({exc}).")
-        return
     ctx.scalar("tuning_available", True)
     bp, sp, src = exp.get("critical_gain.backpressure"), exp.get("critical_gain.speed"), exp.get("critical_gain.source")
     for m in exp.get("critical_gain.methods"):
@@ -164,8 +162,6 @@ def _critical(ctx) -> None:
 
 def _published(fig: str, ref: float) -> list:
     """The published speeds of Figures 4.6 and 4.10 on the speed axis (percent of ``ref``)."""
-    from ...plotting import published as P
-
     pc = ref / 100.0
     none = [
         P.hline("F46-none-os", offset=ref, scale=pc, label=f"thesis, no bypass: +{P.published_text('F46-none-os')}"),
@@ -186,8 +182,6 @@ def _published(fig: str, ref: float) -> list:
 def _figures(ctx, store, ref) -> None:
     if not ctx.draw or not store:
         return
-    from ...plotting import published as P
-    from ...plotting.plots import COLORS, time_panels
 
     exp = ctx.exp
     w = exp["measure.window"]
@@ -242,7 +236,6 @@ def _figures(ctx, store, ref) -> None:
         sc = r.scenario
         kp = sc.params["bypass_controller.kp"]
         e = r[exp.get("measure.signal")] - ref
-        import re
 
         m = re.search(r"at ([0-9.]+) s", P.claim("F48-delay")["quantity"])
         events = [

@@ -8,9 +8,13 @@ import math
 
 import numpy as np
 
+from ...plotting import published as P
+from ...plotting.plots import time_panels
+from ...tuning import inertial as TI
+from ...tuning import ziegler_nichols
 from ..spec import ExperimentError, Field
-from . import Procedure
 from ._common import NAN, step_measure, stop_fraction, tag
+from .base import Procedure
 
 FIELDS: dict[str, Field] = {
     "inertial.k_start": Field(
@@ -60,12 +64,6 @@ def _over(kp, ki, kd) -> dict:
 
 def _run(ctx) -> None:
     exp = ctx.exp
-    try:
-        from ...tuning import inertial as TI
-        from ...tuning import ziegler_nichols
-    except ImportError as exc:  # pragma: no cover
-        TI = None
-        ctx.note(f"Not available: hydrorig.tuning.inertial could not be imported ({exc}); no redesign.")
     ts = exp["measure.step_at"]
     lw = exp["measure.limit_cycle_window"]
     cfg = {
@@ -216,8 +214,6 @@ def _run(ctx) -> None:
 def _figures(ctx, store, x) -> None:
     if not ctx.draw:
         return
-    from ...plotting import published as P
-    from ...plotting.plots import time_panels
 
     exp = ctx.exp
     ts = exp["measure.step_at"]

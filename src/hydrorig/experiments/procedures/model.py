@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import math
 
+from ...components.dc_motor import transfer_function_b6
+from ...components.pump import displacement, flow_coefficient
 from ...units import DEG, LPM
 from ..spec import Field
-from . import Procedure
+from .base import Procedure
 
 FIELDS: dict[str, Field] = {
     "pump.full_stroke": Field("quantity", "rad", default=20 * DEG, lo=0.0, hi=45 * DEG),
@@ -15,9 +17,6 @@ FIELDS: dict[str, Field] = {
 
 
 def _run(ctx) -> None:
-    from ...components.dc_motor import transfer_function_b6
-    from ...components.pump import displacement, flow_coefficient
-
     g = ctx.pset.get
     num, a1, a0 = transfer_function_b6(
         g("dc_motor.resistance"),

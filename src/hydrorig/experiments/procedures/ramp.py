@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...plotting import published as P
+from ...plotting.plots import time_panels
 from ...units import DEG, LPM, MPA
 from ..spec import Field
-from . import Procedure
 from ._common import column_field, tag
+from .base import Procedure
 
 FIELDS: dict[str, Field] = {
     "tracking.signal": column_field(default="swash_deg"),
@@ -76,9 +78,6 @@ def _run(ctx) -> None:
         f"on the thesis's 0-20 deg plot when it exceeds {vis:g} deg (a modelling of 'no visual difference')."
     )
     if ctx.draw:
-        from ...plotting import published as P
-        from ...plotting.plots import time_panels
-
         names = exp.get("figures.response_at") or ()
         for i, r in runs.items():
             if names and exp.points_raw[i] not in names:

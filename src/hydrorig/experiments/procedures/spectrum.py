@@ -6,9 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...analysis import SOURCES, attribute_peaks, find_peaks_psd, psd_e3
+from ...plotting import published as P
+from ...plotting.backend import pyplot
+from ...plotting.plots import COLORS, metric_panels, place_legend, save, wrap_title
 from ..spec import Field
-from . import Procedure
-from ._common import NAN, column_field, stop_fraction, tag
+from ._common import NAN, aggregate, column_field, stop_fraction, tag, unsettled
+from .base import Procedure
 
 FIELDS: dict[str, Field] = {
     "spectrum.signal": column_field(default="motor_speed_meas_rad_s"),
@@ -38,8 +42,6 @@ def _plan(exp) -> int:
 
 
 def _analyse(r, exp, pset) -> dict:
-    from ...analysis import SOURCES, attribute_peaks, find_peaks_psd, psd_e3
-
     n, settle = exp.get("spectrum.n"), exp.get("spectrum.settle")
     fs = r.scenario.control_rate
     x = r[exp.get("spectrum.signal")]
@@ -91,7 +93,6 @@ def _analyse(r, exp, pset) -> dict:
         m = (f[:h] >= fe - tol) & (f[:h] <= fe + tol)
         out[f"psd_{key}_dB"] = float(np.max(pdb[:h][m])) if m.any() else NAN
         out[f"expected_{key}_Hz"] = fe
-    from ._common import unsettled
 
     flag, _ = unsettled(r.t, r[exp.get("spectrum.limit_cycle_signal")], r.t[i0], r.t[min(i0 + n, r.t.size - 1)])
     out["limit_cycle"] = flag
@@ -100,8 +101,6 @@ def _analyse(r, exp, pset) -> dict:
 
 
 def _run(ctx) -> None:
-    from ...analysis import SOURCES
-
     exp = ctx.exp
     variants = exp.variants or {"run": {}}
     npts = max(1, len(exp.points))
@@ -136,7 +135,6 @@ def _run(ctx) -> None:
                         vals[vname][key][i, k] = a[key]
                 vals[vname]["limit_cycle"][i, k] = float(a.get("limit_cycle", False))
     x = ctx.x() if exp.points else np.zeros(1)
-    from ._common import aggregate
 
     for vname in variants:
         lc = np.nan_to_num(vals[vname]["limit_cycle"]).max(axis=1) > 0
@@ -186,10 +184,6 @@ def _label_positions(freqs, f_max: float, min_gap: float) -> list[float]:
 def _figures(ctx, spectra, vals, x) -> None:
     if not ctx.draw:
         return
-    from ...analysis import SOURCES
-    from ...plotting import published as P
-    from ...plotting.backend import pyplot
-    from ...plotting.plots import COLORS, metric_panels, place_legend, save, wrap_title
 
     exp = ctx.exp
     names = list(vals)

@@ -12,10 +12,22 @@ import math
 
 import numpy as np
 
+from ...analysis import (
+    efficiency_windows,
+    has_limit_cycle,
+    relative_efficiency_flow,
+    relative_efficiency_pointwise,
+    relative_efficiency_ratio_of_means,
+)
+from ...plotting import published as P
+from ...plotting.figures import plot_run
+from ...plotting.plots import metric_panels, time_panels
+from ...tuning import Oscillation, bypass_critical_gain_linear, classify_oscillation, ziegler_nichols
 from ...units import LPM, MPA
-from ..spec import ExperimentError, Field
-from . import Procedure
+from ..spec import ExperimentError, Field, _convert, point_unit
+from ..spec import Field as F
 from ._common import NAN, aggregate, column_field, signal, step_measure, stop_fraction, tag
+from .base import Procedure
 
 FIELDS: dict[str, Field] = {
     "measure.signal": column_field(required=True, doc="the response measured"),
@@ -99,9 +111,6 @@ def _validate(exp) -> None:
 
 def _point_indices(exp, key: str) -> list[int]:
     """Indices of the operating points named in ``key`` (nearest, must be within 2 %)."""
-    from ..spec import Field as F
-    from ..spec import _convert, point_unit
-
     raw = exp.get(key) or ()
     if not raw or not exp.points:
         return []
@@ -156,11 +165,6 @@ def _design_flow_loop(ctx) -> dict:
     """Section 4.2.1: a ZN controller for the valve's flow loop at ``design.at``: raise the P
     gain until the valve flow oscillates (bisection, tuning.classify_oscillation), then the rule."""
     exp = ctx.exp
-    try:
-        from ...tuning import classify_oscillation, ziegler_nichols
-    except ImportError:  # pragma: no cover - the tuning package ships with hydrorig
-        ctx.note("flow-loop design: hydrorig.tuning is not available; the valve runs with the rig's gains.")
-        return {}
     w0, w1 = exp["design.window"]
     dur = exp.get("design.duration")
     t_cmd = exp["measure.step_at"]
@@ -182,8 +186,6 @@ def _design_flow_loop(ctx) -> dict:
             )
             r = ctx.simulate(sc)
             if r is None:
-                from ...tuning import Oscillation
-
                 cache[k] = Oscillation("growing", math.inf, math.nan, math.inf)
             else:
                 q = r["bypass_flow_m3_s"] / LPM
@@ -356,12 +358,6 @@ def _efficiency(ctx, store, variants, x, vals) -> None:
     a, b = exp.get("efficiency.with"), exp.get("efficiency.without")
     if not a or not b:
         return
-    from ...analysis import (
-        efficiency_windows,
-        relative_efficiency_flow,
-        relative_efficiency_pointwise,
-        relative_efficiency_ratio_of_means,
-    )
 
     col = exp.get("efficiency.signal") or exp["measure.signal"]
     fhz = exp.get("measure.filter", 0.0)
@@ -408,14 +404,7 @@ def _ripple_check(ctx, x) -> None:
     """Section 5.2.2's reason isolated: the pump as a prescribed steady flow (source-speed mode),
     the bypass with a ZN PID on the model's own bypass critical gain; steady efficiency with the
     ripple sources on and off."""
-    from ...analysis import relative_efficiency_pointwise
-
     exp = ctx.exp
-    try:
-        from ...tuning import bypass_critical_gain_linear, ziegler_nichols
-    except ImportError:  # pragma: no cover
-        ctx.note("ripple check: hydrorig.tuning not available")
-        return
     speed = exp.get("ripple_check.speed")
     try:
         cg = bypass_critical_gain_linear(ctx.pset, exp.get("ripple_check.design_backpressure"), speed, source=True)
@@ -442,7 +431,6 @@ def _ripple_check(ctx, x) -> None:
     eff = np.full((npts, exp.repeats), NAN)
     eff0 = np.full(npts, NAN)
     lcs = np.zeros(npts, bool)
-    from ...analysis import has_limit_cycle
 
     for i in range(npts):
         po = ctx.point_over(i if exp.points else None)
@@ -505,8 +493,6 @@ def _ripple_check(ctx, x) -> None:
     if exp.get("ripple_check.enabled"):
         p = ctx.figure_path("ripple-efficiency-check")
         if p is not None:
-            from ...plotting.plots import metric_panels
-
             metric_panels(
                 p,
                 x,
@@ -541,9 +527,6 @@ def _lc_of(vals, v):
 
 
 def _fig_pump(ctx, store, vals, x) -> None:
-    from ...plotting import published as P
-    from ...plotting.plots import metric_panels, time_panels
-
     exp = ctx.exp
     v = next(iter(vals))
     ts = exp["measure.step_at"]
@@ -634,13 +617,10 @@ def _fig_pump(ctx, store, vals, x) -> None:
 
 
 def _fig_valve(ctx, store, vals, x) -> None:
-    from ...plotting import published as P
-    from ...plotting.plots import metric_panels, time_panels
-
     exp = ctx.exp
     v = next(iter(vals))
     ts = exp["measure.step_at"]
-    from matplotlib import colormaps
+    from matplotlib import colormaps  # lazy: matplotlib only when a figure is drawn
     from matplotlib.colors import to_hex
 
     cmap = colormaps["viridis"]
@@ -735,9 +715,6 @@ def _fig_valve(ctx, store, vals, x) -> None:
 
 
 def _fig_poc(ctx, store, vals, x) -> None:
-    from ...plotting import published as P
-    from ...plotting.figures import plot_run
-
     runs = [(vn, store[(0, vn, 0)]) for vn in vals if (0, vn, 0) in store]
     if runs:
         p = ctx.figure_path("figure-4-11")
@@ -757,10 +734,6 @@ def _fig_poc(ctx, store, vals, x) -> None:
 
 
 def _fig_constant(ctx, store, vals, x) -> None:
-    from ...plotting import published as P
-    from ...plotting.figures import plot_run
-    from ...plotting.plots import metric_panels, time_panels
-
     exp = ctx.exp
     names = list(vals)
     a = exp.get("efficiency.with") or names[-1]
@@ -844,8 +817,6 @@ def _fig_constant(ctx, store, vals, x) -> None:
             ],
             **kw,
         }
-
-    from ._common import aggregate
 
     mean_b = {m: aggregate(vals[b][m]) for m in ("percent_overshoot", "rms_ripple")}
     mean_b = {m: np.where(lcb, np.nan, y) for m, y in mean_b.items()}
