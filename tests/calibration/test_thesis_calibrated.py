@@ -9,7 +9,7 @@ import pytest
 import hydrorig as hr
 from hydrorig.analysis import has_limit_cycle, step_metrics
 
-# what the calibration may change (docs/identify.md); everything else stays Appendix C / thesis
+# what the calibration may change (docs/calibration.md); everything else stays Appendix C / thesis
 ALLOWED = {
     "fluid.bulk_modulus",
     "line.wall_compliance",
