@@ -37,10 +37,17 @@ def reproduce_cmd(
     jobs: int = typer.Option(
         0, "--jobs", "-j", min=0, help="worker processes running experiments in parallel (0: one per core)"
     ),
+    with_study: bool = typer.Option(
+        False,
+        "--with-study",
+        help="also run the architecture study (hydrorig study architectures; --short with --quick) into "
+        "OUT/study; the report links its chapter (it does so whenever OUT/study/architectures.html exists)",
+    ),
 ) -> None:
     """Run every experiment for every parameter set; write report.html (self-contained) and claims.csv."""
     # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
     from ..report.reproduce import reproduce
+    from ..study import run_architectures
 
     if data not in ("parquet", "csv", "none"):
         raise typer.BadParameter(f"--data {data!r}: allowed parquet, csv, none")
@@ -49,6 +56,15 @@ def reproduce_cmd(
         jobs = os.cpu_count() or 1
     with user_errors():
         with progress() as bar:
+            if with_study:  # first, so that the report written at the end links the chapter
+                st = bar.add_task("architecture study", total=1)
+                run_architectures(
+                    out / "study",
+                    short=quick,
+                    executor=jobs if jobs >= 2 else None,
+                    on_start=lambda n: bar.update(st, total=max(n, 1)),
+                    advance=lambda n: bar.advance(st, n),
+                )
             task = bar.add_task("reproduce", total=1)
             res = reproduce(
                 out,

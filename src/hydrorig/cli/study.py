@@ -9,14 +9,14 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from ..study import LOADS, NOT_AVAILABLE, TASKS, run_architectures
-from ..study.figures import LOSS_REFERENCE_MPA
 from .common import cli_command, console, progress, user_errors
 
 app = typer.Typer(help="Studies beyond the thesis (docs/study.md).", no_args_is_help=True)
 
-_TASK_CHOICES = {"step": ("step",), "duty-cycle": ("duty-cycle",), "all": TASKS}
-_LOAD_CHOICES = {"constant": ("constant",), "flywheel": ("flywheel",), "both": LOADS}
+# the study's tasks and loads (hydrorig.study.TASKS, LOADS), named here so that the CLI's start
+# does not import the study
+_TASK_CHOICES = {"step": ("step",), "duty-cycle": ("duty-cycle",), "all": ("step", "duty-cycle")}
+_LOAD_CHOICES = {"constant": ("constant",), "flywheel": ("flywheel",), "both": ("constant", "flywheel")}
 
 
 def _choice(option: str, text: str, choices: dict[str, tuple[str, ...]]) -> tuple[str, ...]:
@@ -54,6 +54,10 @@ def architectures_cmd(
 ) -> None:
     """Run every circuit of the study on the task; write the table, the figures and the chapter
     "Beyond the thesis: architectures" (architectures.html)."""
+    # the command's subsystem is imported when the command runs: the CLI's start (hydrorig --help) stays fast
+    from ..study import NOT_AVAILABLE, run_architectures
+    from ..study.figures import LOSS_REFERENCE_MPA
+
     tasks = _choice("--task", task, _TASK_CHOICES)
     loads = _choice("--load", load, _LOAD_CHOICES)
     names = [n.strip() for n in circuits.split(",")] if circuits else None

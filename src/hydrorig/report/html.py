@@ -8,6 +8,7 @@ This module gathers what the page shows (:func:`report_context`); the template l
 from __future__ import annotations
 
 import base64
+import csv
 import datetime as _dt
 import math
 import os
@@ -550,7 +551,35 @@ def report_context(res, claims: list[dict], report_dir: Path) -> dict:
         "provenance": provenance(res),
         "claims_csv": _rel(claims_csv, report_dir),
         "n_figures": sum(len(r["cells"]) for ch in chapters for e in ch["experiments"] for r in e["figures"]),
+        "study": study_link(report_dir),
     }
+
+
+#: where ``hydrorig reproduce --with-study`` (or ``hydrorig study architectures --out OUT/study``)
+#: writes the architecture study's chapter, relative to the report
+STUDY_CHAPTER = Path("study") / "architectures.html"
+
+
+def study_link(report_dir: Path) -> dict | None:
+    """The architecture study's chapter beside the report, if it is there: its link and, from its
+    table, each entry's efficiency on the Chapter 5 step at 5.18 MPa with the constant load."""
+    html = Path(report_dir) / STUDY_CHAPTER
+    if not html.is_file():
+        return None
+    rows: list[dict] = []
+    table = html.with_suffix(".csv")
+    try:
+        with open(table, newline="", encoding="utf-8") as fh:
+            for r in csv.DictReader(fh):
+                if r.get("task") == "step" and r.get("load") == "constant" and r.get("backpressure") == "5.18 MPa":
+                    rows.append(
+                        {"entry": r["entry"], "efficiency": float(r["efficiency"]) if r["efficiency"] else None}
+                    )
+                elif r.get("status") == "circuit not available":
+                    rows.append({"entry": r["entry"], "efficiency": None})
+    except (OSError, ValueError, KeyError):
+        rows = []
+    return {"href": STUDY_CHAPTER.as_posix(), "rows": rows}
 
 
 def _environment():
