@@ -304,6 +304,7 @@ class MetricSpec:
     final_window: tuple | None = None
 
     def fingerprint(self) -> dict:
+        """The fields that define the metric (what a run id hashes), as a dict."""
         d = asdict(self)
         d.pop("reference_written")
         if d["final_window"] is None:  # absent from older definitions: same ids
@@ -328,13 +329,14 @@ def specs_of(metrics: Mapping[str, Any] | Iterable[str | MetricSpec] | None) -> 
         if isinstance(raw, MetricSpec):
             out.append(raw)
             continue
-        opts = {"recipe": raw} if isinstance(raw, str) else dict(raw)
+        opts: dict[str, Any] = {"recipe": raw} if isinstance(raw, str) else dict(raw)
         recipe = opts.pop("recipe", name)
         metric(recipe)
         if isinstance(opts.get("window"), str):
             opts["window"] = NAMED_WINDOWS[opts["window"]]
         m = METRICS[recipe]
         if "window" in m.options and opts.get("window") is None:
+            assert m.window is not None, recipe  # a recipe with a window option names its default
             opts["window"] = NAMED_WINDOWS[m.window]
         if m.column is not None:
             opts.setdefault("column", m.column)
@@ -425,7 +427,7 @@ class Evaluator:
         col = m.column or default_column(sc)
         if rc.family == "step":
             ts, k = step_time(sc, m)
-            levels = []
+            levels: list[float | None] = []
             for lv, idx in ((m.final, k), (m.initial, k - 1)):
                 if lv == "measured":
                     levels.append(None)
@@ -437,7 +439,7 @@ class Evaluator:
                     levels.append(math.degrees(v) if col.endswith("_deg") else v)
                 else:
                     levels.append(float(lv))
-            key = ("step", col, ts, levels[0], levels[1], m.band, m.final_window)
+            key: tuple = ("step", col, ts, levels[0], levels[1], m.band, m.final_window)
             if key not in cache:
                 cache[key] = step_values(
                     t, r[col], ts, final=levels[0], initial=levels[1], band=m.band, final_window=m.final_window
@@ -454,7 +456,13 @@ class Evaluator:
                 return A.steady_state(x)
             if m.recipe == "ripple_rms":
                 return A.rms_ripple(x)
-            return {"mean": np.mean, "min": np.min, "max": np.max, "std": np.std}[m.recipe](x)
+            stats: dict[str, Callable[[np.ndarray], Any]] = {
+                "mean": np.mean,
+                "min": np.min,
+                "max": np.max,
+                "std": np.std,
+            }
+            return stats[m.recipe](x)
         if rc.family == "limit":
             key = ("lc", col, t0, t1, m.rel_amplitude)
             if key not in cache:

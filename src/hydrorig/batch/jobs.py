@@ -64,6 +64,7 @@ class Outcome:
 
     @property
     def ok(self) -> bool:
+        """Whether the item ran and returned a value (``status == "ok"``)."""
         return self.status == "ok"
 
     @property

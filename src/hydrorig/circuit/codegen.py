@@ -243,10 +243,10 @@ def circuit_source(c: Circuit) -> str:
     for i, eq in held_eqs:
         args = [gen.arg(i, a, ()) for a in eq.args]
         gen.emit_closure(args, (), hb, hdone)
-        mod, fn = _fname(eq)
+        mod, fname = _fname(eq)
         gen.modules.add(mod)
         outs = [f"{i}_{o}_new" if o in comps[i].state_names else f"{i}_{o}" for o in eq.outputs]
-        hb.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
+        hb.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fname}({', '.join(args)})")
     held_ret = list(held_vars) + [f"{i}_{o}_new" for i, o in resets]
 
     # ---- after (end-of-step events)
@@ -269,7 +269,7 @@ def circuit_source(c: Circuit) -> str:
                 raise ValueError(
                     f"{comp.type} {i!r}: end-of-step event needs {a!r}, not a state, parameter or held value"
                 )
-        mod, fn = _fname(eq)
+        mod, fname = _fname(eq)
         gen.modules.add(mod)
         outs = []
         for o in eq.outputs:
@@ -279,7 +279,7 @@ def circuit_source(c: Circuit) -> str:
             else:
                 outs.append(f"{i}_{o}")
                 books.append(f"{i}_{o}")
-        ab.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
+        ab.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fname}({', '.join(args)})")
         if comp.stored is not None:
             # the stored energy the event removes is this part's loss_event (the energy account)
             new = {f"{i}_{o}" for o in eq.outputs if o in comp.state_names}
@@ -321,10 +321,10 @@ def circuit_source(c: Circuit) -> str:
         eq = comp.initial
         args = [gen.arg(i, a, ()) for a in eq.args]
         gen.emit_closure(args, (), ib, idone)
-        mod, fn = _fname(eq)
+        mod, fname = _fname(eq)
         gen.modules.add(mod)
         outs = [f"{i}_{o}_0" for o in eq.outputs]
-        ib.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fn}({', '.join(args)})")
+        ib.append(f"    {', '.join(outs) if len(outs) > 1 else outs[0]} = {fname}({', '.join(args)})")
         init_states += [f"{i}_{o}" for o in eq.outputs]
 
     # ---- events: margins that stay positive until an event inside a plant step
@@ -501,10 +501,11 @@ def load_module(source: str, stem: str) -> Any:
         tmp.write_text(source)
         os.replace(tmp, path)
     spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None  # a .py file always has a loader
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
-    mod.SOURCE = source
+    vars(mod)["SOURCE"] = source  # the generated source, kept on the module
     _LOADED[name] = mod
     return mod
 

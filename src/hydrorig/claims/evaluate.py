@@ -203,7 +203,8 @@ def _tolerances(ref: float, rule: Rule) -> tuple[float, float]:
 
 
 def verdict_value(sim: float, pub: float, rule: Rule = DEFAULT) -> tuple[str, str]:
-    """(verdict, reason) of a simulated value against a published one (the value and effect rules)."""
+    """(verdict, reason) of the simulated value ``sim`` against the published ``pub`` (both in the
+    claim's unit) by ``rule`` (the value and effect rules)."""
     if sim is None or not np.isfinite(sim):
         return "no", "not measured"
     sc = f"; published scatter {rule.scatter:g}" if rule.scatter else ""
@@ -231,7 +232,8 @@ def verdict_value(sim: float, pub: float, rule: Rule = DEFAULT) -> tuple[str, st
 
 
 def verdict_same(diff: float, tol: float) -> tuple[str, str]:
-    """(verdict, reason) of a 'no difference' claim: |difference| against the stated tolerance."""
+    """(verdict, reason) of a 'no difference' claim: the simulated difference ``diff`` against
+    the stated tolerance ``tol`` (both in the claim's unit); "partly" within twice ``tol``."""
     if diff is None or not np.isfinite(diff):
         return "no", "not measured"
     v = "yes" if abs(diff) <= tol else "partly" if abs(diff) <= 2 * tol else "no"
@@ -244,6 +246,7 @@ def _range_point(v: float, low: float | None, high: float | None, rule: Rule) ->
     if (low is None or v >= low) and (high is None or v <= high):
         return "yes"
     end = low if (low is not None and v < low) else high
+    assert end is not None  # v is outside [low, high], so past an end that is given
     d = abs(v - end)
     ref = end - rule.effect if rule.effect is not None else end  # an effect range: 25 % of the effect at that end
     lim = rule.range_partly if rule.absolute else rule.range_partly * abs(ref)
@@ -251,8 +254,8 @@ def _range_point(v: float, low: float | None, high: float | None, rule: Rule) ->
 
 
 def verdict_points(verdicts: Sequence[str | None]) -> tuple[str, str]:
-    """(verdict, reason) of a claim over operating points from the verdict at each point (None:
-    the point has no value; it is left out and caps the verdict at "partly")."""
+    """(verdict, reason) of a claim over operating points from ``verdicts``, the verdict at each
+    point (None: the point has no value; it is left out and caps the verdict at "partly")."""
     judged = [v for v in verdicts if v is not None]
     missing = len(verdicts) - len(judged)
     if not judged:
@@ -274,8 +277,9 @@ def verdict_points(verdicts: Sequence[str | None]) -> tuple[str, str]:
 def verdict_range(
     values: Sequence[float], low: float | None, high: float | None, rule: Rule = DEFAULT
 ) -> tuple[str, str]:
-    """(verdict, reason) of one or several simulated values against a published range (a nan
-    value is a point without a value: left out, at most "partly")."""
+    """(verdict, reason) of one or several simulated ``values`` against the published range
+    [``low``, ``high``] (the claim's unit; None: open at that end) by ``rule`` (a nan value is a
+    point without a value: left out, at most "partly")."""
     vals = [float(v) if v is not None else math.nan for v in values]
     if not vals or not any(np.isfinite(vals)):
         return "no", "not measured"
@@ -321,7 +325,9 @@ def spearman_exact(x, y, direction: str = "increasing") -> tuple[float, float]:
     return rho, p
 
 
-def verdict_trend(x: Sequence[float], y: Sequence[float], direction: str) -> tuple[str, str, float]:
+def verdict_trend(
+    x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, direction: str
+) -> tuple[str, str, float]:
     """(verdict, reason, rho) of a claimed monotone trend of y with x ('increasing'/'decreasing'):
     at least 4 points; "yes" when the exact permutation p-value in the published direction is
     below 0.05, "partly" below 0.2."""
@@ -345,6 +351,8 @@ def verdict_trend(x: Sequence[float], y: Sequence[float], direction: str) -> tup
 
 
 def verdict_fraction(n_hold: int, n: int) -> str:
+    """The verdict of a claim that holds at ``n_hold`` of ``n`` cases: "yes" at all, "partly" at
+    some, "no" at none (or without cases)."""
     if n == 0:
         return "no"
     return "yes" if n_hold == n else "partly" if n_hold > 0 else "no"
@@ -543,7 +551,7 @@ def over_points(
             return Judgement(
                 _missing(s, idx, name)
                 if d is None or _missing(s, idx, name) != NOT_MEASURED
-                else _missing(d, idx, divide),
+                else _missing(d, idx, divide or ""),
                 "no",
                 _join(_point_notes(s, idx, st), note_x),
                 None,
@@ -585,7 +593,8 @@ def range_over(
     def ev(c: Ctx, claim: dict) -> Judgement:
         low = float(claim["low"]) if claim.get("low") not in (None, "") else None
         high = float(claim["high"]) if claim.get("high") not in (None, "") else None
-        per, vals, notes, sts, miss = [], [], [], [], []
+        per: list[str | None] = []
+        vals, notes, sts, miss = [], [], [], []
         for n in names:
             s = c.series(exp, n)
             idx = list(_points(s, where))
@@ -1509,7 +1518,9 @@ def evaluate_claims(
     failures: Mapping[str, str] | None = None,
     pset=None,
 ) -> list[dict]:
-    """One row per claim (the CLAIM_COLUMNS) for the outcomes of one parameter set; ``pset`` (the
+    """One row per claim (the CLAIM_COLUMNS) for the ``outcomes`` (experiment name -> outcome) of
+    the parameter set named ``params``; ``claims``: the claims to judge (default the claims
+    file's); ``failures``: experiment name -> error of the experiments that failed; ``pset`` (the
     :class:`~hydrorig.params.ParameterSet`) gives each claim's basis for that set and the values
     its parameters were chosen to give (without it: the claims file's basis)."""
     claims = claims if claims is not None else load_claims()
@@ -1733,7 +1744,9 @@ OBSERVATIONS: tuple[tuple[str, str, str, Callable], ...] = (
 def evaluate_observations(
     outcomes: Mapping[str, Any], params: str, failures: Mapping[str, str] | None = None
 ) -> list[dict]:
-    """One row per observation (OBSERVATION_COLUMNS) for one set: the computed test and its value."""
+    """One row per observation (OBSERVATION_COLUMNS) for the ``outcomes`` (experiment name ->
+    outcome) of the set named ``params``: the computed test and its value; ``failures``:
+    experiment name -> error of the experiments that failed."""
     c = Ctx(outcomes, failures)
     rows = []
     for oid, ref, what, fn in OBSERVATIONS:

@@ -83,10 +83,10 @@ def run_standard_test(out: Path, sets: list[str], backpressure: str = "5.18 MPa"
     ]
     with atomic_path(out / "standard-test-metrics.csv") as tmp:
         with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=cols)
-            w.writeheader()
+            writer = csv.DictWriter(fh, fieldnames=cols)
+            writer.writeheader()
             for row in rows:
-                w.writerow({c: row.get(c, "") for c in cols})
+                writer.writerow({c: row.get(c, "") for c in cols})
     return rows
 
 

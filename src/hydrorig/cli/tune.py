@@ -813,7 +813,7 @@ def inertial_cmd(
         title=f"Inertial load (flywheel {pset['hydraulic_motor.flywheel_inertia']:.4g} kg m^2), step 40 -> 100 "
         f"rad/s ({pset.name}); thesis: modes 30 Hz (swashplate) and 11 Hz (motor), the 11 Hz design works"
     )
-    for c in (
+    for col in (
         "P (MPa)",
         "probe Kcr (V/deg)",
         "speed peaks (Hz)",
@@ -826,7 +826,7 @@ def inertial_cmd(
         "amplitude (rad/s)",
         "f (Hz)",
     ):
-        t.add_column(c, justify="right")
+        t.add_column(col, justify="right")
     rows = []
     for p, (probe, checks) in zip(ps, results):
         sp = ", ".join(f"{f:.1f}" for f in probe.speed_peaks_hz[:3]) or "-"

@@ -22,7 +22,8 @@ def angle_for_speed_c(omega: float, p: float, kq: float, ct: float, dm: float, t
 
 
 def angle_for_speed(omega: float, pressure: float, pset) -> float:
-    """Eq D.10 for parameter set ``pset``: angle [rad] for speed [rad/s] at pressure [Pa]."""
+    """Eq D.10 for parameter set ``pset``: the swashplate angle [rad] that gives motor speed
+    ``omega`` [rad/s] at pump ``pressure`` [Pa], within the swashplate's stops."""
     kq = flow_coefficient(
         pset["pump.speed"], pset["pump.n_pistons"], pset["pump.piston_area"], pset["pump.pitch_radius"]
     )

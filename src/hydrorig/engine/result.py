@@ -46,10 +46,12 @@ class Result:
 
     @property
     def t(self) -> np.ndarray:
+        """The sample times [s] (the ``t_s`` column)."""
         return self.data[:, 0]
 
     @property
     def columns(self) -> tuple[str, ...]:
+        """The names of the columns of :attr:`data`, in order."""
         return self.names
 
     def units(self) -> dict[str, str]:
@@ -61,6 +63,8 @@ class Result:
         return self.names if extra else L.RESULT_COLUMNS + own
 
     def table(self, extra: bool = False) -> dict[str, np.ndarray]:
+        """The columns by name: the result columns and the circuit's own, or with ``extra``
+        every column of :attr:`data`."""
         return {c: self[c] for c in self._cols(extra)}
 
     def write_csv(self, path: str | Path, extra: bool = False) -> Path:

@@ -32,7 +32,8 @@ __all__ = ["load_experiment"]
 
 
 def load_experiment(name_or_path: str | Path) -> Experiment:
-    """Load and validate a shipped experiment (``"pump-step"``) or an experiment TOML file."""
+    """Load and validate an experiment: ``name_or_path`` is a shipped experiment's name
+    (``"pump-step"``) or the path of an experiment TOML file."""
     path, label = experiment_path(name_or_path)
     data = read_toml(
         path, label, "a shipped experiment (" + ", ".join(shipped_experiments()) + ") or a TOML file", ExperimentError

@@ -219,6 +219,7 @@ class Experiment:
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def get(self, key: str, default: Any = None) -> Any:
+        """The validated value of dotted ``key`` (SI for quantities), ``default`` where unset."""
         v = self.values.get(key)
         return default if v is None else v
 
@@ -227,13 +228,16 @@ class Experiment:
 
     @property
     def repeats(self) -> int:
+        """Runs per operating point (one per seed)."""
         return len(self.seeds)
 
     @property
     def figures(self) -> tuple[str, ...]:
+        """The figures the experiment draws (``experiment.figures``)."""
         return tuple(self.values.get("experiment.figures") or ())
 
     def point_label(self, i: int) -> str:
+        """Operating point ``i`` as written in the file (with its unit)."""
         return self.points_raw[i]
 
     def display_point(self, v: float) -> float:

@@ -22,7 +22,7 @@ from datetime import UTC, datetime
 from importlib import resources
 from importlib.metadata import version
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 from xml.sax.saxutils import escape, quoteattr
 
 from ..circuit import cprint
@@ -306,8 +306,9 @@ def _base_unit(unit: str) -> str:
     try:
         u = _UREG.Unit(unit)
         q = _UREG.Quantity(1.0, u).to_base_units()
-        dims = dict(q.dimensionality)
-        rad = sum(exp for name, exp in u._units.items() if name in ("radian", "degree"))
+        # pint types exponents as any number; a unit's are real
+        dims = cast("dict[str, float]", dict(q.dimensionality))
+        rad = sum(cast(float, exp) for name, exp in u._units.items() if name in ("radian", "degree"))
         factor = float(q.magnitude)
     except Exception:
         return ""

@@ -40,6 +40,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import math
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -220,7 +221,6 @@ class _FakeCircuit:
 
     value = Circuit.value
     has = Circuit.has
-    state_index = Circuit.state_index
     time_constants = Circuit.time_constants
 
     def __init__(self, c: Circuit):
@@ -240,6 +240,9 @@ class _FakeCircuit:
     @property
     def name(self) -> str:
         return self.definition.name
+
+    def state_index(self, name: str) -> int:
+        return self.state_names.index(name)
 
     def zero_state(self) -> list:
         return [0.0] * len(self.state_names)
@@ -325,15 +328,15 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         if key not in read_keys:
             continue
         input_keys[key] = len(io_vars)
-        v = float(getattr(sc, SCENARIO_KEYS[key])) if key in SCENARIO_KEYS else float(pset[key])
-        input_start[key] = v
+        x0 = float(getattr(sc, SCENARIO_KEYS[key])) if key in SCENARIO_KEYS else float(pset[key])
+        input_start[key] = x0
         doc = (
             "RV2's setting: the motor's load (backpressure)"
             if key == "load.backpressure"
             else "prime mover (pump shaft) speed"
         )
         io_vars.append(
-            Var(key, "input", "io", len(io_vars), "Pa" if key == "load.backpressure" else "rad/s", doc, start=v)
+            Var(key, "input", "io", len(io_vars), "Pa" if key == "load.backpressure" else "rad/s", doc, start=x0)
         )
     for v in io_vars:
         v.causality, v.variability, v.initial = "input", "continuous", None
@@ -469,7 +472,7 @@ def make_model(sc, controllers: str = "thesis") -> Model:
             name = f"{inst}.{dp.name}"
             node = main.result[name]
             _check_value(name, node, c.value(name))
-            on_input = follows_inputs(_depends_all(paths, lambda r, n=name: r[n]))
+            on_input = follows_inputs(_depends_all(paths, operator.itemgetter(name)))
             if on_input:
                 on_inputs.add(("p", c.param_names.index(name)))
             derived_names.append(name)
@@ -527,8 +530,8 @@ def make_model(sc, controllers: str = "thesis") -> Model:
         keyed = {p_.name: p_.key for p_ in b.ctrl.params}
         for i, n in enumerate(b.names):
             _check_value(f"{role} controller {n}", main.result[0][role][i], b.vector[i])
-            src_ = keyed.get(n)
-            ks_ = src_ if isinstance(src_, tuple) else ((src_,) if src_ else ())
+            key_src = keyed.get(n)
+            ks_ = key_src if isinstance(key_src, tuple) else ((key_src,) if key_src else ())
             desc = f"{role} controller {b.kind!r}: {n}" + (
                 f", from {' + '.join(ks_)}" if ks_ else (" (fixed by the kind)" if n in b.ctrl.fixed else " (derived)")
             )
@@ -795,7 +798,9 @@ def make_model(sc, controllers: str = "thesis") -> Model:
 
 
 def _keys_of(c: Circuit, inst: str, prm) -> tuple[str, ...]:
-    key = c.definition.instance(inst).params.get(prm.name, prm.key)
+    instance = c.definition.instance(inst)
+    assert instance is not None, inst
+    key = instance.params.get(prm.name, prm.key)
     return tuple(key) if isinstance(key, (tuple, list)) else (key,)
 
 
@@ -1041,12 +1046,12 @@ def _loop_source(
         b_(f"    {', '.join(hs) if len(hs) > 1 else f'({hs[0]},)'} = kern_.held(p{T_}, {S}, {inputs})")
     hargs = "".join(f", hs_{i}" for i in range(nh))
     b_(f"    {', '.join(f'f_{i}' for i in range(nrhs))} = kern_.rhs(p{T_}, {S}, {inputs}{hargs})")
-    d = c.definition
+    cdef = c.definition
     for ci, col in enumerate(cols):
         if col in core.ENGINE_COLUMNS:
             expr = core.ENGINE_COLUMNS[col]
-        elif col in d.record:
-            refs, unit = d.record[col]
+        elif col in cdef.record:
+            refs, unit = cdef.record[col]
             expr = _sig(c, refs, st, obs, nst, "f")
             if unit == "deg":
                 expr = f"({expr}) * (180.0 / math.pi)"
@@ -1061,11 +1066,11 @@ def _loop_source(
         "    h6 = h / 6.0",
     ]
     for stage, prev, step in (("a", None, None), ("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
-        outs = ", ".join(f"{stage}_{i}" for i in range(nrhs))
+        souts = ", ".join(f"{stage}_{i}" for i in range(nrhs))
         sargs = (
             S if prev is None else ", ".join(f"{s} + {step} * {prev}_{i}" if s in live else s for i, s in enumerate(st))
         )
-        R.append(f"    {outs} = kern_.rhs(p{T_}, {sargs}, {inputs}{H})")
+        R.append(f"    {souts} = kern_.rhs(p{T_}, {sargs}, {inputs}{H})")
     new_st = [f"{s} + h6 * (a_{i} + 2.0 * (b_{i} + c_{i}) + d_{i})" if s in live else s for i, s in enumerate(st)]
     R.append(f"    return ({', '.join(new_st)},)")
     mods.update(cmods)

@@ -65,8 +65,13 @@ def motor_friction_test(
     One log: ``cycles`` times (step 6) the needle held closed ``hold`` s (step 2), cracked open
     slowly to ``crack[0]`` over ``crack[1]`` s, so that the motor starts on a slowly rising
     pressure (step 3: "opened slowly until the motor started"), opened linearly to fully open
-    over ``open_time`` s (step 4) and closed over ``close_time`` s (step 5).  ``supply`` [Pa] (step 1, default the scenario's 13.8 MPa).  Columns t,
-    pressure (motor inlet), speed (tachometer), opening (the needle command).
+    over ``open_time`` s (step 4) and closed over ``close_time`` s (step 5).  ``supply`` [Pa]
+    (step 1, default the scenario's 13.8 MPa).  Columns t, pressure (motor inlet), speed
+    (tachometer), opening (the needle command).
+
+    ``params``: the parameter set of the rig (a set, a name or a path); ``overrides``: dotted
+    keys applied to it; ``measurement``: the measuring chain (default :class:`Measurement`());
+    ``out_dir``: where to write the log as CSV (none by default).
     """
     pset = as_pset(params, overrides)
     meas = measurement or Measurement()
@@ -198,6 +203,8 @@ def identify_motor_friction(
         slower than ``fit_max_fraction`` of the top speed (clear of the flow limit).
     smooth : s
         Moving-average window for the pressure and speed (noise; the test is quasi-static).
+    figure : path, optional
+        Where to draw the fit (pressure against speed with the fitted line); none by default.
     sensors : mapping of kind -> calibration, optional
         Transducer calibrations (:func:`hydrorig.identify.load_sensor_calibrations`) for raw
         logs mapped ``FIELD=COLUMN[V]@KIND``, e.g. ``pressure=P2[V]@pressure`` (V -> MPa -> Pa),
@@ -205,7 +212,8 @@ def identify_motor_friction(
     """
     logs = as_logs(data, MOTOR_FIELDS, mapping, optional=("opening",), sensors=sensors)
     dm = float(displacement)
-    peaks, branch_pts = [], {"opening": [], "closing": []}
+    peaks: list = []
+    branch_pts: dict[str, list] = {"opening": [], "closing": []}
     allw, allp = [], []
     for log in logs:
         t = log["t"]

@@ -72,21 +72,27 @@ class Estimate:
 
     @classmethod
     def from_fit(cls, name: str, value: float, stderr: float, dof: int, **kw) -> Estimate:
+        """The estimate ``name`` of a least-squares fit: ``value`` and its standard error
+        ``stderr`` (SI) with ``dof`` degrees of freedom give the Student-t 95 % interval
+        (unbounded without degrees of freedom); ``kw``: the other fields."""
         q = float(stats.t.ppf(0.975, max(dof, 1))) if dof > 0 else math.inf
         se = float(stderr) if np.isfinite(stderr) else math.inf
         return cls(name, float(value), se, float(value) - q * se, float(value) + q * se, **kw)
 
     def shown(self, x: float | None = None) -> float:
+        """The value (or ``x``, SI) in the display unit."""
         v = self.value if x is None else x
         return from_si(v, self.display, self.unit) if self.display and self.display != self.unit else v
 
     def text(self, digits: int = 4) -> str:
+        """The value with its unit and 95 % interval, to ``digits`` significant digits."""
         u = self.display or self.unit
         if self.stderr == 0.0 and self.lo == self.hi == self.value:
             return f"{self.shown():.{digits}g} {u}".strip()
         return f"{self.shown():.{digits}g} {u} (95 % CI {self.shown(self.lo):.{digits}g} to {self.shown(self.hi):.{digits}g})".strip()
 
     def contains(self, x: float) -> bool:
+        """Whether ``x`` (SI, the estimate's unit) lies in the 95 % interval."""
         return self.lo <= x <= self.hi
 
 
@@ -107,6 +113,7 @@ class Identification:
         return self.estimates[name]
 
     def value(self, name: str) -> float:
+        """The value (SI) of estimate ``name``."""
         return self.estimates[name].value
 
     def overrides(self) -> dict[str, dict[str, str]]:
@@ -120,6 +127,7 @@ class Identification:
         return out
 
     def source_of(self, e: Estimate) -> str:
+        """The ``source`` text of estimate ``e`` in a parameter set: procedure, data, date, interval."""
         files = ", ".join(Path(f).name for f in self.files) or "simulated data"
         return (
             f"identified: {self.procedure} ({self.thesis}) from {files} on {self.date}; "
@@ -171,10 +179,13 @@ class Identification:
         return "\n".join(lines) + "\n"
 
     def write(self, path: str | Path, base: str | None = "thesis") -> Path:
+        """Write :meth:`to_toml` (``base`` as there) to ``path`` atomically; returns the path."""
         atomic_write_text(path, self.to_toml(base=base))
         return Path(path)
 
     def summary_rows(self, truth: Mapping[str, float] | None = None) -> list[dict]:
+        """One row per estimate (name, key, value, interval, unit; display units); with ``truth``
+        (name -> true value, SI), also the true value and the error in percent."""
         rows = []
         for e in self.estimates.values():
             row = {
@@ -197,8 +208,9 @@ def _q(s: Any) -> str:
 
 
 def fragment_overrides(path: str | Path) -> dict[str, dict[str, Any]]:
-    """Read a fragment written by :meth:`Identification.to_toml` (or any derived-set file) as
-    overrides ``{key: {"value": ..., "source": ...}}`` for ``ParameterSet.derive``.
+    """Read the fragment at ``path`` written by :meth:`Identification.to_toml` (or any
+    derived-set file) as overrides ``{key: {"value": ..., "source": ...}}`` for
+    ``ParameterSet.derive``.
 
     Raises :class:`~hydrorig.ParameterError` naming the file and key for an unknown key.
     """

@@ -126,7 +126,8 @@ def sensor_calibration_test(
     """Calibration data of one transducer (Appendix A): ``points`` reference inputs over the
     kind's span, the output ``slope x + offset`` plus the published scatter (x ``noise``);
     for the flow meter the raw output of Eq A.1 with Q_fs = ``slope`` l/min at 10 V.
-    ``slope`` defaults to the nominal one (:data:`SENSOR_KINDS`)."""
+    ``slope`` defaults to the nominal one (:data:`SENSOR_KINDS`); ``seed``: of the scatter;
+    ``out_dir``: where to write the log as CSV (none by default)."""
     k = _kind(kind)
     rng = np.random.default_rng([seed, 11])
     x = np.linspace(*k.span, int(points))
@@ -171,7 +172,9 @@ def _ratio_unit(out_u: str, in_u: str) -> str:
 def identify_sensor(
     data, kind: str, mapping=None, *, v_fs: float = 10.0, figure: str | Path | None = None, sensors=None
 ) -> Identification:
-    """Calibration line (or Eq A.1) of one transducer from (reference, output) points.
+    """Calibration line (or Eq A.1) of transducer ``kind`` from (reference, output) points:
+    ``data`` (logs, paths or a list; fields reference and output) read through ``mapping``;
+    ``figure``: where to draw the fit (none by default).
 
     Returns an :class:`Identification` with ``slope`` (output unit per input unit, e.g.
     V/deg), ``intercept`` (output unit), ``scatter`` (the largest residual, Appendix A's "+-"
@@ -197,14 +200,14 @@ def identify_sensor(
     if k.name == "flowmeter":
         details["v_fs"] = float(v_fs)
     if k.name == "flowmeter":
-        fit = flowmeter_sqrt_fit(y, x, v_fs)  # Q = sqrt(V / V_fs) Q_fs
+        qfit = flowmeter_sqrt_fit(y, x, v_fs)  # Q = sqrt(V / V_fs) Q_fs
         # interval of q_fs from the residual scatter of Q = c sqrt(V)
         s = np.sqrt(np.clip(y, 0, None))
-        res = x - fit.q_fs / math.sqrt(v_fs) * s
+        res = x - qfit.q_fs / math.sqrt(v_fs) * s
         se_c = float(np.sqrt(np.sum(res**2) / (x.size - 1)) / math.sqrt(np.sum(s**2)))
         est["q_fs"] = Estimate.from_fit(
             "q_fs",
-            fit.q_fs,
+            qfit.q_fs,
             se_c * math.sqrt(v_fs),
             x.size - 1,
             unit=k.input_unit,
@@ -212,14 +215,14 @@ def identify_sensor(
         )
         est["scatter"] = Estimate(
             "scatter",
-            fit.max_abs_error,
+            qfit.max_abs_error,
             0.0,
-            fit.max_abs_error,
-            fit.max_abs_error,
+            qfit.max_abs_error,
+            qfit.max_abs_error,
             unit=k.input_unit,
             note="largest flow residual (Appendix A.5: +-0.15 GPM)",
         )
-        details["fit"] = fit
+        details["fit"] = qfit
     else:
         fit = linear_fit(x, y)
         n = x.size
@@ -260,7 +263,7 @@ def identify_sensor(
 
 
 def sensor_fragment(ident: Identification) -> str:
-    """The ``[sensors.KIND]`` TOML fragment of a sensor identification (provenance in comments).
+    """The ``[sensors.KIND]`` TOML fragment of sensor identification ``ident`` (provenance in comments).
 
     Entries: ``slope`` (output unit per input unit), ``intercept`` (output unit), ``scatter``,
     ``band95``; the flow meter's ``q_fs`` (l/min) and ``v_fs`` (V, the full-scale voltage of
@@ -335,6 +338,7 @@ class SensorCalibration:
         return self.slope * x + self.intercept
 
     def describe(self) -> str:
+        """The conversion as one line: output -> input, with its source."""
         if self.kind == "flowmeter":
             return f"{self.kind}: Q = sqrt(V/{self.v_fs:g} V) x {self.q_fs:.6g} {self.input_unit} ({self.source})"
         return (
@@ -400,6 +404,7 @@ def _calibration(label: str, kind: str, table: Any) -> SensorCalibration:
     k = SENSOR_KINDS[kind]
     if kind == "flowmeter":
         q_fs = _entry(label, kind, table, "q_fs", k.input_unit)
+        assert q_fs is not None  # required
         if not q_fs > 0:
             raise IdentificationError(
                 label,
@@ -422,6 +427,7 @@ def _calibration(label: str, kind: str, table: Any) -> SensorCalibration:
         return SensorCalibration(kind, k.input_unit, k.output_unit, q_fs=q_fs, v_fs=v_fs, source=label)
     ratio = _ratio_unit(k.output_unit, k.input_unit)
     slope = _entry(label, kind, table, "slope", ratio, legacy_unit=f"{k.output_unit}/{k.input_unit}")
+    assert slope is not None  # required
     if slope == 0:
         raise IdentificationError(
             label,
@@ -430,6 +436,7 @@ def _calibration(label: str, kind: str, table: Any) -> SensorCalibration:
             f"a non-zero slope in {ratio}",
         )
     intercept = _entry(label, kind, table, "intercept", k.output_unit)
+    assert intercept is not None  # required
     return SensorCalibration(kind, k.input_unit, k.output_unit, slope=slope, intercept=intercept, source=label)
 
 

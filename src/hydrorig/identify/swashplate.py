@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -106,10 +107,12 @@ def friction_test(
 ) -> list[DataLog]:
     """Make the data of the friction test (Appendix B.4.1) on the virtual rig.
 
-    One log per ramp speed (deg/s): held at ``angles[0]`` 0.5 s, ramp to ``angles[1]``, held
-    0.3 s, ramp back, held 0.5 s; relief valve at ``relief`` [Pa] (0: fully open).  Columns
-    t, angle, torque (through the brush motor, A.7), pressure, measured with ``measurement``
-    (default: Appendix A scatter, seed 0).  Written as CSV under ``out_dir`` when given.
+    One log per ramp speed of ``speeds`` [deg/s]: held at ``angles[0]`` [deg] 0.5 s, ramp to
+    ``angles[1]``, held 0.3 s, ramp back, held 0.5 s; relief valve at ``relief`` [Pa] (0: fully
+    open).  Columns t, angle, torque (through the brush motor, A.7), pressure, measured with
+    ``measurement`` (default: Appendix A scatter, seed 0).  Written as CSV under ``out_dir``
+    when given.  ``params``: the rig's parameter set (a set, a name or a path), with the dotted
+    ``overrides``; ``ripple``: the ripple sources (pump, motor, tachometer) on.
     """
     pset = as_pset(params, overrides)
     meas = measurement or Measurement()
@@ -244,17 +247,17 @@ def identify_swashplate_friction(
                 diffs.append(0.5 * (m1.mean() - m2.mean()))  # Eq B.20
         if len(diffs) < 3:
             raise IdentificationError(log.path, "angle", "too few angle bins with both directions", "widen the window")
-        diffs = np.asarray(diffs)
+        d = np.asarray(diffs)
         speed = 0.5 * (w1 - w2)
         rows.append(
             {
                 "file": log.path,
                 "speed_rad_s": speed,
-                "tf_Nm": float(diffs.mean()),
-                "tf_se": float(diffs.std(ddof=1) / math.sqrt(diffs.size)) if diffs.size > 1 else math.nan,
+                "tf_Nm": float(d.mean()),
+                "tf_se": float(d.std(ddof=1) / math.sqrt(d.size)) if d.size > 1 else math.nan,
                 "speed_fwd": w1,
                 "speed_bwd": w2,
-                "bins": int(diffs.size),
+                "bins": int(d.size),
             }
         )
     if len(rows) < 2:
@@ -324,8 +327,12 @@ def pressure_torque_test(
 ) -> list[DataLog]:
     """Make the data of the pressure-torque test (Appendix B.4.2, Figure B.7) on the virtual rig.
 
-    One log per relief setting (MPa): held at ``angles[0]`` 1 s, a ``speed`` deg/s ramp to
-    ``angles[1]`` (the 20 deg stop), held 1 s.  Columns t, angle, torque, pressure.
+    One log per relief setting of ``pressures`` [MPa]: held at ``angles[0]`` [deg] 1 s, a
+    ``speed`` [deg/s] ramp to ``angles[1]`` (the 20 deg stop), held 1 s.  Columns t, angle,
+    torque, pressure, measured with ``measurement`` (default: Appendix A scatter, seed 0);
+    written as CSV under ``out_dir`` when given.  ``params``: the rig's parameter set (a set, a
+    name or a path), with the dotted ``overrides``; ``ripple``: the ripple sources (pump, motor,
+    tachometer) on.
     """
     pset = as_pset(params, overrides)
     meas = measurement or Measurement()
@@ -375,6 +382,8 @@ def identify_pressure_torque(
         Samples within this of a grid angle give that curve's point.
     min_pressure : Pa
         Leave out points below (the thesis notes friction dominates below about 1 MPa).
+    figure : path, optional
+        Where to draw the torque-pressure curves and the fit (none by default).
     sensors : mapping of kind -> calibration, optional
         Transducer calibrations for raw logs mapped ``FIELD=COLUMN[V]@KIND`` (e.g.
         ``pressure=P1[V]@pressure``: volts -> MPa -> Pa); see :func:`hydrorig.io.read_log`.
@@ -396,7 +405,7 @@ def identify_pressure_torque(
         )
     grid_r = np.radians(np.asarray(grid, float))
     hw = math.radians(half_width)
-    curves = []  # per log: (speed, theta_j, T_j, P_j) arrays
+    curves: list[dict[str, Any]] = []  # per log: (speed, theta_j, T_j, P_j) arrays
     pts = []  # (theta, P, T) for the single-equation fit
     for log in logs:
         th = log["angle"]
@@ -414,9 +423,13 @@ def identify_pressure_torque(
         for a in grid_r:
             m = inside[np.abs(th[inside] - a) <= hw]
             if m.size < 3:
-                row_t.append(np.nan), row_T.append(np.nan), row_P.append(np.nan)
+                row_t.append(np.nan)
+                row_T.append(np.nan)
+                row_P.append(np.nan)
                 continue
-            row_t.append(th[m].mean()), row_T.append(tdf[m].mean()), row_P.append(log["pressure"][m].mean())
+            row_t.append(th[m].mean())
+            row_T.append(tdf[m].mean())
+            row_P.append(log["pressure"][m].mean())
         curves.append(
             {"file": log.path, "speed": w, "theta": np.array(row_t), "T": np.array(row_T), "P": np.array(row_P)}
         )

@@ -43,7 +43,7 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -429,7 +429,7 @@ def _through_sensor(
 
 def read_log(
     path: str | Path,
-    fields: Mapping[str, str],
+    fields: Mapping[str, str | None],
     mapping: Iterable[str] | Mapping[str, str] | None = None,
     *,
     optional: Sequence[str] = (),
@@ -488,17 +488,17 @@ def read_log(
             label, unknown[0], "the mapping names a field this procedure does not use", "fields: " + ", ".join(fields)
         )
     sensors = dict(sensors or {})
-    for name, cs in spec.items():
-        if cs.sensor and cs.sensor not in sensors:
+    for name, given_cs in spec.items():
+        if given_cs.sensor and given_cs.sensor not in sensors:
             given = ("calibrations given: " + ", ".join(sorted(sensors))) if sensors else "no sensor calibrations given"
             raise DataError(
                 label,
-                cs.column,
-                f"--map {name}={cs.describe()}: no calibration for sensor '{cs.sensor}'",
-                f"{given}; pass the [sensors.{cs.sensor}] fragment of `hydrorig identify sensor {cs.sensor}` "
-                "with --sensors FILE",
+                given_cs.column,
+                f"--map {name}={given_cs.describe()}: no calibration for sensor '{given_cs.sensor}'",
+                f"{given}; pass the [sensors.{given_cs.sensor}] fragment of `hydrorig identify sensor "
+                f"{given_cs.sensor}` with --sensors FILE",
             )
-    signals: dict[str, np.ndarray] = {}
+    signals: dict[str, Any] = {}  # arrays; None while a time track is resolved below
     sources: dict[str, str] = {}
     si_units: dict[str, str] = {}
     available = list(shown)
@@ -533,6 +533,7 @@ def read_log(
         if cs is None:
             for cand in (name,) + DEFAULT_COLUMNS.get(name, ()):
                 m = _COL_RE.match(cand)
+                assert m is not None, cand  # field names and the default columns are plain names
                 col, unit = m.group("col"), m.group("unit") or ""
                 if col in cols:
                     cs = ColumnSpec(col, unit)

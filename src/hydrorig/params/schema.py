@@ -12,6 +12,7 @@ from __future__ import annotations
 import importlib
 import math
 import pkgutil
+from typing import TypedDict
 
 from .. import components
 from ..schema import Key, register
@@ -21,8 +22,15 @@ from ..schema import Key, register
 Spec = Key
 
 
-POS = dict(lo=0.0, lo_open=True)
-NONNEG = dict(lo=0.0)
+class _Bounds(TypedDict, total=False):
+    """Keyword arguments of :class:`Key` shared by many keys."""
+
+    lo: float
+    lo_open: bool
+
+
+POS: _Bounds = dict(lo=0.0, lo_open=True)
+NONNEG: _Bounds = dict(lo=0.0)
 
 _SPECS: list[Spec] = [
     # --- prime mover and pump flow (Appendix B.2.3, C)

@@ -64,6 +64,7 @@ def save(fig, path: str | Path | None, *, caption: str = "") -> Path | None:
     :data:`PALETTE_COLORS` colours (about a third of the RGBA file's size).  Text metadata:
     ``Title`` (the suptitle), ``Description`` (``caption``: what the figure shows) and
     ``hydrorig.published`` (the claims it draws, :func:`hydrorig.plotting.published.draw`).
+    Returns ``path``; with ``path`` None the figure is only closed (and None returned).
     """
     # lazy: Pillow (with matplotlib) only when a figure is written; import hydrorig does not pay
     from PIL import Image
@@ -96,7 +97,7 @@ def save(fig, path: str | Path | None, *, caption: str = "") -> Path | None:
 
 
 def read_meta(path: str | Path) -> dict:
-    """(title, description, published) of a figure written by :func:`save`."""
+    """(title, description, published) of the figure at ``path`` written by :func:`save`."""
     from PIL import Image
 
     with Image.open(path) as im:
@@ -161,7 +162,9 @@ def metric_panels(
     values, :mod:`hydrorig.plotting.published`], "legend": bool, "legend_loc": a location or
     'outside', "title", "ylim", "fallback_ylim"}``.  Every repeated test is a marker, the
     average a line; points where the run limit-cycled are hollow (and clipped to the plot's
-    edge if far off).
+    edge if far off).  ``x``: the operating points (display unit), labelled ``xlabel``; the
+    panels in ``ncols`` columns (``sharey``: one y range); ``title`` above, ``caption`` in the
+    file's metadata; written to ``path`` by :func:`save`.
     """
     plt = pyplot()
     n = len(panels)
@@ -178,7 +181,10 @@ def metric_panels(
     for k, panel in enumerate(panels):
         ax = axes[k // ncols][k % ncols]
         lim = lims[k]
-        clip = (lambda v: np.clip(v, *lim)) if lim else (lambda v: v)
+
+        def clip(v, lim=lim):
+            return np.clip(v, *lim) if lim else v
+
         if lim:
             ax.set_ylim(*lim)
         any_lc = False
@@ -246,7 +252,10 @@ def time_panels(
     """Time-history panels.  Each: ``{"ylabel", "lines": [{"t", "y", "label", "color", "ls", "lw"}],
     "xlim", "ylim", "title", "legend", "legend_loc" (a location or 'outside'), "xlabel",
     "overlays": [published values]}``.  Every panel's x axis is labelled (``xlabel`` unless the
-    panel names its own); with ``sharex`` only the bottom row."""
+    panel names its own); with ``sharex`` only the bottom row.  The panels in ``ncols`` columns
+    (``sharey``: one y range), ``width`` wide (default by the columns) and ``height`` per row
+    [in]; ``title`` above, ``caption`` in the file's metadata; written to ``path`` by
+    :func:`save`."""
     plt = pyplot()
     n = len(panels)
     nrows = int(np.ceil(n / ncols))

@@ -90,6 +90,7 @@ def published_text(cid: str) -> str:
             return f"{_num(lo)}-{_num(hi)}{unit}"
         if lo is not None:
             return f"> {_num(lo)}{unit}"
+        assert hi is not None  # a range has at least one end
         return f"< {_num(hi)}{unit}"
     if c["kind"] == "value":
         return f"{c['published']}{unit}"
@@ -146,7 +147,10 @@ def band(
     plo, phi = span(cid) if claim(cid)["kind"] == "range" else (None, None)
     lo = plo if lo is None else lo
     hi = phi if hi is None else hi
-    f = lambda v: None if v is None else offset + scale * v
+
+    def f(v):
+        return None if v is None else offset + scale * v
+
     return Overlay("band", _ids(cid), label or f"thesis: {published_text(cid)}", (f(lo), f(hi)), x)
 
 
@@ -165,8 +169,8 @@ def point(cid: str, x: float | None = None, y: float | None = None, *, label: st
     return Overlay("point", _ids(cid), label or f"thesis: {published_text(cid)} at {x:g} MPa", [y], [x])
 
 
-def points(cids: Sequence[str], x: Sequence[float], y: Sequence[float], *, label: str) -> Overlay:
-    """Grey diamonds at published values (a table: Table 3.1, 3.3)."""
+def points(cids: Sequence[str], x: Sequence[float | None], y: Sequence[float], *, label: str) -> Overlay:
+    """Grey diamonds at published values (a table: Table 3.1, 3.3); an x of None is not drawn."""
     return Overlay("points", _ids(cids), label, list(y), list(x))
 
 

@@ -18,6 +18,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ..batch import Job, LocalPool, run_many
 from ..claims import CLAIM_COLUMNS, OBSERVATION_COLUMNS, evaluate_claims, evaluate_observations, load_claims
@@ -75,7 +76,7 @@ _WRITE_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EP
 PRELOAD = ("hydrorig.report.reproduce", "hydrorig.experiments.procedures", "hydrorig.tuning", "matplotlib.pyplot")
 
 
-def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, advance=None):
+def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, advance=None) -> tuple[Any, str, float]:
     """Run one experiment (in a worker process or inline); returns (Outcome or None, error, seconds)."""
     t0 = time.perf_counter()
     try:

@@ -55,7 +55,6 @@ COMMAND_MEANING = {
 BYPASS_KINDS = ("default", "resettable-pid", "resettable-pi", "pid", "pi", "p")
 
 _INF = math.inf
-_IN_MPA = dict(edge_unit="MPa")
 
 #: the scenario keys (the one key type, :class:`hydrorig.schema.Key`); ``command.values`` and
 #: ``command.sine_amplitude`` take the unit of the circuit's command (:func:`command_key`)
@@ -68,7 +67,14 @@ _KEYS: dict[str, Key] = {
         Key("scenario.circuit", choices=CIRCUITS, meaning="the circuit definition (hydrorig/circuit/data)"),
         Key("scenario.duration", "s", lo=1e-3, hi=600.0, meaning="length of the run"),
         Key("scenario.seed", integer=True, lo=0, hi=2**31, meaning="seed of the noise sources"),
-        Key("load.backpressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="RV2 load pressure on the motor outlet"),
+        Key(
+            "load.backpressure",
+            "Pa",
+            lo=0.0,
+            hi=20.7e6,
+            edge_unit="MPa",
+            meaning="RV2 load pressure on the motor outlet",
+        ),
         Key("load.flywheel", boolean=True, meaning="the flywheel on the motor shaft (Section 5.3)"),
         Key(
             "command.times",
@@ -93,8 +99,17 @@ _KEYS: dict[str, Key] = {
         Key("ripple.enabled", boolean=True, meaning="pump, motor and tachometer ripple sources"),
         Key("bypass.enabled", boolean=True, meaning="the bypass servo valve and its controller"),
         Key("bypass.controller", choices=BYPASS_KINDS, meaning="the bypass controller ('default': the set's)"),
-        Key("bench.relief_setting", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the bench relief valve's setting"),
-        Key("bench.supply_pressure", "Pa", lo=0.0, hi=20.7e6, **_IN_MPA, meaning="the valve bench's supply pressure"),
+        Key(
+            "bench.relief_setting", "Pa", lo=0.0, hi=20.7e6, edge_unit="MPa", meaning="the bench relief valve's setting"
+        ),
+        Key(
+            "bench.supply_pressure",
+            "Pa",
+            lo=0.0,
+            hi=20.7e6,
+            edge_unit="MPa",
+            meaning="the valve bench's supply pressure",
+        ),
         Key("bench.flow_kp", "V/(m^3/s)", lo=0.0, meaning="valve-bench flow loop proportional gain"),
         Key("bench.flow_ki", "V/m^3", lo=0.0, meaning="valve-bench flow loop integral gain"),
         Key("bench.flow_kd", "V*s^2/m^3", lo=0.0, meaning="valve-bench flow loop derivative gain"),
@@ -222,6 +237,7 @@ class Scenario:
 
 
 def shipped_scenarios() -> list[str]:
+    """The names of the shipped scenarios (``scenarios/data/*.toml``), sorted."""
     d = resources.files("hydrorig.scenarios") / "data"
     return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
 
@@ -331,7 +347,7 @@ SCENARIO_KEYS = _KEYS
 
 
 def build_scenario(raw: Mapping[str, Any], where: str, params: ParameterSet | None = None) -> Scenario:
-    """A scenario from flat dotted keys (file keys and overrides), on ``params`` if given
+    """A scenario from ``raw``, flat dotted keys (file keys and overrides), on ``params`` if given
     (else the set named by ``scenario.params``); errors name ``where`` and the key."""
     return _build(raw, where, base_params=params)
 
@@ -341,6 +357,8 @@ def load_scenario(
 ) -> Scenario:
     """Load a shipped scenario (``"standard-step"``) or a TOML file; apply dotted ``overrides``.
 
+    ``name_or_path``: a shipped scenario's name or the path of a TOML file; ``overrides``:
+    dotted key -> value, a number in the key's SI unit or a text with its unit (``"5 MPa"``).
     ``params`` replaces the scenario's parameter set (a loaded set or a name/path).
     """
     text = str(name_or_path)

@@ -70,7 +70,7 @@ class ParameterError(ValueError):
             msg += f" (allowed: {allowed})"
         super().__init__(msg)
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[type, tuple[str, str, str, str]]:
         return type(self), (self.source, self.key, self.problem, self.allowed)
 
 
@@ -113,6 +113,7 @@ class Key:
 
     @property
     def display_unit(self) -> str:
+        """The unit shown to users: ``edge_unit``, else the SI ``unit``."""
         return self.edge_unit or self.unit
 
     @property
@@ -130,6 +131,7 @@ class Key:
 
     @property
     def numeric(self) -> bool:
+        """Whether the key holds a number (a whole one or not)."""
         return self.kind in ("int", "num")
 
     def contains(self, x: float) -> bool:
@@ -187,7 +189,7 @@ def range_text(key: Key) -> str:
 
 
 def shown(key: Key, x: float) -> str:
-    """An SI value of ``key`` in its display unit, e.g. ``'20 deg'``."""
+    """The SI value ``x`` of ``key`` in its display unit, e.g. ``'20 deg'`` (a text as it is)."""
     u = key.display_unit
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         return str(x)
@@ -197,7 +199,7 @@ def shown(key: Key, x: float) -> str:
 
 
 def read_bool(value: Any) -> bool | None:
-    """The one boolean rule: TOML ``true``/``false``, or the text ``yes``/``no``,
+    """The one boolean rule for ``value``: TOML ``true``/``false``, or the text ``yes``/``no``,
     ``true``/``false``, ``on``/``off`` in any case; anything else gives ``None``."""
     if isinstance(value, bool):
         return value
@@ -213,7 +215,9 @@ def read_bool(value: Any) -> bool | None:
 _NONFINITE = re.compile(r"^\s*([+-]?(?:inf(?:inity)?|nan))\b\s*(.*)$", re.I)
 
 
-def _fail(error: type[ParameterError], where: str, name: str, problem: str, key: Key, units: bool = False):
+def _fail(
+    error: type[ParameterError], where: str, name: str, problem: str, key: Key, units: bool = False
+) -> ParameterError:
     """The error for one value (or one item of a list) of ``key``: what is allowed, in words
     (``units``: the unit it converts to first); for a list, how a list is written."""
     one = replace(key, is_list=False)
@@ -223,7 +227,7 @@ def _fail(error: type[ParameterError], where: str, name: str, problem: str, key:
     return error(where, name, problem, text)
 
 
-def _number(value: Any, key: Key, where: str, name: str, error) -> tuple[float, str]:
+def _number(value: Any, key: Key, where: str, name: str, error: type[ParameterError]) -> tuple[float, str]:
     """(SI value, unit as written: '' for a bare number) of one numeric item."""
     what = "a whole number" if key.integer else "a number or a quantity"
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
@@ -278,7 +282,7 @@ def _unit_allowed(key: Key) -> str:
     return f"{conv}: {range_text(key)}" if bounded else conv
 
 
-def _scalar(value: Any, key: Key, where: str, name: str, error, check_range: bool) -> Any:
+def _scalar(value: Any, key: Key, where: str, name: str, error: type[ParameterError], check_range: bool) -> Any:
     k = key.kind
     if k == "text":
         if not isinstance(value, str):
@@ -321,7 +325,7 @@ def _written(value: Any, unit: str, key: Key, x: float) -> str:
     return f"{v} {key.unit}".rstrip()
 
 
-def _items(value: Any, key: Key, where: str, name: str, error) -> list:
+def _items(value: Any, key: Key, where: str, name: str, error: type[ParameterError]) -> list:
     if isinstance(value, (list, tuple)):
         items = list(value)
     elif isinstance(value, str):
@@ -389,8 +393,9 @@ def suggest(
     cutoff: float = 0.6,
     sections: bool = True,
 ) -> str:
-    """The one "did you mean" text (difflib): close names, else (``sections``) the keys of the
-    same ``[section]``, else ``fallback`` (default: the sections, or the names)."""
+    """The one "did you mean" text (difflib) for ``name`` among ``names``: up to ``n`` close
+    names (similarity at least ``cutoff``, 0 to 1), else (``sections``) the keys of the same
+    ``[section]``, else ``fallback`` (default: the sections, or the names)."""
     names = list(dict.fromkeys(names))
     close = difflib.get_close_matches(name, names, n=n, cutoff=cutoff)
     if close:
@@ -434,7 +439,7 @@ def registered(family: str | None = None) -> dict[str, Key]:
 def read_toml(
     path: str | Path, label: str, allowed: str, error: type[ParameterError] = ParameterError, *, text: bool = False
 ) -> Any:
-    """Parse a TOML file; a missing, unreadable, binary or malformed file raises ONE ``error``
+    """Parse the TOML file at ``path``; a missing, unreadable, binary or malformed file raises ONE ``error``
     naming ``label`` (``allowed`` says what the caller accepts instead).  With ``text``:
     ``(data, the file's text)``."""
     p = Path(path)
@@ -468,7 +473,7 @@ _VALUE_ALLOWED = 'the fields value, source (identified fragments: also ci95, std
 
 
 def parse_assignments(items: Iterable[str] | None) -> dict[str, str]:
-    """``["load.backpressure=6.9 MPa", ...]`` -> dict; values stay strings (units allowed; a list
+    """``items`` ``["load.backpressure=6.9 MPa", ...]`` -> dict; values stay strings (units allowed; a list
     comma-separated or as a TOML list, read by the key's converter).  An item without ``=`` is a
     ValueError with the ``--set`` message (the CLI's option, the dashboard's overrides box)."""
     out: dict[str, str] = {}
@@ -487,7 +492,8 @@ def flatten_keys(
 
     A leaf that is a table is a value table ``{ value = ..., source = ... }`` (:data:`VALUE_FIELDS`): another field is
     refused (with a suggestion), a table without ``value`` is reported as missing ``value``.
-    With ``unwrap`` the leaf is the table's value, else the table itself."""
+    With ``unwrap`` the leaf is the table's value, else the table itself.  Errors are ``error``
+    naming ``where``."""
     out: dict[str, Any] = {}
     for sec, tab in data.items():
         if not isinstance(tab, Mapping):

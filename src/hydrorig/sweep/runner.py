@@ -72,7 +72,11 @@ class SweepOutcome:
 
 def auto_batch(spec_or_duration: SweepSpec | float, n_todo: int, n_workers: int) -> int:
     """Runs per task: enough to amortise the per-task overhead (~0.25 s of work a task), small
-    enough that every worker gets several tasks (load balance, frequent saves)."""
+    enough that every worker gets several tasks (load balance, frequent saves).
+
+    ``spec_or_duration``: the sweep, or the simulated duration of one run [s] (at 1 kHz and
+    10 substeps, with its reference runs); ``n_todo``: the runs to do; ``n_workers``: the
+    workers that share them."""
     if isinstance(spec_or_duration, SweepSpec):
         b = spec_or_duration.base
         n_ref = len({m.reference for m in spec_or_duration.metrics if m.reference})
@@ -177,7 +181,11 @@ def execute_sweep(
     progress: bool | Callable[[int, int, int], None] = False,
     _hooks: Mapping[str, Any] | None = None,
 ) -> SweepOutcome:
-    """Like :func:`run_sweep`, returning the table and the session's :class:`SweepStats`."""
+    """Like :func:`run_sweep`, returning the table and the session's :class:`SweepStats`.
+
+    ``spec_or_path``, ``out_dir``, ``workers``, ``scheduler``, ``pool``, ``batch``,
+    ``retry_failed``, ``keep_series``, ``series_format`` and ``progress`` as there.
+    """
     t_start = time.perf_counter()
     spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
     if keep_series is not None and keep_series != spec.keep_series:
@@ -224,14 +232,16 @@ def execute_sweep(
             for o in res:
                 if o.key is None:  # an outcome made by the runner (WorkerDied)
                     o.key = todo[o.index].run_id
+                rid = o.key
                 if o.series is not None:
-                    run = by_id[o.run_id]
+                    run = by_id[rid]
+                    assert spec.series_columns is not None  # a worker keeps series only for these columns
                     store.write_series(
-                        o.run_id,
+                        rid,
                         spec.series_columns,
                         o.series,
                         {
-                            "run_id": o.run_id,
+                            "run_id": rid,
                             "run_index": run.index,
                             "sweep": spec.name,
                             "inputs": json.dumps(run.written),
@@ -240,8 +250,8 @@ def execute_sweep(
                         spec.series_formats,
                     )
                     o.series = None  # on disk: not kept in memory
-                outs[o.run_id] = outcome_dict(o)
-                part_runs.append(by_id[o.run_id])
+                outs[rid] = outcome_dict(o)
+                part_runs.append(by_id[rid])
                 stats.run_s += o.wall_s
             store.write_part(spec, part_runs, outs)
             done.update(outs)
@@ -381,7 +391,9 @@ def evaluate(
     ``overrides`` is a dict of dotted keys (units allowed); ``metrics`` as in a sweep file's
     ``[metrics]`` (a dict of name -> recipe or table, or a list of recipe names). Returns one
     dict per variant: ``status``, ``error``, ``warning`` and the metrics. ``workers=0``
-    (default) runs in this process; pass a :class:`LocalPool` or ``scheduler`` for parallel runs.
+    (default) runs in this process; pass a :class:`LocalPool` as ``pool`` or a ``scheduler``
+    for parallel runs; ``batch``: runs per task (default automatic).  ``params`` replaces the
+    scenario's parameter set (a set, a name or a path).
     """
     where = "evaluate()"
     base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, params=params)

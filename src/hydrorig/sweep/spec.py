@@ -190,17 +190,22 @@ class SweepSpec:
 
     @property
     def input_keys(self) -> tuple[str, ...]:
+        """The keys the sweep varies: the axes', then the sampled distributions'."""
         return tuple(a.key for a in self.axes) + tuple(d.key for d in self.dists)
 
     def key_infos(self) -> dict[str, K.KeyInfo]:
+        """What each varied key holds (kind, SI unit), by key."""
         return {**{a.key: a.info for a in self.axes}, **{d.key: d.info for d in self.dists}}
 
     @property
     def n_runs(self) -> int:
+        """The number of runs: the grid's points, times the samples where distributions are drawn."""
         n = math.prod(len(a.si) for a in self.axes) if self.axes else 1
         return n * (self.samples if self.dists else 1)
 
     def context(self, hooks: Mapping[str, Any] | None = None) -> RunContext:
+        """What the workers need to build and measure the runs (picklable); ``hooks``: extra
+        callables by name for the workers."""
         return RunContext(
             self.fingerprint,
             dict(self.base.raw),
@@ -257,7 +262,8 @@ class SweepSpec:
 
 
 def run_id(fingerprint: str, inputs: Mapping[str, Any], metrics_fp: str = "") -> str:
-    """Deterministic id of a run: hash of the base, its SI inputs and the metric definitions."""
+    """Deterministic id of a run: hash of the base (``fingerprint``, :attr:`SweepSpec.fingerprint`),
+    its SI ``inputs`` and the metric definitions (``metrics_fp``, their fingerprint)."""
     payload = json.dumps(
         [fingerprint, sorted((k, list(v) if isinstance(v, tuple) else v) for k, v in inputs.items()), metrics_fp],
         sort_keys=True,
@@ -280,6 +286,7 @@ def shipped_sweeps() -> list[str]:
 
 
 def shipped_path(name: str) -> Path:
+    """The path of the shipped sweep file ``name`` (``sweep/data/<name>.toml``)."""
     return Path(str(resources.files("hydrorig.sweep") / "data" / f"{name}.toml"))
 
 
@@ -301,9 +308,12 @@ def load_sweep(
     base_dir: str | Path | None = None,
     where: str | None = None,
 ) -> SweepSpec:
-    """Read and validate a sweep file (a path, a shipped name, or the TOML content as a dict).
+    """Read and validate a sweep file: ``path_or_data`` is a path, a shipped name, or the TOML
+    content as a dict.
 
-    ``params`` (a shipped set or a parameter file) replaces the file's ``sweep.params``.
+    ``params`` (a shipped set or a parameter file) replaces the file's ``sweep.params``;
+    ``base_dir``: where relative paths in a dict's content start (default the working folder);
+    ``where``: the name errors give a dict's content.
 
     Raises
     ------
@@ -452,11 +462,12 @@ def _parse(data: dict, where: str, bdir: Path, text: str | None) -> SweepSpec:
                 f"{sampling} sampling needs distributions",
                 '[sample] with e.g. "fluid.bulk_modulus" = { dist = "uniform", low = "0.8 GPa", high = "1.6 GPa" }',
             )
-        samples = sw.get("samples")
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raw_samples = sw.get("samples")
+        if isinstance(raw_samples, bool) or not isinstance(raw_samples, int) or raw_samples < 1:
             raise SweepError(
-                where, "sweep.samples", f"expected a positive whole number, got {samples!r}", "samples >= 1"
+                where, "sweep.samples", f"expected a positive whole number, got {raw_samples!r}", "samples >= 1"
             )
+        samples = raw_samples
         seed = sw.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepError(where, "sweep.seed", f"expected a whole number >= 0, got {seed!r}", "an integer >= 0")
@@ -649,10 +660,12 @@ def _range(where: str, label: str, info: K.KeyInfo, v: Mapping[str, Any]) -> lis
     elif num is not None and stop is not None:
         vals = list(np.linspace(start, stop, num))
     elif num is not None:
+        assert step is not None  # exactly two of stop, step, num
         if step == 0:
             raise SweepError(where, f"{label}.step", "step is zero", "a non-zero step")
         vals = [start + i * step for i in range(num)]
     else:
+        assert stop is not None  # exactly two of stop, step, num
         if step == 0 or step is None or (stop - start) / step < -1e-9:
             raise SweepError(
                 where,
@@ -665,7 +678,7 @@ def _range(where: str, label: str, info: K.KeyInfo, v: Mapping[str, Any]) -> lis
     if not vals:
         raise SweepError(where, label, "empty axis", "at least one value")
     fac = _factor(unit, info.unit) if info.kind == "num" else 1.0
-    out = []
+    out: list[tuple[Any, str]] = []
     for x in vals:
         x = float(x)
         if info.kind == "int":

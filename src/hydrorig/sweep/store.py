@@ -25,7 +25,7 @@ import os
 import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, Literal
 
 import numpy as np
 import pyarrow as pa
@@ -136,7 +136,7 @@ class Store:
             raise SweepError(str(self.root), "--out", "exists and is not a folder", "a new or existing folder")
         self.runs_dir = self.root / "runs"
         self.series_dir = self.root / "series"
-        self._lock_fh = None
+        self._lock_fh: IO[str] | None = None
         self._seq = 0
 
     # ------------------------------------------------------------------ lock
@@ -145,7 +145,7 @@ class Store:
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not POSIX
-            fcntl = None
+            fcntl = None  # type: ignore[assignment]  # no lock off POSIX
         fh = open(self.root / ".lock", "a+")
         if fcntl is not None:
             try:
@@ -177,7 +177,7 @@ class Store:
     def __enter__(self) -> Store:
         return self.open()
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc) -> Literal[False]:
         self.close()
         return False
 
@@ -232,7 +232,7 @@ class Store:
         run_id: str,
         columns: tuple[str, ...],
         data,
-        meta: Mapping[str, str] | None = None,
+        meta: Mapping[str, Any] | None = None,
         formats: Iterable[str] = ("parquet",),
     ) -> Path:
         """One run's time series (``data``: rows x ``columns``, the result columns' units) in each

@@ -69,6 +69,7 @@ def bypass_critical_gain_linear(
     stop); ``sampled``: the 1 kHz sample-and-hold loop (``False``: continuous).
     """
     pl = linearize_bypass(pset, backpressure, speed, angle=angle, source=source)
+    assert pl.op is not None  # linearize_bypass keeps its operating point
     cg = critical_gain_linear(pl, sampled=sampled)
     cg.info.update(
         {

@@ -284,6 +284,7 @@ def bypass_operating_point(
         pm = v("load.setting") + dm * speed / v("load.k")
         pr = pm + (v("motor.bm") * speed + v("motor.t_fm")) / dm
     else:
+        assert ss is not None
         pr = ss.pressure  # P and the motor at that speed
     ct = pset["pump.leakage"] + pset["hydraulic_motor.leakage"]
     q_pump = kq * math.tan(th)

@@ -103,7 +103,11 @@ class Schedule:
 
 
 def fit_schedule(
-    p_mpa: Sequence[float], kp: Sequence[float], ki: Sequence[float], kd: Sequence[float], source: str = ""
+    p_mpa: Sequence[float] | np.ndarray,
+    kp: Sequence[float] | np.ndarray,
+    ki: Sequence[float] | np.ndarray,
+    kd: Sequence[float] | np.ndarray,
+    source: str = "",
 ) -> Schedule:
     """Fit Eqs 3.2-3.4 to designs at pressures [MPa] (gains in V/deg, V/(deg s), V s/deg).
 

@@ -154,6 +154,7 @@ def identify_te(
     sample-and-hold loop (``False``: continuous); ``dt`` [s]: its sample period.
     """
     plant = linearize_pump(pset, pressure, angle, dt=dt)
+    assert plant.op is not None  # linearize_pump keeps its operating point
     prior = plant.op.te if prior is None else prior
     te_g, roots_g = _solve(lambda te: kcr_of_te(plant, te, sampled)[0], kcr_deg, prior)
     te_f, roots_f = (

@@ -5,6 +5,7 @@ the loop's two modes (hydrorig.tuning.inertial), at every backpressure."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -279,7 +280,7 @@ def _figures(ctx, store, x) -> None:
                     ]
                 }
             )
-            panels = []
+            panels: list[dict[str, Any]] = []
             for n, ttl in (
                 ("probe-p", "(a) P gain at the probe's critical gain"),
                 ("original-no-bypass", "original controller"),
