@@ -27,6 +27,7 @@ import threading
 import time
 import types
 from collections.abc import Callable
+from multiprocessing import forkserver
 from typing import Any
 
 from .jobs import Chunk, Outcome, run_chunk, warm_up
@@ -62,7 +63,8 @@ def default_workers() -> int:
 
 
 def auto_chunk(n_items: int, n_workers: int, cap: int = 256) -> int:
-    """Items per task: at least four tasks per worker (load balance), at most ``cap``."""
+    """Items per task for ``n_items`` items on ``n_workers`` workers: at least four tasks per
+    worker (load balance), at most ``cap`` items a task."""
     return max(1, min(cap, math.ceil(n_items / (max(1, n_workers) * 4))))
 
 
@@ -128,17 +130,24 @@ class SerialExecutor:
 
 # ------------------------------------------------------------------------------ Dask
 @contextlib.contextmanager
-def _ctrl_c_sets(event: threading.Event):
-    """While waiting on a cluster, Ctrl-C (SIGINT) sets ``event`` instead of raising wherever the
-    main thread happens to be (inside a Dask finalizer a KeyboardInterrupt is swallowed); the
-    wait loop then raises it.  Only with Python's default handler, in the main thread."""
+def _ctrl_c_sets(event: threading.Event, on_signal: Any = None):
+    """While waiting on a cluster, Ctrl-C (SIGINT) sets ``event`` (and calls ``on_signal``)
+    instead of raising wherever the main thread happens to be (inside a Dask finalizer a
+    KeyboardInterrupt is swallowed); the wait loop then raises it.  Only with Python's default
+    handler, in the main thread."""
     if (
         threading.current_thread() is not threading.main_thread()
         or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
     ):
         yield
         return
-    signal.signal(signal.SIGINT, lambda signum, frame: event.set())
+
+    def handler(signum, frame):
+        event.set()
+        if on_signal is not None:
+            on_signal()
+
+    signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
@@ -156,7 +165,7 @@ class DaskExecutor:
     def __init__(self, scheduler: Any = None, timeout: float = 20.0):
         self._scheduler = scheduler
         self._timeout = timeout
-        self.client = None
+        self.client: Any = None  # a distributed.Client, or the client-like object given
         self._own_client = False
         self.restarts = 0
         self.startup_s = 0.0
@@ -237,7 +246,7 @@ class DaskExecutor:
         # the last worker that held it cannot be recomputed, a task's own arguments can
         sh = shared if has_shared else None
         futs: dict = {}
-        ac = None
+        ac: Any = None  # distributed.as_completed once every chunk is submitted
 
         def submit(c: Chunk) -> None:
             f = client.submit(run_chunk, c, sh, has_shared, pure=False)
@@ -326,8 +335,18 @@ def _no_main_in_workers() -> None:
             d.pop("init_main_from_path", None)
         return d
 
-    get_preparation_data._hydrorig = True
+    get_preparation_data._hydrorig = True  # type: ignore[attr-defined]  # a function attribute: the mark of the patch
     sp.get_preparation_data = get_preparation_data
+
+
+def _stop_forkserver() -> None:
+    """Kill the fork server (Ctrl-C while a pool starts: the workers it has not forked yet are
+    then never started, and the half-built cluster fails at once); a later pool starts another."""
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
+    if pid:
+        logging.disable(logging.CRITICAL)
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
 
 
 def _forkserver(preload: tuple[str, ...] = ()) -> str:
@@ -348,6 +367,15 @@ def _forkserver(preload: tuple[str, ...] = ()) -> str:
             du._forkserver_preload_set = True
         except (ImportError, AttributeError):  # pragma: no cover
             pass
+    # start the fork server now with Ctrl-C ignored: a terminal's SIGINT goes to the whole process
+    # group, and one that came while the server imports its preload would print a traceback from
+    # it; the server and the workers forked from it keep ignoring SIGINT (this process stops them)
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.signal(signal.SIGINT, old)
     return "forkserver"
 
 
@@ -378,15 +406,41 @@ class LocalPool(DaskExecutor):
         self.n_workers = max(1, int(workers or default_workers()))
         self.max_attempts = max(1, int(max_attempts))
         self._memory_limit = memory_limit
-        self.cluster = None
-        self._plugin = None
-        self._config = None
+        self.cluster: Any = None  # distributed.LocalCluster while started
+        self._plugin: Any = None
+        self._config: Any = None  # the dask.config.set context while started
         self.warm_s: list[float] = []
 
     def start(self) -> LocalPool:
-        """Start the cluster and its workers (warm, answering); idempotent."""
+        """Start the cluster and its workers (warm, answering); idempotent.  A Ctrl-C while they
+        start is held until they are up (a cluster stopped half-built leaves worker processes
+        that fail noisily), then the pool is stopped and ``KeyboardInterrupt`` raised."""
         if self.cluster is not None:
             return self
+        interrupted = threading.Event()
+        from distributed.deploy.spec import SpecCluster  # Dask: imported when a pool starts
+
+        before = set(SpecCluster._instances)
+        try:
+            with _ctrl_c_sets(interrupted, on_signal=_stop_forkserver):
+                self._start()
+        except Exception:
+            if not interrupted.is_set():
+                raise
+        if interrupted.is_set():
+            logging.disable(logging.CRITICAL)
+            try:
+                self.terminate()
+                for cl in set(SpecCluster._instances) - before:  # a cluster stopped half-built
+                    with contextlib.suppress(BaseException):
+                        cl.close(timeout=2)
+                    SpecCluster._instances.discard(cl)
+            finally:
+                logging.disable(logging.NOTSET)
+            raise KeyboardInterrupt
+        return self
+
+    def _start(self) -> None:
         import dask
         from distributed import Client, LocalCluster
 
@@ -438,7 +492,6 @@ class LocalPool(DaskExecutor):
 
         self.warm_s = list(self.client.run(warm_up).values())  # every worker up, warm and answering
         self.startup_s = time.perf_counter() - t0
-        return self
 
     def _before(self, max_attempts: int) -> None:
         self.cluster.scheduler.allowed_failures = max(0, int(max_attempts) - 1)
@@ -469,18 +522,25 @@ class LocalPool(DaskExecutor):
         if self.cluster is None:
             return
         self._plugin = None
-        for nanny in list(getattr(self.cluster, "workers", {}).values()):
-            with contextlib.suppress(Exception):
-                nanny.close_gracefully(reason="hydrorig-terminate")  # no restart of the killed worker
-                if nanny.pid:
-                    os.kill(nanny.pid, signal.SIGKILL)
-        self.close()
+        # the scheduler logs the lost connections of the killed workers (with tracebacks, at
+        # CRITICAL): expected here, so not shown; logging is restored once the cluster is down
+        logging.disable(logging.CRITICAL)
+        try:
+            for nanny in list(getattr(self.cluster, "workers", {}).values()):
+                with contextlib.suppress(Exception):
+                    nanny.close_gracefully(reason="hydrorig-terminate")  # no restart of the killed worker
+                    if nanny.pid:
+                        os.kill(nanny.pid, signal.SIGKILL)
+            self.close()
+        finally:
+            logging.disable(logging.NOTSET)
 
 
 def executor_for(executor: Any = None, n_items: int | None = None):
     """``(executor, owned)`` for ``run_many``'s ``executor`` argument: None, 0 or 1 this process;
     an int n >= 2 a new local pool of n workers (at most one per task); a scheduler address,
-    ``distributed.Client`` or cluster object a Dask executor; an executor as it is."""
+    ``distributed.Client`` or cluster object a Dask executor; an executor as it is.  ``n_items``:
+    the number of tasks, when known (a local pool has no more workers than that)."""
     if executor is None or (isinstance(executor, int) and not isinstance(executor, bool) and executor <= 1):
         return SerialExecutor(), True
     if isinstance(executor, bool):
