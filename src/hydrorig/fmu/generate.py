@@ -496,7 +496,7 @@ def make_model(sc, controllers: str = "thesis") -> Model:
     fc = _FakeCircuit(c)
     fsc = dataclasses.replace(sc, params=fset)
 
-    def run_ctrl():
+    def run_ctrl() -> tuple[dict[str, list], list]:
         vecs = {}
         for role, b in ctrls.items():
             ctrl = b.ctrl
