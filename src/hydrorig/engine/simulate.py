@@ -24,6 +24,7 @@ from ..components import ripple as ripple_model
 from ..control.loops import BoundController, bind, bypass_kind, swash_kind
 from ..params import ParameterSet
 from ..params import load as load_params
+from ..params.loader import shipped_sets, source_files
 from ..scenarios import Scenario, load_scenario
 from .columns import columns_for
 from .core import COMMAND_SLOTS, RIPPLE_SLOTS, compile_loop, volume_names
@@ -176,24 +177,46 @@ def _stamp(*paths: Path) -> tuple:
     return tuple(out)
 
 
-_SCENARIOS: dict[tuple, tuple[tuple, Scenario]] = {}
+def _file_stamps(files: tuple[Path, ...]) -> tuple:
+    """(path, mtime, size) of each file; (path, None, None) for one that is gone."""
+    out: list[tuple[str, int | None, int | None]] = []
+    for f in files:
+        try:
+            st = f.stat()
+            out.append((str(f), st.st_mtime_ns, st.st_size))
+        except OSError:
+            out.append((str(f), None, None))
+    return tuple(out)
+
+
+def _params_ref(sc: Scenario) -> str:
+    """The reference the scenario's parameter set was loaded from (a shipped name or a path)."""
+    o = sc.params.origin
+    return o[:-5] if o.endswith(".toml") and o[:-5] in shipped_sets() else o
+
+
+#: (name, params) -> (the shipped folders' stamp, the files read, their stamp, the scenario)
+_SCENARIOS: dict[tuple, tuple[tuple, tuple[Path, ...], tuple, Scenario]] = {}
 
 
 def _load_cached(name: str, params: str | None) -> Scenario:
     """``load_scenario(name, params=params)``, parsed once while its files are unchanged on disk
-    (scenarios and parameter sets are immutable once loaded)."""
+    (scenarios and parameter sets are immutable once loaded): the shipped scenarios and sets, the
+    scenario file given, its parameter file and every base that file derives from, wherever
+    they are."""
     data = [
         Path(str(resources.files("hydrorig.scenarios").joinpath("data"))),
         Path(str(resources.files("hydrorig.params").joinpath("data"))),
     ]
+    shipped = _stamp(*data)
     extra = [Path(x) for x in (name, params) if x is not None and Path(x).exists()]
-    stamp = _stamp(*data, *extra)
     key = (name, params, tuple(str(Path(x).resolve()) for x in extra))
     hit = _SCENARIOS.get(key)
-    if hit is not None and hit[0] == stamp:
-        return hit[1]
+    if hit is not None and hit[0] == shipped and _file_stamps(hit[1]) == hit[2]:
+        return hit[3]
     sc = load_scenario(name, None, params=params)
-    _SCENARIOS[key] = (stamp, sc)
+    files = tuple(p.resolve() for p in extra) + tuple(p.resolve() for p in source_files(params or _params_ref(sc)))
+    _SCENARIOS[key] = (shipped, files, _file_stamps(files), sc)
     return sc
 
 

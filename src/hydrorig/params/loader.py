@@ -12,6 +12,7 @@ is allowed.
 from __future__ import annotations
 
 import math
+import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -223,6 +224,29 @@ def load(name_or_path: str | Path = "thesis", overrides: Mapping[str, Any] | Non
     if overrides:
         pset = pset.derive(overrides, where="override")
     return pset
+
+
+def source_files(name_or_path: str | Path) -> tuple[Path, ...]:
+    """The files a set is read from: its own, then its bases' (``meta.base``, followed as
+    :func:`load` follows them), so that a cache of the loaded set can tell when one changed.
+    A file that cannot be read ends the chain (:func:`load` reports it)."""
+    out: list[Path] = []
+    ref: str | Path | None = name_or_path
+    while ref is not None:
+        path = _resolve(ref)[0]
+        if path in out:
+            break
+        out.append(path)
+        try:
+            with open(path, "rb") as fh:
+                meta = tomllib.load(fh).get("meta", {})
+        except (OSError, ValueError):
+            break
+        base = meta.get("base") if isinstance(meta, Mapping) else None
+        if not isinstance(base, str) or not base:
+            break
+        ref = base if base in shipped_sets() or Path(base).is_absolute() else path.parent / base
+    return tuple(out)
 
 
 def _load(name_or_path: str | Path, chain: tuple[tuple[Path, str], ...]) -> ParameterSet:
