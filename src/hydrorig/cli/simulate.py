@@ -49,7 +49,9 @@ def simulate_cmd(
         formats.remove("parquet")
     with user_errors():
         sc = load_scenario(scenario, parse_sets(set_), params=params)
-        r = simulate(sc)
+        # the files and the plot need no energy account: a loop without it compiles faster (the
+        # first run of a fresh install) and runs faster; the API's simulate() keeps it by default
+        r = simulate(sc, energy=False)
     out.mkdir(parents=True, exist_ok=True)
     stem = sc.name
     writers = {"csv": r.write_csv, "parquet": r.write_parquet, "mat": r.write_mat}
