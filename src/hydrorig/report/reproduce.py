@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import experiments as _experiments
 from ..batch import Job, LocalPool, run_many
 from ..claims import CLAIM_COLUMNS, OBSERVATION_COLUMNS, evaluate_claims, evaluate_observations, load_claims
-from ..experiments import load_experiment, plan_steps, run_experiment, shipped_experiments
+from ..experiments import load_experiment, plan_steps, shipped_experiments
 from ..experiments.context import share
 from ..io import atomic_path
 from ..params import ParameterError, shipped_sets
@@ -80,7 +81,8 @@ def _one(name: str, pset, out: Path, quick: bool, data: str, figures: bool, adva
     """Run one experiment (in a worker process or inline); returns (Outcome or None, error, seconds)."""
     t0 = time.perf_counter()
     try:
-        o = run_experiment(name, pset, out, quick=quick, data=data, figures=figures, advance=advance)
+        # looked up at the call, so that a test may stand in for it
+        o = _experiments.run_experiment(name, pset, out, quick=quick, data=data, figures=figures, advance=advance)
         return o, "", time.perf_counter() - t0
     except OSError as exc:
         if exc.errno in _WRITE_ERRORS:  # a full disk or a folder that cannot be written stops the campaign
