@@ -31,6 +31,7 @@ SCENARIO_KEYS = {
     "bench.relief_setting": "relief_setting",
     "bench.supply_pressure": "supply_pressure",
     "solver.friction_smoothing": "friction_smoothing",
+    "load.flywheel": "flywheel",  # 1 or 0 (the meter-out land of the Chapter 1 valve circuits)
 }
 SWITCHES = {"bypass.enabled": "bypass"}
 

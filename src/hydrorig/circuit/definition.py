@@ -89,8 +89,10 @@ class CircuitDef:
     ripple: dict[str, str] = field(default_factory=dict)
     record: dict[str, tuple[tuple[str, ...], str]] = field(default_factory=dict)
     volumes: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    protocol: str | None = None  # the protocol its speed command runs (engine/protocols.py)
 
     def instance(self, name: str) -> Instance | None:
+        """The component instance called ``name``, None if the circuit has none."""
         for i in self.instances:
             if i.name == name:
                 return i
@@ -98,6 +100,7 @@ class CircuitDef:
 
 
 def shipped_circuits() -> list[str]:
+    """The names of the shipped circuits (``circuit/data/*.toml``), sorted."""
     return sorted(
         p.name[:-5] for p in resources.files("hydrorig.circuit").joinpath("data").iterdir() if p.name.endswith(".toml")
     )
@@ -121,7 +124,7 @@ def _sum(where: str, ctx: str, text: Any) -> tuple[str, ...]:
 
 
 def load_circuit(name_or_path: str | Path) -> CircuitDef:
-    """Read and check a circuit file (shipped name or path)."""
+    """Read and check a circuit file: ``name_or_path`` is a shipped circuit's name or a TOML file's path."""
     p = Path(str(name_or_path))
     shipped = not _is_file_ref(p)
     if shipped and str(name_or_path) in _SHIPPED:
@@ -203,6 +206,7 @@ _RESERVED = {
     "math",
     "np",
     "ripple",
+    "sp",
 }
 SENSOR_KINDS = {"angle": "angle", "pressure": "pressure", "speed": "speed", "valve_flow": "flow"}
 RIPPLE_KINDS = {
@@ -225,8 +229,10 @@ def parse_circuit(raw: dict[str, Any], where: str) -> CircuitDef:
     if not isinstance(head, dict) or "name" not in head:
         raise CircuitError(where, "circuit.name", "missing", "a [circuit] table with name and connections")
     for k in head:
-        if k not in ("name", "description", "connections", "frozen"):
-            raise CircuitError(where, f"circuit.{k}", "unknown key", "name, description, connections, frozen")
+        if k not in ("name", "description", "connections", "frozen", "protocol"):
+            raise CircuitError(where, f"circuit.{k}", "unknown key", "name, description, connections, frozen, protocol")
+    if "protocol" in head and not isinstance(head["protocol"], str):
+        raise CircuitError(where, "circuit.protocol", f"{head['protocol']!r} is not a name", "a protocol's name")
     types = component_types()
     comps = raw.get("components")
     if not isinstance(comps, dict) or not comps:
@@ -295,13 +301,14 @@ def parse_circuit(raw: dict[str, Any], where: str) -> CircuitDef:
             for k, v in raw.get("record", {}).items()
         },
         {k: _sum(where, f"volumes.{k}", v) for k, v in raw.get("volumes", {}).items()},
+        head.get("protocol"),
     )
-    for k, allowed_keys, table in (
+    for k, allowed_keys, refs in (
         ("sensors", SENSORS, d.sensors),
         ("actuators", ACTUATORS, d.actuators),
         ("ripple", RIPPLE, d.ripple),
     ):
-        for key, ref in table.items():
+        for key, ref in refs.items():
             if key not in allowed_keys:
                 raise CircuitError(where, f"{k}.{key}", "unknown", ", ".join(allowed_keys))
             _split_ref(where, f"{k}.{key}", ref)
@@ -349,6 +356,7 @@ def check_structure(d: CircuitDef, comps: dict[str, Component]) -> None:
                 )
         for inst, port in c.sources:
             pt = comps[inst].port(port)
+            assert pt is not None  # every port checked above
             if pt.direction != "out":
                 raise CircuitError(
                     where,
@@ -359,6 +367,7 @@ def check_structure(d: CircuitDef, comps: dict[str, Component]) -> None:
             kinds.add(pt.kind)
         for inst, port in c.targets:
             pt = comps[inst].port(port)
+            assert pt is not None
             if pt.direction != "in":
                 raise CircuitError(
                     where,

@@ -10,6 +10,12 @@ benches) the node pressure is found from the circuit's own right-hand side: the 
 which the node's outflows take the pump's flow.  Parts that start in equilibrium with their
 node (hose wall, accumulator) are set by their own ``initial`` equations
 (:meth:`Circuit.initial_states`).
+
+A circuit that closes its speed loop through its own flow-control element (the Chapter 1
+circuits: a metering valve, an electric drive; engine/protocols.py, ``speed``) is solved
+numerically from its generated right-hand side (:func:`steady_state_solved`): every state's
+rate zero and the motor at the commanded speed, with the element's command as the extra
+unknown.
 """
 
 from __future__ import annotations
@@ -18,7 +24,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, fsolve
 
 from .build import Circuit
 
@@ -31,6 +38,7 @@ class SteadyState:
     current: float  # A
     u_dc: float  # V, DC motor command that holds it
     spool: float = 0.0  # m^3/s, the bypass valve's opening
+    states: tuple[tuple[str, float], ...] = ()  # any other states, by name (a solved steady state)
 
     def vector(self, c: Circuit) -> np.ndarray:
         """The circuit's state vector at this steady state (the others zero, then in equilibrium)."""
@@ -41,6 +49,7 @@ class SteadyState:
             ("line.pressure", self.pressure),
             ("motor.omega", self.omega),
             ("bypass.spool", self.spool),
+            *self.states,
         ):
             if name in c.state_names:
                 x[c.state_index(name)] = v
@@ -109,3 +118,105 @@ def steady_state_pump(c: Circuit, theta: float) -> SteadyState:
     """Pump against its relief valve(s) at swashplate angle theta [rad] (no motor)."""
     pr = node_pressure(c, theta)
     return SteadyState(theta, pr, 0.0, *_hold(c, theta, pr))
+
+
+#: typical magnitudes of the states by unit (the scaling of the numerical steady state)
+_TYPICAL = {"Pa": 1e6, "rad/s": 100.0, "rad": 0.1, "m^3/s": 1e-4, "m^3": 1e-6, "1": 0.1, "1/s": 10.0, "A": 1.0}
+
+
+def _guesses(c: Circuit, omega: float) -> list[tuple[np.ndarray, float]]:
+    """Rough states near the steady state at motor speed omega, each with the command that
+    holds it: the motor's node at the pressure the load and the motor's friction need, every
+    other node tried at each pressure the circuit's valves and compensators hold (a setting, or
+    a margin above the load)."""
+    v = c.value
+    dm = v("motor.dm")
+    pm = v("load.setting") + dm * omega / v("load.k") + (v("motor.bm") * omega + v("motor.t_fm")) / dm
+    q = dm * omega + v("motor.c_m") * pm
+    held = {pm}
+    for inst, vals in c.values.items():
+        if inst in ("load", "motor"):
+            continue
+        if "setting" in vals:
+            held |= {vals["setting"] + 1e3, pm + vals["setting"]}
+        if "margin" in vals:
+            held.add(pm + vals["margin"])
+    out = []
+    for ps in sorted(held):
+        x = c.zero_state()
+        u = 0.0
+        for i, name in enumerate(c.state_names):
+            inst, local = name.split(".")
+            typ = c.comps[inst].type
+            if typ == "node":
+                x[i] = pm if inst in ("line", "ls") else ps
+            elif name == "motor.omega":
+                x[i] = omega
+            elif local == "theta":  # a compensator's yoke
+                x[i] = min(max(math.atan(q / v("pump.kq", 1.0)), v(f"{inst}.th_min")), v(f"{inst}.th_max"))
+            elif typ == "electric_drive":
+                x[i] = q / v("pump.d_p")
+                u = x[i]
+            elif local == "x" and "u_full" in c.values[inst]:  # a metering valve's spool
+                dp = max(ps - pm, 1e4)
+                x[i] = min(q / (v(f"{inst}.k") * math.sqrt(dp)), 1.0)
+                u = x[i] * v(f"{inst}.u_full")
+        out.append((c.initial_states(x), u))
+    return out
+
+
+def steady_state_solved(c: Circuit, omega: float, kp: float, ki: float, actuator: str = "source") -> SteadyState:
+    """Steady state at motor speed omega [rad/s] of a circuit whose speed loop drives the
+    ``actuator`` input (a metering valve's command, an electric drive's speed command): the
+    rates of every state but the motor's shaft angle zero, the motor at omega, the command the
+    extra unknown.  Solved by MINPACK's hybrid method on the scaled rates from rough guesses
+    (:func:`_guesses`); where that fails, the circuit is first run to near rest under a continuous PI on the speed
+    error with the loop's own gains (kp, ki) and solved from there."""
+    names = c.state_names
+    free = [i for i, n in enumerate(names) if n != "motor.angle" and n.split(".")[0] not in c.frozen]
+    scale = np.array([_TYPICAL.get(c.state_units[i], 1.0) for i in free])
+    iw = names.index("motor.omega")
+    ia = names.index("motor.angle")
+    tau = 1e-3  # residuals: each rate over its state's typical change in 1 ms
+
+    def rates(x: np.ndarray, u: float) -> np.ndarray:
+        return c.rates(x, {actuator: u})[0]
+
+    def solve(x1: np.ndarray, u1: float) -> tuple[np.ndarray, float, float]:
+        us = max(abs(u1), 1.0)
+
+        def residual(z: np.ndarray) -> np.ndarray:
+            x = x1.copy()
+            x[free] = z[:-1] * scale
+            r = rates(x, z[-1] * us)[free] * tau / scale
+            return np.append(r, (x[iw] - omega) / 100.0)
+
+        z = fsolve(residual, np.append(x1[free] / scale, u1 / us), xtol=1e-12, full_output=True)[0]
+        x = x1.copy()
+        x[free] = z[:-1] * scale
+        return x, float(z[-1] * us), float(np.max(np.abs(residual(z))))
+
+    best = None
+    for x0, u0 in _guesses(c, omega):
+        x, u, res = solve(x0, u0)
+        if np.all(np.isfinite(x)) and (best is None or res < best[2]):
+            best = (x, u, res)
+        if res < 1e-9:
+            break
+    x, u, res = best if best is not None else (x0, u0, np.inf)
+    if res > 1e-7:
+
+        def f_pt(_t: float, z: np.ndarray) -> np.ndarray:
+            e = omega - z[iw]
+            dx = rates(z[:-1], kp * e + z[-1])
+            dx[ia] = 0.0
+            return np.append(dx, ki * e)
+
+        sol = solve_ivp(f_pt, (0.0, 2.0), np.append(x0, u0), method="LSODA", rtol=1e-6, atol=1e-9)
+        x1 = sol.y[:-1, -1]
+        x, u, res = solve(x1, kp * (omega - x1[iw]) + sol.y[-1, -1])
+        if res > 1e-6:
+            raise RuntimeError(f"circuit {c.name!r}: no steady state at {omega:.4g} rad/s (scaled residual {res:.3g})")
+    theta = next((float(x[i]) for i, n in enumerate(names) if n.endswith(".theta")), 0.0)
+    p = float(x[names.index("line.pressure")]) if "line.pressure" in names else 0.0
+    return SteadyState(theta, p, float(x[iw]), 0.0, u, states=tuple((n, float(x[i])) for i, n in enumerate(names)))

@@ -5,7 +5,9 @@ returns a :class:`Controller`.  The engine generates the call of its step once p
 sample, from the declaration alone:
 
 - ``role``: which loop it closes: ``"swash"`` (swashplate angle; output the DC motor command
-  [V]) or ``"bypass"`` (the valve; output the valve command [V]);
+  [V]), ``"bypass"`` (the valve; output the valve command [V]) or ``"speed"`` (the motor speed
+  through a circuit's own flow-control element: a metering valve, an electric drive; output
+  that element's command, on the ``source`` actuator);
 - ``params``: constants read from the parameter set by key (or the scenario's keys), SI;
   ``fixed``: constants of the kind (a P controller's K_i = K_d = 0); ``derive``: constants
   computed from the read values;
@@ -36,6 +38,7 @@ from ..schema.keys import register as register_key
 SIGNALS = {
     "swash": ("th_cmd", "th_meas", "p_meas"),
     "bypass": ("w_cmd", "w_meas", "q_cmd", "q_meas"),
+    "speed": ("w_cmd", "w_meas", "p_meas"),
 }
 ROLES = tuple(SIGNALS)
 

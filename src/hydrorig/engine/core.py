@@ -94,7 +94,7 @@ SIGNAL_VARS = {
     "q_meas": "s_valve_flow",
     "dt": "dt_c",
 }
-PREFIX = {"swash": "sw", "bypass": "by"}
+PREFIX = {"swash": "sw", "bypass": "by", "speed": "sp"}
 
 
 def _r(name: str) -> str:
@@ -220,7 +220,10 @@ def loop_source(
     live = [s for s, inst in zip(st, (x.split(".")[0] for x in k.STATES)) if inst not in c.frozen]
     L: list[str] = []
     a = L.append
-    a(f"def run(p{T}, y0, k_sw, k_by, ref_t, ref_v, ref_linear, dt_c, n_samples, n_sub, delay,")
+    # the speed role (control/speed.py) only where a protocol runs it: its constants, its output on
+    # the source actuator (u_s) and its delay line; the loop of every other circuit is unchanged
+    k_sp = ", k_sp" if "speed" in controllers else ""
+    a(f"def run(p{T}, y0, k_sw, k_by{k_sp}, ref_t, ref_v, ref_linear, dt_c, n_samples, n_sub, delay,")
     a("        u0_dc, rip, meas_noise, cmdx, rec, vol, err):")
     a('    """Run n_samples control periods; fill rec (n_samples+1, columns) and vol; 0, or -1 after a')
     a('    non-finite or unphysical state (err = [sample, states...])."""')
@@ -231,6 +234,8 @@ def loop_source(
     a("    h6 = dt / 6.0")
     a("    buf_dc = np.full(delay + 1, u0_dc)")
     a("    buf_v = np.zeros(delay + 1)")
+    if "speed" in controllers:
+        a("    buf_s = np.full(delay + 1, u0_dc)")
     a("    n_ref = ref_t.shape[0]")
     a("    j = 0")
     a("    book_period = 0.0")
@@ -310,6 +315,17 @@ def loop_source(
             a(f"        {var} = {out}")
         else:
             a(f"        {var} = 0.0")
+    if "speed" in controllers:
+        _, call, out, _ = _controller_lines(controllers["speed"], "        ")
+        L.extend(call)
+        a(f"        s_new = {out}")
+        a("        if delay > 0:")
+        a("            for dd in range(delay):")
+        a("                buf_s[dd] = buf_s[dd + 1]")
+        a("            buf_s[delay] = s_new")
+        a("            u_s = buf_s[0]")
+        a("        else:")
+        a("            u_s = s_new")
     a(f"        by_integrator = {'by_' + rec_state if rec_state else '0.0'}")
     a("        if delay > 0:")
     a("            for dd in range(delay):")

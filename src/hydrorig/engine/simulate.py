@@ -19,6 +19,7 @@ from ..circuit.steady_state import (
     steady_state_fixed_angle,
     steady_state_full,
     steady_state_pump,
+    steady_state_solved,
 )
 from ..components import ripple as ripple_model
 from ..control.loops import BoundController, bind, bypass_kind, swash_kind
@@ -64,6 +65,9 @@ def initial_state(c: Circuit, sc: Scenario, proto: Protocol | None = None) -> St
     """The steady state at the first command value (the rig ran settled before each test)."""
     proto = proto or protocol_for(sc)
     r0 = sc.command_values[0]
+    if proto.speed is not None:  # a circuit's own speed loop: solved from its right-hand side
+        b = bind("speed", proto.speed, sc.params, sc)
+        return steady_state_solved(c, r0, b.values["kp"], b.values["ki"])
     if proto.name in ("speed", "source-speed") and c.has("motor"):
         return steady_state_full(c, r0)
     if proto.name in ("angle", "fixed-angle") and c.has("motor"):
@@ -138,6 +142,8 @@ def controllers_for(c: Circuit, sc: Scenario, proto: Protocol) -> dict[str, Boun
     if "valve" in c.actuators:
         kind = "flow-pid" if proto.name == "valve-flow" else bypass_kind(sc.params, sc)
         out["bypass"] = bind("bypass", kind, sc.params, sc)
+    if proto.speed is not None and "source" in c.actuators:
+        out["speed"] = bind("speed", proto.speed, sc.params, sc)
     return out
 
 
@@ -361,6 +367,7 @@ def simulate(
         y0,
         k_sw,
         k_by,
+        *((ctrls["speed"].vector,) if "speed" in ctrls else ()),  # the speed role's constants
         np.asarray(sc.command_times, float),
         np.asarray(sc.command_values, float),
         sc.interpolation == "linear",
