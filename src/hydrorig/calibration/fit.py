@@ -153,10 +153,12 @@ class Evaluation:
         return np.array([math.sqrt(t.weight * t.cost) for t in self.terms])
 
     def yes_fraction(self, basis: str | None = None) -> float:
+        """The fraction of the claim terms of ``basis`` (None: all) judged "yes"; NaN without any."""
         ts = [t for t in self.terms if t.verdict and (basis is None or t.basis == basis)]
         return float(np.mean([t.verdict == "yes" for t in ts])) if ts else math.nan
 
     def n_yes(self, basis: str | None = None) -> tuple[int, int]:
+        """(claims judged "yes", claims judged) among the claim terms of ``basis`` (None: all)."""
         ts = [t for t in self.terms if t.verdict and (basis is None or t.basis == basis)]
         return sum(t.verdict == "yes" for t in ts), len(ts)
 
@@ -237,6 +239,7 @@ class Problem:
 
     # -- parameters
     def pset(self, u: Sequence[float], name: str = "calibration-trial") -> ParameterSet:
+        """The parameter set of the trial point ``u`` (the free parameters scaled to [0, 1]), named ``name``."""
         over = {f.key: f.from_unit(x) for f, x in zip(self.free, u)}
         ps = self.fixed_set.derive(over, name=name)
         if self.spec.recalibrate_amplifier and "amplifier.gain" not in over:
@@ -247,10 +250,12 @@ class Problem:
         return ps
 
     def unit_of(self, pset: ParameterSet) -> np.ndarray:
+        """The free parameters of ``pset`` scaled to [0, 1] over their bounds (clipped to them)."""
         return np.array([min(max(f.to_unit(float(pset[f.key])), 0.0), 1.0) for f in self.free])
 
     # -- targets
     def claims(self) -> list[dict]:
+        """The claims the fit targets: the targets file's basis and id patterns, less its exclusions."""
         if self._claims is None:
             rows = load_claims()
             sel = [
@@ -267,6 +272,7 @@ class Problem:
         return any(fnmatch.fnmatchcase(claim_id, p) for p in self.spec.holdout_claims)
 
     def experiments(self, split: str) -> dict:
+        """The experiments of ``split`` ("fit" or "holdout") with their options from the targets file."""
         if split not in self._exps:
             shipped = set(shipped_experiments())
             if split == "fit":
@@ -327,6 +333,9 @@ class Problem:
         }
 
     def evaluate(self, u: Sequence[float], split: str = "fit", *, pset: ParameterSet | None = None) -> Evaluation:
+        """Score every target of ``split`` ("fit" or "holdout") at the trial point ``u`` (the free
+        parameters scaled to [0, 1]), or for the set ``pset`` when given.
+        """
         t0 = time.perf_counter()
         ps = pset if pset is not None else self.pset(u)
         terms: list[Term] = []
@@ -486,9 +495,14 @@ class CalibrationResult:
     holdout_literal: Evaluation | None = None  # ... and held-out split
 
     def values(self) -> dict[str, float]:
+        """The fitted values of the free parameters: key -> SI value."""
         return {f.key: float(self.pset[f.key]) for f in self.problem.free}
 
     def summary(self) -> dict[str, Any]:
+        """The result as plain data (the JSON summary): misfits, claims agreement before and after,
+        the fitted values, the sensitivities.
+        """
+
         def yes(ev):
             return None if ev is None else {b: ev.n_yes(b) for b in ("prediction", "derived", None)}
 
@@ -609,6 +623,9 @@ def calibrate(
     ``workers``: processes for the evaluations (default: the cores, at most 2 on CI machines
     is what the thesis campaign needs); ``progress(n, best)`` is called after each evaluation;
     ``on_stage(name, evaluations)`` when a stage begins (for a progress bar's total).
+
+    ``maxiter``, ``popsize`` and ``seed`` override the targets file's settings of the global
+    stage; ``start`` is the set the fit starts from (default: the base with the held deviations).
     """
     t0 = time.perf_counter()
     problem = Problem(spec, free)

@@ -80,7 +80,10 @@ LOSSES = ("squared", "count")
 
 def find_targets(name: str, pset=None) -> Path | None:
     """A targets file named in a set's sources: the name as a path, beside the set's file, or a
-    shipped one (``hydrorig/calibration/data``, ``hydrorig/params/data``); None if not found."""
+    shipped one (``hydrorig/calibration/data``, ``hydrorig/params/data``); None if not found.
+
+    ``pset``: the set whose file's folder is searched too (None: only the name and the shipped ones).
+    """
     cands = [Path(name)]
     if pset is not None and pset.origin:
         cands.append(Path(pset.origin).parent / name)
@@ -112,18 +115,21 @@ class FreeParameter:
         return (x - self.lo) / (self.hi - self.lo)
 
     def from_unit(self, u: float) -> float:
+        """The SI value at ``u`` in [0, 1] over the bounds (log scale where ``log``; clipped to [0, 1])."""
         u = min(max(float(u), 0.0), 1.0)
         if self.log:
             return math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
         return self.lo + u * (self.hi - self.lo)
 
     def shown(self, x: float) -> str:
+        """``x`` [SI] in the parameter's display unit, as text."""
         sp = SPECS[self.key]
         u = sp.display_unit
         return f"{from_si(x, u, sp.unit):.6g} {u}".strip() if sp.unit else f"{x:.6g}"
 
     @property
     def bounds_text(self) -> str:
+        """The bounds as text in the parameter's display unit: ``[lo, hi]``."""
         return f"[{self.shown(self.lo)}, {self.shown(self.hi)}]"
 
 
@@ -143,7 +149,10 @@ def _si(where: str, key: str, raw: Any) -> float:
 
 
 def parse_free(text: str, where: str = "--free", why: str = "") -> FreeParameter:
-    """``"fluid.bulk_modulus[0.5 GPa:1.45 GPa]"`` (``log:`` prefix inside the brackets for a log scale)."""
+    """``"fluid.bulk_modulus[0.5 GPa:1.45 GPa]"`` (``log:`` prefix inside the brackets for a log scale).
+
+    ``text``: the specification; ``where``: what an error names; ``why``: the justification.
+    """
     s = text.strip()
     if "[" not in s or not s.endswith("]"):
         raise CalibrationError(
@@ -208,6 +217,9 @@ class MetricTarget:
     window: tuple[float, float] | None = None
 
     def residual(self, sim: float) -> float:
+        """The normalised residual of the simulated value ``sim`` [the metric's SI unit], clipped at
+        :data:`R_CLIP` (a missing or non-finite value: the clip).
+        """
         if sim is None or not math.isfinite(sim):
             return R_CLIP
         scale = self.tolerance * (abs(self.value) if self.relative else 1.0)
@@ -219,7 +231,10 @@ def metric_of(result, target: MetricTarget) -> float:
     by the registry's definition (:mod:`hydrorig.analysis.registry`): step metrics with the final value
     the Eq 2.1 mean over the window (default: the second half of the post-step record); ``mean``,
     ``max``, ``min`` over the window, both ends included; ``limit_cycle`` from the window's start
-    to the end of the record.  Raises ValueError when the metric cannot be computed."""
+    to the end of the record.  Raises ValueError when the metric cannot be computed.
+
+    ``result``: the run measured.
+    """
     sc = result.scenario
     t = result.t
     ts = [x for x, a, b in zip(sc.command_times[1:], sc.command_values, sc.command_values[1:]) if a != b]
@@ -281,6 +296,7 @@ class TargetSpec:
 
     @property
     def uses_claims(self) -> bool:
+        """Whether the targets include published claims (else only metric targets)."""
         return bool(self.claims)
 
 
@@ -301,7 +317,10 @@ _CAL_KEYS = {
 
 
 def load_targets(path: str | Path) -> TargetSpec:
-    """Read and check a targets file; one :class:`CalibrationError` names the file and key."""
+    """Read and check a targets file; one :class:`CalibrationError` names the file and key.
+
+    ``path``: the targets file (TOML).
+    """
     label = str(path)
 
     data = read_toml(path, label, "a targets TOML file (docs/calibration.md)", CalibrationError)
