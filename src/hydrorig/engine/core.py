@@ -149,33 +149,10 @@ def rk4_source(c: Circuit, energy: bool = True) -> str:
         "    h2 = 0.5 * h",
         "    h6 = h / 6.0",
     ]
-    if STAGE_LOOP:
-        # the four stages in a loop around one call site of rhs: numba inlines (and types) the
-        # right-hand side once instead of four times, which is most of the cold compile; the
-        # arithmetic of each stage is the same expression as written out, so the numbers are too
-        nout = nst + len(obs)
-        L.append(f"    a = b = c = d = ({'0.0, ' * nout})")
-        L.append("    for stage in range(4):")
-        for j, (prev, step) in enumerate((("", ""), ("a", "h2"), ("b", "h2"), ("c", "h"))):
-            kw = "if" if j == 0 else ("elif" if j < 3 else "else")
-            L.append(f"        {kw} stage == {j}:" if kw != "else" else "        else:")
-            for i, s_ in enumerate(st):
-                L.append(
-                    f"            x{i} = {s_} + {step} * {prev}[{i}]"
-                    if prev and s_ in live
-                    else f"            x{i} = {s_}"
-                )
-        xs = ", ".join(f"x{i}" for i in range(nst))
-        L.append(f"        kk = {rhs}(p{tabs}, {xs}, {inputs}{H})")
-        for j, name in enumerate("abcd"):
-            kw = "if" if j == 0 else ("elif" if j < 3 else "else")
-            L.append(f"        {kw} stage == {j}:" if kw != "else" else "        else:")
-            L.append(f"            {name} = kk")
-    else:
-        L.append(f"    a = {rhs}(p{tabs}, {', '.join(st)}, {inputs}{H})")
-        for stage, prev, step in (("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
-            args = ", ".join(f"{s} + {step} * {prev}[{i}]" if s in live else s for i, s in enumerate(st))
-            L.append(f"    {stage} = {rhs}(p{tabs}, {args}, {inputs}{H})")
+    L.append(f"    a = {rhs}(p{tabs}, {', '.join(st)}, {inputs}{H})")
+    for stage, prev, step in (("b", "a", "h2"), ("c", "b", "h2"), ("d", "c", "h")):
+        args = ", ".join(f"{s} + {step} * {prev}[{i}]" if s in live else s for i, s in enumerate(st))
+        L.append(f"    {stage} = {rhs}(p{tabs}, {args}, {inputs}{H})")
     out = [f"{s} + h6 * (a[{i}] + 2.0 * (b[{i}] + c[{i}]) + d[{i}])" if s in live else s for i, s in enumerate(st)]
     for refs in d.volumes.values():
         idx = []
