@@ -60,6 +60,7 @@ class Circuit:
 
     @property
     def name(self) -> str:
+        """The circuit's name (``[circuit] name`` of its file)."""
         return self.definition.name
 
     # -- names
@@ -80,12 +81,15 @@ class Circuit:
             ) from None
 
     def has(self, inst: str) -> bool:
+        """Whether the built circuit has the component instance ``inst`` (optional parts may be absent)."""
         return inst in self.comps
 
     def state_index(self, name: str) -> int:
+        """The position of state ``name`` (``instance.state``) in :attr:`state_names`."""
         return self.state_names.index(name)
 
     def table_arrays(self) -> tuple[np.ndarray, ...]:
+        """The array parameters in the kernel's ``TABLES`` order (as the kernel takes them)."""
         return tuple(self.tables[k] for k in self.kernel.TABLES)
 
     def with_values(self, changes: Mapping[str, float]) -> Circuit:
@@ -151,11 +155,15 @@ class Circuit:
         return np.array(out[:n]), dict(zip(k.OBSERVED, out[n:]))
 
     def held_values(self, x: np.ndarray, u: Mapping[str, float] | None = None) -> dict[str, float]:
+        """The held values (``instance.name``) the engine computes at state ``x`` [SI] with
+        inputs ``u`` (by name, as for :meth:`rates`)."""
         k = self.kernel
         out = k.held(self.p, *self.table_arrays(), *map(float, x), *self.input_vector(u))
         return dict(zip(k.HELD, out[: len(k.HELD)]))
 
     def input_vector(self, u: Mapping[str, float] | None) -> list[float]:
+        """The kernel's inputs in ``INPUTS`` order from ``u`` by name [SI] (missing ones 0,
+        ``q_mult`` 1)."""
         u = dict(u or {})
         defaults = {"q_mult": 1.0}
         return [float(u.get(n, defaults.get(n, 0.0))) for n in self.kernel.INPUTS]
@@ -171,6 +179,7 @@ class Circuit:
         return y
 
     def zero_state(self) -> np.ndarray:
+        """A state vector of zeros, one entry per state in :attr:`state_names`."""
         return np.zeros(len(self.state_names))
 
     def time_constants(self) -> list[float]:
@@ -250,7 +259,8 @@ def build(
 ) -> Circuit:
     """Bind ``definition`` to ``pset`` and ``scenario``; generate and compile its kernel.
 
-    ``frozen``: parts whose states are held (added to the file's); ``replace``: instance ->
+    ``friction``: the friction model (``"exact"`` or ``"tanh"``; default the scenario's, else
+    exact); ``frozen``: parts whose states are held (added to the file's); ``replace``: instance ->
     another component type with the same outputs (a prescribed flow for the pump);
     ``actuators``: extra actuator bindings.
     """
@@ -263,11 +273,11 @@ def build(
     comps = {name: types[t](opts) for name, t in active.items()}
     # drop the connections and terms of absent parts, and inputs a replacement does not have
     conns = []
-    for c in d.connections:
-        src = tuple(s for s in c.sources if s[0] in comps and comps[s[0]].port(s[1]) is not None)
-        dst = tuple(t for t in c.targets if t[0] in comps and comps[t[0]].port(t[1]) is not None)
+    for conn in d.connections:
+        src = tuple(s for s in conn.sources if s[0] in comps and comps[s[0]].port(s[1]) is not None)
+        dst = tuple(t for t in conn.targets if t[0] in comps and comps[t[0]].port(t[1]) is not None)
         if src and dst:
-            conns.append(Connection(src, dst, c.text))
+            conns.append(Connection(src, dst, conn.text))
     acts = {k: v for k, v in {**d.actuators, **dict(actuators or {})}.items() if v.split(".")[0] in comps}
     fz = frozenset(f for f in tuple(d.frozen) + tuple(frozen) if f in comps)
     dd = CircuitDef(
@@ -289,6 +299,7 @@ def build(
     tables: dict[str, np.ndarray] = {}
     for name, comp in comps.items():
         inst = d.instance(name)
+        assert inst is not None  # comps holds d's active instances
         v = {}
         for prm in comp.params:
             key = inst.params.get(prm.name, prm.key)
@@ -312,7 +323,7 @@ def build(
     units = tuple(s.unit for comp in comps.values() for s in comp.states)
     c = Circuit(dd, comps, values, p, names, tables, states, units, fz, fr, acts)
     # the generated source depends only on the structure and the build's choices: generate once
-    key = (
+    kernel_key = (
         d.origin,
         repr((dd.connections, dd.sensors, dd.ripple, dd.record, dd.volumes)),
         tuple(active.items()),
@@ -322,9 +333,9 @@ def build(
         names,
         tuple((n, tuple(e.fn for e in comp.equations + comp.held)) for n, comp in comps.items()),
     )
-    if key not in _KERNELS:
-        _KERNELS[key] = codegen.compile_circuit(c)
-    c.source, c.kernel = _KERNELS[key]
+    if kernel_key not in _KERNELS:
+        _KERNELS[kernel_key] = codegen.compile_circuit(c)
+    c.source, c.kernel = _KERNELS[kernel_key]
     return c
 
 

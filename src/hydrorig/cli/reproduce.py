@@ -78,8 +78,8 @@ def reproduce_cmd(
                 describe=lambda d: bar.update(task, description=d),
             )
     t = Table(title=f"claims judged (rule: see report.html); {res.wall_s:.1f} s")
-    for c in ("parameter set", "yes", "partly", "no", "experiments failed"):
-        t.add_column(c)
+    for col in ("parameter set", "yes", "partly", "no", "experiments failed"):
+        t.add_column(col)
     for s in res.sets:
         c = res.counts(s)
         t.add_row(s, str(c["yes"]), str(c["partly"]), str(c["no"]), ", ".join(res.failures.get(s, {})) or "none")

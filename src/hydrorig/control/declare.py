@@ -47,7 +47,7 @@ ROLES = tuple(SIGNALS)
 class Controller:
     role: str
     kind: str
-    doc: str
+    doc: str | None  # the declaring function's docstring (None under python -OO)
     params: tuple[Param, ...]
     states: tuple[str, ...]
     step: Callable
@@ -59,10 +59,12 @@ class Controller:
 
     @property
     def constant_names(self) -> tuple[str, ...]:
+        """The names of its constants: the read parameters, the derived ones, then the fixed ones."""
         return tuple(p.name for p in self.params) + tuple(p.name for p in self.derived) + tuple(self.fixed)
 
     @property
     def args(self) -> tuple[str, ...]:
+        """The argument names of its step function (signals, constants, states, ``dt``)."""
         return Equation(self.step, ()).args
 
 
@@ -89,7 +91,9 @@ _REGISTERED: dict[tuple[str, str], Callable] = {}
 
 
 def register(role: str, kind: str, declare: Callable[[ControllerOptions], Controller]) -> None:
-    """Add a controller kind defined outside the package (a user's module)."""
+    """Add a controller kind defined outside the package (a user's module): ``declare(options)``
+    returns the :class:`Controller` of ``kind`` for ``role`` (``"swash"``, ``"bypass"`` or
+    ``"speed"``, the keys of :data:`SIGNALS`)."""
     if role not in SIGNALS:
         raise ValueError(f"unknown controller role {role!r} (roles: {', '.join(ROLES)})")
     _REGISTERED[(role, kind)] = declare
@@ -113,6 +117,7 @@ def _allow_kind(role: str, kind: str) -> None:
 
 
 def kinds(role: str) -> tuple[str, ...]:
+    """The controller kinds known for ``role`` (shipped and registered), sorted."""
     return tuple(sorted(k for r, k in controller_types() if r == role))
 
 
