@@ -163,3 +163,23 @@ def test_the_circuit_file_names_its_protocol():
                 "standard-step", overrides={"scenario.circuit": "load-sensing", "command.kind": "source-speed"}
             )
         )
+
+
+@pytest.mark.parametrize("name", CIRCUITS)
+def test_a_duty_cycle_from_rest_runs_and_closes(name):
+    """A 20 s ramped profile from rest (0 -> 60 -> 100 -> 20 -> 50 rad/s): the command at rest
+    starts the motor at 1 rad/s (circuit/steady_state.OMEGA_REST); the speed follows and the
+    account closes."""
+    over = {
+        "scenario.circuit": name,
+        "scenario.duration": "20 s",
+        "command.times": ["0 s", "2 s", "6 s", "10 s", "14 s", "18 s"],
+        "command.values": ["0 rad/s", "60 rad/s", "100 rad/s", "100 rad/s", "20 rad/s", "50 rad/s"],
+        "command.interpolation": "linear",
+    }
+    r = hr.simulate("standard-step", overrides=over)
+    w, cmd = r["motor_speed_rad_s"], r["speed_cmd_rad_s"]
+    assert w[0] == pytest.approx(1.0, abs=0.05)
+    assert np.max(np.abs(w - cmd)[1000:]) < 8.0
+    assert abs(w[-1] - 50.0) < 0.5
+    assert abs(r.energy["residual"]) < 0.005 * r.energy["in"]

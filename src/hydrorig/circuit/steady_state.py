@@ -120,6 +120,8 @@ def steady_state_pump(c: Circuit, theta: float) -> SteadyState:
     return SteadyState(theta, pr, 0.0, *_hold(c, theta, pr))
 
 
+#: the slowest speed a solved steady state starts the motor at [rad/s]
+OMEGA_REST = 1.0
 #: typical magnitudes of the states by unit (the scaling of the numerical steady state)
 _TYPICAL = {"Pa": 1e6, "rad/s": 100.0, "rad": 0.1, "m^3/s": 1e-4, "m^3": 1e-6, "1": 0.1, "1/s": 10.0, "A": 1.0}
 
@@ -165,13 +167,17 @@ def _guesses(c: Circuit, omega: float) -> list[tuple[np.ndarray, float]]:
     return out
 
 
-def steady_state_solved(c: Circuit, omega: float, kp: float, ki: float, actuator: str = "source") -> SteadyState:
+def steady_state_solved(
+    c: Circuit, omega: float, kp: float, ki: float, actuator: str = "source", u_rest: float = 0.0
+) -> SteadyState:
     """Steady state at motor speed omega [rad/s] of a circuit whose speed loop drives the
     ``actuator`` input (a metering valve's command, an electric drive's speed command): the
     rates of every state but the motor's shaft angle zero, the motor at omega, the command the
     extra unknown.  Solved by MINPACK's hybrid method on the scaled rates from rough guesses
-    (:func:`_guesses`); where that fails, the circuit is first run to near rest under a continuous PI on the speed
-    error with the loop's own gains (kp, ki) and solved from there."""
+    (:func:`_guesses`); where that fails, the circuit is first run to near rest under a
+    continuous PI on the speed error with the loop's own gains (kp, ki) and solved from there.
+    A command at or below rest starts the motor at ``OMEGA_REST`` (1 rad/s); ``u_rest`` is the
+    loop's lower output limit (kept for callers)."""
     names = c.state_names
     free = [i for i, n in enumerate(names) if n != "motor.angle" and n.split(".")[0] not in c.frozen]
     scale = np.array([_TYPICAL.get(c.state_units[i], 1.0) for i in free])
@@ -181,6 +187,16 @@ def steady_state_solved(c: Circuit, omega: float, kp: float, ki: float, actuator
 
     def rates(x: np.ndarray, u: float) -> np.ndarray:
         return c.rates(x, {actuator: u})[0]
+
+    def result(x: np.ndarray, u: float) -> SteadyState:
+        theta = next((float(x[i]) for i, n in enumerate(names) if n.endswith(".theta")), 0.0)
+        p = float(x[names.index("line.pressure")]) if "line.pressure" in names else 0.0
+        states = tuple((n, float(x[i])) for i, n in enumerate(names))
+        return SteadyState(theta, p, float(x[iw]), 0.0, u, states=states)
+
+    # a motor at rest has no exact steady state here (a closed valve's null leakage or the
+    # pump's leakage flow keeps the pressures moving): it starts turning slowly instead
+    omega = max(omega, OMEGA_REST)
 
     def solve(x1: np.ndarray, u1: float) -> tuple[np.ndarray, float, float]:
         us = max(abs(u1), 1.0)
@@ -212,11 +228,9 @@ def steady_state_solved(c: Circuit, omega: float, kp: float, ki: float, actuator
             dx[ia] = 0.0
             return np.append(dx, ki * e)
 
-        sol = solve_ivp(f_pt, (0.0, 2.0), np.append(x0, u0), method="LSODA", rtol=1e-6, atol=1e-9)
+        sol = solve_ivp(f_pt, (0.0, 2.0), np.append(x0, u0), method="LSODA", rtol=1e-6, atol=1e-9, min_step=1e-9)
         x1 = sol.y[:-1, -1]
         x, u, res = solve(x1, kp * (omega - x1[iw]) + sol.y[-1, -1])
         if res > 1e-6:
             raise RuntimeError(f"circuit {c.name!r}: no steady state at {omega:.4g} rad/s (scaled residual {res:.3g})")
-    theta = next((float(x[i]) for i, n in enumerate(names) if n.endswith(".theta")), 0.0)
-    p = float(x[names.index("line.pressure")]) if "line.pressure" in names else 0.0
-    return SteadyState(theta, p, float(x[iw]), 0.0, u, states=tuple((n, float(x[i])) for i, n in enumerate(names)))
+    return result(x, u)

@@ -67,7 +67,7 @@ def initial_state(c: Circuit, sc: Scenario, proto: Protocol | None = None) -> St
     r0 = sc.command_values[0]
     if proto.speed is not None:  # a circuit's own speed loop: solved from its right-hand side
         b = bind("speed", proto.speed, sc.params, sc)
-        return steady_state_solved(c, r0, b.values["kp"], b.values["ki"])
+        return steady_state_solved(c, r0, b.values["kp"], b.values["ki"], u_rest=b.values["umin"])
     if proto.name in ("speed", "source-speed") and c.has("motor"):
         return steady_state_full(c, r0)
     if proto.name in ("angle", "fixed-angle") and c.has("motor"):
