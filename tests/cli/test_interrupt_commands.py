@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -42,6 +43,21 @@ def warm_cache():
     interrupted while they run their work, not while numba compiles."""
     hr.simulate("pump-step", overrides={"scenario.duration": "0.8 s"})
     hr.simulate("standard-step", overrides={"scenario.duration": "0.3 s", "command.times": ["0 s", "0.1 s"]})
+    # the loops the interrupted commands run (a Ctrl-C that lands in LLVM's part of a compile
+    # waits for it): the campaign's quick version and the critical-gain search once through
+    with tempfile.TemporaryDirectory() as d:
+        for args in (
+            ["experiment", "run", "constant-load-campaign", "--params", "thesis", "--quick", "--data", "none"],
+            ["tune", "critical-gain", "--out", "kcr.csv"],
+        ):
+            subprocess.run(
+                [sys.executable, "-c", "from hydrorig.cli.main import app; app()", *args, "--out", str(Path(d) / "w")]
+                if args[0] == "experiment"
+                else [sys.executable, "-c", "from hydrorig.cli.main import app; app()", *args],
+                cwd=d,
+                check=True,
+                capture_output=True,
+            )
 
 
 @pytest.fixture(scope="module")
