@@ -26,7 +26,7 @@ from ..claims.targets import (
     metric_of,
     parse_free,
 )
-from .fit import CalibrationResult, Evaluation, Problem, calibrate
+from .fit import CalibrationResult, Diagnostics, Evaluation, Problem, calibrate, check_set
 
 __all__ = [
     "FreeParameter",
@@ -38,6 +38,8 @@ __all__ = [
     "parse_free",
     "Problem",
     "calibrate",
+    "check_set",
+    "Diagnostics",
     "CalibrationError",
     "METRICS",
     "Limit",

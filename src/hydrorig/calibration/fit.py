@@ -15,7 +15,14 @@ The misfit is a weighted sum of squared normalised residuals, one per target:
 
 r is clipped at 3.  The misfit is the weighted mean of r^2 (``loss = "squared"``), or, for
 claims, of 1 for every claim not judged "yes" plus 0.1 r^2 (``loss = "count"``: the fit then
-counts agreements, as the report does, and the residuals only break ties).  The fit runs a global stage (scipy's differential evolution over the
+counts agreements, as the report does, and the residuals only break ties), or
+(``loss = "normalised"``, the default of a targets file) the sum of squared normalised errors of
+the claims' quantities, each over the published scatter or the reading accuracy the targets
+file states (:mod:`hydrorig.calibration.misfit`): continuous in the parameters, never a count.
+After the fit, :mod:`hydrorig.calibration.checks` flags parameters at a bound whose misfit still
+falls beyond it, gives the parameters' correlations from the Jacobian at the optimum (a pair
+with |r| > 0.9 is one identified combination), and checks the amplifier's limits against the
+thesis's motor data.  The fit runs a global stage (scipy's differential evolution over the
 bounds, evaluations in parallel worker processes) and a local one (least squares on the
 residual vector, trust region within the bounds), reports the misfit before and after, the
 sensitivity of the misfit and of the residuals to each parameter, and writes a parameter
@@ -93,6 +100,8 @@ from ..params import SPECS, ParameterSet
 from ..params import load as load_params
 from ..scenarios import load_scenario
 from ..tuning import calibrate_amplifier_gain
+from .checks import BoundFlag, Check, Correlations, amplifier_check, bound_flags, correlations, jacobian
+from .misfit import R_MISS, check_claims, claim_parts
 
 __all__ = [
     "FreeParameter",
@@ -104,6 +113,9 @@ __all__ = [
     "parse_free",
     "Problem",
     "calibrate",
+    "check_set",
+    "Diagnostics",
+    "weight_of",
     "CalibrationError",
     "METRICS",
 ]
@@ -127,10 +139,15 @@ class Term:
     simulated: str = ""
     basis: str = ""
     loss: str = "squared"
+    parts: tuple[float, ...] = ()  # normalised: the errors of the claim's quantities (calibration.misfit)
+    labels: tuple[str, ...] = ()  # ... and what each is
 
     @property
     def cost(self) -> float:
-        """squared: r^2; count (claims): 1 if not "yes", plus COUNT_LAMBDA min(r, 3)^2."""
+        """squared: r^2; count (claims): 1 if not "yes", plus COUNT_LAMBDA min(r, 3)^2;
+        normalised: the sum of the squared normalised errors of the claim's quantities."""
+        if self.loss == "normalised":
+            return float(sum(p * p for p in self.parts))
         if self.loss == "count" and self.verdict:
             return (0.0 if self.verdict == "yes" else 1.0) + COUNT_LAMBDA * self.residual**2
         return self.residual**2
@@ -149,8 +166,15 @@ class Evaluation:
 
     @property
     def residuals(self) -> np.ndarray:
-        """Residual vector whose sum of squares is the weighted misfit (for least squares)."""
-        return np.array([math.sqrt(t.weight * t.cost) for t in self.terms])
+        """Residual vector whose sum of squares is the weighted misfit (for least squares;
+        normalised terms give one signed entry per quantity, so its Jacobian is continuous)."""
+        out: list[float] = []
+        for t in self.terms:
+            if t.loss == "normalised":
+                out.extend(math.sqrt(t.weight) * p for p in t.parts)
+            else:
+                out.append(math.sqrt(t.weight * t.cost))
+        return np.array(out)
 
     def yes_fraction(self, basis: str | None = None) -> float:
         """The fraction of the claim terms of ``basis`` (None: all) judged "yes"; NaN without any."""
@@ -185,6 +209,15 @@ def _claim_residual(row: Mapping[str, Any]) -> float:
     except (TypeError, ValueError):
         r = 0.0
     return min(R_CLIP, max(level, r if level > 0 or r <= 1.0 else 1.0))
+
+
+def weight_of(spec: TargetSpec, claim_id: str) -> float:
+    """The weight of ``claim_id`` in ``[calibration.weights]``: named exactly, else the first
+    matching glob pattern, else 1."""
+    w = spec.weights.get(claim_id)
+    if w is not None:
+        return w
+    return next((v for k, v in spec.weights.items() if fnmatch.fnmatchcase(claim_id, k)), 1.0)
 
 
 def _experiment_variant(name: str, opts: Mapping[str, Any]):
@@ -234,6 +267,9 @@ class Problem:
         )
         self._claims = None
         self._exps: dict[str, dict] = {}
+        if spec.loss == "normalised" and spec.uses_claims:
+            # every fitted claim needs a continuous quantity and a stated scatter
+            check_claims(spec.origin, [c for c in self.claims() if not self._listed_holdout(c["claim_id"])], spec.sigma)
 
         self.token = uuid.uuid4().hex  # names this problem's copy in a worker process
 
@@ -345,7 +381,8 @@ class Problem:
         if self.spec.uses_claims or (self.spec.limits and split == "fit"):
             for n, e in self.experiments(split).items():
                 try:
-                    outs[n] = run_experiment(e, ps, figures=False, data="none")
+                    # no experiment's metric reads the energy account: skip it (same time series, cheaper)
+                    outs[n] = run_experiment(e, ps, figures=False, data="none", energy=False)
                 except Exception as exc:  # a failed experiment makes its claims "no"
                     fails[n] = f"{type(exc).__name__}: {exc}"
             claims = [c for c in self.claims() if self.in_split(c, split)]
@@ -353,32 +390,88 @@ class Problem:
                 ho = self.holdout_ids()
                 claims = [c for c in claims if c["claim_id"] in ho]
             rows = evaluate_claims(outs, ps.name, claims, fails)
+            by_id = {c["claim_id"]: c for c in claims}
             for r in rows:
-                w = self.spec.weights.get(r["claim_id"], 1.0)
-                terms.append(
-                    Term(r["claim_id"], _claim_residual(r), w, r["verdict"], r["simulated"], r["basis"], self.spec.loss)
-                )
+                w = weight_of(self.spec, r["claim_id"])
+                if self.spec.loss == "normalised":
+                    lp = claim_parts(outs, by_id[r["claim_id"]], self.spec.sigma, fails)
+                    parts = tuple(x for _, x in lp)
+                    terms.append(
+                        Term(
+                            r["claim_id"],
+                            math.sqrt(sum(x * x for x in parts)),
+                            w,
+                            r["verdict"],
+                            r["simulated"],
+                            r["basis"],
+                            "normalised",
+                            parts,
+                            tuple(lab for lab, _ in lp),
+                        )
+                    )
+                else:
+                    terms.append(
+                        Term(
+                            r["claim_id"],
+                            _claim_residual(r),
+                            w,
+                            r["verdict"],
+                            r["simulated"],
+                            r["basis"],
+                            self.spec.loss,
+                        )
+                    )
                 counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
         if split == "fit":
             for mt in self.spec.metrics:
-                terms.append(Term(mt.name, mt.residual(self._metric(mt, ps)), mt.weight, "", ""))
+                r_m = mt.residual(self._metric(mt, ps))
+                if self.spec.loss == "normalised":
+                    terms.append(Term(mt.name, r_m, mt.weight, "", "", "", "normalised", (r_m,), (mt.name,)))
+                else:
+                    terms.append(Term(mt.name, r_m, mt.weight, "", ""))
             for lim in self.spec.limits:
                 o = outs.get(lim.experiment)
                 over = 0
+                excess: list[float] = []
                 for name in lim.series:
                     ser = None if o is None else o.series.get(name)
                     y = np.asarray(ser.y, float) if ser is not None else np.array([math.inf])
                     over += int(np.sum(~(np.nan_to_num(y, nan=math.inf) <= lim.max)))
-                # cost = weight per point over the limit (residual sqrt(n), so r^2 = n)
-                terms.append(Term(lim.name, math.sqrt(over), lim.weight, "", f"{over} point(s) over"))
+                    excess.extend(
+                        float(min(R_MISS, max(0.0, v - lim.max) / max(abs(lim.max), 1e-12)))
+                        if math.isfinite(v)
+                        else R_MISS
+                        for v in y
+                    )
+                if self.spec.loss == "normalised":
+                    # continuous: each point's excess over the limit, as a fraction of the limit
+                    ex = tuple(excess)
+                    terms.append(
+                        Term(
+                            lim.name,
+                            math.sqrt(sum(x * x for x in ex)),
+                            lim.weight,
+                            "",
+                            f"{over} point(s) over",
+                            "",
+                            "normalised",
+                            ex,
+                            tuple(f"{lim.name}#{k}" for k in range(len(ex))),
+                        )
+                    )
+                else:
+                    # cost = weight per point over the limit (residual sqrt(n), so r^2 = n)
+                    terms.append(Term(lim.name, math.sqrt(over), lim.weight, "", f"{over} point(s) over"))
         wsum = sum(t.weight for t in terms) or 1.0
-        mis = sum(t.weight * t.cost for t in terms) / wsum
+        mis = sum(t.weight * t.cost for t in terms)
+        if self.spec.loss != "normalised":  # normalised: a sum (chi-square); the others a weighted mean
+            mis /= wsum
         return Evaluation(mis, terms, counts, rows, time.perf_counter() - t0)
 
     def _metric(self, mt: MetricTarget, ps: ParameterSet) -> float:
         try:
             sc = load_scenario(mt.scenario, dict(mt.keys), params=ps)
-            return metric_of(simulate(sc), mt)
+            return metric_of(simulate(sc, energy=False), mt)
         except (SimulationError, ValueError):
             return math.nan
 
@@ -407,6 +500,10 @@ def _eval_split(problem: Problem, u, split: str) -> Evaluation:
     return _worker_problem(problem).evaluate(np.asarray(u, float), split)
 
 
+def _eval_pset(problem: Problem, pset: ParameterSet, split: str) -> Evaluation:
+    return _worker_problem(problem).evaluate([], split, pset=pset)
+
+
 # what an evaluation imports: loaded once in the fork server of the local pool
 PRELOAD = (
     "hydrorig.calibration.fit",
@@ -426,6 +523,8 @@ class _Pool:
         self.progress = progress
         self.count = 0
         self.best = math.inf
+        self.t0 = time.perf_counter()
+        self.history: list[tuple[int, float, float]] = []  # (evaluations, seconds, best misfit so far)
         self.ex = LocalPool(self.workers, preload=PRELOAD).start() if self.workers > 1 else SerialExecutor()
 
     def _run(self, jobs, on_done=None):
@@ -437,6 +536,7 @@ class _Pool:
                 self.count += 1
                 if o.ok:
                     self.best = min(self.best, o.value.misfit)
+                self.history.append((self.count, time.perf_counter() - self.t0, self.best))
                 if self.progress:
                     self.progress(1, self.best)
 
@@ -445,6 +545,15 @@ class _Pool:
 
     def map_misfit(self, fn, us):  # the ``workers=`` callable of differential_evolution
         return [e.misfit for e in self.map_eval(list(us))]
+
+    def on_set(self, pset: ParameterSet, split: str = "fit") -> Evaluation:
+        """The ``split``'s evaluation of ``pset`` as given, in a worker (whose circuits are compiled)."""
+        o = self._run([Job(_eval_pset, pset, split)])[0]
+        if not o.ok:
+            raise CalibrationError(
+                self.problem.spec.origin, split, f"the evaluation of {pset.name} failed: {o.error}", "a set that runs"
+            )
+        return o.value
 
     def split(self, u, split: str) -> Evaluation:
         o = self._run([Job(_eval_split, np.asarray(u, float), split)])[0]
@@ -459,6 +568,21 @@ class _Pool:
 
     def close(self):
         self.ex.close()
+
+
+def _stagnation(pool: _Pool, generations: int) -> Callable[..., bool]:
+    """A differential-evolution callback that ends the global stage once the best misfit has
+    improved by less than 0.1 % over ``generations`` generations (0: never)."""
+    best: list[float] = []
+
+    def cb(*_args, **_kw) -> bool:
+        best.append(pool.best)
+        if generations <= 0 or len(best) <= generations:
+            return False
+        old, new = best[-1 - generations], best[-1]
+        return bool(math.isfinite(new) and old - new <= 1e-3 * abs(new))
+
+    return cb
 
 
 def _misfit(u) -> float:  # differential_evolution's objective; the evaluations go through _Pool.map_misfit
@@ -478,6 +602,28 @@ class Sensitivity:
 
 
 @dataclass
+class Diagnostics:
+    """What the fitted values mean (:mod:`hydrorig.calibration.checks`): the ``flags`` of
+    parameters at a bound, the ``correlations`` at the optimum, the ``amplifier`` check, the
+    Jacobian (residuals x free parameters, unit scale) and the misfit's gradient there."""
+
+    flags: list[BoundFlag]
+    correlations: Correlations
+    amplifier: list[Check]
+    jacobian: np.ndarray
+    gradient: np.ndarray
+
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-friendly copy (without the Jacobian)."""
+        return {
+            "bound_flags": [{**f.__dict__, "text": f.text} for f in self.flags],
+            "correlations": self.correlations.as_dict(),
+            "amplifier_check": [c.__dict__ for c in self.amplifier],
+            "gradient": [float(g) for g in self.gradient],
+        }
+
+
+@dataclass
 class CalibrationResult:
     problem: Problem
     u: np.ndarray
@@ -493,6 +639,13 @@ class CalibrationResult:
     date: str = field(default_factory=lambda: _dt.date.today().isoformat())
     literal: Evaluation | None = None  # the base set itself (no deviation), fit split
     holdout_literal: Evaluation | None = None  # ... and held-out split
+    diagnostics: Diagnostics | None = None  # bound flags, correlations, amplifier check
+    history: list[tuple[int, float, float]] = field(default_factory=list)  # (evaluations, s, best misfit)
+
+    @property
+    def rate(self) -> float:
+        """Evaluations per second over the whole calibration."""
+        return self.evaluations / self.seconds if self.seconds > 0 else math.nan
 
     def values(self) -> dict[str, float]:
         """The fitted values of the free parameters: key -> SI value."""
@@ -519,6 +672,13 @@ class CalibrationResult:
             "values": self.values(),
             "evaluations": self.evaluations,
             "seconds": self.seconds,
+            "evaluations_per_second": self.rate,
+            "loss": self.problem.spec.loss,
+            "history": [
+                {"evaluations": n, "seconds": round(t, 2), "best": b}
+                for n, t, b in self.history[:: max(1, len(self.history) // 200)]
+            ],
+            "diagnostics": None if self.diagnostics is None else self.diagnostics.as_dict(),
         }
 
     def to_toml(self, name: str, description: str = "", header: str = "") -> str:
@@ -526,6 +686,7 @@ class CalibrationResult:
         p = self.problem
         keys, srcs = [], {}
         sens = {s.key: s for s in self.sensitivities}
+        flags = {fl.key: fl for fl in (self.diagnostics.flags if self.diagnostics else []) if fl.beyond}
         for f in p.free:
             s = sens.get(f.key)
             sn = (
@@ -539,6 +700,11 @@ class CalibrationResult:
                 f"{p.base.display(f.key)} in {p.spec.base} -> {self.pset.display(f.key)}, bound {f.bounds_text}{sn}. "
                 f"Why: {f.why or 'not given'}"
             )
+            if f.key in flags:
+                srcs[f.key] += (
+                    f" AT ITS {'LOWER' if flags[f.key].side == 'lo' else 'UPPER'} BOUND: the misfit still falls beyond "
+                    "it, so this value is the bound's, not a measurement"
+                )
             keys.append(f.key)
         if p.spec.recalibrate_amplifier and "amplifier.gain" not in keys:
             srcs["amplifier.gain"] = (
@@ -574,6 +740,24 @@ class CalibrationResult:
                     for k in ("prediction", None)
                 )
             )
+        if self.diagnostics is not None:
+            d = self.diagnostics
+            for fl in d.flags:
+                if fl.beyond:  # (a parameter at a bound the misfit rises towards is in the summary, not here)
+                    lines.append("# bound: " + fl.text)
+            for ka, kb, r, what in d.correlations.pairs:
+                lines.append(f"# correlated (r = {r:+.2f}): {ka} and {kb} trade; identified: {what}")
+            for c in d.amplifier:
+                lines.append(
+                    f"# amplifier check, {c.name}: {c.value} against {c.against}: {'holds' if c.holds else 'FAILS'}"
+                )
+            if d.correlations.undetermined:
+                lines.append(
+                    "# not determined (the targets do not depend on it): " + ", ".join(d.correlations.undetermined)
+                )
+        lines.append(
+            f"# {self.evaluations} evaluations in {self.seconds:.0f} s ({self.rate:.2f} per second), loss {p.spec.loss}"
+        )
         return "\n".join(lines) + "\n" + text
 
 
@@ -623,6 +807,9 @@ def calibrate(
     ``workers``: processes for the evaluations (default: the cores, at most 2 on CI machines
     is what the thesis campaign needs); ``progress(n, best)`` is called after each evaluation;
     ``on_stage(name, evaluations)`` when a stage begins (for a progress bar's total).
+    ``maxiter``, ``popsize``, ``seed``: the differential evolution's (default: the spec's;
+    ``maxiter=0`` skips the global stage); ``local``: run the least-squares stage (default
+    the spec's); ``start``: the set to start from (default the fixed set).
 
     ``maxiter``, ``popsize`` and ``seed`` override the targets file's settings of the global
     stage; ``start`` is the set the fit starts from (default: the base with the held deviations).
@@ -662,6 +849,7 @@ def calibrate(
                 tol=1e-6,
                 mutation=(0.5, 1.0),
                 recombination=0.7,
+                callback=_stagnation(pool, spec.stall),
             )
             stages.append({"stage": "global", "misfit": float(res.fun), "evaluations": int(res.nfev)})
             if res.fun < best.misfit:
@@ -672,17 +860,31 @@ def calibrate(
                 on_stage("local (least squares)", 12 * (n + 1))
             cache: dict[tuple, Evaluation] = {}
 
+            size = best.residuals.size
+
+            def _r(ev: Evaluation) -> np.ndarray:
+                r = ev.residuals
+                return r if r.size == size else np.full(size, R_CLIP)
+
             def resid(u):
                 key = tuple(np.round(u, 10))
                 if key not in cache:
                     cache[key] = pool.map_eval([u])[0]
-                ev = cache[key]
-                r = ev.residuals
-                return r if r.size == best.residuals.size else np.full(best.residuals.size, R_CLIP)
+                return _r(cache[key])
 
-            ls = least_squares(
-                resid, best_u, bounds=(0.0, 1.0), diff_step=0.03, max_nfev=10 * (n + 1), method="trf", x_scale=1.0
-            )
+            # the Jacobian by forward differences, its n evaluations in one batch (in parallel)
+            h = 0.01 if spec.loss == "normalised" else 0.03
+
+            def jac(u):
+                r0 = resid(u)
+                steps = [h if x + h <= 1.0 else -h for x in u]
+                trials = [np.where(np.arange(n) == i, u[i] + st, u) for i, st in enumerate(steps)]
+                todo = [v for v in trials if tuple(np.round(v, 10)) not in cache]
+                for v, e in zip(todo, pool.map_eval(todo) if todo else []):
+                    cache[tuple(np.round(v, 10))] = e
+                return np.column_stack([(resid(v) - r0) / st for v, st in zip(trials, steps)])
+
+            ls = least_squares(resid, best_u, jac=jac, bounds=(0.0, 1.0), max_nfev=12, method="trf", x_scale=1.0)
             ev = pool.map_eval([ls.x])[0]
             stages.append({"stage": "local", "misfit": float(ev.misfit), "evaluations": int(ls.nfev)})
             if ev.misfit < best.misfit:
@@ -690,14 +892,17 @@ def calibrate(
         if on_stage:
             on_stage("sensitivities", 2 * n)
         sens = _sensitivities(pool, problem, np.asarray(best_u, float), best)
+        if on_stage:
+            on_stage("Jacobian (bounds, correlations)", n)
+        diag = _diagnose(pool, problem, np.asarray(best_u, float), best)
         ho_b = ho_a = ho_l = None
-        lit = problem.evaluate([], "fit", pset=problem.base) if start is not None or spec.fixed else before
+        lit = pool.on_set(problem.base, "fit") if start is not None or spec.fixed else before
         if problem.holdout_ids():
             if on_stage:
                 on_stage("held-out check", 2)
             ho_b = pool.split(u_start, "holdout")
             ho_a = pool.split(best_u, "holdout")
-            ho_l = problem.evaluate([], "holdout", pset=problem.base)
+            ho_l = pool.on_set(problem.base, "holdout")
         pset = problem.pset(best_u, name="calibrated")
         return CalibrationResult(
             problem,
@@ -713,6 +918,49 @@ def calibrate(
             stages,
             literal=lit,
             holdout_literal=ho_l,
+            diagnostics=diag,
+            history=list(pool.history),
         )
+    finally:
+        pool.close()
+
+
+def _diagnose(pool: _Pool, problem: Problem, u: np.ndarray, best: Evaluation) -> Diagnostics:
+    """The Jacobian of the residual vector at the optimum (one batch of inward steps), the bound
+    flags from its one-sided derivatives, the correlations, and the amplifier check."""
+    r0 = best.residuals
+
+    def many(vs):
+        return [e.residuals for e in pool.map_eval(vs)]
+
+    jac = jacobian(many, u, r0)
+    grad = 2.0 * (np.nan_to_num(jac).T @ r0) if jac.size else np.zeros(u.size)
+    keys = [f.key for f in problem.free]
+    pset = problem.pset(u, name="calibrated")
+    flags = bound_flags(
+        keys,
+        u,
+        grad,
+        shown=lambda k, x: next(f.shown(f.from_unit(x)) for f in problem.free if f.key == k),
+        bounds=[(f.shown(f.lo), f.shown(f.hi)) for f in problem.free],
+    )
+    corr = correlations(keys, jac, pset, at_bound=[f.key for f in flags if f.beyond])
+    return Diagnostics(flags, corr, amplifier_check(pset), jac, grad)
+
+
+def check_set(
+    spec: TargetSpec, pset: ParameterSet, free: Sequence[FreeParameter] | None = None, *, workers: int | None = None
+) -> tuple[Evaluation, Diagnostics]:
+    """The misfit of ``spec``'s targets at the free parameters' values in ``pset`` (no fit), and
+    the diagnostics there (:mod:`hydrorig.calibration.checks`: bound flags from the one-sided
+    derivatives, the correlations from the Jacobian, the amplifier check): n + 1 evaluations.
+    ``free``: the free parameters (default the spec's); ``workers``: processes for the
+    evaluations (default: the cores, at most 2), as for :func:`calibrate`."""
+    problem = Problem(spec, free)
+    u = problem.unit_of(pset)
+    pool = _Pool(problem, workers or min(2, os.cpu_count() or 1), None)
+    try:
+        ev = pool.map_eval([u])[0]
+        return ev, _diagnose(pool, problem, u, ev)
     finally:
         pool.close()

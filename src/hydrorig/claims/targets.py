@@ -14,6 +14,15 @@ calls a claim *fitted* for a set whose sources name the file.  The format::
     exclude = ["F512-*"]                     # not fitted (say why in a comment)
     maxiter = 12                             # global stage (generations)
     popsize = 4                              # population = popsize x number of free parameters
+    stall = 2                                # end it after 2 generations without a 0.1 % gain (0: never)
+    loss = "normalised"                      # (default) sum of squared normalised errors; "count", "squared"
+
+    [calibration.weights]                    # a claim's weight (exact id or glob; default 1)
+    "T33-*" = 0.5
+
+    [sigma]                                  # normalised loss: each fitted claim's scatter, with its source
+    "F38-*" = { abs = 1.0, why = "Figure 3.8 read to +/- 1 ms" }      # in the claim's unit
+    "T31-k*" = { rel = 0.05, why = "Table 3.1: two digits" }           # a fraction of the value
 
     [fixed]                                  # deviations held, not fitted (value and justification)
     "amplifier.voltage_limited" = { value = "yes", why = "..." }
@@ -42,8 +51,9 @@ calls a claim *fitted* for a set whose sources name the file.  The format::
 
 from __future__ import annotations
 
+import fnmatch
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -68,6 +78,9 @@ __all__ = [
     "MetricTarget",
     "metric_of",
     "Limit",
+    "Sigma",
+    "parse_sigma",
+    "sigma_for",
     "TargetSpec",
     "load_targets",
     "find_targets",
@@ -75,7 +88,7 @@ __all__ = [
 
 #: a residual is clipped at this many tolerances
 R_CLIP = 3.0
-LOSSES = ("squared", "count")
+LOSSES = ("squared", "count", "normalised")
 
 
 def find_targets(name: str, pset=None) -> Path | None:
@@ -268,6 +281,55 @@ class Limit:
     weight: float = 5.0
 
 
+# ----------------------------------------------------------------------------- scatter of the published values
+@dataclass(frozen=True)
+class Sigma:
+    """The normalising scatter of the claims matching ``pattern`` (a glob of claim ids) in a
+    normalised fit: ``abs`` in the claim's unit, or ``rel`` (a fraction of the published value,
+    or of a test's threshold); ``why``: where it comes from (the published scatter, or the
+    reading accuracy of the table or figure)."""
+
+    pattern: str
+    abs: float | None = None
+    rel: float | None = None
+    why: str = ""
+
+    def of(self, ref: float) -> float:
+        """sigma in the claim's unit for the published value (or threshold) ``ref``."""
+        if self.abs is not None:
+            return self.abs
+        assert self.rel is not None
+        return self.rel * max(abs(ref), 1e-12)
+
+
+def parse_sigma(where: str, raw: Mapping[str, Any]) -> list[Sigma]:
+    """The ``[sigma]`` table of a targets file (pattern -> ``{abs | rel, why}``); errors name ``where``."""
+    out = []
+    for pat, v in raw.items():
+        if not isinstance(v, Mapping) or ("abs" in v) == ("rel" in v):
+            raise CalibrationError(
+                where, f"sigma.{pat}", "expected { abs = ... } or { rel = ... }, and a why", "one of abs, rel"
+            )
+        if not str(v.get("why", "")).strip():
+            raise CalibrationError(
+                where, f"sigma.{pat}", "a scatter needs its source", 'why = "Figure 3.8 read to ..."'
+            )
+        a = float(v["abs"]) if "abs" in v else None
+        r = float(v["rel"]) if "rel" in v else None
+        if (a is not None and not a > 0) or (r is not None and not r > 0):
+            raise CalibrationError(where, f"sigma.{pat}", "the scatter must be > 0", "a positive number")
+        out.append(Sigma(str(pat), a, r, str(v["why"])))
+    return out
+
+
+def sigma_for(sigmas: Sequence[Sigma], claim_id: str) -> Sigma | None:
+    """The sigma of ``claim_id``: the one named exactly, else the first whose glob matches; None if none."""
+    for s in sigmas:
+        if s.pattern == claim_id:
+            return s
+    return next((s for s in sigmas if fnmatch.fnmatchcase(claim_id, s.pattern)), None)
+
+
 # ----------------------------------------------------------------------------- the target spec
 @dataclass
 class TargetSpec:
@@ -293,6 +355,8 @@ class TargetSpec:
     description: str = ""
     recalibrate_amplifier: bool = False
     loss: str = "squared"
+    sigma: list[Sigma] = field(default_factory=list)
+    stall: int = 0  # end the global stage after this many generations without a 0.1 % gain (0: never)
 
     @property
     def uses_claims(self) -> bool:
@@ -313,6 +377,7 @@ _CAL_KEYS = {
     "weights",
     "recalibrate_amplifier",
     "loss",
+    "stall",
 }
 
 
@@ -324,7 +389,7 @@ def load_targets(path: str | Path) -> TargetSpec:
     label = str(path)
 
     data = read_toml(path, label, "a targets TOML file (docs/calibration.md)", CalibrationError)
-    known = {"calibration", "fixed", "free", "experiments", "holdout", "target", "limit"}
+    known = {"calibration", "fixed", "free", "experiments", "holdout", "target", "limit", "sigma"}
     for k in data:
         if k not in known:
             raise CalibrationError(label, k, "unknown section", "sections: " + ", ".join(sorted(known)))
@@ -343,10 +408,12 @@ def load_targets(path: str | Path) -> TargetSpec:
     spec.local = bool(cal.get("local", True))
     spec.description = str(cal.get("description", ""))
     spec.recalibrate_amplifier = bool(cal.get("recalibrate_amplifier", False))
-    spec.loss = str(cal.get("loss", "squared"))
+    spec.loss = str(cal.get("loss", "normalised"))  # a file's default: the continuous misfit
     if spec.loss not in LOSSES:
         raise CalibrationError(label, "calibration.loss", f"unknown loss {spec.loss!r}", "one of " + ", ".join(LOSSES))
     spec.weights = {str(k): float(v) for k, v in (cal.get("weights") or {}).items()}
+    spec.sigma = parse_sigma(label, data.get("sigma") or {})
+    spec.stall = int(cal.get("stall", 0))
     for key, raw in (data.get("fixed") or {}).items():
         if key not in SPECS:
             _si(f"{label} [fixed]", key, 0.0)

@@ -11,6 +11,7 @@ the claims agreement before and after (fitted and held-out), and writes the set.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Optional
 
@@ -23,8 +24,8 @@ from .common import cli_command, console, progress, user_errors
 
 
 @cli_command(
-    {"out": "file", "report": "file"},
-    examples={"out": "calibrated.toml", "report": "summary.json"},
+    {"out": "file", "report": "file", "leave_one_out": "file"},
+    examples={"out": "calibrated.toml", "report": "summary.json", "leave_one_out": "loo.csv"},
     interrupted="the calibration stopped; {out} was not written; rerun the same command (a smaller --maxiter or "
     "--popsize runs shorter)",
 )
@@ -36,8 +37,11 @@ def calibrate_cmd(
         help="KEY\\[lo:hi] free parameter, repeatable, e.g. "
         "'fluid.bulk_modulus\\[0.5 GPa:1.45 GPa]' (log scale: 'KEY\\[log:lo:hi]')",
     ),
-    out: Path = typer.Option(
-        ..., "--out", "-o", help="parameter-set TOML file to write (one file; an existing folder is refused)"
+    out: Optional[Path] = typer.Option(
+        None,
+        "--out",
+        "-o",
+        help="parameter-set TOML file to write (one file; an existing folder is refused); required unless --check",
     ),
     name: str = typer.Option("", help="\\[meta] name of the set (default: the file's stem)"),
     workers: int = typer.Option(0, "--workers", "-j", help="worker processes (0: the cores, at most 2)"),
@@ -48,6 +52,21 @@ def calibrate_cmd(
     start: Optional[str] = typer.Option(None, help="start from this set's values of the free parameters"),
     report: Optional[Path] = typer.Option(
         None, "--report", help="also write a JSON summary to this file (one file; an existing folder is refused)"
+    ),
+    leave_one_out: Optional[Path] = typer.Option(
+        None,
+        "--leave-one-out",
+        help="after the fit, refit once per experiment without its claims and write the table of their "
+        "prediction scores to this CSV file (many fits: see --loo-maxiter)",
+    ),
+    loo_maxiter: Optional[int] = typer.Option(
+        None, "--loo-maxiter", help="generations of each leave-one-out fit (default: as the full fit)"
+    ),
+    check: Optional[str] = typer.Option(
+        None,
+        "--check",
+        help="no fit: the misfit and the diagnostics (bound flags, correlations, amplifier check) at this "
+        "set's values of the free parameters",
     ),
 ) -> None:
     """Fit free parameters to targets (global then local stage, parallel evaluations); write the set."""
@@ -64,6 +83,14 @@ def calibrate_cmd(
                 fp if not old or fp.why else type(fp)(fp.key, fp.lo, fp.hi, old.why, fp.log)
             ]
         start_set = load_params(start) if start else None
+        if check is not None:
+            checked = load_params(check)
+            _check(spec, frees, checked, workers, report)
+            if leave_one_out is not None:  # the checked set is the full fit of the table (not refitted)
+                _loo(spec, frees, None, leave_one_out, workers, loo_maxiter, popsize, seed, not no_local, None, checked)
+            return
+        if out is None:
+            raise typer.BadParameter("--out SET.toml is required (unless --check SET)", param_hint="--out")
         res = _run(spec, frees, workers, maxiter, popsize, seed, not no_local, start_set)
         stem = name or out.stem
         header = ""
@@ -73,11 +100,7 @@ def calibrate_cmd(
             for ln in out.read_text().splitlines():
                 if not ln.startswith("#"):
                     break
-                if (
-                    ln.startswith("# calibrated with hydrorig calibrate")
-                    or ln.startswith("# misfit")
-                    or ln.startswith("# held out")
-                ):
+                if ln.startswith(_WRITTEN):  # the lines the calibration writes: replaced, not kept
                     continue
                 lines.append(ln)
             header = "\n".join(lines)
@@ -92,6 +115,109 @@ def calibrate_cmd(
     if report is not None:
         atomic_write_text(report, json.dumps(res.summary(), indent=2, default=str))
         console.print(f"wrote {report}")
+    if leave_one_out is not None:
+        _loo(spec, frees, res, leave_one_out, workers, loo_maxiter, popsize, seed, not no_local, start_set)
+
+
+def _check(spec, frees, pset, workers, report) -> None:
+    from ..calibration import check_set
+
+    ev, d = check_set(spec, pset, frees, workers=workers or None)
+    console.print(f"{pset.name}: misfit {ev.misfit:.4g} ({spec.loss}) of {Path(spec.origin).name}'s targets")
+    _print_diagnostics(d)
+    if report is not None:
+        atomic_write_text(
+            report,
+            json.dumps(
+                {
+                    "set": pset.name,
+                    "targets": spec.origin,
+                    "loss": spec.loss,
+                    "misfit": ev.misfit,
+                    "diagnostics": d.as_dict(),
+                },
+                indent=2,
+                default=str,
+            ),
+        )
+        console.print(f"wrote {report}")
+
+
+def _print_diagnostics(d) -> None:
+    for fl in d.flags:
+        console.print(("[bold red]bound flag[/]: " if fl.beyond else "at a bound: ") + fl.text)
+    if not d.flags:
+        console.print("no fitted parameter at a bound")
+    for ka, kb, r, what in d.correlations.pairs:
+        console.print(f"correlated (r = {r:+.2f}): {ka} and {kb} trade; identified: {what}")
+    if d.correlations.undetermined:
+        console.print("not determined by the targets: " + ", ".join(d.correlations.undetermined))
+    if d.correlations.at_bound:
+        console.print("left out of the correlations (held by a bound): " + ", ".join(d.correlations.at_bound))
+    for c in d.amplifier:
+        console.print(
+            f"amplifier check, {c.name}: {c.value} against {c.against}: {'holds' if c.holds else 'FAILS'}; {c.text}"
+        )
+
+
+def _loo(spec, frees, full, path, workers, maxiter, popsize, seed, local, start, full_set=None) -> None:
+    from ..calibration.loo import leave_one_out, write_loo_csv
+
+    with progress() as bar:
+        task = {"id": None}
+
+        def on_stage(name, total):
+            if name.startswith("without"):
+                console.print(f"leave one out: {name}")
+            if task["id"] is not None:
+                bar.update(task["id"], completed=bar.tasks[task["id"]].total)
+            task["id"] = bar.add_task(name, total=max(total, 1))
+
+        def on_eval(n, best):
+            if task["id"] is not None:
+                bar.update(task["id"], advance=n)
+
+        _, rows = leave_one_out(
+            spec,
+            frees,
+            full=full,
+            full_set=full_set,
+            workers=workers or None,
+            maxiter=maxiter,
+            popsize=popsize,
+            seed=seed,
+            local=local,
+            start=start,
+            progress=on_eval,
+            on_stage=on_stage,
+        )
+    t = Table(title="leave one experiment out: its claims predicted (fit without them) and fitted ('yes' / judged)")
+    for c in ("experiment", "predicted", "misfit", "fitted", "misfit", "moved most"):
+        t.add_column(c)
+    for r in rows:
+        t.add_row(
+            r.experiment,
+            f"{r.predicted[0]}/{r.predicted[1]}",
+            f"{r.predicted_misfit:.4g}",
+            f"{r.fitted[0]}/{r.fitted[1]}",
+            f"{r.fitted_misfit:.4g}",
+            "; ".join(f"{k} {a} -> {b}" for k, a, b, _ in r.moved),
+        )
+    console.print(t)
+    write_loo_csv(path, rows)
+    console.print(f"wrote {path}")
+
+
+#: the comment lines a calibration writes above ``[meta]`` (replaced when the file is rewritten)
+_WRITTEN = (
+    "# calibrated with hydrorig calibrate",
+    "# misfit",
+    "# held out",
+    "# bound:",
+    "# correlated",
+    "# not determined",
+    "# amplifier check",
+)
 
 
 def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
@@ -105,12 +231,17 @@ def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
                 bar.update(task["id"], completed=bar.tasks[task["id"]].total)
             task["id"] = bar.add_task(name, total=total)
 
+        t0 = time.perf_counter()
+        count = {"n": 0}
+
         def on_eval(n, best):
+            count["n"] += n
+            rate = count["n"] / max(time.perf_counter() - t0, 1e-9)
             if task["id"] is not None:
                 bar.update(
                     task["id"],
                     advance=n,
-                    description=f"{bar.tasks[task['id']].description.split(' [')[0]} [best {best:.4g}]",
+                    description=f"{bar.tasks[task['id']].description.split(' [')[0]} [best {best:.4g}, {rate:.2f} eval/s]",
                 )
 
         return calibrate(
@@ -125,6 +256,12 @@ def _run(spec, frees, workers, maxiter, popsize, seed, local, start):
             progress=on_eval,
             on_stage=on_stage,
         )
+
+
+def _history_text(history, n: int = 8) -> str:
+    """The best misfit at ``n`` points of the calibration (evaluations: misfit)."""
+    idx = sorted({int(round(k * (len(history) - 1) / max(n - 1, 1))) for k in range(n)})
+    return ", ".join(f"{history[i][0]}: {history[i][2]:.4g}" for i in idx)
 
 
 def _print(res) -> None:
@@ -167,6 +304,11 @@ def _print(res) -> None:
         f"{res.evaluations} evaluations in {res.seconds:.0f} s; stages: "
         + ", ".join(f"{s['stage']} {s['misfit']:.4g}" for s in res.stages)
     )
+    if res.history:
+        console.print("misfit history (best so far): " + _history_text(res.history))
+    console.print(f"{res.rate:.2f} evaluations per second")
+    if res.diagnostics is not None:
+        _print_diagnostics(res.diagnostics)
     worst = sorted(a.terms, key=lambda x: -x.weight * x.residual**2)[:8]
     if worst:
         console.print(

@@ -175,9 +175,11 @@ class Context:
         figures: bool = True,
         advance: Callable[[int], None] | None = None,
         executor: Any = None,
+        energy: bool = True,
     ):
         self.exp = exp
         self.executor = executor
+        self.energy = energy  # False: the runs skip the energy account (a calibration's metrics need none)
         self.pset = pset
         self.out = Path(out) if out is not None else None
         self.data = data
@@ -208,6 +210,7 @@ class Context:
     def simulate(self, sc, tag: str | None = None, **kw):
         """Run ``sc``; a :class:`~hydrorig.SimulationError` is recorded and gives None."""
         self.outcome.runs += 1
+        kw.setdefault("energy", self.energy)
         try:
             r = simulate(sc, **kw)
         except SimulationError as exc:
@@ -221,7 +224,7 @@ class Context:
         on this context's executor: this process by default); ``[(result or None, error or None)]``
         in order, recorded as :meth:`simulate` records one run."""
         runs = list(runs)
-        outs = run_many([Job(_simulate_job, sc) for sc, _ in runs], executor=self.executor)
+        outs = run_many([Job(_simulate_job, sc, self.energy) for sc, _ in runs], executor=self.executor)
         got = []
         for (sc, tag), o in zip(runs, outs):
             self.outcome.runs += 1
@@ -285,11 +288,11 @@ class Context:
         return self.outcome
 
 
-def _simulate_job(sc):
-    """A run of :meth:`Context.simulate_many` (in a worker or here): (result, None) or (None, the
-    :class:`~hydrorig.SimulationError`'s message)."""
+def _simulate_job(sc, energy: bool = True):
+    """A run of :meth:`Context.simulate_many` (in a worker or here; ``energy``: integrate the
+    energy account): (result, None) or (None, the :class:`~hydrorig.SimulationError`'s message)."""
     try:
-        return simulate(sc), None
+        return simulate(sc, energy=energy), None
     except SimulationError as exc:
         return None, str(exc)
 

@@ -36,6 +36,7 @@ def run_experiment(
     figures: bool = True,
     advance: Callable[[int], None] | None = None,
     executor=None,
+    energy: bool = True,
 ) -> ExperimentResult:
     """Run ``exp`` (a loaded experiment, a shipped name or a TOML path) on ``params`` (a set name,
     a TOML path or a :class:`~hydrorig.ParameterSet`; default ``"thesis-calibrated"``, the set
@@ -48,6 +49,8 @@ def run_experiment(
     runs progress (for a progress bar; :func:`plan_steps` gives the total).  ``executor``: where
     the procedure's independent runs go (:func:`hydrorig.batch.run_many`'s argument: None, this
     process (default); a worker count, a :class:`~hydrorig.batch.LocalPool` or a Dask address).
+    ``energy=False``: the runs skip the energy account (the time series are bit for bit the same;
+    efficiencies are then not computed), for calibrations that need none.
     """
     data_formats(data)
     e = _resolve(exp, quick)
@@ -55,6 +58,6 @@ def run_experiment(
     out_p = Path(out) if out is not None else None
     if out_p is not None:
         out_p.mkdir(parents=True, exist_ok=True)
-    ctx = Context(e, pset, out_p, data=data, figures=figures, advance=advance, executor=executor)
+    ctx = Context(e, pset, out_p, data=data, figures=figures, advance=advance, executor=executor, energy=energy)
     PROCEDURES[e.procedure].run(ctx)
     return ctx.finish()

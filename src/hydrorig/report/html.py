@@ -27,6 +27,7 @@ from ..params import SPECS
 from ..params import load as load_params
 from ..plotting.plots import read_meta
 from ..scenarios import make_scenario
+from .calibration import calibration_context
 from .targets import judge_targets
 
 __all__ = [
@@ -552,6 +553,7 @@ def report_context(res, claims: list[dict], report_dir: Path) -> dict:
         "claims_csv": _rel(claims_csv, report_dir),
         "n_figures": sum(len(r["cells"]) for ch in chapters for e in ch["experiments"] for r in e["figures"]),
         "study": study_link(report_dir),
+        "calibration": calibration_context(res),
     }
 
 
