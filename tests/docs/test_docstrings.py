@@ -7,8 +7,9 @@ is a number, say its unit: SI or a unit in brackets, e.g. ``[Pa]``, or a unit na
 A class's docstring must exist, and so must those of its public methods.
 
 ``KNOWN_GAPS`` lists what does not meet this yet, as ``package.name`` or
-``package.name.method``: empty it by writing the docstrings; the test warns about an entry
-that has been fixed, so that it can be deleted.
+``package.name.method`` (empty now: every public name is documented; keep it so by writing the
+docstring with the code); the test warns about an entry that has been fixed, so that it can be
+deleted.
 """
 
 from __future__ import annotations
@@ -20,88 +21,7 @@ import warnings
 
 import hydrorig.docs as d
 
-KNOWN_GAPS: tuple[str, ...] = (
-    "hydrorig.ParameterSet.get",
-    "hydrorig.Result.columns",
-    "hydrorig.Result.t",
-    "hydrorig.Result.table",
-    "hydrorig.batch.Outcome.ok",
-    "hydrorig.batch.auto_chunk",
-    "hydrorig.batch.executor_for",
-    "hydrorig.circuit.Circuit.has",
-    "hydrorig.circuit.Circuit.held_values",
-    "hydrorig.circuit.Circuit.input_vector",
-    "hydrorig.circuit.Circuit.name",
-    "hydrorig.circuit.Circuit.state_index",
-    "hydrorig.circuit.Circuit.table_arrays",
-    "hydrorig.circuit.Circuit.zero_state",
-    "hydrorig.circuit.CircuitDef.instance",
-    "hydrorig.circuit.build",
-    "hydrorig.circuit.load_circuit",
-    "hydrorig.circuit.shipped_circuits",
-    "hydrorig.control.Controller.args",
-    "hydrorig.control.Controller.constant_names",
-    "hydrorig.control.angle_for_speed",
-    "hydrorig.control.kinds",
-    "hydrorig.control.register",
-    "hydrorig.control.scheduled_gains",
-    "hydrorig.experiments.Context.advance",
-    "hydrorig.experiments.Context.finish",
-    "hydrorig.experiments.Context.note",
-    "hydrorig.experiments.Context.row",
-    "hydrorig.experiments.Context.scalar",
-    "hydrorig.experiments.Context.series",
-    "hydrorig.experiments.Experiment.figures",
-    "hydrorig.experiments.Experiment.get",
-    "hydrorig.experiments.Experiment.point_label",
-    "hydrorig.experiments.Experiment.repeats",
-    "hydrorig.experiments.load_experiment",
-    "hydrorig.experiments.plan_steps",
-    "hydrorig.identify.Estimate.contains",
-    "hydrorig.identify.Estimate.from_fit",
-    "hydrorig.identify.Estimate.shown",
-    "hydrorig.identify.Estimate.text",
-    "hydrorig.identify.Identification.source_of",
-    "hydrorig.identify.Identification.summary_rows",
-    "hydrorig.identify.Identification.value",
-    "hydrorig.identify.Identification.write",
-    "hydrorig.identify.Measurement.measure",
-    "hydrorig.identify.Measurement.with_",
-    "hydrorig.identify.SensorCalibration.describe",
-    "hydrorig.identify.fragment_overrides",
-    "hydrorig.identify.friction_test",
-    "hydrorig.identify.identify_motor_friction",
-    "hydrorig.identify.identify_pressure_torque",
-    "hydrorig.identify.identify_sensor",
-    "hydrorig.identify.motor_friction_test",
-    "hydrorig.identify.pressure_torque_test",
-    "hydrorig.identify.sensor_calibration_test",
-    "hydrorig.identify.sensor_fragment",
-    "hydrorig.load_params",
-    "hydrorig.load_scenario",
-    "hydrorig.params.Spec.display_unit",
-    "hydrorig.params.Spec.numeric",
-    "hydrorig.scenarios.build_scenario",
-    "hydrorig.schema.check_relations",
-    "hydrorig.schema.flatten_keys",
-    "hydrorig.schema.max_motor_speed",
-    "hydrorig.schema.read_bool",
-    "hydrorig.schema.read_toml",
-    "hydrorig.schema.shown",
-    "hydrorig.schema.suggest",
-    "hydrorig.shipped_scenarios",
-    "hydrorig.sweep.MetricSpec.fingerprint",
-    "hydrorig.sweep.SweepSpec.context",
-    "hydrorig.sweep.SweepSpec.input_keys",
-    "hydrorig.sweep.SweepSpec.key_infos",
-    "hydrorig.sweep.SweepSpec.n_runs",
-    "hydrorig.sweep.auto_batch",
-    "hydrorig.sweep.evaluate",
-    "hydrorig.sweep.execute_sweep",
-    "hydrorig.sweep.load_sweep",
-    "hydrorig.sweep.run_id",
-    "hydrorig.sweep.shipped_path",
-)
+KNOWN_GAPS: tuple[str, ...] = ()
 
 UNIT_HINT = re.compile(
     r"\[[^\]]*\]|\bSI\b|\bunits?\b|\b(s|ms|Pa|MPa|bar|rad|deg|Hz|V|A|N\s?m|m\^3|l/min|rad/s|"

@@ -265,7 +265,7 @@ class Problem:
             {k: {"value": v["value"], "source": v["why"]} for k, v in spec.fixed.items()},
             where=f"{spec.origin} [fixed]",
         )
-        self._claims = None
+        self._claims: list[dict] | None = None
         self._exps: dict[str, dict] = {}
         if spec.loss == "normalised" and spec.uses_claims:
             # every fitted claim needs a continuous quantity and a stated scatter
@@ -274,7 +274,7 @@ class Problem:
         self.token = uuid.uuid4().hex  # names this problem's copy in a worker process
 
     # -- parameters
-    def pset(self, u: Sequence[float], name: str = "calibration-trial") -> ParameterSet:
+    def pset(self, u: Sequence[float] | np.ndarray, name: str = "calibration-trial") -> ParameterSet:
         """The parameter set of the trial point ``u`` (the free parameters scaled to [0, 1]), named ``name``."""
         over = {f.key: f.from_unit(x) for f, x in zip(self.free, u)}
         ps = self.fixed_set.derive(over, name=name)
@@ -368,7 +368,9 @@ class Problem:
             if c["experiment"] in exps or any(fnmatch.fnmatchcase(c["claim_id"], p) for p in self.spec.holdout_claims)
         }
 
-    def evaluate(self, u: Sequence[float], split: str = "fit", *, pset: ParameterSet | None = None) -> Evaluation:
+    def evaluate(
+        self, u: Sequence[float] | np.ndarray, split: str = "fit", *, pset: ParameterSet | None = None
+    ) -> Evaluation:
         """Score every target of ``split`` ("fit" or "holdout") at the trial point ``u`` (the free
         parameters scaled to [0, 1]), or for the set ``pset`` when given.
         """
@@ -781,7 +783,7 @@ def _sensitivities(
         curv = ((ep.misfit - base.misfit) / max(hp, 1e-12) - (base.misfit - em.misfit) / max(hm, 1e-12)) / max(
             0.5 * (hm + hp), 1e-12
         )
-        moved = {}
+        moved: dict[str, float] = {}
         for t in ep.terms + em.terms:
             moved[t.name] = max(moved.get(t.name, 0.0), abs(t.residual - r0.get(t.name, t.residual)))
         top = sorted(moved.items(), key=lambda kv: -kv[1])[:4]

@@ -250,37 +250,45 @@ class Context:
                 self.outcome.data_files.append(path)
 
     def advance(self, n: int = 1) -> None:
+        """Report ``n`` more steps done to the progress callback (if any)."""
         if self._advance is not None:
             self._advance(n)
 
     # ------------------------------------------------------------------ records
     def row(self, **values: Any) -> dict:
+        """Add a row of the outcome's table (experiment and set names, then ``values``); returns it."""
         r = {"experiment": self.exp.name, "params": self.pset.name}
         r.update(values)
         self.outcome.rows.append(r)
         return r
 
     def series(self, name: str, x, y, unit: str = "", lc=None, failed=None, per_repeat=None, label: str = "") -> Series:
+        """Record quantity ``name`` over the operating points as a :class:`Series` (``x``, ``y``,
+        ``unit``, ``lc``, ``failed``, ``per_repeat`` as there; ``label``: its legend, default
+        ``name``); returns it."""
         s = Series(np.asarray(x, float), np.asarray(y, float), unit, lc, failed, per_repeat, label or name)
         self.outcome.series[name] = s
         return s
 
     def scalar(self, name: str, value: Any) -> None:
+        """Record a single result ``value`` under ``name`` (display units)."""
         self.outcome.scalars[name] = value
 
     def note(self, text: str) -> None:
+        """Add ``text`` to the outcome's notes (once)."""
         if text not in self.outcome.notes:
             self.outcome.notes.append(text)
 
     def figure_path(self, stem: str) -> Path | None:
         """Where figure ``stem`` goes (None when figures are off); registered in the outcome."""
-        if not self.draw:
+        if not self.draw or self.out is None:  # (draw implies an out folder)
             return None
         p = self.out / f"{stem}.png"
         self.outcome.figures.append(p)
         return p
 
     def finish(self) -> ExperimentResult:
+        """Close the run: the elapsed time, ``metrics.csv`` in the output folder; returns the outcome."""
         self.outcome.elapsed_s = time.perf_counter() - self._t0
         if self.out is not None:
             self.outcome.write_metrics(self.out / "metrics.csv")

@@ -21,7 +21,8 @@ def _resolve(exp: Experiment | str | Path, quick: bool) -> Experiment:
 
 
 def plan_steps(exp: Experiment | str | Path, quick: bool = False) -> int:
-    """Progress steps the experiment will report (runs, roughly)."""
+    """Progress steps (runs, roughly) experiment ``exp`` (loaded, or a name or path) will report;
+    ``quick``: of its ``[quick]`` version."""
     e = _resolve(exp, quick)
     return max(1, int(PROCEDURES[e.procedure].plan(e)))
 

@@ -18,6 +18,7 @@ import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 from .._version import __version__
 from ..claims import AUDIT, BASES, BASIS_TEXT, OBSERVATIONS, RULE_TEXT, SCATTER, basis_counts
@@ -147,7 +148,8 @@ def _rel(path: Path, base: Path) -> str:
 
 # --------------------------------------------------------------------------- summary pieces
 def _rule_items() -> list[str]:
-    items, cur = [], []
+    items: list[str] = []
+    cur: list[str] = []
     for line in RULE_TEXT.splitlines():
         s = line.strip()
         if s.startswith("- "):
@@ -526,7 +528,7 @@ def report_context(res, claims: list[dict], report_dir: Path) -> dict:
     for n in names:
         o = next((res.outcomes[s][n] for s in res.sets if n in res.outcomes.get(s, {})), None)
         exps[n] = o.experiment if o is not None else load_experiment(n)
-    chapters = []
+    chapters: list[dict[str, Any]] = []
     for chap, cid, title in CHAPTERS:
         items = [
             _experiment(n, exps[n], res, claims, rows_by_set, report_dir) for n in names if exps[n].chapter == chap
