@@ -285,6 +285,11 @@ def test_report_section_lists_chapter_5_beside_each_set():
     b, b34 = ctx["sets"]
     assert b["set"] == "thesis-calibrated" and b["targets"] == "thesis-calibration.toml" and b["loss"] == "count"
     assert any(not c["holds"] for c in b["amplifier"]) and b["fits_ch5"] and not b["physics"]
+    # its check under the continuous misfit (thesis-calibration-normalised.toml): the pairs that trade
+    assert b["check"]["loss"] == "normalised" and b["check"]["targets"] == "thesis-calibration-normalised.toml"
+    assert {frozenset((p["a"], p["b"])) for p in b["pairs"]} >= {
+        frozenset(("amplifier.voltage_limit", "amplifier.te_scale"))
+    }
     # the Chapter 3-4 fit: its record shipped, the hose wall named as physics only Chapter 5 sees
     assert b34["set"] == "thesis-ch34" and b34["loss"] == "normalised" and b34["record"] and not b34["fits_ch5"]
     assert "line.wall_compliance" in {p["key"] for p in b34["physics"]}

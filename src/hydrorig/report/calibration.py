@@ -108,6 +108,13 @@ def _set_block(name: str, pset) -> dict[str, Any] | None:
         "loss": spec.loss,
         "claims": ", ".join(spec.claims),
         "record": bool(rec),
+        "check": {
+            "targets": Path(str(chk.get("targets", ""))).name,
+            "loss": chk.get("loss", ""),
+            "misfit": chk.get("misfit"),
+        }
+        if chk
+        else None,
         "evaluations": rec.get("evaluations"),
         "seconds": rec.get("seconds"),
         "rate": rec.get("evaluations_per_second"),
