@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 
 import hydrorig as hr
 from hydrorig.cli.main import app
+from hydrorig.params.loader import shipped_sets
 
 runner = CliRunner()
 
@@ -76,7 +77,7 @@ def test_experiment_run_default_names_its_set(tmp_path):
         assert {r["params"] for r in csv.DictReader(fh)} == {"thesis-calibrated"}
 
 
-def test_reproduce_still_runs_both_sets_the_literal_one_as_published(tmp_path, monkeypatch):
+def test_reproduce_runs_every_shipped_set_the_literal_one_as_published(tmp_path, monkeypatch):
     import hydrorig.experiments as experiments
 
     seen = {}
@@ -103,6 +104,6 @@ def test_reproduce_still_runs_both_sets_the_literal_one_as_published(tmp_path, m
         ],
     )
     assert res.exit_code == 0, res.output
-    assert set(seen) == {"thesis", "thesis-calibrated"}
+    assert set(seen) == set(shipped_sets()) and {"thesis", "thesis-calibrated", "thesis-ch34"} <= set(seen)
     assert seen["thesis"].values == hr.load_params("thesis").values  # Appendix C literally
     assert seen["thesis-calibrated"].values != seen["thesis"].values
