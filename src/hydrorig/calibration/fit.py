@@ -28,39 +28,9 @@ residual vector, trust region within the bounds), reports the misfit before and 
 sensitivity of the misfit and of the residuals to each parameter, and writes a parameter
 set derived from the base with every deviation listed (bound, fitted value, justification).
 
-A *targets file* (TOML, read by :mod:`hydrorig.claims.targets`)::
-
-    [calibration]
-    base = "thesis"                          # set to start from
-    basis = ["prediction"]                   # claims of this basis (claims.csv column) ...
-    claims = ["*"]                           # ... matching these ids (glob patterns)
-    exclude = ["F512-*"]                     # not fitted (say why in a comment)
-    maxiter = 12                             # global stage (generations)
-    popsize = 4                              # population = popsize x number of free parameters
-
-    [fixed]                                  # deviations held, not fitted (value and justification)
-    "amplifier.voltage_limited" = { value = "yes", why = "..." }
-
-    [free."fluid.bulk_modulus"]              # free parameters (or --free KEY[lo:hi] on the command line)
-    lo = "0.5 GPa"
-    hi = "1.45 GPa"
-    why = "effective bulk modulus with hoses and entrained air"
-
-    [experiments.constant-load-campaign]     # what the fit runs (operating points, methods)
-    points = ["0 MPa", "3.46 MPa", "6.92 MPa", "10.38 MPa"]
-
-    [holdout.experiments.constant-load-campaign]   # the same claims at other points: checked, not fitted
-    points = ["1.73 MPa", "5.19 MPa", "8.65 MPa", "12.11 MPa"]
-
-    [[target]]                               # a measured metric of a scenario run
-    name = "rise at 5.18 MPa"
-    scenario = "standard-step"
-    set = { "load.backpressure" = "5.18 MPa", "bypass.enabled" = false }
-    metric = "rise_time"                     # rise_time | percent_overshoot | final | peak | ...
-    column = "motor_speed_rad_s"
-    value = "34 ms"
-    tolerance = 0.1                          # relative (or "2 ms")
-    weight = 1.0
+A *targets file* (TOML) is read by :mod:`hydrorig.claims.targets`, whose docstring shows its
+format (``[calibration]``, ``[sigma]``, ``[fixed]``, ``[free]``, ``[experiments]``, ``[holdout]``,
+``[[target]]``); docs/calibration.md explains each table.
 """
 
 from __future__ import annotations

@@ -169,20 +169,6 @@ def feedforward_nominal(sc: Scenario) -> bool:
     return sc.params["swash_controller.feedforward_pressure"] == "nominal"
 
 
-def _stamp(*paths: Path) -> tuple:
-    """(path, mtime, size) of every TOML file in the given folders or beside the given files."""
-    out = []
-    for p in paths:
-        folder = p if p.is_dir() else p.parent
-        try:
-            for f in sorted(folder.glob("*.toml")):
-                st = f.stat()
-                out.append((str(f), st.st_mtime_ns, st.st_size))
-        except OSError:
-            pass
-    return tuple(out)
-
-
 def _file_stamps(files: tuple[Path, ...]) -> tuple:
     """(path, mtime, size) of each file; (path, None, None) for one that is gone."""
     out: list[tuple[str, int | None, int | None]] = []
@@ -193,6 +179,18 @@ def _file_stamps(files: tuple[Path, ...]) -> tuple:
         except OSError:
             out.append((str(f), None, None))
     return tuple(out)
+
+
+def _stamp(*paths: Path) -> tuple:
+    """(path, mtime, size) of every TOML file in the given folders or beside the given files."""
+    files: list[Path] = []
+    for p in paths:
+        folder = p if p.is_dir() else p.parent
+        try:
+            files += sorted(folder.glob("*.toml"))
+        except OSError:
+            pass
+    return _file_stamps(tuple(files))
 
 
 def _params_ref(sc: Scenario) -> str:
